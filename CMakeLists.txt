@@ -1,0 +1,100 @@
+cmake_minimum_required(VERSION 3.16)
+project(stereo_terrain_mapping)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+# Portable: no -march=native. SIMD goes through OpenCV's universal intrinsics, which dispatch to SSE2..AVX2
+# at compile time for the baseline x86-64 target (SSE2 here; SSE4.1/AVX2 where the build asks for it).
+add_compile_options(-Wall -Wextra)
+
+set(ROS_DEPS roscpp nodelet pluginlib tf2 tf2_ros tf2_eigen cv_bridge image_transport image_geometry
+    camera_info_manager sensor_msgs stereo_msgs geometry_msgs nav_msgs std_msgs std_srvs message_filters
+    dynamic_reconfigure rosbag diagnostic_updater)
+find_package(catkin REQUIRED COMPONENTS ${ROS_DEPS})
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(Eigen3 REQUIRED)
+find_package(yaml-cpp REQUIRED)
+
+generate_dynamic_reconfigure_options(cfg/Stereo.cfg)
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES stm_core stm_ros
+  CATKIN_DEPENDS ${ROS_DEPS}
+  DEPENDS OpenCV)
+
+# ---------------------------------------------------------------------------------------------------------
+# ROS-free core. Its target sees only this package's include/ plus Eigen and OpenCV: never catkin's include
+# directories (test_core_is_ros_free also scans its sources for ROS headers).
+add_library(stm_core
+  src/core/common/pfm_io.cpp
+  src/core/common/trajectory_io.cpp
+  src/core/synthetic/value_noise.cpp
+  src/core/synthetic/terrain_scene.cpp
+  src/core/synthetic/camera_head.cpp
+  src/core/synthetic/trot_motion.cpp
+  src/core/synthetic/stereo_renderer.cpp
+  src/core/synthetic/synthetic_sequence.cpp
+  src/core/synthetic/sequence_files.cpp
+  src/core/stereo/stereo_config.cpp
+  src/core/stereo/edge_prefilter.cpp
+  src/core/stereo/sad_matcher.cpp
+  src/core/stereo/disparity_filters.cpp
+  src/core/stereo/stereo_rectifier.cpp
+  src/core/stereo/stereo_pipeline.cpp
+  src/core/stereo/disparity_metrics.cpp
+  src/core/stereo/stereo_datasets.cpp
+  src/core/stereo/opencv_matchers.cpp
+)
+target_include_directories(stm_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> ${EIGEN3_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(stm_core PUBLIC ${OpenCV_LIBS})
+
+# ---------------------------------------------------------------------------------------------------------
+# ROS layer: message conversions shared by nodelets and tools, then the nodelets.
+add_library(stm_ros
+  src/ros/conversions.cpp
+  src/ros/calibration_yaml.cpp
+  src/ros/image_views.cpp
+  src/ros/zero_copy_audit.cpp
+)
+target_include_directories(stm_ros PUBLIC ${catkin_INCLUDE_DIRS})
+target_link_libraries(stm_ros PUBLIC stm_core ${catkin_LIBRARIES} yaml-cpp)
+add_dependencies(stm_ros ${catkin_EXPORTED_TARGETS})
+
+add_library(stm_nodelets
+  src/nodelets/static_tf_nodelet.cpp
+  src/nodelets/stereo_nodelet.cpp
+)
+target_link_libraries(stm_nodelets PUBLIC stm_ros)
+add_dependencies(stm_nodelets ${PROJECT_NAME}_gencfg)
+
+# ---------------------------------------------------------------------------------------------------------
+# Tools
+add_executable(stm_synth src/tools/stm_synth.cpp src/tools/bag_writer.cpp)
+target_link_libraries(stm_synth stm_ros)
+
+add_executable(stm_evaluate src/tools/stm_evaluate.cpp)
+target_link_libraries(stm_evaluate stm_ros)
+
+add_executable(stm_disparity src/tools/stm_disparity.cpp)
+target_link_libraries(stm_disparity stm_core)
+
+add_executable(stm_stereo_benchmark bench/stereo_benchmark.cpp)
+target_link_libraries(stm_stereo_benchmark stm_core)
+
+install(TARGETS stm_core stm_ros stm_nodelets stm_synth stm_evaluate stm_disparity stm_stereo_benchmark
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY launch config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+# ---------------------------------------------------------------------------------------------------------
+if(CATKIN_ENABLE_TESTING)
+  include(test/tests.cmake)
+endif()

@@ -1,0 +1,147 @@
+// Stereo benchmark: ours against cv::StereoBM (XSOBEL prefilter, same range, window and speckle filter) and
+// cv::StereoSGBM (3-way), in one run, on the same inputs, with the same thread count. Prints the median
+// time of each and the ratio ours/StereoBM, then the accuracy table on the real pairs.
+//
+//   stm_stereo_benchmark [--data ../shared/data] [--runs 30] [--threads N]
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <opencv2/core/utility.hpp>
+
+#include "stereo_terrain_mapping/core/stereo/disparity_filters.h"
+#include "stereo_terrain_mapping/core/stereo/disparity_metrics.h"
+#include "stereo_terrain_mapping/core/stereo/opencv_matchers.h"
+#include "stereo_terrain_mapping/core/stereo/stereo_datasets.h"
+#include "stereo_terrain_mapping/core/stereo/stereo_pipeline.h"
+#include "stereo_terrain_mapping/core/synthetic/synthetic_sequence.h"
+
+namespace {
+
+template <typename F>
+double medianMs(int runs, F&& f) {
+  std::vector<double> t;
+  f();  // warm-up: buffers allocated, caches filled
+  for (int i = 0; i < runs; ++i) {
+    const int64 t0 = cv::getTickCount();
+    f();
+    t.push_back((cv::getTickCount() - t0) * 1000.0 / cv::getTickFrequency());
+  }
+  std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
+  return t[t.size() / 2];
+}
+
+struct Pair {
+  std::string name;
+  cv::Mat left, right, truth;
+  stm::StereoConfig config;
+  double fb = 0.0;  // focal * baseline for depth (synthetic only)
+};
+
+Pair syntheticPair(int width, int height, double focal) {
+  stm::SequenceConfig c;
+  c.scene.type = stm::SceneType::kRocks;
+  c.scene.x_max_m = 5.0;
+  c.renderer.camera.width = width;
+  c.renderer.camera.height = height;
+  c.renderer.camera.fx = c.renderer.camera.fy = focal;
+  c.renderer.camera.cx = (width - 1) * 0.5;
+  c.renderer.camera.cy = (height - 1) * 0.5;
+  c.num_frames = 2;
+  const stm::SyntheticSequence seq(c);
+  const stm::StereoFrame f = seq.renderFrame(0);
+  Pair p;
+  p.name = "synthetic " + std::to_string(width) + "x" + std::to_string(height);
+  p.left = f.left;
+  p.right = f.right;
+  p.fb = focal * seq.stereoCamera().baseline_m;
+  p.truth = cv::Mat(f.depth.size(), CV_32FC1);
+  for (int y = 0; y < f.depth.rows; ++y)
+    for (int x = 0; x < f.depth.cols; ++x) p.truth.at<float>(y, x) = static_cast<float>(p.fb / f.depth.at<float>(y, x));
+  // 1024x768 with f = 640 px sees up to 1.6x the disparities: widen the range to keep the near ground.
+  if (width > 800) p.config.num_disparities = 96;
+  return p;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string data = "../shared/data";
+  int runs = 30, threads = -1;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string a = argv[i];
+    if (a == "--data") data = argv[i + 1];
+    else if (a == "--runs") runs = std::stoi(argv[i + 1]);
+    else if (a == "--threads") threads = std::stoi(argv[i + 1]);
+  }
+  if (threads > 0) cv::setNumThreads(threads);
+  std::printf("stereo benchmark: %d threads, median of %d runs\n\n", cv::getNumThreads(), runs);
+
+  std::vector<Pair> pairs = {syntheticPair(640, 480, 400.0), syntheticPair(1024, 768, 640.0)};
+  try {
+    for (const stm::StereoSample& s : stm::loadMiddlebury(data)) {
+      if (s.name != "teddy") continue;
+      Pair p{"middlebury teddy 450x375", s.left, s.right, s.truth, {}, 0.0};
+      p.config.min_disparity = 0;
+      p.config.num_disparities = s.num_disparities;
+      pairs.push_back(p);
+    }
+    const std::vector<stm::StereoSample> kitti = stm::loadKitti(data);
+    Pair k{"kitti 000045 1242x375", kitti[0].left, kitti[0].right, kitti[0].truth, {}, 0.0};
+    k.config.min_disparity = 0;
+    k.config.num_disparities = 128;
+    pairs.push_back(k);
+  } catch (const std::exception& e) {
+    std::printf("(real pairs skipped: %s)\n", e.what());
+  }
+
+  std::printf("%-26s %5s %10s %10s %10s %12s\n", "input", "disp", "ours ms", "BM ms", "SGBM ms", "ours/BM");
+  for (Pair& p : pairs) {
+    stm::StereoPipeline ours(p.config);
+    stm::OpenCvMatcher bm(stm::OpenCvMatcher::Kind::kBm, p.config);
+    stm::OpenCvMatcher sgbm(stm::OpenCvMatcher::Kind::kSgbm, p.config);
+    cv::Mat d, z;
+    // Ours: the full step, rectified pair to filtered disparity and depth.
+    const double t_ours = medianMs(runs, [&] {
+      ours.process(p.left, p.right, d);
+      stm::disparityToDepth(d, p.fb > 0 ? p.fb : 1.0, 1.0, z);
+    });
+    const double t_bm = medianMs(runs, [&] {
+      bm.compute(p.left, p.right, d);
+      stm::disparityToDepth(d, p.fb > 0 ? p.fb : 1.0, 1.0, z);
+    });
+    const double t_sgbm = medianMs(std::max(3, runs / 5), [&] { sgbm.compute(p.left, p.right, d); });
+    std::printf("%-26s %5d %10.2f %10.2f %10.2f %12.2f\n", p.name.c_str(), p.config.num_disparities, t_ours, t_bm,
+                t_sgbm, t_ours / t_bm);
+  }
+
+  std::printf("\naccuracy (bad-1.0 / bad-2.0: share of GT pixels missing or off by more than 1 / 2 px)\n");
+  std::printf("%-14s %-5s %8s %8s %8s %8s\n", "scene", "who", "bad1", "bad2", "density", "MAE px");
+  std::vector<stm::StereoSample> samples;
+  try {
+    samples = stm::loadMiddlebury(data);
+    for (const auto& k : stm::loadKitti(data)) samples.push_back(k);
+  } catch (const std::exception& e) {
+    std::printf("(skipped: %s)\n", e.what());
+  }
+  for (const Pair& p : pairs)
+    if (p.name.rfind("synthetic", 0) == 0) samples.push_back({p.name, p.left, p.right, p.truth, p.config.min_disparity,
+                                                              p.config.num_disparities, false});
+  for (const stm::StereoSample& s : samples) {
+    stm::StereoConfig c;
+    c.min_disparity = s.min_disparity;
+    c.num_disparities = s.num_disparities;
+    c.temporal_fill = false;
+    cv::Mat d;
+    const char* who[] = {"ours", "BM", "SGBM"};
+    for (int m = 0; m < 3; ++m) {
+      if (m == 0) stm::StereoPipeline(c).process(s.left, s.right, d);
+      else stm::OpenCvMatcher(m == 1 ? stm::OpenCvMatcher::Kind::kBm : stm::OpenCvMatcher::Kind::kSgbm, c).compute(s.left, s.right, d);
+      const stm::DisparityScore sc = stm::scoreDisparity(d, s.truth);
+      std::printf("%-14.14s %-5s %8.3f %8.3f %8.3f %8.3f\n", s.name.c_str(), who[m], sc.bad1, sc.bad2, sc.density, sc.mae);
+    }
+  }
+  return 0;
+}

@@ -1,0 +1,17 @@
+// Inline helpers for hot loops. The portable x86-64 baseline (SSE2) has no rounding instruction, so
+// std::floor becomes a library call of about 10 ns; these compile to a conversion and a compare.
+#pragma once
+
+namespace stm {
+
+inline int fastFloor(double x) {
+  const int i = static_cast<int>(x);
+  return x < i ? i - 1 : i;
+}
+
+inline int fastFloor(float x) {
+  const int i = static_cast<int>(x);
+  return x < i ? i - 1 : i;
+}
+
+}  // namespace stm

@@ -1,0 +1,25 @@
+// Camera trajectories in the TUM RGB-D format: one pose a line, "t tx ty tz qx qy qz qw".
+#pragma once
+
+#include <Eigen/Geometry>
+#include <string>
+#include <vector>
+
+namespace stm {
+
+struct StampedPose {
+  double t = 0.0;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+};
+
+void writeTumTrajectory(const std::string& path, const std::vector<StampedPose>& poses);
+
+// Reads a TUM file; lines starting with '#' are comments. Throws std::runtime_error on a malformed line.
+std::vector<StampedPose> readTumTrajectory(const std::string& path);
+
+// Absolute trajectory error (RMSE of positions, metres) after aligning both trajectories at their first
+// pose, matched by index. Used where the estimate's first frame is the reference frame.
+double trajectoryRmseFirstAligned(const std::vector<StampedPose>& estimate,
+                                  const std::vector<StampedPose>& truth);
+
+}  // namespace stm

@@ -1,0 +1,36 @@
+// The whole depth step for one rectified pair: edge prefilter, SAD matching with sub-pixel refinement, the
+// paper's temporal/median hole filler and the speckle filter. Holds the previous frame for the temporal
+// fill and every buffer, so a frame allocates nothing once sizes settle.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include "stereo_terrain_mapping/core/stereo/sad_matcher.h"
+#include "stereo_terrain_mapping/core/stereo/stereo_config.h"
+
+namespace stm {
+
+struct StereoTimings {
+  double prefilter_ms = 0.0, match_ms = 0.0, filter_ms = 0.0;
+  double total() const { return prefilter_ms + match_ms + filter_ms; }
+};
+
+class StereoPipeline {
+ public:
+  explicit StereoPipeline(const StereoConfig& config = StereoConfig());
+  void setConfig(const StereoConfig& config);
+  const StereoConfig& config() const { return matcher_.config(); }
+
+  // left, right: rectified CV_8UC1 of the same size. disparity: CV_32FC1 in pixels, NaN invalid.
+  void process(const cv::Mat& left, const cv::Mat& right, cv::Mat& disparity);
+  // Forget the previous frame (a new sequence, a time jump, a size change).
+  void reset() { previous_.release(); }
+  const StereoTimings& lastTimings() const { return timings_; }
+
+ private:
+  SadMatcher matcher_;
+  cv::Mat left_edges_, right_edges_, previous_, speckle_scratch_;
+  StereoTimings timings_;
+};
+
+}  // namespace stm

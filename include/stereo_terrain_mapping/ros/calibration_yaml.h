@@ -1,0 +1,36 @@
+// The calibration yaml (config/calibration.yaml): the head's static transforms, read with yaml-cpp for tools
+// and from the parameter server for nodelets.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <XmlRpcValue.h>
+
+#include "stereo_terrain_mapping/core/synthetic/camera_head.h"
+
+namespace stm {
+
+struct StaticTransform {
+  std::string parent;
+  std::string child;
+  Eigen::Isometry3d T_parent_child = Eigen::Isometry3d::Identity();
+};
+
+struct HeadCalibration {
+  std::vector<StaticTransform> transforms;
+  Eigen::Vector3d pan_to_tilt_m{0.0, 0.0, 0.05};
+};
+
+// Reads a calibration yaml file. Throws std::runtime_error naming the file and the faulty entry.
+HeadCalibration loadCalibrationYaml(const std::string& path);
+
+// Parses the `static_transforms` list as the parameter server holds it. Throws std::runtime_error.
+std::vector<StaticTransform> staticTransformsFromXmlRpc(XmlRpc::XmlRpcValue& list);
+
+// The head's kinematic chain from the calibration: needs base_link->ptu_base_link,
+// ptu_tilt_link->camera_link and camera_link->camera_{left,right}_optical_frame. Throws when one is missing.
+CameraHeadConfig cameraHeadFromCalibration(const HeadCalibration& calibration);
+
+}  // namespace stm

@@ -1,0 +1,35 @@
+// Conversions between core types and ROS messages; nodelets and tools share them.
+#pragma once
+
+#include <string>
+
+#include <Eigen/Geometry>
+#include <geometry_msgs/Pose.h>
+#include <geometry_msgs/Transform.h>
+#include <opencv2/core.hpp>
+#include <ros/time.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+
+#include "stereo_terrain_mapping/core/common/pinhole_camera.h"
+
+namespace stm {
+
+geometry_msgs::Transform toTransformMsg(const Eigen::Isometry3d& T);
+geometry_msgs::Pose toPoseMsg(const Eigen::Isometry3d& T);
+Eigen::Isometry3d fromPoseMsg(const geometry_msgs::Pose& p);
+Eigen::Isometry3d fromTransformMsg(const geometry_msgs::Transform& t);
+
+// Copies a cv::Mat into a new message (for tools and tests; nodelets publish without copying).
+sensor_msgs::ImagePtr toImageMsg(const cv::Mat& image, const std::string& encoding, const std::string& frame_id,
+                                 const ros::Time& stamp);
+
+// camera_info of one camera of a rectified pair: P(0,3) = -fx * baseline for the right camera (REP-104).
+sensor_msgs::CameraInfo toCameraInfo(const StereoCamera& camera, bool right, const std::string& frame_id,
+                                     const ros::Time& stamp);
+
+// Intrinsics and baseline from a rectified pair's camera_info; false (with why) when K or P is unusable.
+bool stereoCameraFromInfo(const sensor_msgs::CameraInfo& left, const sensor_msgs::CameraInfo& right,
+                          StereoCamera* out, std::string* why);
+
+}  // namespace stm

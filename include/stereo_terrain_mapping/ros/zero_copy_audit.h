@@ -1,0 +1,13 @@
+// Zero-copy audit: nodelets note the address of every message they publish; a subscriber in the same
+// process can then tell whether what it received is that very object (shared pointer handed over) or a
+// copy (serialised and rebuilt). A ring of the last 1024 (address, stamp) pairs, process-wide.
+#pragma once
+
+#include <ros/time.h>
+
+namespace stm {
+
+void noteZeroCopyPublished(const void* msg, const ros::Time& stamp);
+bool wasPublishedInThisProcess(const void* msg, const ros::Time& stamp);
+
+}  // namespace stm

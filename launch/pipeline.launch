@@ -1,0 +1,27 @@
+<launch>
+  <!-- Every nodelet of stereo_terrain_mapping in one nodelet manager: messages pass as shared pointers. -->
+  <arg name="ns" default="/" doc="namespace of the manager and its topics"/>
+  <arg name="manager" default="stm_manager" doc="name of the nodelet manager"/>
+  <arg name="use_sim_time" default="false" doc="true when replaying a bag with --clock"/>
+  <arg name="calibration" default="$(find stereo_terrain_mapping)/config/calibration.yaml" doc="static transforms of the head"/>
+  <arg name="stereo_params" default="$(find stereo_terrain_mapping)/config/stereo.yaml" doc="stereo parameters"/>
+  <arg name="enable_static_tf" default="true" doc="publish the calibration's static transforms"/>
+  <arg name="enable_stereo" default="true" doc="run the stereo depth nodelet"/>
+  <arg name="manager_prefix" default="" doc="launch-prefix of the manager, e.g. 'gdb -ex run --args'"/>
+
+  <param name="/use_sim_time" value="$(arg use_sim_time)"/>
+  <group ns="$(arg ns)">
+    <node pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen"
+          launch-prefix="$(arg manager_prefix)">
+      <param name="num_worker_threads" value="4"/>
+    </node>
+    <node if="$(arg enable_static_tf)" pkg="nodelet" type="nodelet" name="static_tf"
+          args="load stereo_terrain_mapping/static_tf $(arg manager)" output="screen">
+      <rosparam command="load" file="$(arg calibration)"/>
+    </node>
+    <node if="$(arg enable_stereo)" pkg="nodelet" type="nodelet" name="stereo"
+          args="load stereo_terrain_mapping/stereo $(arg manager)" output="screen">
+      <rosparam command="load" file="$(arg stereo_params)"/>
+    </node>
+  </group>
+</launch>

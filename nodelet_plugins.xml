@@ -1,0 +1,8 @@
+<library path="lib/libstm_nodelets">
+  <class name="stereo_terrain_mapping/static_tf" type="stm::StaticTfNodelet" base_class_type="nodelet::Nodelet">
+    <description>Publishes the calibration's static transforms (parameter static_transforms) on /tf_static.</description>
+  </class>
+  <class name="stereo_terrain_mapping/stereo" type="stm::StereoNodelet" base_class_type="nodelet::Nodelet">
+    <description>Rectified pair to disparity, depth and points: SAD on edge images, sub-pixel, hole and speckle filters.</description>
+  </class>
+</library>

@@ -1,0 +1,15 @@
+# Shared by the scripts: where the workspace lives and how to get a ROS environment.
+# The python3 on PATH may be a pyenv interpreter without ROS modules: pin the system one everywhere.
+export PYENV_VERSION=system
+export PATH="/usr/bin:$PATH"
+STM_REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+STM_WS="${STM_WS:-$STM_REPO/.ws}"
+STM_DATA_DIR="${STM_DATA_DIR:-$STM_REPO/../shared/data}"
+export STM_REPO STM_WS STM_DATA_DIR
+
+stm_source_ws() {
+  # shellcheck disable=SC1091
+  set +u
+  source "$STM_WS/devel/setup.bash"
+  set -u
+}

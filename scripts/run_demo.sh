@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Command 1 of README.md: installs the dependencies, builds, renders the synthetic terrain sequence,
+# replays it through every nodelet in one manager and scores the output against ground truth.
+#   scripts/run_demo.sh [--scene stairs|flat|stepping_stones|rocks] [--frames N] [--seed N] [--out DIR]
+# STM_SKIP_DEPS=1 skips the apt step.
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+source "$here/common.sh"
+scene=stairs frames=300 seed=1 out="$STM_REPO/output"
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --scene) scene=$2; shift 2 ;;
+    --frames) frames=$2; shift 2 ;;
+    --seed) seed=$2; shift 2 ;;
+    --out) out=$2; shift 2 ;;
+    *) echo "unknown argument $1" >&2; exit 2 ;;
+  esac
+done
+if [ "${STM_SKIP_DEPS:-0}" != "1" ]; then bash "$here/setup_deps.sh"; fi
+bash "$here/build.sh"
+stm_source_ws
+mkdir -p "$out"
+out="$(cd "$out" && pwd)"
+echo "== 1/2 rendering the synthetic sequence ($scene, $frames frames) into $out/sequence"
+t0=$(date +%s)
+rosrun stereo_terrain_mapping stm_synth --out "$out/sequence" --scene "$scene" --frames "$frames" --seed "$seed"
+t1=$(date +%s)
+echo "== 2/2 replaying $out/sequence/sequence.bag through the pipeline (one nodelet manager)"
+roslaunch --no-summary stereo_terrain_mapping demo.launch bag:="$out/sequence/sequence.bag" out:="$out" \
+  > "$out/replay.log" 2>&1 || { tail -40 "$out/replay.log"; echo "replay failed: see $out/replay.log"; exit 1; }
+t2=$(date +%s)
+echo
+echo "== summary"
+echo "ran: stm_synth ($((t1 - t0)) s), then nodelets static_tf and stereo in one manager on the bag ($((t2 - t1)) s)"
+cat "$out/summary.md"
+echo
+echo "results in $out: summary.md, metrics.csv, replay.log, sequence/ (bag, ground truth, PFM, TUM poses)"

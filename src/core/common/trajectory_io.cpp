@@ -1,0 +1,59 @@
+#include "stereo_terrain_mapping/core/common/trajectory_io.h"
+
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+
+namespace stm {
+
+void writeTumTrajectory(const std::string& path, const std::vector<StampedPose>& poses) {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error("cannot write trajectory " + path);
+  out << "# t tx ty tz qx qy qz qw\n" << std::fixed;
+  for (const StampedPose& p : poses) {
+    const Eigen::Quaterniond q(p.pose.linear());
+    const Eigen::Vector3d t = p.pose.translation();
+    out << std::setprecision(6) << p.t << std::setprecision(9) << ' ' << t.x() << ' ' << t.y() << ' ' << t.z()
+        << ' ' << q.x() << ' ' << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
+  }
+}
+
+std::vector<StampedPose> readTumTrajectory(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read trajectory " + path);
+  std::vector<StampedPose> poses;
+  std::string line;
+  int line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ss(line);
+    double t, x, y, z, qx, qy, qz, qw;
+    if (!(ss >> t >> x >> y >> z >> qx >> qy >> qz >> qw))
+      throw std::runtime_error(path + ":" + std::to_string(line_no) + ": expected 't tx ty tz qx qy qz qw'");
+    StampedPose p;
+    p.t = t;
+    p.pose.linear() = Eigen::Quaterniond(qw, qx, qy, qz).normalized().toRotationMatrix();
+    p.pose.translation() = Eigen::Vector3d(x, y, z);
+    poses.push_back(p);
+  }
+  return poses;
+}
+
+double trajectoryRmseFirstAligned(const std::vector<StampedPose>& estimate,
+                                  const std::vector<StampedPose>& truth) {
+  const size_t n = std::min(estimate.size(), truth.size());
+  if (n == 0) return std::numeric_limits<double>::quiet_NaN();
+  // T_align maps the estimate's frame into the truth's frame so that both start at the same pose.
+  const Eigen::Isometry3d T_align = truth[0].pose * estimate[0].pose.inverse();
+  double sum = 0.0;
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d e = (T_align * estimate[i].pose).translation() - truth[i].pose.translation();
+    sum += e.squaredNorm();
+  }
+  return std::sqrt(sum / static_cast<double>(n));
+}
+
+}  // namespace stm

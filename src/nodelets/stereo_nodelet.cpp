@@ -1,0 +1,323 @@
+// stereo_terrain_mapping/stereo: a (raw or rectified) stereo pair to disparity, depth and points.
+// Thin: converts messages, reads parameters and calls the core StereoPipeline. Subscribes only while
+// someone listens; publishes shared pointers whose buffers the core wrote into (no copy on the way out).
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <mutex>
+
+#include <cv_bridge/cv_bridge.h>
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <dynamic_reconfigure/server.h>
+#include <image_transport/image_transport.h>
+#include <image_transport/subscriber_filter.h>
+#include <message_filters/subscriber.h>
+#include <message_filters/sync_policies/approximate_time.h>
+#include <message_filters/sync_policies/exact_time.h>
+#include <message_filters/synchronizer.h>
+#include <boost/make_shared.hpp>
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <sensor_msgs/image_encodings.h>
+#include <sensor_msgs/point_cloud2_iterator.h>
+#include <stereo_msgs/DisparityImage.h>
+
+#include "stereo_terrain_mapping/StereoConfig.h"
+#include "stereo_terrain_mapping/core/stereo/disparity_filters.h"
+#include "stereo_terrain_mapping/core/stereo/stereo_pipeline.h"
+#include "stereo_terrain_mapping/core/stereo/stereo_rectifier.h"
+#include "stereo_terrain_mapping/ros/conversions.h"
+#include "stereo_terrain_mapping/ros/image_views.h"
+#include "stereo_terrain_mapping/ros/zero_copy_audit.h"
+
+namespace stm {
+
+namespace enc = sensor_msgs::image_encodings;
+using sensor_msgs::CameraInfo;
+using sensor_msgs::CameraInfoConstPtr;
+using sensor_msgs::Image;
+using sensor_msgs::ImageConstPtr;
+
+class StereoNodelet : public nodelet::Nodelet {
+ private:
+  using ExactPolicy = message_filters::sync_policies::ExactTime<Image, CameraInfo, Image, CameraInfo>;
+  using ApproxPolicy = message_filters::sync_policies::ApproximateTime<Image, CameraInfo, Image, CameraInfo>;
+
+  void onInit() override;
+  void connectCb();
+  void pairCb(const ImageConstPtr& l_img, const CameraInfoConstPtr& l_info, const ImageConstPtr& r_img,
+              const CameraInfoConstPtr& r_info);
+  void reconfigureCb(stereo_terrain_mapping::StereoConfig& config, uint32_t level);
+  bool viewMono8(const ImageConstPtr& msg, const char* side, cv_bridge::CvImageConstPtr* out);
+  void checkSync(const ros::TimerEvent&);
+  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat);
+  void dropFrame(std::atomic<uint64_t>& counter) { ++counter; }
+
+  std::unique_ptr<image_transport::ImageTransport> it_;
+  image_transport::SubscriberFilter sub_l_image_, sub_r_image_;
+  message_filters::Subscriber<CameraInfo> sub_l_info_, sub_r_info_;
+  std::shared_ptr<message_filters::Synchronizer<ExactPolicy>> exact_sync_;
+  std::shared_ptr<message_filters::Synchronizer<ApproxPolicy>> approx_sync_;
+  ros::Publisher pub_disparity_, pub_depth_, pub_points_;
+  std::mutex connect_mutex_;
+  bool subscribed_ = false;
+
+  std::mutex config_mutex_;  // guards pipeline_ configuration against the reconfigure thread
+  std::unique_ptr<dynamic_reconfigure::Server<stereo_terrain_mapping::StereoConfig>> reconfigure_;
+  StereoPipeline pipeline_;
+  StereoRectifier rectifier_;
+  bool approximate_sync_ = false;
+  double max_sync_interval_ = 0.005;
+  int queue_size_ = 5;
+  ros::Time last_stamp_;
+
+  std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
+  ros::Timer sync_timer_;
+  std::atomic<uint64_t> frames_{0}, left_seen_{0}, right_seen_{0};
+  std::atomic<uint64_t> bad_encoding_{0}, bad_size_{0}, bad_info_{0}, time_jumps_{0}, unsynced_{0};
+  uint64_t pairs_at_last_check_ = 0, left_at_last_check_ = 0;
+  double last_ms_ = 0.0;
+};
+
+void StereoNodelet::onInit() {
+  ros::NodeHandle& nh = getNodeHandle();
+  ros::NodeHandle& pnh = getPrivateNodeHandle();
+  it_ = std::make_unique<image_transport::ImageTransport>(nh);
+  pnh.param("queue_size", queue_size_, 5);
+
+  reconfigure_ = std::make_unique<dynamic_reconfigure::Server<stereo_terrain_mapping::StereoConfig>>(pnh);
+  reconfigure_->setCallback([this](stereo_terrain_mapping::StereoConfig& c, uint32_t level) { reconfigureCb(c, level); });
+
+  diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
+  diagnostics_->setHardwareID("stereo");
+  diagnostics_->add("stereo", this, &StereoNodelet::diagnose);
+  sync_timer_ = nh.createTimer(ros::Duration(2.0), &StereoNodelet::checkSync, this);
+
+  auto connect = [this](const ros::SingleSubscriberPublisher&) { connectCb(); };
+  std::lock_guard<std::mutex> lock(connect_mutex_);
+  pub_disparity_ = nh.advertise<stereo_msgs::DisparityImage>("stereo/disparity", 2, connect, connect);
+  pub_depth_ = nh.advertise<Image>("stereo/depth", 2, connect, connect);
+  pub_points_ = nh.advertise<sensor_msgs::PointCloud2>("stereo/points", 2, connect, connect);
+}
+
+void StereoNodelet::connectCb() {
+  std::lock_guard<std::mutex> lock(connect_mutex_);
+  const bool wanted = pub_disparity_.getNumSubscribers() + pub_depth_.getNumSubscribers() +
+                          pub_points_.getNumSubscribers() > 0;
+  if (!wanted && subscribed_) {
+    sub_l_image_.unsubscribe();
+    sub_l_info_.unsubscribe();
+    sub_r_image_.unsubscribe();
+    sub_r_info_.unsubscribe();
+    subscribed_ = false;
+    return;
+  }
+  if (!wanted || subscribed_) return;
+  ros::NodeHandle& nh = getNodeHandle();
+  const image_transport::TransportHints hints("raw", ros::TransportHints(), getPrivateNodeHandle());
+  sub_l_image_.subscribe(*it_, "stereo/left/image_raw", 2, hints);
+  sub_l_info_.subscribe(nh, "stereo/left/camera_info", 2);
+  sub_r_image_.subscribe(*it_, "stereo/right/image_raw", 2, hints);
+  sub_r_info_.subscribe(nh, "stereo/right/camera_info", 2);
+  sub_l_image_.registerCallback(boost::function<void(const ImageConstPtr&)>([this](const ImageConstPtr&) { ++left_seen_; }));
+  sub_r_image_.registerCallback(boost::function<void(const ImageConstPtr&)>([this](const ImageConstPtr&) { ++right_seen_; }));
+  if (approximate_sync_) {
+    approx_sync_ = std::make_shared<message_filters::Synchronizer<ApproxPolicy>>(
+        ApproxPolicy(queue_size_), sub_l_image_, sub_l_info_, sub_r_image_, sub_r_info_);
+    approx_sync_->setMaxIntervalDuration(ros::Duration(max_sync_interval_));
+    approx_sync_->registerCallback(&StereoNodelet::pairCb, this);
+  } else {
+    exact_sync_ = std::make_shared<message_filters::Synchronizer<ExactPolicy>>(
+        ExactPolicy(queue_size_), sub_l_image_, sub_l_info_, sub_r_image_, sub_r_info_);
+    exact_sync_->registerCallback(&StereoNodelet::pairCb, this);
+  }
+  subscribed_ = true;
+}
+
+void StereoNodelet::reconfigureCb(stereo_terrain_mapping::StereoConfig& c, uint32_t) {
+  StereoConfig core;
+  core.min_disparity = c.min_disparity;
+  core.num_disparities = c.num_disparities;
+  core.window_size = c.window_size;
+  core.prefilter_cap = c.prefilter_cap;
+  core.subpixel = c.subpixel == 1 ? SubpixelMethod::kParabola : SubpixelMethod::kEquiangular;
+  core.uniqueness_ratio = c.uniqueness_ratio;
+  core.left_right_check = c.left_right_check;
+  core.left_right_max_diff = c.left_right_max_diff;
+  core.temporal_fill = c.temporal_fill;
+  core.median_fill = c.median_fill;
+  core.speckle_window_size = c.speckle_window_size;
+  core.speckle_range = c.speckle_range;
+  core.repair();
+  // Repair rather than fail: report the values actually used back to the client.
+  c.window_size = core.window_size;
+  c.num_disparities = core.num_disparities;
+  std::lock_guard<std::mutex> lock(config_mutex_);
+  pipeline_.setConfig(core);
+  approximate_sync_ = c.approximate_sync;
+  max_sync_interval_ = c.max_sync_interval;
+}
+
+bool StereoNodelet::viewMono8(const ImageConstPtr& msg, const char* side, cv_bridge::CvImageConstPtr* out) {
+  const std::string& e = msg->encoding;
+  if (e == enc::MONO16 || e == enc::TYPE_16UC1) {
+    NODELET_ERROR_THROTTLE(5.0, "stereo: %s image has 16-bit encoding '%s', which the matcher does not take; "
+                                "publish mono8 (or bgr8/rgb8, converted here)", side, e.c_str());
+    dropFrame(bad_encoding_);
+    return false;
+  }
+  if (e != enc::MONO8 && e != enc::BGR8 && e != enc::RGB8 && e != enc::BGRA8 && e != enc::RGBA8) {
+    NODELET_ERROR_THROTTLE(5.0, "stereo: %s image has unsupported encoding '%s' (expected mono8, bgr8 or rgb8)",
+                           side, e.c_str());
+    dropFrame(bad_encoding_);
+    return false;
+  }
+  try {
+    *out = cv_bridge::toCvShare(msg, enc::MONO8);  // a view for mono8, a converted copy for colour
+  } catch (const cv_bridge::Exception& ex) {
+    NODELET_ERROR_THROTTLE(5.0, "stereo: %s image: %s", side, ex.what());
+    dropFrame(bad_encoding_);
+    return false;
+  }
+  return true;
+}
+
+void StereoNodelet::pairCb(const ImageConstPtr& l_img, const CameraInfoConstPtr& l_info, const ImageConstPtr& r_img,
+                           const CameraInfoConstPtr& r_info) {
+  const ros::WallTime t0 = ros::WallTime::now();
+  ++frames_;
+  if (l_img->width != r_img->width || l_img->height != r_img->height) {
+    NODELET_ERROR_THROTTLE(5.0, "stereo: left image is %ux%u but right is %ux%u; dropping the pair", l_img->width,
+                           l_img->height, r_img->width, r_img->height);
+    dropFrame(bad_size_);
+    return;
+  }
+  if (!hasIntrinsics(*l_info) || !hasIntrinsics(*r_info)) {
+    NODELET_ERROR_THROTTLE(5.0, "stereo: camera_info has an all-zero K or P (the camera is not calibrated); "
+                                "dropping the pair");
+    dropFrame(bad_info_);
+    return;
+  }
+  if (l_info->width != l_img->width || l_info->height != l_img->height) {
+    NODELET_ERROR_THROTTLE(5.0, "stereo: camera_info is for %ux%u but the image is %ux%u; dropping the pair",
+                           l_info->width, l_info->height, l_img->width, l_img->height);
+    dropFrame(bad_info_);
+    return;
+  }
+  StereoCamera camera;
+  std::string why;
+  if (!stereoCameraFromInfo(*l_info, *r_info, &camera, &why)) {
+    NODELET_ERROR_THROTTLE(5.0, "stereo: %s; dropping the pair", why.c_str());
+    dropFrame(bad_info_);
+    return;
+  }
+  cv_bridge::CvImageConstPtr left, right;
+  if (!viewMono8(l_img, "left", &left) || !viewMono8(r_img, "right", &right)) return;
+
+  std::lock_guard<std::mutex> lock(config_mutex_);
+  if (!last_stamp_.isZero() && l_img->header.stamp < last_stamp_) {
+    NODELET_WARN_THROTTLE(5.0, "stereo: time went backwards (%.3f s after %.3f s): forgetting the previous frame",
+                          l_img->header.stamp.toSec(), last_stamp_.toSec());
+    ++time_jumps_;
+    pipeline_.reset();
+  }
+  last_stamp_ = l_img->header.stamp;
+  if (!rectifier_.setCalibration(calibrationFromInfo(*l_info), calibrationFromInfo(*r_info))) {
+    NODELET_ERROR_THROTTLE(5.0, "stereo: camera_info cannot be used for rectification; dropping the pair");
+    dropFrame(bad_info_);
+    return;
+  }
+  cv::Mat left_rect, right_rect;
+  rectifier_.rectify(left->image, right->image, left_rect, right_rect);
+
+  // Disparity is computed straight into the message that will be published.
+  auto disparity_msg = boost::make_shared<stereo_msgs::DisparityImage>();
+  disparity_msg->header = l_img->header;
+  disparity_msg->image.header = l_img->header;
+  cv::Mat disparity = allocateImageMessage(disparity_msg->image, l_img->height, l_img->width, CV_32FC1, enc::TYPE_32FC1);
+  pipeline_.process(left_rect, right_rect, disparity);
+  const StereoConfig& cfg = pipeline_.config();
+  disparity_msg->f = static_cast<float>(camera.left.fx);
+  disparity_msg->T = static_cast<float>(camera.baseline_m);
+  disparity_msg->min_disparity = static_cast<float>(cfg.min_disparity);
+  disparity_msg->max_disparity = static_cast<float>(cfg.min_disparity + cfg.num_disparities - 1);
+  disparity_msg->delta_d = 0.0625f;  // sub-pixel output is continuous; 1/16 px is what downstream may assume
+  disparity_msg->valid_window.x_offset = 0;
+  disparity_msg->valid_window.y_offset = 0;
+  disparity_msg->valid_window.width = l_img->width;
+  disparity_msg->valid_window.height = l_img->height;
+  if (pub_disparity_.getNumSubscribers() > 0) {
+    noteZeroCopyPublished(disparity_msg.get(), disparity_msg->header.stamp);
+    pub_disparity_.publish(disparity_msg);
+  }
+
+  const bool want_depth = pub_depth_.getNumSubscribers() > 0, want_points = pub_points_.getNumSubscribers() > 0;
+  if (want_depth || want_points) {
+    auto depth_msg = boost::make_shared<Image>();
+    depth_msg->header = l_img->header;
+    cv::Mat depth = allocateImageMessage(*depth_msg, l_img->height, l_img->width, CV_32FC1, enc::TYPE_32FC1);
+    disparityToDepth(disparity, camera.left.fx, camera.baseline_m, depth);
+    if (want_depth) {
+      noteZeroCopyPublished(depth_msg.get(), depth_msg->header.stamp);
+      pub_depth_.publish(depth_msg);
+    }
+    if (want_points) {
+      auto cloud = boost::make_shared<sensor_msgs::PointCloud2>();
+      cloud->header = l_img->header;
+      cloud->height = l_img->height;
+      cloud->width = l_img->width;
+      sensor_msgs::PointCloud2Modifier mod(*cloud);
+      mod.setPointCloud2FieldsByString(1, "xyz");
+      cloud->is_dense = false;
+      sensor_msgs::PointCloud2Iterator<float> ix(*cloud, "x"), iy(*cloud, "y"), iz(*cloud, "z");
+      for (int v = 0; v < depth.rows; ++v) {
+        const float* z = depth.ptr<float>(v);
+        for (int u = 0; u < depth.cols; ++u, ++ix, ++iy, ++iz) {
+          *iz = z[u];  // NaN stays NaN: an organised cloud keeps its holes
+          *ix = static_cast<float>((u - camera.left.cx) / camera.left.fx) * z[u];
+          *iy = static_cast<float>((v - camera.left.cy) / camera.left.fy) * z[u];
+        }
+      }
+      noteZeroCopyPublished(cloud.get(), cloud->header.stamp);
+      pub_points_.publish(cloud);
+    }
+  }
+  last_ms_ = (ros::WallTime::now() - t0).toSec() * 1000.0;
+  diagnostics_->update();
+}
+
+void StereoNodelet::checkSync(const ros::TimerEvent&) {
+  const uint64_t left = left_seen_, pairs = frames_;
+  if (subscribed_ && left > left_at_last_check_ && pairs == pairs_at_last_check_) {
+    ++unsynced_;
+    NODELET_ERROR_THROTTLE(10.0, "stereo: %lu left and %lu right images arrived but none formed a pair with "
+                                 "camera_info in the last 2 s: stamps differ (use approximate_sync) or a topic is "
+                                 "missing", static_cast<unsigned long>(left), static_cast<unsigned long>(right_seen_.load()));
+  }
+  left_at_last_check_ = left;
+  pairs_at_last_check_ = pairs;
+  diagnostics_->update();
+}
+
+void StereoNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
+  const uint64_t errors = bad_encoding_ + bad_size_ + bad_info_;
+  if (unsynced_ > 0 && frames_ == 0) stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "images never synchronise");
+  else if (errors > 0) stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "frames dropped on bad input");
+  else stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "ok");
+  stat.add("pairs", frames_.load());
+  stat.add("dropped: encoding", bad_encoding_.load());
+  stat.add("dropped: size mismatch", bad_size_.load());
+  stat.add("dropped: camera_info", bad_info_.load());
+  stat.add("sync failures", unsynced_.load());
+  stat.add("time jumps", time_jumps_.load());
+  stat.add("last frame ms", last_ms_);
+  stat.add("rectification", rectifier_.passthrough() ? "passthrough (input rectified)" : "remap");
+}
+
+}  // namespace stm
+
+PLUGINLIB_EXPORT_CLASS(stm::StereoNodelet, nodelet::Nodelet)

@@ -1,0 +1,118 @@
+#include "stereo_terrain_mapping/ros/conversions.h"
+
+#include <cmath>
+#include <cstring>
+
+#include <boost/make_shared.hpp>
+
+namespace stm {
+
+geometry_msgs::Transform toTransformMsg(const Eigen::Isometry3d& T) {
+  geometry_msgs::Transform m;
+  const Eigen::Quaterniond q(T.linear());
+  m.translation.x = T.translation().x();
+  m.translation.y = T.translation().y();
+  m.translation.z = T.translation().z();
+  m.rotation.x = q.x();
+  m.rotation.y = q.y();
+  m.rotation.z = q.z();
+  m.rotation.w = q.w();
+  return m;
+}
+
+geometry_msgs::Pose toPoseMsg(const Eigen::Isometry3d& T) {
+  geometry_msgs::Pose m;
+  const Eigen::Quaterniond q(T.linear());
+  m.position.x = T.translation().x();
+  m.position.y = T.translation().y();
+  m.position.z = T.translation().z();
+  m.orientation.x = q.x();
+  m.orientation.y = q.y();
+  m.orientation.z = q.z();
+  m.orientation.w = q.w();
+  return m;
+}
+
+Eigen::Isometry3d fromPoseMsg(const geometry_msgs::Pose& p) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::Quaterniond(p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z)
+                   .normalized()
+                   .toRotationMatrix();
+  T.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
+  return T;
+}
+
+Eigen::Isometry3d fromTransformMsg(const geometry_msgs::Transform& t) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::Quaterniond(t.rotation.w, t.rotation.x, t.rotation.y, t.rotation.z)
+                   .normalized()
+                   .toRotationMatrix();
+  T.translation() = Eigen::Vector3d(t.translation.x, t.translation.y, t.translation.z);
+  return T;
+}
+
+sensor_msgs::ImagePtr toImageMsg(const cv::Mat& image, const std::string& encoding, const std::string& frame_id,
+                                 const ros::Time& stamp) {
+  sensor_msgs::ImagePtr m = boost::make_shared<sensor_msgs::Image>();
+  m->header.stamp = stamp;
+  m->header.frame_id = frame_id;
+  m->height = image.rows;
+  m->width = image.cols;
+  m->encoding = encoding;
+  m->is_bigendian = 0;
+  m->step = static_cast<uint32_t>(image.cols * image.elemSize());
+  m->data.resize(static_cast<size_t>(m->step) * image.rows);
+  for (int r = 0; r < image.rows; ++r) std::memcpy(&m->data[r * m->step], image.ptr(r), m->step);
+  return m;
+}
+
+sensor_msgs::CameraInfo toCameraInfo(const StereoCamera& c, bool right, const std::string& frame_id,
+                                     const ros::Time& stamp) {
+  sensor_msgs::CameraInfo m;
+  m.header.stamp = stamp;
+  m.header.frame_id = frame_id;
+  m.width = c.left.width;
+  m.height = c.left.height;
+  m.distortion_model = "plumb_bob";
+  m.D.assign(5, 0.0);
+  m.K = {c.left.fx, 0.0, c.left.cx, 0.0, c.left.fy, c.left.cy, 0.0, 0.0, 1.0};
+  m.R = {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0};
+  m.P = {c.left.fx, 0.0, c.left.cx, right ? -c.left.fx * c.baseline_m : 0.0, 0.0, c.left.fy, c.left.cy, 0.0,
+         0.0, 0.0, 1.0, 0.0};
+  return m;
+}
+
+bool stereoCameraFromInfo(const sensor_msgs::CameraInfo& l, const sensor_msgs::CameraInfo& r, StereoCamera* out,
+                          std::string* why) {
+  // Rectified geometry lives in P; fall back to K only where P is unset.
+  const bool p_set = l.P[0] > 0.0 && l.P[5] > 0.0;
+  const double fx = p_set ? l.P[0] : l.K[0], fy = p_set ? l.P[5] : l.K[4];
+  const double cx = p_set ? l.P[2] : l.K[2], cy = p_set ? l.P[6] : l.K[5];
+  if (!(fx > 0.0) || !(fy > 0.0) || !std::isfinite(fx) || !std::isfinite(fy)) {
+    *why = "left camera_info has no focal length (K and P are zero): the camera is not calibrated";
+    return false;
+  }
+  if (!(r.P[0] > 0.0)) {
+    *why = "right camera_info has no projection matrix P: the pair is not stereo-calibrated";
+    return false;
+  }
+  const double baseline = -(r.P[3] - l.P[3]) / r.P[0];
+  if (!(baseline > 0.0) || !std::isfinite(baseline)) {
+    *why = "right camera_info P(0,3) gives no positive baseline (expected -fx * baseline)";
+    return false;
+  }
+  if (l.width != r.width || l.height != r.height || l.width == 0 || l.height == 0) {
+    *why = "left and right camera_info differ in size or are empty";
+    return false;
+  }
+  out->left.width = static_cast<int>(l.width);
+  out->left.height = static_cast<int>(l.height);
+  out->left.fx = fx;
+  out->left.fy = fy;
+  out->left.cx = cx;
+  out->left.cy = cy;
+  out->baseline_m = baseline;
+  return true;
+}
+
+}  // namespace stm

@@ -1,0 +1,230 @@
+// Stereo core: matcher accuracy against StereoBM and against the synthetic ground truth, sub-pixel,
+// the paper's hole filler, the speckle filter, rectification and parameter repair.
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "stereo_terrain_mapping/core/stereo/disparity_filters.h"
+#include "stereo_terrain_mapping/core/stereo/disparity_metrics.h"
+#include "stereo_terrain_mapping/core/stereo/opencv_matchers.h"
+#include "stereo_terrain_mapping/core/stereo/stereo_datasets.h"
+#include "stereo_terrain_mapping/core/stereo/stereo_pipeline.h"
+#include "stereo_terrain_mapping/core/stereo/stereo_rectifier.h"
+#include "stereo_terrain_mapping/core/synthetic/synthetic_sequence.h"
+
+extern std::string g_data_dir;
+
+namespace stm {
+namespace {
+
+const float kNan = std::numeric_limits<float>::quiet_NaN();
+
+TEST(StereoConfigRepair, ForcesOddWindowInRangeAndDisparitiesToSixteen) {
+  StereoConfig c;
+  c.window_size = 8;
+  c.num_disparities = 50;
+  c.min_disparity = -3;
+  c.repair();
+  EXPECT_EQ(c.window_size, 9);
+  EXPECT_EQ(c.num_disparities, 64);
+  EXPECT_EQ(c.min_disparity, 0);
+  c.window_size = 40;
+  c.repair();
+  EXPECT_EQ(c.window_size, 21);
+  c.window_size = 2;
+  c.repair();
+  EXPECT_EQ(c.window_size, 5);
+}
+
+// On Middlebury our matcher must beat StereoBM's bad-1.0 at equal or higher density.
+TEST(StereoAccuracy, BeatsStereoBmOnEveryMiddleburyScene) {
+  std::vector<StereoSample> scenes;
+  ASSERT_NO_THROW(scenes = loadMiddlebury(g_data_dir)) << "data dir " << g_data_dir;
+  ASSERT_EQ(scenes.size(), 4u);
+  for (const StereoSample& s : scenes) {
+    StereoConfig c;
+    c.min_disparity = s.min_disparity;
+    c.num_disparities = s.num_disparities;
+    c.temporal_fill = false;
+    cv::Mat ours, bm;
+    StereoPipeline(c).process(s.left, s.right, ours);
+    OpenCvMatcher(OpenCvMatcher::Kind::kBm, c).compute(s.left, s.right, bm);
+    const DisparityScore so = scoreDisparity(ours, s.truth), sb = scoreDisparity(bm, s.truth);
+    ASSERT_GT(so.gt_pixels, 50000) << s.name;
+    EXPECT_LT(so.bad1, sb.bad1) << s.name << ": ours " << so.bad1 << ", StereoBM " << sb.bad1;
+    EXPECT_GE(so.density, sb.density) << s.name;
+    EXPECT_LT(so.bad2, 0.30) << s.name;
+  }
+}
+
+class SyntheticStereoTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    SequenceConfig c;
+    c.scene.type = SceneType::kRocks;
+    c.scene.x_max_m = 5.0;
+    c.num_frames = 4;
+    seq_ = new SyntheticSequence(c);
+  }
+  static void TearDownTestSuite() {
+    delete seq_;
+    seq_ = nullptr;
+  }
+  static SyntheticSequence* seq_;
+};
+SyntheticSequence* SyntheticStereoTest::seq_ = nullptr;
+
+// The paper's accuracy on its own kind of scene: textured ground at 1-2 m.
+TEST_F(SyntheticStereoTest, QuarterPixelDisparityAndOnePercentDepthAtOneToTwoMetres) {
+  const StereoCamera cam = seq_->stereoCamera();
+  StereoPipeline pipeline;  // defaults: 10..74 px, window 9
+  cv::Mat disparity, depth;
+  for (int k = 0; k < 3; ++k) {
+    const StereoFrame f = seq_->renderFrame(k);
+    pipeline.process(f.left, f.right, disparity);
+    disparityToDepth(disparity, cam.left.fx, cam.baseline_m, depth);
+    std::vector<double> d_err, z_rel;
+    int gt = 0;
+    for (int v = 0; v < f.depth.rows; ++v)
+      for (int u = 0; u < f.depth.cols; ++u) {
+        const float z_gt = f.depth.at<float>(v, u);
+        if (!(z_gt >= 1.0f && z_gt <= 2.0f)) continue;
+        ++gt;
+        const float d = disparity.at<float>(v, u);
+        if (std::isnan(d)) continue;
+        d_err.push_back(std::abs(d - cam.disparityFromDepth(z_gt)));
+        z_rel.push_back(std::abs(depth.at<float>(v, u) - z_gt) / z_gt);
+      }
+    ASSERT_GT(gt, 100000);
+    EXPECT_GT(static_cast<double>(d_err.size()) / gt, 0.9) << "density at 1-2 m, frame " << k;
+    std::nth_element(d_err.begin(), d_err.begin() + d_err.size() / 2, d_err.end());
+    std::nth_element(z_rel.begin(), z_rel.begin() + z_rel.size() / 2, z_rel.end());
+    EXPECT_LE(d_err[d_err.size() / 2], 0.25) << "median |d - d_gt|, frame " << k;
+    EXPECT_LE(z_rel[z_rel.size() / 2], 0.01) << "median relative depth error, frame " << k;
+  }
+}
+
+// Sub-pixel: a texture shifted by a known fractional disparity is recovered to better than 1/4 px.
+TEST(StereoSubpixel, RecoversFractionalShiftsBetterThanQuarterPixel) {
+  cv::Mat base(120, 400, CV_32FC1);
+  cv::RNG rng(42);
+  rng.fill(base, cv::RNG::NORMAL, 128, 40);
+  cv::GaussianBlur(base, base, cv::Size(0, 0), 1.2);
+  for (double shift : {20.0, 20.25, 20.5, 20.75, 33.4}) {
+    cv::Mat left8, right8;
+    base.convertTo(left8, CV_8UC1);
+    const cv::Mat M = (cv::Mat_<double>(2, 3) << 1, 0, -shift, 0, 1, 0);  // right(x) = left(x + shift)
+    cv::Mat right;
+    cv::warpAffine(base, right, M, base.size(), cv::INTER_CUBIC, cv::BORDER_REFLECT);
+    right.convertTo(right8, CV_8UC1);
+    for (SubpixelMethod method : {SubpixelMethod::kEquiangular, SubpixelMethod::kParabola}) {
+      StereoConfig c;
+      c.subpixel = method;
+      c.temporal_fill = false;
+      StereoPipeline p(c);
+      cv::Mat d;
+      p.process(left8, right8, d);
+      std::vector<double> err;
+      for (int y = 10; y < 110; ++y)
+        for (int x = 120; x < 390; ++x)
+          if (!std::isnan(d.at<float>(y, x))) err.push_back(std::abs(d.at<float>(y, x) - shift));
+      ASSERT_GT(err.size(), 20000u);
+      std::nth_element(err.begin(), err.begin() + err.size() / 2, err.end());
+      EXPECT_LT(err[err.size() / 2], 0.125) << "shift " << shift << " method " << static_cast<int>(method);
+    }
+  }
+}
+
+TEST(StereoMatcher, OptionalChecksOnlyRemovePixels) {
+  std::vector<StereoSample> scenes = loadMiddlebury(g_data_dir);
+  const StereoSample& s = scenes[2];  // teddy
+  StereoConfig c;
+  c.min_disparity = 0;
+  c.num_disparities = 64;
+  c.median_fill = c.temporal_fill = false;
+  c.speckle_window_size = 0;
+  cv::Mat plain, checked;
+  SadMatcher m(c);
+  cv::Mat l, r;
+  StereoPipeline(c).process(s.left, s.right, plain);
+  c.left_right_check = true;
+  c.uniqueness_ratio = 10;
+  StereoPipeline(c).process(s.left, s.right, checked);
+  const DisparityScore a = scoreDisparity(plain, s.truth), b = scoreDisparity(checked, s.truth);
+  EXPECT_LT(b.density, a.density - 0.05) << "the checks must reject something";
+  EXPECT_LT(b.mae, a.mae) << "and what they reject must be mostly wrong";
+}
+
+TEST(DisparityHoleFilling, TemporalThenMedianAsThePaperWrites) {
+  cv::Mat d(5, 5, CV_32FC1, cv::Scalar(10.0f));
+  d.at<float>(2, 2) = kNan;                 // one hole in a valid neighbourhood: median fill
+  d.at<float>(0, 0) = kNan;                 // a corner hole with 3 valid neighbours: stays a hole
+  d.at<float>(4, 4) = kNan;                 // a hole where the previous frame was valid: temporal fill
+  d.at<float>(4, 3) = 12.0f;
+  cv::Mat prev(5, 5, CV_32FC1, cv::Scalar(kNan));
+  prev.at<float>(4, 4) = 7.5f;
+  cv::Mat a = d.clone();
+  fillDisparityHoles(a, prev, true, true);
+  EXPECT_FLOAT_EQ(a.at<float>(2, 2), 10.0f);
+  EXPECT_TRUE(std::isnan(a.at<float>(0, 0)));
+  EXPECT_FLOAT_EQ(a.at<float>(4, 4), 7.5f);
+  cv::Mat b = d.clone();
+  fillDisparityHoles(b, prev, false, true);  // temporal off: the corner-like (4,4) has 3 valid neighbours
+  EXPECT_TRUE(std::isnan(b.at<float>(4, 4)));
+  cv::Mat c = d.clone();
+  fillDisparityHoles(c, prev, true, false);  // median off
+  EXPECT_TRUE(std::isnan(c.at<float>(2, 2)));
+}
+
+TEST(DisparitySpeckles, RemovesSmallRegionsKeepsLargeOnes) {
+  cv::Mat d(60, 60, CV_32FC1, cv::Scalar(20.0f));
+  d(cv::Rect(10, 10, 3, 3)).setTo(40.0f);  // 9-pixel speckle
+  d(cv::Rect(30, 30, 20, 20)).setTo(30.0f);  // 400-pixel region
+  cv::Mat scratch;
+  filterDisparitySpeckles(d, 100, 1.0, scratch);
+  EXPECT_TRUE(std::isnan(d.at<float>(11, 11)));
+  EXPECT_FLOAT_EQ(d.at<float>(40, 40), 30.0f);
+  EXPECT_FLOAT_EQ(d.at<float>(0, 0), 20.0f);
+}
+
+TEST(DisparityToDepth, ZIsFocalTimesBaselineOverDisparityNanWhereInvalid) {
+  cv::Mat d = (cv::Mat_<float>(1, 3) << 48.0f, kNan, 0.0f);
+  cv::Mat z;
+  disparityToDepth(d, 400.0, 0.12, z);
+  EXPECT_FLOAT_EQ(z.at<float>(0, 0), 1.0f);
+  EXPECT_TRUE(std::isnan(z.at<float>(0, 1)));
+  EXPECT_TRUE(std::isnan(z.at<float>(0, 2)));
+}
+
+TEST(StereoRectifier, PassesRectifiedInputThroughAndRemapsDistortedInput) {
+  CameraCalibration l;
+  l.size = cv::Size(64, 48);
+  l.K = cv::Matx33d(40, 0, 31.5, 0, 40, 23.5, 0, 0, 1);
+  l.P = cv::Matx34d(40, 0, 31.5, 0, 0, 40, 23.5, 0, 0, 0, 1, 0);
+  CameraCalibration r = l;
+  r.P(0, 3) = -40 * 0.12;
+  StereoRectifier rect;
+  ASSERT_TRUE(rect.setCalibration(l, r));
+  EXPECT_TRUE(rect.passthrough());
+  cv::Mat a(48, 64, CV_8UC1, cv::Scalar(1)), b = a.clone(), ra, rb;
+  rect.rectify(a, b, ra, rb);
+  EXPECT_EQ(ra.data, a.data) << "no copy for rectified input";
+  l.D = (cv::Mat_<double>(1, 5) << -0.2, 0.05, 0, 0, 0);
+  ASSERT_TRUE(rect.setCalibration(l, r));
+  EXPECT_FALSE(rect.passthrough());
+  EXPECT_EQ(rect.mapComputations(), 1);
+  ASSERT_TRUE(rect.setCalibration(l, r));
+  EXPECT_EQ(rect.mapComputations(), 1) << "maps are computed once per calibration change";
+  rect.rectify(a, b, ra, rb);
+  EXPECT_NE(ra.data, a.data);
+  CameraCalibration zero = l;
+  zero.K = cv::Matx33d::zeros();
+  EXPECT_FALSE(rect.setCalibration(zero, r));
+}
+
+}  // namespace
+}  // namespace stm

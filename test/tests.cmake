@@ -1,0 +1,43 @@
+# Tests: gtest for the ROS-free core (no roscore), rostest for the nodelets, file checks for launch files.
+find_package(rostest REQUIRED)
+find_package(roslaunch REQUIRED)
+
+set(STM_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH "shared/data with the real stereo pairs")
+
+# Every gtest shares one main that takes --data DIR (default: the repository's sibling shared/data).
+function(stm_add_gtest name)
+  catkin_add_gtest(${name} ${ARGN} test/core/test_main_data_dir.cpp)
+  target_compile_definitions(${name} PRIVATE STM_DEFAULT_DATA_DIR="${STM_DATA_DIR}"
+                                             STM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+endfunction()
+
+stm_add_gtest(test_core_is_ros_free test/core/test_core_is_ros_free.cpp)
+stm_add_gtest(test_synthetic test/core/test_synthetic.cpp)
+target_link_libraries(test_synthetic stm_core)
+stm_add_gtest(test_stereo_core test/core/test_stereo_core.cpp)
+target_link_libraries(test_stereo_core stm_core)
+stm_add_gtest(test_calibration_yaml test/ros/test_calibration_yaml.cpp)
+target_link_libraries(test_calibration_yaml stm_ros)
+
+# Test-only nodelets (zero-copy probes), exported through test/test_nodelet_plugins.xml.
+add_library(stm_test_nodelets test/ros/pointer_probe_nodelets.cpp)
+target_link_libraries(stm_test_nodelets stm_ros)
+
+# Checker nodes used by the rostests.
+add_executable(test_zero_copy_checker test/ros/zero_copy_checker.cpp)
+target_link_libraries(test_zero_copy_checker stm_ros ${GTEST_LIBRARIES})
+add_executable(test_stereo_bag_checker test/ros/stereo_bag_checker.cpp)
+target_link_libraries(test_stereo_bag_checker stm_ros ${GTEST_LIBRARIES})
+add_executable(test_stereo_bad_input test/ros/stereo_bad_input.cpp)
+target_link_libraries(test_stereo_bad_input stm_ros ${GTEST_LIBRARIES})
+add_dependencies(tests stm_test_nodelets test_zero_copy_checker test_stereo_bag_checker test_stereo_bad_input
+                 stm_nodelets stm_synth)
+
+add_rostest(test/ros/zero_copy_manager.test)
+add_rostest(test/ros/zero_copy_standalone.test)
+add_rostest(test/ros/stereo_synthetic_bag.test)
+add_rostest(test/ros/stereo_bad_input.test)
+
+roslaunch_add_file_check(launch/pipeline.launch)
+roslaunch_add_file_check(launch/replay.launch)
+roslaunch_add_file_check(launch/demo.launch)
