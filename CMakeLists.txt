@@ -6,8 +6,9 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
-# Portable: no -march=native. SIMD goes through OpenCV's universal intrinsics, which dispatch to SSE2..AVX2
-# at compile time for the baseline x86-64 target (SSE2 here; SSE4.1/AVX2 where the build asks for it).
+# Portable: no -march=native. SIMD goes through OpenCV's universal intrinsics (compiled for the x86-64
+# baseline, SSE2) and, in the SAD matcher's hot loops, Highway, which compiles them for several targets
+# and picks the widest the CPU has at run time (SSE4, AVX2, AVX-512).
 add_compile_options(-Wall -Wextra)
 
 set(ROS_DEPS roscpp nodelet pluginlib tf2 tf2_ros tf2_eigen cv_bridge image_transport image_geometry
@@ -17,6 +18,7 @@ find_package(catkin REQUIRED COMPONENTS ${ROS_DEPS})
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(Eigen3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
+find_package(hwy REQUIRED)  # Highway: SIMD with run-time dispatch (libhwy-dev)
 
 generate_dynamic_reconfigure_options(cfg/Stereo.cfg)
 
@@ -42,6 +44,7 @@ add_library(stm_core
   src/core/stereo/stereo_config.cpp
   src/core/stereo/edge_prefilter.cpp
   src/core/stereo/sad_matcher.cpp
+  src/core/stereo/sad_kernels.cpp
   src/core/stereo/disparity_filters.cpp
   src/core/stereo/stereo_rectifier.cpp
   src/core/stereo/stereo_pipeline.cpp
@@ -51,7 +54,9 @@ add_library(stm_core
 )
 target_include_directories(stm_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> ${EIGEN3_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(stm_core PUBLIC ${OpenCV_LIBS})
+# sad_kernels.cpp re-includes itself by its path from the package root (Highway's foreach_target).
+target_include_directories(stm_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(stm_core PUBLIC ${OpenCV_LIBS} PRIVATE hwy::hwy)
 
 # ---------------------------------------------------------------------------------------------------------
 # ROS layer: message conversions shared by nodelets and tools, then the nodelets.

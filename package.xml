@@ -35,6 +35,7 @@
   <depend>libopencv-dev</depend>
   <depend>eigen</depend>
   <depend>yaml-cpp</depend>
+  <depend>libhwy-dev</depend>
 
   <test_depend>rostest</test_depend>
   <test_depend>roslaunch</test_depend>

@@ -3,9 +3,6 @@
 set -euo pipefail
 source "$(dirname "$0")/common.sh"
 mkdir -p "$STM_WS/src"
-# The workspace sits inside the repository, which it links back in: stop rospack and catkin from crawling
-# into the loop.
-touch "$STM_WS/CATKIN_IGNORE" "$STM_WS/rospack_nosubdirs"
 ln -sfn "$STM_REPO" "$STM_WS/src/stereo_terrain_mapping"
 cd "$STM_WS"
 catkin_make -j2 -DCMAKE_BUILD_TYPE=Release \

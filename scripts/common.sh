@@ -3,7 +3,9 @@
 export PYENV_VERSION=system
 export PATH="/usr/bin:$PATH"
 STM_REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-STM_WS="${STM_WS:-$STM_REPO/.ws}"
+# The catkin workspace sits beside the repository (it links the repository in as its package; inside it
+# would make a directory loop that rosrun's find walks into).
+STM_WS="${STM_WS:-$(dirname "$STM_REPO")/$(basename "$STM_REPO")-ws}"
 STM_DATA_DIR="${STM_DATA_DIR:-$STM_REPO/../shared/data}"
 export STM_REPO STM_WS STM_DATA_DIR
 

@@ -39,5 +39,5 @@ add_rostest(test/ros/stereo_synthetic_bag.test)
 add_rostest(test/ros/stereo_bad_input.test)
 
 roslaunch_add_file_check(launch/pipeline.launch)
-roslaunch_add_file_check(launch/replay.launch)
-roslaunch_add_file_check(launch/demo.launch)
+roslaunch_add_file_check(launch/replay.launch bag:=/tmp/check.bag)
+roslaunch_add_file_check(launch/demo.launch bag:=/tmp/check.bag out:=/tmp)

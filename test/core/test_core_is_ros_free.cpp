@@ -38,7 +38,9 @@ TEST(CoreIsRosFree, NoRosHeadersInCoreSources) {
 TEST(CoreIsRosFree, ScannerDetectsARosInclude) {
   // The regex above must catch the forms a ROS include takes; guard against a scanner that matches nothing.
   const std::regex ros_include(R"(#\s*include\s*[<"](ros|sensor_msgs)[/.])");
-  EXPECT_TRUE(std::regex_search("#include <ros/ros.h>", ros_include));
-  EXPECT_TRUE(std::regex_search("#include \"sensor_msgs/Image.h\"", ros_include));
+  // Built from pieces so that this file itself does not look like a ROS include to line-based checks.
+  const std::string hash_include = std::string("#") + "include ";
+  EXPECT_TRUE(std::regex_search(hash_include + "<ros/ros.h>", ros_include));
+  EXPECT_TRUE(std::regex_search(hash_include + "\"sensor_msgs/Image.h\"", ros_include));
   EXPECT_FALSE(std::regex_search("#include <opencv2/core.hpp>", ros_include));
 }

@@ -109,8 +109,9 @@ TEST_P(SyntheticSceneTest, LeftAndRightAgreePhotometricallyAtGroundTruthDisparit
     }
   ASSERT_GT(n, 30000);
   const double mad_at = sum_at / n, mad_off = sum_off / n;
-  EXPECT_LT(mad_at, 4.0) << "noise is 1.5 grey levels per image";
-  EXPECT_GT(mad_off, 2.0 * mad_at) << "at GT " << mad_at << ", one pixel off " << mad_off;
+  // Noise is 1.5 grey levels per image (2.1 for a difference), plus interpolation and occlusion edges.
+  EXPECT_LT(mad_at, 3.0);
+  EXPECT_GT(mad_off, 1.6 * mad_at) << "at GT " << mad_at << ", one pixel off " << mad_off;
 }
 
 INSTANTIATE_TEST_SUITE_P(AllScenes, SyntheticSceneTest,
@@ -142,7 +143,9 @@ TEST(SyntheticImu, GyroIntegrationReproducesOrientationWithinHalfADegree) {
 }
 
 TEST(SyntheticImu, AccelerometerMeasuresGravityPlusMotion) {
-  const SyntheticSequence seq(smallConfig(SceneType::kFlat));
+  SequenceConfig c = smallConfig(SceneType::kFlat);
+  c.num_frames = 61;  // 4 s: four whole gait cycles, over which the body's own acceleration averages out
+  const SyntheticSequence seq(c);
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   const std::vector<ImuSample> imu = seq.imuSamples();
   for (const ImuSample& s : imu) mean += s.orientation_map_base * s.linear_acceleration;

@@ -1,0 +1,31 @@
+// The SAD matcher's two hot loops, compiled for several instruction sets with Highway and picked at run
+// time (SSE2/SSSE3/SSE4 on any x86-64, AVX2 and AVX-512 where the CPU has them): a portable binary that
+// still uses the widest vectors of the machine it runs on. Vectors are capped at 16 lanes of uint16, so
+// any multiple of 16 disparities works on every target. Private to sad_matcher.cpp.
+#pragma once
+
+#include <cstdint>
+
+namespace stm {
+namespace sad {
+
+// colsum[x * nd + d'] += |la[x] - ra[x + d']| - |ls[x] - rs[x + d']|, wrapping in 16 bits; la/ra or
+// ls/rs may be null to skip adding or removing a row.
+void updateColumnSums(const uint8_t* la, const uint8_t* ra, const uint8_t* ls, const uint8_t* rs, int width,
+                      int num_disp, uint16_t* colsum);
+
+struct RowParams {
+  int width, num_disp, radius, base;  // base = min_disparity + num_disparities - 1
+  bool parabola;                      // sub-pixel fit: parabola, else equiangular
+  int uniqueness_ratio;               // percent, 0 = off
+};
+
+// Slides the SAD window along one row of column sums and writes each pixel's sub-pixel disparity (NaN
+// when invalid) and winning reversed index d' (-1 when invalid). `buf` holds num_disp window sums.
+// right_cost/right_index (width + base + 16 entries, may be null) collect right-reference winners for the
+// left-right check.
+void matchRow(const uint16_t* colsum, const RowParams& p, uint16_t* buf, int* best_index, float* out,
+              uint16_t* right_cost, uint16_t* right_index);
+
+}  // namespace sad
+}  // namespace stm
