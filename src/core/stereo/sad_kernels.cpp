@@ -67,9 +67,10 @@ void MatchRow(const uint16_t* cs, const RowParams& p, uint16_t* buf, int* best_i
     const uint16_t* col = cs + static_cast<size_t>(std::clamp(k, 0, w - 1)) * nd;
     for (int j = 0; j < nd; j += n) hn::StoreU(hn::Add(hn::LoadU(d16, buf + j), hn::LoadU(d16, col + j)), d16, buf + j);
   }
+  const auto invalid = hn::Set(d16, kInvalid);
   for (int x = 0; x < w; ++x) {
     // Slide one column and take the minimum in the same pass.
-    auto vmin = hn::Set(d16, kInvalid);
+    auto vmin = invalid;
     if (x > 0) {
       const uint16_t* add = cs + static_cast<size_t>(std::min(x + r, w - 1)) * nd;
       const uint16_t* sub = cs + static_cast<size_t>(std::max(x - r - 1, 0)) * nd;
@@ -81,36 +82,26 @@ void MatchRow(const uint16_t* cs, const RowParams& p, uint16_t* buf, int* best_i
     } else {
       for (int j = 0; j < nd; j += n) vmin = hn::Min(vmin, hn::LoadU(d16, buf + j));
     }
-    // Candidates whose right pixel would fall left of the image (d > x) are not valid: near the left edge
-    // they are masked to the invalid cost, so the same vector search serves every column.
+    // Candidates whose right pixel would fall left of the image (d > x, that is d' < first_valid) are not
+    // valid: near the left edge they read as the invalid cost, so one vector search serves every column.
     const int first_valid = std::max(0, base - x);
-    if (first_valid > 0) {
-      vmin = hn::Set(d16, kInvalid);
-      const auto vlast_invalid = hn::Set(d16, static_cast<uint16_t>(first_valid - 1));
-      for (int j = 0; j < nd; j += n) {
-        const auto keep = hn::Gt(hn::Iota(d16, static_cast<uint16_t>(j)), vlast_invalid);
-        vmin = hn::Min(vmin, hn::IfThenElse(keep, hn::LoadU(d16, buf + j), hn::Set(d16, kInvalid)));
-      }
+    const auto last_invalid = hn::Set(d16, static_cast<uint16_t>(std::max(first_valid - 1, 0)));
+    auto costs = [&](int j) {
+      const auto v = hn::LoadU(d16, buf + j);
+      if (first_valid == 0 || j >= first_valid) return v;
+      return hn::IfThenElse(hn::Gt(hn::Iota(d16, static_cast<uint16_t>(j)), last_invalid), v, invalid);
+    };
+    if (first_valid > 0) {  // the left-edge columns: the minimum over valid candidates only
+      vmin = invalid;
+      for (int j = 0; j < nd; j += n) vmin = hn::Min(vmin, costs(j));
     }
-    int best = -1;
+    // Window sums never reach 0xFFFF (at most 21 * 21 * 126), so the minimum is a valid candidate's.
     const uint16_t best_cost = hn::GetLane(hn::MinOfLanes(d16, vmin));
     const auto vbest = hn::Set(d16, best_cost);
-    for (int j = (first_valid / n) * n; j < nd; j += n) {
-      intptr_t i = hn::FindFirstTrue(d16, hn::Eq(hn::LoadU(d16, buf + j), vbest));
-      // In the masked head vector a lane before first_valid may hold the same cost: skip past it.
-      while (i >= 0 && j + i < first_valid) {
-        int k = static_cast<int>(j + i) + 1;
-        i = -1;
-        for (; k < j + n; ++k)
-          if (buf[k] == best_cost) {
-            i = k - j;
-            break;
-          }
-      }
-      if (i >= 0) {
-        best = j + static_cast<int>(i);
-        break;
-      }
+    int best = -1;
+    for (int j = (first_valid / n) * n; j < nd && best < 0; j += n) {
+      const intptr_t i = hn::FindFirstTrue(d16, hn::Eq(costs(j), vbest));
+      if (i >= 0) best = j + static_cast<int>(i);
     }
     // A minimum on the edge of the search range (or of the valid candidates) is out of range: no
     // disparity rather than a clipped one.
