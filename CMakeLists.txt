@@ -19,6 +19,7 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(Eigen3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(hwy REQUIRED)  # Highway: SIMD with run-time dispatch (libhwy-dev)
+find_package(octomap REQUIRED)  # the fusion world model (liboctomap-dev)
 
 generate_dynamic_reconfigure_options(cfg/Stereo.cfg)
 
@@ -51,12 +52,20 @@ add_library(stm_core
   src/core/stereo/disparity_metrics.cpp
   src/core/stereo/stereo_datasets.cpp
   src/core/stereo/opencv_matchers.cpp
+  src/core/fusion/fusion_config.cpp
+  src/core/fusion/depth_pyramid.cpp
+  src/core/fusion/tsdf_volume.cpp
+  src/core/fusion/raycaster.cpp
+  src/core/fusion/projective_icp.cpp
+  src/core/fusion/world_model.cpp
+  src/core/fusion/kinfu_large_scale.cpp
+  src/core/fusion/depth_sequence.cpp
 )
 target_include_directories(stm_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> ${EIGEN3_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 # sad_kernels.cpp re-includes itself by its path from the package root (Highway's foreach_target).
-target_include_directories(stm_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(stm_core PUBLIC ${OpenCV_LIBS} PRIVATE hwy::hwy)
+target_include_directories(stm_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${OCTOMAP_INCLUDE_DIRS})
+target_link_libraries(stm_core PUBLIC ${OpenCV_LIBS} PRIVATE hwy::hwy ${OCTOMAP_LIBRARIES})
 
 # ---------------------------------------------------------------------------------------------------------
 # ROS layer: message conversions shared by nodelets and tools, then the nodelets.
@@ -88,10 +97,13 @@ target_link_libraries(stm_evaluate stm_ros)
 add_executable(stm_disparity src/tools/stm_disparity.cpp)
 target_link_libraries(stm_disparity stm_core)
 
+add_executable(stm_fusion src/tools/stm_fusion.cpp)
+target_link_libraries(stm_fusion stm_core)
+
 add_executable(stm_stereo_benchmark bench/stereo_benchmark.cpp)
 target_link_libraries(stm_stereo_benchmark stm_core)
 
-install(TARGETS stm_core stm_ros stm_nodelets stm_synth stm_evaluate stm_disparity stm_stereo_benchmark
+install(TARGETS stm_core stm_ros stm_nodelets stm_synth stm_evaluate stm_disparity stm_fusion stm_stereo_benchmark
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

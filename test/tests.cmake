@@ -16,6 +16,8 @@ stm_add_gtest(test_synthetic test/core/test_synthetic.cpp)
 target_link_libraries(test_synthetic stm_core)
 stm_add_gtest(test_stereo_core test/core/test_stereo_core.cpp)
 target_link_libraries(test_stereo_core stm_core)
+stm_add_gtest(test_fusion_core test/core/test_fusion_core.cpp)
+target_link_libraries(test_fusion_core stm_core)
 stm_add_gtest(test_calibration_yaml test/ros/test_calibration_yaml.cpp)
 target_link_libraries(test_calibration_yaml stm_ros)
 

@@ -66,6 +66,31 @@ float TerrainScene::albedo(double x, double y, double z) const {
   return a + (b - a) * ty;
 }
 
+void TerrainScene::addRocks(std::mt19937& rng, int count, const std::function<bool(double, double)>& allowed) {
+  const SceneConfig& c = config_;
+  auto at = [this](int ix, int iy) -> float& { return h_[static_cast<size_t>(ix) * ny_ + iy]; };
+  auto x_of = [&c](int ix) { return c.x_min_m + ix * c.cell_m; };
+  auto y_of = [&c](int iy) { return c.y_min_m + iy * c.cell_m; };
+  auto ix_of = [&](double x) { return std::clamp(static_cast<int>(std::lround((x - c.x_min_m) / c.cell_m)), 0, nx_ - 1); };
+  auto iy_of = [&](double y) { return std::clamp(static_cast<int>(std::lround((y - c.y_min_m) / c.cell_m)), 0, ny_ - 1); };
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  for (int i = 0; i < count; ++i) {
+    const double xc = 0.6 + (c.x_max_m - 1.0 - 0.6) * u01(rng);
+    const double yc = -2.0 + 4.0 * u01(rng);
+    const double sigma = 0.04 + 0.10 * u01(rng);
+    const double amp = c.rocks_height_max_m * (u01(rng) < 0.8 ? (0.3 + 0.7 * u01(rng)) : -0.5 * u01(rng));
+    if (!allowed(xc, yc)) continue;
+    const int x0 = ix_of(xc - 3 * sigma), x1 = ix_of(xc + 3 * sigma);
+    const int y0 = iy_of(yc - 3 * sigma), y1 = iy_of(yc + 3 * sigma);
+    const double inv2s2 = 1.0 / (2 * sigma * sigma);
+    for (int iy = y0; iy <= y1; ++iy)
+      for (int ix = x0; ix <= x1; ++ix) {
+        const double dx = x_of(ix) - xc, dy = y_of(iy) - yc;
+        at(ix, iy) += static_cast<float>(amp * std::exp(-(dx * dx + dy * dy) * inv2s2));
+      }
+  }
+}
+
 void TerrainScene::build() {
   const SceneConfig& c = config_;
   std::mt19937 rng(c.seed);
@@ -83,8 +108,10 @@ void TerrainScene::build() {
         const double x = x_of(ix);
         const double k = x < c.stairs_start_m ? 0.0 : std::floor((x - c.stairs_start_m) / c.stairs_tread_m) + 1.0;
         const float z = static_cast<float>(std::min<double>(k, c.stairs_steps) * c.stairs_rise_m);
-        for (int iy = 0; iy < ny_; ++iy) at(ix, iy) = z;
+        for (int iy = 0; iy < ny_; ++iy) at(ix, iy) = std::fabs(y_of(iy)) <= 0.5 * c.stairs_width_m ? z : 0.0f;
       }
+      // Rocks on the ground beside the flight (none on it): terrain, not a lone staircase in a plane.
+      addRocks(rng, c.stairs_side_rocks, [&c](double, double y) { return std::fabs(y) > 0.5 * c.stairs_width_m + 0.1; });
       break;
     case SceneType::kSteppingStones: {
       std::uniform_real_distribution<double> u01(0.0, 1.0);
@@ -104,21 +131,7 @@ void TerrainScene::build() {
       break;
     }
     case SceneType::kRocks: {
-      std::uniform_real_distribution<double> u01(0.0, 1.0);
-      for (int i = 0; i < c.rocks_count; ++i) {
-        const double xc = 0.6 + (c.x_max_m - 1.0 - 0.6) * u01(rng);
-        const double yc = -2.0 + 4.0 * u01(rng);
-        const double sigma = 0.04 + 0.10 * u01(rng);
-        const double amp = c.rocks_height_max_m * (u01(rng) < 0.8 ? (0.3 + 0.7 * u01(rng)) : -0.5 * u01(rng));
-        const int x0 = ix_of(xc - 3 * sigma), x1 = ix_of(xc + 3 * sigma);
-        const int y0 = iy_of(yc - 3 * sigma), y1 = iy_of(yc + 3 * sigma);
-        const double inv2s2 = 1.0 / (2 * sigma * sigma);
-        for (int iy = y0; iy <= y1; ++iy)
-          for (int ix = x0; ix <= x1; ++ix) {
-            const double dx = x_of(ix) - xc, dy = y_of(iy) - yc;
-            at(ix, iy) += static_cast<float>(amp * std::exp(-(dx * dx + dy * dy) * inv2s2));
-          }
-      }
+      addRocks(rng, c.rocks_count, [](double, double) { return true; });
       // Fine roughness, a few millimetres, everywhere except the robot's start area.
       for (int ix = 0; ix < nx_; ++ix)
         for (int iy = 0; iy < ny_; ++iy) {

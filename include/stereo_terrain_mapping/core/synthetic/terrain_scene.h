@@ -3,6 +3,8 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -33,6 +35,10 @@ struct SceneConfig {
   int stairs_steps = 4;
   double stairs_rise_m = 0.12;
   double stairs_tread_m = 0.32;
+  // A flight of finite width on flat ground (|y| <= width / 2), as outdoor stairs are: its ends are in view,
+  // and without them the depth could not tell where along the edges the camera is (ICP would slide).
+  double stairs_width_m = 1.4;
+  int stairs_side_rocks = 160;  // drawn like the rocks scene's; those on the flight or within 0.1 m of it are dropped
   // Stepping stones: flat-topped blocks on the ground.
   double stones_start_m = 1.2;
   double stones_height_min_m = 0.10;
@@ -75,6 +81,8 @@ class TerrainScene {
 
  private:
   void build();
+  // Gaussian bumps at random places where allowed(x, y) holds (the rocks scene's, used by stairs too).
+  void addRocks(std::mt19937& rng, int count, const std::function<bool(double, double)>& allowed);
   void buildBlocks();
   void buildTexture();
   double cellHeight(int ix, int iy) const;

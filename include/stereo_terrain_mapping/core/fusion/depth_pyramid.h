@@ -1,0 +1,66 @@
+// Depth preprocessing for ICP: a bilateral filter, a 3-level pyramid, and per level a vertex map and a
+// normal map. Vertex and normal maps are CV_32FC3; an invalid entry has NaN in its first channel.
+#pragma once
+
+#include <array>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "stereo_terrain_mapping/core/common/pinhole_camera.h"
+#include "stereo_terrain_mapping/core/fusion/fusion_config.h"
+
+namespace stm {
+
+constexpr int kPyramidLevels = 3;
+
+struct SurfaceLevel {
+  PinholeCamera camera;  // intrinsics at this level
+  cv::Mat vertices;      // CV_32FC3
+  cv::Mat normals;       // CV_32FC3, unit length, facing the viewpoint
+};
+
+// Depth in metres (CV_32FC1) with 0, NaN or out-of-range values set to 0, the filter's "no measurement".
+void sanitizeDepth(const cv::Mat& depth_m, double min_depth_m, double max_depth_m, cv::Mat* clean_m);
+
+// Edge-preserving smoothing of a depth map where 0 means missing: missing pixels stay missing and do not
+// pull their neighbours towards zero (cv::bilateralFilter would). Weights: Gaussian in pixel distance and
+// in depth difference, cut at three sigmas.
+void bilateralFilterDepth(const cv::Mat& depth_m, int radius_px, double sigma_space_px, double sigma_depth_m,
+                          cv::Mat* filtered_m);
+
+// Half resolution: each output pixel averages the valid pixels of its 2x2 block that lie within three depth
+// sigmas of the block's first valid pixel (KinFu's pyrDown, on 2x2 instead of 5x5).
+void downsampleDepth(const cv::Mat& depth_m, double sigma_depth_m, cv::Mat* half_m);
+
+// Back-projects a depth map into camera-frame vertices.
+void computeVertexMap(const cv::Mat& depth_m, const PinholeCamera& camera, cv::Mat* vertices);
+
+// Normals from forward differences of the vertex map, flipped to face `viewpoint` (the camera centre in the
+// vertices' frame). A difference longer than max_edge_m (a depth discontinuity) gives no normal.
+void computeNormalMap(const cv::Mat& vertices, const Eigen::Vector3f& viewpoint, float max_edge_m,
+                      cv::Mat* normals);
+
+// Half resolution of a vertex map: mean of the valid vertices of each 2x2 block (KinFu's resizeVMap).
+void downsampleVertexMap(const cv::Mat& vertices, cv::Mat* half);
+
+class DepthPyramid {
+ public:
+  // depth_m: CV_32FC1 metres; values outside the config's range, NaN and 0 are missing.
+  void build(const cv::Mat& depth_m, const PinholeCamera& camera, const FusionConfig& config);
+
+  const SurfaceLevel& level(int i) const { return levels_[i]; }
+  // The sanitised, unfiltered full-resolution depth: integration uses it, as KinFu does.
+  const cv::Mat& rawDepth() const { return raw_; }
+  const cv::Mat& filteredDepth() const { return depth_[0]; }
+  // Pixels of the finest level with both a vertex and a normal.
+  int validCount() const { return valid_count_; }
+
+ private:
+  cv::Mat raw_;
+  std::array<cv::Mat, kPyramidLevels> depth_;
+  std::array<SurfaceLevel, kPyramidLevels> levels_;
+  int valid_count_ = 0;
+};
+
+}  // namespace stm

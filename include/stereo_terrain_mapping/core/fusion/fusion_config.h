@@ -1,0 +1,59 @@
+// Parameters of the CPU KinectFusion Large Scale pipeline, with KinFu LS's defaults where it has them.
+// The ROS layer reads cfg/Kinfu.cfg into this struct; repairFusionConfig() makes any values usable.
+#pragma once
+
+#include <array>
+#include <string>
+
+namespace stm {
+
+struct FusionConfig {
+  // Depth preprocessing.
+  double min_depth_m = 0.3;            // closer measurements are dropped (stereo near limit, Kinect blind zone)
+  double max_depth_m = 3.5;            // farther ones are dropped before tracking and integration
+  int bilateral_radius_px = 2;         // 5x5 window; KinFu's 13x13 costs 7x more for no gain in ICP accuracy
+  double bilateral_sigma_space_px = 4.5;
+  double bilateral_sigma_depth_m = 0.03;
+
+  // Projective point-to-plane ICP, frame to model. iterations[0] is the finest level.
+  std::array<int, 3> icp_iterations{{10, 5, 4}};
+  double icp_distance_gate_m = 0.10;   // a correspondence farther apart is rejected
+  double icp_angle_gate_deg = 20.0;    // normals differing by more are rejected
+  // Pixel step at the finest level: 2 uses a quarter of the pixels (still ~70k pairs at 640x480), which
+  // costs 0.1 mm ATE on 7-Scenes and saves three quarters of the finest iterations.
+  int icp_fine_stride = 2;
+  bool use_imu_prior = true;           // rotate the initial guess by the IMU's rotation since the last frame
+
+  // Tracking failure: any of these marks a frame lost.
+  double min_valid_fraction = 0.05;        // of the finest level's pixels with a vertex and a normal
+  double min_inlier_fraction = 0.25;       // of those valid pixels that found a gated correspondence
+  // ICP's 6x6 normal matrix: eigen-directions weaker than icp_degenerate_ratio times the strongest get no
+  // update (they keep the initial guess); more than max_degenerate_directions of them is a failure (a
+  // plane leaves three: two translations and the rotation about its normal).
+  double icp_degenerate_ratio = 1e-5;
+  int max_degenerate_directions = 1;
+  double max_translation_per_frame_m = 0.15;
+  double max_rotation_per_frame_deg = 15.0;
+  int lost_frames_before_reset = 30;       // then the volume is cleared and mapping restarts at the held pose
+
+  // TSDF volume: a cube of side volume_size_m at volume_resolution voxels per side (a power of two).
+  double volume_size_m = 3.0;
+  int volume_resolution = 512;
+  double truncation_m = 0.03;
+  int max_weight = 128;                    // running-average weight cap: old surface can still be revised
+
+  // Large scale: the volume shifts when the point distance_camera_target_m ahead of the camera moves more
+  // than shift_threshold_m from the volume centre.
+  double distance_camera_target_m = 1.5;
+  double shift_threshold_m = 1.5;
+
+  // World model (OctoMap) of what leaves the volume.
+  double world_resolution_m = 0.02;
+  int world_min_weight = 2;                // voxels seen fewer times are not exported
+};
+
+// Clamps values into working ranges (resolution a power of two in [64, 1024], positive sizes, ordered
+// depth range) and returns a description of each repair made, empty when none was needed.
+std::string repairFusionConfig(FusionConfig* config);
+
+}  // namespace stm

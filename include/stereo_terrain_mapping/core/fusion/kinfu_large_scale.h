@@ -1,0 +1,98 @@
+// KinectFusion Large Scale on the CPU: per depth frame, preprocessing, ICP against the ray-cast model,
+// integration, the volume shift when the camera's target leaves the centre, and the ray cast for the next
+// frame; with tracking-failure handling that the original lacks.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include "stereo_terrain_mapping/core/common/pinhole_camera.h"
+#include "stereo_terrain_mapping/core/fusion/depth_pyramid.h"
+#include "stereo_terrain_mapping/core/fusion/fusion_config.h"
+#include "stereo_terrain_mapping/core/fusion/projective_icp.h"
+#include "stereo_terrain_mapping/core/fusion/raycaster.h"
+#include "stereo_terrain_mapping/core/fusion/tsdf_volume.h"
+#include "stereo_terrain_mapping/core/fusion/world_model.h"
+
+namespace stm {
+
+enum class TrackingState {
+  kEmpty,     // no model yet: the next usable frame starts one at the current pose
+  kTracking,
+  kLost,      // pose held; frames are tracked against the last model but not integrated
+};
+const char* toString(TrackingState state);
+
+struct FusionTimings {
+  double preprocess_ms = 0.0;
+  double icp_ms = 0.0;
+  double integrate_ms = 0.0;
+  double raycast_ms = 0.0;
+  double total_ms = 0.0;
+};
+
+struct FusionFrameResult {
+  TrackingState state = TrackingState::kEmpty;  // after this frame
+  bool tracked = false;                          // this frame's pose came from ICP (or started the model)
+  bool volume_reset = false;                     // the volume was cleared after too many lost frames
+  bool shifted = false;                          // the volume moved
+  bool used_imu_prior = false;                   // the accepted (or last tried) guess used the IMU rotation
+  std::string failure;                           // why the frame was not tracked, empty when it was
+  int lost_frames = 0;
+  IcpResult icp;
+  int bricks_integrated = 0;
+  RaycastStats raycast;
+  Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();
+  FusionTimings timings;
+};
+
+class KinfuLargeScale {
+ public:
+  // The world frame is whatever T_world_camera0 is given in (the ROS layer passes the camera's pose in
+  // map, i.e. Eq. 3's initial camera pose in the robot frame); the volume is placed around the camera's
+  // target point.
+  KinfuLargeScale(const FusionConfig& config, const PinholeCamera& camera,
+                  const Eigen::Isometry3d& T_world_camera0 = Eigen::Isometry3d::Identity());
+
+  // depth_m: CV_32FC1 metres (0, NaN or out of range = missing) of the camera's size.
+  // rotation_prior: the camera's rotation since the previous frame (R_prev^T R_now), from the IMU.
+  FusionFrameResult processFrame(const cv::Mat& depth_m, const Eigen::Quaterniond* rotation_prior = nullptr);
+
+  // Exports the volume's surface to the world model, clears the volume and starts again at this pose.
+  void reset(const Eigen::Isometry3d& T_world_camera);
+  // Adds the surface of the whole current volume to the world model (before saving it, say).
+  void exportVolumeToWorld();
+
+  const Eigen::Isometry3d& pose() const { return T_world_camera_; }
+  TrackingState state() const { return state_; }
+  const FusionConfig& config() const { return config_; }
+  const PinholeCamera& camera() const { return camera_; }
+  const TsdfVolume& volume() const { return *volume_; }
+  const WorldModel& world() const { return *world_; }
+  // The model as ray cast from the last tracked pose (world-frame vertices and normals, full resolution).
+  const ModelPyramid& model() const { return model_; }
+
+ private:
+  void placeVolume(const Eigen::Isometry3d& T_world_camera);
+  Eigen::Vector3d targetPoint(const Eigen::Isometry3d& T_world_camera) const;
+  // Empty when the ICP result is acceptable, else why not.
+  std::string judge(const IcpResult& icp, const Eigen::Isometry3d& guess) const;
+  void integrateAndPredict(FusionFrameResult* result);
+
+  FusionConfig config_;
+  PinholeCamera camera_;
+  std::unique_ptr<TsdfVolume> volume_;
+  std::unique_ptr<WorldModel> world_;
+  ProjectiveIcp icp_;
+  DepthPyramid pyramid_;
+  ModelPyramid model_;
+  cv::Mat ray_vertices_, ray_normals_;
+  Eigen::Isometry3d T_world_camera_;
+  TrackingState state_ = TrackingState::kEmpty;
+  int lost_frames_ = 0;
+};
+
+}  // namespace stm

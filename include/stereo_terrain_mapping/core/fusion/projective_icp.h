@@ -1,0 +1,59 @@
+// Frame-to-model projective point-to-plane ICP (KinectFusion), coarse to fine over three levels.
+#pragma once
+
+#include <array>
+
+#include <Eigen/Geometry>
+
+#include "stereo_terrain_mapping/core/fusion/depth_pyramid.h"
+#include "stereo_terrain_mapping/core/fusion/fusion_config.h"
+
+namespace stm {
+
+// The model's surface as ray cast from T_world_camera: world-frame vertices and normals per level.
+struct ModelPyramid {
+  Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();
+  std::array<SurfaceLevel, kPyramidLevels> levels;
+
+  // Level 0 from the ray caster (taken over, not copied: the arguments are left with the previous
+  // buffers, for the next ray cast to reuse); coarser levels by 2x2 averaging (KinFu's resizeVMap and
+  // resizeNMap).
+  void build(cv::Mat* vertices_world, cv::Mat* normals_world, const PinholeCamera& camera,
+             const Eigen::Isometry3d& pose);
+  bool empty() const { return levels[0].vertices.empty(); }
+};
+
+struct IcpResult {
+  Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();
+  int valid = 0;            // finest-level pixels of the current frame with a vertex and a normal
+  int inliers = 0;          // of those, with a gated correspondence in the last iteration
+  double condition = 0.0;   // smallest / largest eigenvalue of the last 6x6 normal matrix
+  int degenerate_directions = 0;  // eigen-directions below icp_degenerate_ratio, left at the initial guess
+  double rms_m = 0.0;       // point-to-plane residual of the inliers
+  bool solved = false;      // every iteration had a usable system
+  int iterations = 0;       // over all levels (each level stops early once converged)
+};
+
+// How well one frame's own geometry constrains a pose: the point-to-plane normal matrix of its vertices
+// and normals (camera frame, about the camera centre), as ICP would build it at zero motion. Returns the
+// number of eigen-directions below degenerate_ratio times the strongest; *condition gets the smallest
+// ratio. Used on a first frame, which has no model to be tracked against but must still not start one
+// from a bare wall.
+int countDegenerateDirections(const SurfaceLevel& level, double degenerate_ratio, double* condition);
+
+class ProjectiveIcp {
+ public:
+  explicit ProjectiveIcp(const FusionConfig& config) : config_(config) {}
+  void setConfig(const FusionConfig& config) { config_ = config; }
+
+  // Aligns the current frame's pyramid (camera-frame vertices) to the model, starting from initial guess
+  // T_world_camera. The increment of each iteration rotates about the camera centre, so the system's
+  // conditioning does not depend on where the world origin lies.
+  IcpResult align(const DepthPyramid& current, const ModelPyramid& model,
+                  const Eigen::Isometry3d& initial_T_world_camera) const;
+
+ private:
+  FusionConfig config_;
+};
+
+}  // namespace stm

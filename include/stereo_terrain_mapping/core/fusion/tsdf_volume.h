@@ -1,0 +1,114 @@
+// The truncated signed distance volume of KinectFusion Large Scale, for the CPU.
+//
+// Why not a dense array as on the GPU: a 512^3 sweep per frame was measured at about 340 ms on this
+// machine's two cores, ten times the frame budget. The volume is therefore a dense table of 8^3-voxel
+// bricks, allocated only where a measurement's truncation band passes (as in voxel hashing), and
+// integration touches only the bricks the current frame reaches.
+//
+// Why a cyclic buffer: the volume follows the camera (KinFu LS). Voxel g (a global integer index, world
+// point (g + 0.5) * voxel_size) lives at storage index g mod N whatever the window's origin, so moving the
+// window only clears the slab that leaves; nothing that stays is copied.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include "stereo_terrain_mapping/core/common/pinhole_camera.h"
+
+namespace stm {
+
+class TsdfVolume {
+ public:
+  static constexpr int kBrickSide = 8;
+  static constexpr int kBrickVoxels = kBrickSide * kBrickSide * kBrickSide;
+
+  // A never-observed voxel holds this tsdf (outside [-1, 1]) besides weight 0, so that the ray caster,
+  // which reads nothing else, touches one array: each sample is then one cache line, not two.
+  static constexpr float kUnobserved = 2.0f;
+  static bool observed(float tsdf) { return tsdf <= 1.0f; }
+
+  struct Brick {
+    float tsdf[kBrickVoxels];      // truncated distance / truncation, in [-1, 1]; kUnobserved if never seen
+    uint8_t weight[kBrickVoxels];  // 0 = never observed
+  };
+
+  // resolution: voxels per side, a power of two and a multiple of kBrickSide.
+  TsdfVolume(int resolution, double size_m, double truncation_m, int max_weight);
+
+  int resolution() const { return n_; }
+  double sizeM() const { return n_ * voxel_m_; }
+  double voxelSizeM() const { return voxel_m_; }
+  double truncationM() const { return truncation_m_; }
+
+  // Global voxel index of the window's minimum corner. The window covers [origin, origin + N) per axis.
+  const Eigen::Vector3i& origin() const { return origin_; }
+  Eigen::Vector3d centre() const { return (origin_.cast<double>() + Eigen::Vector3d::Constant(0.5 * n_)) * voxel_m_; }
+  // The origin that puts the window's centre at (the voxel nearest to) a world point.
+  Eigen::Vector3i originCentredAt(const Eigen::Vector3d& p_world) const;
+
+  // Clears everything and places the window.
+  void reset(const Eigen::Vector3i& origin);
+
+  // Fuses one depth map (CV_32FC1 metres, 0 = missing). Returns the number of bricks updated.
+  int integrate(const cv::Mat& depth_m, const PinholeCamera& camera, const Eigen::Isometry3d& T_world_camera);
+
+  // Moves the window. Every observed surface voxel (|tsdf| within one voxel of zero, weight >= min_weight)
+  // of the slab that leaves is handed to on_leaving, then the slab is cleared; bricks left empty return
+  // to the pool.
+  using SurfaceVisitor = std::function<void(const Eigen::Vector3f& p_world, float tsdf, int weight)>;
+  void shiftTo(const Eigen::Vector3i& new_origin, int min_weight, const SurfaceVisitor& on_leaving);
+
+  // Visits every observed surface voxel of the window.
+  void forEachSurfaceVoxel(int min_weight, const SurfaceVisitor& visit) const;
+
+  // Voxel by global index; false outside the window or where never observed.
+  bool voxel(const Eigen::Vector3i& g, float* tsdf, int* weight) const;
+  // Trilinear interpolation at a world point; false unless all eight neighbours were observed.
+  bool interpolate(const Eigen::Vector3f& p_world, float* tsdf) const;
+  // The brick holding global voxel g, or nullptr (outside the window, or nothing allocated there). Inline:
+  // the ray caster calls it for every sample.
+  const Brick* brickAt(const Eigen::Vector3i& g) const {
+    return inWindow(g) ? table_[tableIndex(g)] : nullptr;
+  }
+  static int voxelInBrick(const Eigen::Vector3i& g) {
+    return (g.x() & (kBrickSide - 1)) + kBrickSide * ((g.y() & (kBrickSide - 1)) + kBrickSide * (g.z() & (kBrickSide - 1)));
+  }
+  bool inWindow(const Eigen::Vector3i& g) const {
+    // One unsigned compare per axis covers both bounds.
+    return static_cast<unsigned>(g.x() - origin_.x()) < static_cast<unsigned>(n_) &&
+           static_cast<unsigned>(g.y() - origin_.y()) < static_cast<unsigned>(n_) &&
+           static_cast<unsigned>(g.z() - origin_.z()) < static_cast<unsigned>(n_);
+  }
+
+  size_t allocatedBricks() const { return allocated_; }
+
+ private:
+  int tableIndex(const Eigen::Vector3i& g) const {
+    return (((g.z() & mask_) >> 3) * nb_ + ((g.y() & mask_) >> 3)) * nb_ + ((g.x() & mask_) >> 3);
+  }
+  Brick* allocateBrick();
+  void freeBrick(int table_index);
+  // Global index of the voxel stored at storage index p (0 <= p < N) for the current origin.
+  int globalFromStorage(int p, int axis) const { return origin_[axis] + ((p - origin_[axis]) & mask_); }
+  void visitBrickSurface(int table_index, int min_weight, const SurfaceVisitor& visit) const;
+
+  static constexpr int kChunkBits = 10;  // bricks come in chunks of 1024 (2.5 MB) so pointers stay valid
+  int n_, nb_, mask_;
+  double voxel_m_, truncation_m_;
+  int max_weight_;
+  Eigen::Vector3i origin_ = Eigen::Vector3i::Zero();
+  std::vector<Brick*> table_;          // brick per storage block, nullptr = none
+  std::vector<uint32_t> touched_;      // frame stamp per storage block: collects this frame's bricks once
+  uint32_t frame_stamp_ = 0;
+  std::vector<std::unique_ptr<Brick[]>> chunks_;
+  std::vector<Brick*> free_bricks_;
+  size_t allocated_ = 0;
+  std::vector<int> work_list_;         // table indices touched by the current integration
+};
+
+}  // namespace stm

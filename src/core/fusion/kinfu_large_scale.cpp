@@ -1,0 +1,164 @@
+#include "stereo_terrain_mapping/core/fusion/kinfu_large_scale.h"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "stereo_terrain_mapping/core/fusion/raycaster.h"
+
+namespace stm {
+
+namespace {
+double msSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+}  // namespace
+
+const char* toString(TrackingState state) {
+  switch (state) {
+    case TrackingState::kEmpty: return "empty";
+    case TrackingState::kTracking: return "tracking";
+    case TrackingState::kLost: return "lost";
+  }
+  return "unknown";
+}
+
+KinfuLargeScale::KinfuLargeScale(const FusionConfig& config, const PinholeCamera& camera,
+                                 const Eigen::Isometry3d& T_world_camera0)
+    : config_(config), camera_(camera), icp_(config), T_world_camera_(T_world_camera0) {
+  repairFusionConfig(&config_);
+  icp_.setConfig(config_);
+  volume_.reset(new TsdfVolume(config_.volume_resolution, config_.volume_size_m, config_.truncation_m,
+                               config_.max_weight));
+  world_.reset(new WorldModel(config_.world_resolution_m));
+  placeVolume(T_world_camera0);
+}
+
+Eigen::Vector3d KinfuLargeScale::targetPoint(const Eigen::Isometry3d& T) const {
+  return T * Eigen::Vector3d(0.0, 0.0, config_.distance_camera_target_m);
+}
+
+void KinfuLargeScale::placeVolume(const Eigen::Isometry3d& T_world_camera) {
+  volume_->reset(volume_->originCentredAt(targetPoint(T_world_camera)));
+}
+
+void KinfuLargeScale::exportVolumeToWorld() {
+  volume_->forEachSurfaceVoxel(config_.world_min_weight,
+                               [this](const Eigen::Vector3f& p, float, int) { world_->insertSurfacePoint(p); });
+}
+
+void KinfuLargeScale::reset(const Eigen::Isometry3d& T_world_camera) {
+  exportVolumeToWorld();
+  T_world_camera_ = T_world_camera;
+  placeVolume(T_world_camera);
+  model_ = ModelPyramid();
+  state_ = TrackingState::kEmpty;
+  lost_frames_ = 0;
+}
+
+std::string KinfuLargeScale::judge(const IcpResult& icp, const Eigen::Isometry3d& guess) const {
+  std::ostringstream why;
+  if (!icp.solved) {
+    why << "ICP had no usable system (too few correspondences)";
+  } else if (icp.inliers < config_.min_inlier_fraction * icp.valid) {
+    why << "ICP inliers " << icp.inliers << " of " << icp.valid << " valid pixels, below "
+        << config_.min_inlier_fraction * 100.0 << " %";
+  } else if (icp.degenerate_directions > config_.max_degenerate_directions) {
+    why << "ICP ill-conditioned: " << icp.degenerate_directions << " of 6 directions unconstrained by the depth "
+        << "(smallest eigenvalue ratio " << icp.condition << "), a textureless or planar view";
+  } else {
+    const Eigen::Isometry3d step = guess.inverse() * icp.T_world_camera;
+    const double t = step.translation().norm();
+    const double r = Eigen::AngleAxisd(step.linear()).angle() * 180.0 / M_PI;
+    if (t > config_.max_translation_per_frame_m || r > config_.max_rotation_per_frame_deg)
+      why << "ICP jumped " << t << " m and " << r << " deg from the prediction, more than the motion allows";
+  }
+  return why.str();
+}
+
+void KinfuLargeScale::integrateAndPredict(FusionFrameResult* result) {
+  auto t0 = std::chrono::steady_clock::now();
+  result->bricks_integrated = volume_->integrate(pyramid_.rawDepth(), camera_, T_world_camera_);
+  const Eigen::Vector3d target = targetPoint(T_world_camera_);
+  if ((target - volume_->centre()).norm() > config_.shift_threshold_m) {
+    volume_->shiftTo(volume_->originCentredAt(target), config_.world_min_weight,
+                     [this](const Eigen::Vector3f& p, float, int) { world_->insertSurfacePoint(p); });
+    result->shifted = true;
+  }
+  result->timings.integrate_ms = msSince(t0);
+  t0 = std::chrono::steady_clock::now();
+  result->raycast = raycastVolume(*volume_, camera_, T_world_camera_, pyramid_.rawDepth(), config_.min_depth_m, config_.max_depth_m,
+                &ray_vertices_, &ray_normals_);
+  model_.build(&ray_vertices_, &ray_normals_, camera_, T_world_camera_);
+  result->timings.raycast_ms = msSince(t0);
+}
+
+FusionFrameResult KinfuLargeScale::processFrame(const cv::Mat& depth_m, const Eigen::Quaterniond* rotation_prior) {
+  const auto start = std::chrono::steady_clock::now();
+  FusionFrameResult result;
+  CV_Assert(depth_m.type() == CV_32FC1 && depth_m.cols == camera_.width && depth_m.rows == camera_.height);
+  pyramid_.build(depth_m, camera_, config_);
+  result.timings.preprocess_ms = msSince(start);
+
+  const bool use_prior = rotation_prior && config_.use_imu_prior;
+  Eigen::Isometry3d held = T_world_camera_;
+  if (use_prior) held.linear() = (T_world_camera_.linear() * rotation_prior->toRotationMatrix());
+
+  const int pixels = camera_.width * camera_.height;
+  if (pyramid_.validCount() < config_.min_valid_fraction * pixels) {
+    std::ostringstream why;
+    why << "too few valid depth pixels: " << pyramid_.validCount() << " of " << pixels;
+    result.failure = why.str();
+  } else if (state_ == TrackingState::kEmpty) {
+    // A model started from a wall or a floor alone could not track the next frame: wait for structure.
+    double condition = 0.0;
+    const int degenerate = countDegenerateDirections(pyramid_.level(1), config_.icp_degenerate_ratio, &condition);
+    if (degenerate > config_.max_degenerate_directions) {
+      std::ostringstream why;
+      why << "first frame too plain to start a model: " << degenerate << " of 6 directions unconstrained "
+          << "(eigenvalue ratio " << condition << "), a textureless or planar view";
+      result.failure = why.str();
+    } else {
+      T_world_camera_ = held;
+      result.tracked = true;
+    }
+  } else {
+    // Guesses in order: the IMU-rotated pose (when there is one), then the pose held as it was.
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<Eigen::Isometry3d> guesses;
+    if (use_prior) guesses.push_back(held);
+    guesses.push_back(T_world_camera_);
+    for (size_t g = 0; g < guesses.size(); ++g) {
+      result.icp = icp_.align(pyramid_, model_, guesses[g]);
+      result.used_imu_prior = use_prior && g == 0;
+      result.failure = judge(result.icp, guesses[g]);
+      if (result.failure.empty()) break;
+    }
+    result.timings.icp_ms = msSince(t0);
+    result.tracked = result.failure.empty();
+    if (result.tracked) T_world_camera_ = result.icp.T_world_camera;
+  }
+
+  if (result.tracked) {
+    integrateAndPredict(&result);
+    state_ = TrackingState::kTracking;
+    lost_frames_ = 0;
+  } else {
+    // Hold the position; follow the IMU's rotation so the next guess starts closer.
+    T_world_camera_ = held;
+    if (state_ != TrackingState::kEmpty) {
+      state_ = TrackingState::kLost;
+      if (++lost_frames_ >= config_.lost_frames_before_reset) {
+        reset(T_world_camera_);
+        result.volume_reset = true;
+      }
+    }
+  }
+  result.state = state_;
+  result.lost_frames = lost_frames_;
+  result.T_world_camera = T_world_camera_;
+  result.timings.total_ms = msSince(start);
+  return result;
+}
+
+}  // namespace stm

@@ -1,0 +1,230 @@
+// GCC 12 reports a false -Wmaybe-uninitialized inside Eigen 3.4's tridiagonalisation of fixed 6x6
+// matrices (instantiated at the end of this file); the warning is Eigen's, not ours.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+
+#include "stereo_terrain_mapping/core/fusion/projective_icp.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include <Eigen/Eigenvalues>
+#include <opencv2/core/utility.hpp>
+
+namespace stm {
+
+namespace {
+
+// Upper triangle of the 6x6 normal matrix (21), the right-hand side (6), residual sum and count.
+struct Accumulator {
+  double ata[21] = {0};
+  double atb[6] = {0};
+  double r2 = 0.0;
+  int count = 0;
+
+  void merge(const Accumulator& o) {
+    for (int k = 0; k < 21; ++k) ata[k] += o.ata[k];
+    for (int a = 0; a < 6; ++a) atb[a] += o.atb[a];
+    r2 += o.r2;
+    count += o.count;
+  }
+};
+
+// One image row's sums in float (at most a few hundred terms, well within float's precision), added to the
+// double accumulator once per row: the 28 products then vectorise.
+struct RowSums {
+  float s[28];
+  int count = 0;
+  RowSums() { std::fill(std::begin(s), std::end(s), 0.0f); }
+  void add(const float j[6], float r) {
+    const float p[28] = {j[0] * j[0], j[0] * j[1], j[0] * j[2], j[0] * j[3], j[0] * j[4], j[0] * j[5],
+                         j[1] * j[1], j[1] * j[2], j[1] * j[3], j[1] * j[4], j[1] * j[5],
+                         j[2] * j[2], j[2] * j[3], j[2] * j[4], j[2] * j[5],
+                         j[3] * j[3], j[3] * j[4], j[3] * j[5],
+                         j[4] * j[4], j[4] * j[5],
+                         j[5] * j[5],
+                         j[0] * r, j[1] * r, j[2] * r, j[3] * r, j[4] * r, j[5] * r, r * r};
+    for (int k = 0; k < 28; ++k) s[k] += p[k];
+    ++count;
+  }
+  void flushInto(Accumulator* acc) const {
+    for (int k = 0; k < 21; ++k) acc->ata[k] += s[k];
+    for (int a = 0; a < 6; ++a) acc->atb[a] += s[21 + a];
+    acc->r2 += s[27];
+    acc->count += count;
+  }
+};
+
+Accumulator accumulate(const SurfaceLevel& cur, const SurfaceLevel& mod, const Eigen::Isometry3f& T_wc,
+                       const Eigen::Isometry3f& T_mw, float dist_gate, float cos_gate, int stride) {
+  const int rows = cur.vertices.rows, cols = cur.vertices.cols;
+  const int stripes = std::max(1, std::min(rows, 16));
+  std::vector<Accumulator> parts(stripes);
+  const Eigen::Matrix3f R_wc = T_wc.linear();
+  const Eigen::Vector3f t_wc = T_wc.translation();
+  const Eigen::Matrix3f R_mw = T_mw.linear();
+  const Eigen::Vector3f t_mw = T_mw.translation();
+  const float fx = static_cast<float>(mod.camera.fx), fy = static_cast<float>(mod.camera.fy);
+  const float cx = static_cast<float>(mod.camera.cx), cy = static_cast<float>(mod.camera.cy);
+  const int mw = mod.vertices.cols, mh = mod.vertices.rows;
+  const float gate2 = dist_gate * dist_gate;
+  cv::parallel_for_(cv::Range(0, stripes), [&](const cv::Range& range) {
+    for (int s = range.start; s < range.end; ++s) {
+      Accumulator& acc = parts[s];
+      const int y0 = rows * s / stripes, y1 = rows * (s + 1) / stripes;
+      for (int y = y0 + (y0 % stride ? stride - y0 % stride : 0); y < y1; y += stride) {
+        RowSums row;
+        const cv::Vec3f* vc = cur.vertices.ptr<cv::Vec3f>(y);
+        const cv::Vec3f* nc = cur.normals.ptr<cv::Vec3f>(y);
+        for (int x = 0; x < cols; x += stride) {
+          if (std::isnan(nc[x][0])) continue;
+          const Eigen::Vector3f p = R_wc * Eigen::Vector3f(vc[x][0], vc[x][1], vc[x][2]) + t_wc;
+          const Eigen::Vector3f q = R_mw * p + t_mw;  // in the model's camera
+          if (q.z() <= 0.0f) continue;
+          const int u = static_cast<int>(fx * q.x() / q.z() + cx + 0.5f);
+          const int v = static_cast<int>(fy * q.y() / q.z() + cy + 0.5f);
+          if (u < 0 || v < 0 || u >= mw || v >= mh) continue;
+          const cv::Vec3f& mv = mod.vertices.ptr<cv::Vec3f>(v)[u];
+          const cv::Vec3f& mn = mod.normals.ptr<cv::Vec3f>(v)[u];
+          if (std::isnan(mn[0])) continue;
+          const Eigen::Vector3f m(mv[0], mv[1], mv[2]);
+          const Eigen::Vector3f n(mn[0], mn[1], mn[2]);
+          const Eigen::Vector3f diff = p - m;
+          if (diff.squaredNorm() > gate2) continue;
+          const Eigen::Vector3f n_cur = R_wc * Eigen::Vector3f(nc[x][0], nc[x][1], nc[x][2]);
+          if (n_cur.dot(n) < cos_gate) continue;
+          // Linearised about the camera centre: p' = c + R(w) (p - c) + t.
+          const Eigen::Vector3f arm = (p - t_wc).cross(n);
+          const float j[6] = {arm.x(), arm.y(), arm.z(), n.x(), n.y(), n.z()};
+          row.add(j, n.dot(diff));
+        }
+        row.flushInto(&acc);
+      }
+    }
+  });
+  Accumulator total;
+  for (const Accumulator& a : parts) total.merge(a);
+  return total;
+}
+
+}  // namespace
+
+int countDegenerateDirections(const SurfaceLevel& level, double degenerate_ratio, double* condition) {
+  Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+  for (int y = 0; y < level.vertices.rows; ++y) {
+    const cv::Vec3f* v = level.vertices.ptr<cv::Vec3f>(y);
+    const cv::Vec3f* n = level.normals.ptr<cv::Vec3f>(y);
+    for (int x = 0; x < level.vertices.cols; ++x) {
+      if (std::isnan(n[x][0])) continue;
+      const Eigen::Vector3d p(v[x][0], v[x][1], v[x][2]), nn(n[x][0], n[x][1], n[x][2]);
+      Eigen::Matrix<double, 6, 1> j;
+      j << p.cross(nn), nn;
+      A.noalias() += j * j.transpose();
+    }
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(A, Eigen::EigenvaluesOnly);
+  const double max_ev = eig.eigenvalues()[5];
+  if (!(max_ev > 0.0)) {
+    *condition = 0.0;
+    return 6;
+  }
+  *condition = eig.eigenvalues()[0] / max_ev;
+  int degenerate = 0;
+  for (int e = 0; e < 6; ++e) degenerate += eig.eigenvalues()[e] < degenerate_ratio * max_ev;
+  return degenerate;
+}
+
+void ModelPyramid::build(cv::Mat* vertices_world, cv::Mat* normals_world, const PinholeCamera& camera,
+                         const Eigen::Isometry3d& pose) {
+  T_world_camera = pose;
+  levels[0].camera = camera;
+  std::swap(levels[0].vertices, *vertices_world);
+  std::swap(levels[0].normals, *normals_world);
+  for (int i = 1; i < kPyramidLevels; ++i) {
+    levels[i].camera = camera.scaled(std::ldexp(1.0, -i));
+    downsampleVertexMap(levels[i - 1].vertices, &levels[i].vertices);
+    downsampleVertexMap(levels[i - 1].normals, &levels[i].normals);
+    for (int y = 0; y < levels[i].normals.rows; ++y) {
+      cv::Vec3f* n = levels[i].normals.ptr<cv::Vec3f>(y);
+      for (int x = 0; x < levels[i].normals.cols; ++x) {
+        const float len = std::sqrt(n[x].dot(n[x]));  // NaN stays NaN
+        if (len > 1e-6f) n[x] *= 1.0f / len;
+      }
+    }
+  }
+}
+
+IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& model,
+                               const Eigen::Isometry3d& initial_T_world_camera) const {
+  IcpResult result;
+  result.T_world_camera = initial_T_world_camera;
+  const int stride = config_.icp_fine_stride;
+  result.valid = current.validCount() / (stride * stride);  // comparable with the inliers counted below
+  result.solved = true;
+  const Eigen::Isometry3f T_mw = model.T_world_camera.inverse().cast<float>();
+  const float dist_gate = static_cast<float>(config_.icp_distance_gate_m);
+  const float cos_gate = static_cast<float>(std::cos(config_.icp_angle_gate_deg * M_PI / 180.0));
+  Eigen::Isometry3d T = initial_T_world_camera;
+  for (int level = kPyramidLevels - 1; level >= 0; --level) {
+    for (int it = 0; it < config_.icp_iterations[level]; ++it) {
+      const Accumulator acc = accumulate(current.level(level), model.levels[level], T.cast<float>(), T_mw, dist_gate,
+                                         cos_gate, level == 0 ? config_.icp_fine_stride : 1);
+      Eigen::Matrix<double, 6, 6> A;
+      Eigen::Matrix<double, 6, 1> b;
+      int k = 0;
+      for (int a = 0; a < 6; ++a)
+        for (int c = a; c < 6; ++c) A(a, c) = A(c, a) = acc.ata[k++];
+      for (int a = 0; a < 6; ++a) b[a] = acc.atb[a];
+      if (acc.count < 6) {
+        result.solved = false;
+        break;
+      }
+      // Solution remapping (Zhang, Kaess and Singh, ICRA 2016): directions the depth barely constrains
+      // (a corridor's axis, the length of a stair's edge) take no update, so they stay at the initial
+      // guess (the IMU-rotated or held pose) instead of sliding on noise.
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(A);
+      const double max_ev = eig.eigenvalues()[5];
+      if (!(max_ev > 0.0) || !eig.eigenvectors().allFinite()) {
+        result.solved = false;
+        break;
+      }
+      Eigen::Matrix<double, 6, 1> x = Eigen::Matrix<double, 6, 1>::Zero();
+      int degenerate = 0;
+      for (int e = 0; e < 6; ++e) {
+        const double ev = eig.eigenvalues()[e];
+        if (ev < config_.icp_degenerate_ratio * max_ev) {
+          ++degenerate;
+          continue;
+        }
+        const Eigen::Matrix<double, 6, 1> v = eig.eigenvectors().col(e);
+        x -= v * (v.dot(b) / ev);
+      }
+      if (level == 0) {
+        result.condition = eig.eigenvalues()[0] / max_ev;
+        result.degenerate_directions = degenerate;
+      }
+      const Eigen::Vector3d w = x.head<3>();
+      const double angle = w.norm();
+      Eigen::Isometry3d inc = Eigen::Isometry3d::Identity();
+      if (angle > 1e-12) inc.linear() = Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
+      const Eigen::Vector3d c = T.translation();
+      inc.translation() = c + x.tail<3>() - inc.linear() * c;
+      T = inc * T;
+      ++result.iterations;
+      // Converged: the increment moves no point at 2 m by more than 0.02 mm.
+      if (angle < 1e-5 && x.tail<3>().norm() < 1e-5) break;
+    }
+    if (!result.solved) break;
+  }
+  // The finest level's statistics describe the pose returned: recompute them there.
+  if (result.solved) {
+    const Accumulator acc = accumulate(current.level(0), model.levels[0], T.cast<float>(), T_mw, dist_gate, cos_gate,
+                                       config_.icp_fine_stride);
+    result.inliers = acc.count;
+    result.rms_m = acc.count ? std::sqrt(acc.r2 / acc.count) : 0.0;
+  }
+  result.T_world_camera = T;
+  return result;
+}
+
+}  // namespace stm

@@ -1,0 +1,154 @@
+#include "stereo_terrain_mapping/core/fusion/raycaster.h"
+
+#include <atomic>
+#include <cmath>
+#include <limits>
+
+#include <opencv2/core/utility.hpp>
+
+#include "stereo_terrain_mapping/core/common/fast_math.h"
+#include "stereo_terrain_mapping/core/fusion/depth_pyramid.h"
+
+namespace stm {
+
+namespace {
+
+enum class Sample { kNoBrick, kUnobserved, kObserved };
+
+struct Marcher {
+  const TsdfVolume& volume;
+  float inv_voxel, voxel, trunc, brick_m;
+
+  Sample sample(const Eigen::Vector3f& p, float* f) const {
+    const Eigen::Vector3i g(fastFloor(p.x() * inv_voxel), fastFloor(p.y() * inv_voxel), fastFloor(p.z() * inv_voxel));
+    const TsdfVolume::Brick* b = volume.brickAt(g);
+    if (!b) return Sample::kNoBrick;
+    const int i = TsdfVolume::voxelInBrick(g);
+    *f = b->tsdf[i];
+    return TsdfVolume::observed(*f) ? Sample::kObserved : Sample::kUnobserved;
+  }
+
+  // First positive-to-negative crossing in [t0, t1] along o + t * dir (dir unit length). Returns a negative
+  // value when there is none, or when the ray meets the back of a surface (negative before any positive).
+  float march(const Eigen::Vector3f& o, const Eigen::Vector3f& dir, float t0, float t1) const {
+    float t = t0, t_prev = -1.0f, f_prev = 0.0f;
+    bool have_prev = false;
+    while (t <= t1) {
+      const Eigen::Vector3f p = o + dir * t;
+      float f;
+      const Sample s = sample(p, &f);
+      if (s == Sample::kNoBrick) {
+        have_prev = false;
+        t += brick_m;
+        continue;
+      }
+      if (s == Sample::kUnobserved) {
+        // Never-observed voxels inside a brick (behind surfaces, outside past frusta). A surface seen from
+        // here has a positive band one truncation deep in front of it, so steps of 0.8 truncation cannot
+        // jump over it.
+        have_prev = false;
+        t += 0.8f * trunc;
+        continue;
+      }
+      if (f < 0.0f) {
+        if (!have_prev) return -1.0f;  // behind a surface, or entered through its back
+        float fi_prev, fi;
+        if (volume.interpolate(o + dir * t_prev, &fi_prev) && volume.interpolate(p, &fi) && fi_prev > 0.0f &&
+            fi < 0.0f) {
+          f_prev = fi_prev;
+          f = fi;
+        }
+        return t_prev + (t - t_prev) * f_prev / (f_prev - f);
+      }
+      have_prev = true;
+      t_prev = t;
+      f_prev = f;
+      t += std::max(voxel, f * trunc * 0.8f);
+    }
+    return -1.0f;
+  }
+};
+
+// Entry and exit of a ray in an axis-aligned box; false when it misses.
+bool clipToBox(const Eigen::Vector3f& o, const Eigen::Vector3f& dir, const Eigen::Vector3f& lo,
+               const Eigen::Vector3f& hi, float* t0, float* t1) {
+  for (int a = 0; a < 3; ++a) {
+    if (std::fabs(dir[a]) < 1e-9f) {
+      if (o[a] < lo[a] || o[a] > hi[a]) return false;
+      continue;
+    }
+    float ta = (lo[a] - o[a]) / dir[a], tb = (hi[a] - o[a]) / dir[a];
+    if (ta > tb) std::swap(ta, tb);
+    *t0 = std::max(*t0, ta);
+    *t1 = std::min(*t1, tb);
+  }
+  return *t0 <= *t1;
+}
+
+}  // namespace
+
+RaycastStats raycastVolume(const TsdfVolume& volume, const PinholeCamera& camera,
+                           const Eigen::Isometry3d& T_world_camera, const cv::Mat& depth_hint_m,
+                           double min_depth_m, double max_depth_m, cv::Mat* vertices_world, cv::Mat* normals_world,
+                           bool skip_unhinted) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  vertices_world->create(camera.height, camera.width, CV_32FC3);
+  const bool use_hint = !depth_hint_m.empty() && depth_hint_m.rows == camera.height && depth_hint_m.cols == camera.width;
+  const Marcher m{volume, static_cast<float>(1.0 / volume.voxelSizeM()), static_cast<float>(volume.voxelSizeM()),
+                  static_cast<float>(volume.truncationM()),
+                  static_cast<float>(volume.voxelSizeM() * TsdfVolume::kBrickSide)};
+  const Eigen::Matrix3f R = T_world_camera.linear().cast<float>();
+  const Eigen::Vector3f o = T_world_camera.translation().cast<float>();
+  const Eigen::Vector3f lo = (volume.origin().cast<double>() * volume.voxelSizeM()).cast<float>();
+  const Eigen::Vector3f hi = lo + Eigen::Vector3f::Constant(static_cast<float>(volume.sizeM()));
+  std::atomic<int> hits{0}, hinted{0}, full{0};
+  cv::parallel_for_(cv::Range(0, camera.height), [&](const cv::Range& band) {
+    int band_hits = 0, band_hinted = 0, band_full = 0;
+    for (int v = band.start; v < band.end; ++v) {
+      cv::Vec3f* out = vertices_world->ptr<cv::Vec3f>(v);
+      const float* hint = use_hint ? depth_hint_m.ptr<float>(v) : nullptr;
+      float last_hint = 0.0f;  // the row's last measured depth stands in for small holes
+      int last_hint_u = -1000;
+      for (int u = 0; u < camera.width; ++u) {
+        out[u] = cv::Vec3f(nan, nan, nan);
+        const Eigen::Vector3f ray_c(static_cast<float>((u - camera.cx) / camera.fx),
+                                    static_cast<float>((v - camera.cy) / camera.fy), 1.0f);
+        const float len = ray_c.norm();
+        const Eigen::Vector3f dir = R * (ray_c / len);
+        float t0 = static_cast<float>(min_depth_m) * len, t1 = static_cast<float>(max_depth_m) * len;
+        if (!clipToBox(o, dir, lo, hi, &t0, &t1)) continue;
+        float t = -1.0f;
+        float h = 0.0f;
+        if (hint && hint[u] > 0.0f) {
+          h = last_hint = hint[u];
+          last_hint_u = u;
+        } else if (u - last_hint_u <= 8) {
+          h = last_hint;
+        }
+        if (h > 0.0f) {
+          const float th = h * len;
+          t = m.march(o, dir, std::max(t0, th - 2.0f * m.trunc), std::min(t1, th + 3.0f * m.trunc));
+          band_hinted += t > 0.0f;
+        }
+        // With skip_unhinted, a ray is only searched around its hint: a full march costs the whole range,
+        // mostly to find nothing (beyond the depth limit, sky, a wall's shadow), and ICP can only pair the
+        // model with where the next frame measures, close to where this one did.
+        if (t < 0.0f && !skip_unhinted) {
+          t = m.march(o, dir, t0, t1);
+          ++band_full;
+        }
+        if (t < 0.0f) continue;
+        const Eigen::Vector3f p = o + dir * t;
+        out[u] = cv::Vec3f(p.x(), p.y(), p.z());
+        ++band_hits;
+      }
+    }
+    hits += band_hits;
+    hinted += band_hinted;
+    full += band_full;
+  });
+  computeNormalMap(*vertices_world, o, 0.1f, normals_world);
+  return RaycastStats{hits.load(), hinted.load(), full.load()};
+}
+
+}  // namespace stm

@@ -1,0 +1,261 @@
+#include "stereo_terrain_mapping/core/fusion/tsdf_volume.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <opencv2/core/utility.hpp>
+
+#include "stereo_terrain_mapping/core/common/fast_math.h"
+
+namespace stm {
+
+TsdfVolume::TsdfVolume(int resolution, double size_m, double truncation_m, int max_weight)
+    : n_(resolution),
+      nb_(resolution / kBrickSide),
+      mask_(resolution - 1),
+      voxel_m_(size_m / resolution),
+      truncation_m_(truncation_m),
+      max_weight_(std::min(255, std::max(1, max_weight))) {
+  if (resolution < kBrickSide || (resolution & (resolution - 1)) != 0)
+    throw std::invalid_argument("TsdfVolume: resolution must be a power of two >= 8");
+  if (!(size_m > 0.0) || !(truncation_m > 0.0)) throw std::invalid_argument("TsdfVolume: sizes must be > 0");
+  table_.assign(static_cast<size_t>(nb_) * nb_ * nb_, nullptr);
+  touched_.assign(table_.size(), 0);
+}
+
+Eigen::Vector3i TsdfVolume::originCentredAt(const Eigen::Vector3d& p_world) const {
+  Eigen::Vector3i o;
+  for (int a = 0; a < 3; ++a) o[a] = fastFloor(p_world[a] / voxel_m_ + 0.5) - n_ / 2;
+  return o;
+}
+
+void TsdfVolume::reset(const Eigen::Vector3i& origin) {
+  std::fill(table_.begin(), table_.end(), nullptr);
+  free_bricks_.clear();
+  for (auto& chunk : chunks_)
+    for (int i = (1 << kChunkBits) - 1; i >= 0; --i) free_bricks_.push_back(&chunk[i]);
+  allocated_ = 0;
+  origin_ = origin;
+}
+
+TsdfVolume::Brick* TsdfVolume::allocateBrick() {
+  if (free_bricks_.empty()) {
+    chunks_.emplace_back(new Brick[1 << kChunkBits]);
+    for (int i = (1 << kChunkBits) - 1; i >= 0; --i) free_bricks_.push_back(&chunks_.back()[i]);
+  }
+  Brick* b = free_bricks_.back();
+  free_bricks_.pop_back();
+  std::fill(std::begin(b->tsdf), std::end(b->tsdf), kUnobserved);
+  std::fill(std::begin(b->weight), std::end(b->weight), uint8_t{0});
+  ++allocated_;
+  return b;
+}
+
+void TsdfVolume::freeBrick(int table_index) {
+  free_bricks_.push_back(table_[table_index]);
+  table_[table_index] = nullptr;
+  --allocated_;
+}
+
+bool TsdfVolume::voxel(const Eigen::Vector3i& g, float* tsdf, int* weight) const {
+  const Brick* b = brickAt(g);
+  if (!b) return false;
+  const int i = voxelInBrick(g);
+  if (b->weight[i] == 0) return false;
+  *tsdf = b->tsdf[i];
+  *weight = b->weight[i];
+  return true;
+}
+
+bool TsdfVolume::interpolate(const Eigen::Vector3f& p_world, float* tsdf) const {
+  const float inv = static_cast<float>(1.0 / voxel_m_);
+  const Eigen::Vector3f q = p_world * inv - Eigen::Vector3f::Constant(0.5f);
+  const Eigen::Vector3i g0(fastFloor(q.x()), fastFloor(q.y()), fastFloor(q.z()));
+  const Eigen::Vector3f f = q - g0.cast<float>();
+  float values[8];
+  constexpr int kLast = kBrickSide - 1;
+  if ((g0.x() & kLast) < kLast && (g0.y() & kLast) < kLast && (g0.z() & kLast) < kLast) {
+    // All eight neighbours in one brick (two cases in three): one table lookup.
+    const Brick* b = brickAt(g0);
+    if (!b) return false;
+    const int i0 = voxelInBrick(g0);
+    static constexpr int kOffsets[8] = {0, 1, kBrickSide, kBrickSide + 1, kBrickSide * kBrickSide,
+                                        kBrickSide * kBrickSide + 1, kBrickSide * kBrickSide + kBrickSide,
+                                        kBrickSide * kBrickSide + kBrickSide + 1};
+    for (int c = 0; c < 8; ++c) {
+      values[c] = b->tsdf[i0 + kOffsets[c]];
+      if (!observed(values[c])) return false;
+    }
+  } else {
+    for (int c = 0; c < 8; ++c) {
+      int w;
+      if (!voxel(g0 + Eigen::Vector3i(c & 1, (c >> 1) & 1, (c >> 2) & 1), &values[c], &w)) return false;
+    }
+  }
+  const float x00 = values[0] + (values[1] - values[0]) * f.x();
+  const float x10 = values[2] + (values[3] - values[2]) * f.x();
+  const float x01 = values[4] + (values[5] - values[4]) * f.x();
+  const float x11 = values[6] + (values[7] - values[6]) * f.x();
+  const float y0 = x00 + (x10 - x00) * f.y();
+  const float y1 = x01 + (x11 - x01) * f.y();
+  *tsdf = y0 + (y1 - y0) * f.z();
+  return true;
+}
+
+int TsdfVolume::integrate(const cv::Mat& depth_m, const PinholeCamera& camera,
+                          const Eigen::Isometry3d& T_world_camera) {
+  CV_Assert(depth_m.type() == CV_32FC1);
+  ++frame_stamp_;
+  work_list_.clear();
+  const Eigen::Matrix3f R_wc = T_world_camera.linear().cast<float>();
+  const Eigen::Vector3f C_w = T_world_camera.translation().cast<float>();
+  const float inv_voxel = static_cast<float>(1.0 / voxel_m_);
+  const float trunc = static_cast<float>(truncation_m_);
+  const float brick_m = static_cast<float>(kBrickSide * voxel_m_);
+
+  // 1. Bricks along each measurement's truncation band. Every second pixel and row: at 3.5 m a pixel step
+  // of two is about 1 cm, far below a brick's 4.7 cm.
+  for (int v = 0; v < depth_m.rows; v += 2) {
+    const float* d_row = depth_m.ptr<float>(v);
+    for (int u = 0; u < depth_m.cols; u += 2) {
+      const float d = d_row[u];
+      if (!(d > 0.0f)) continue;
+      const Eigen::Vector3f ray_w =
+          R_wc * Eigen::Vector3f(static_cast<float>((u - camera.cx) / camera.fx),
+                                 static_cast<float>((v - camera.cy) / camera.fy), 1.0f);
+      // Samples no farther apart along the ray than half a brick.
+      const float band_length = 2.0f * trunc * ray_w.norm();
+      const int samples = static_cast<int>(band_length / (0.5f * brick_m)) + 2;
+      const float dz = 2.0f * trunc / (samples - 1);
+      for (int s = 0; s < samples; ++s) {
+        const Eigen::Vector3f p = (C_w + ray_w * (d - trunc + s * dz)) * inv_voxel;
+        const Eigen::Vector3i g(fastFloor(p.x()), fastFloor(p.y()), fastFloor(p.z()));
+        if (!inWindow(g)) continue;
+        const int ti = tableIndex(g);
+        if (touched_[ti] == frame_stamp_) continue;
+        touched_[ti] = frame_stamp_;
+        if (!table_[ti]) table_[ti] = allocateBrick();
+        work_list_.push_back(ti);
+      }
+    }
+  }
+
+  // 2. Every voxel of those bricks: projective distance along the ray (KinFu: measured depth scaled by the
+  // ray's length minus the voxel's distance), truncated, running weighted average.
+  const Eigen::Isometry3f T_cw = T_world_camera.inverse().cast<float>();
+  const Eigen::Matrix3f R_cw = T_cw.linear();
+  const Eigen::Vector3f t_cw = T_cw.translation();
+  const float fx = static_cast<float>(camera.fx), fy = static_cast<float>(camera.fy);
+  const float cx = static_cast<float>(camera.cx), cy = static_cast<float>(camera.cy);
+  const int cols = depth_m.cols, rows = depth_m.rows;
+  const float inv_trunc = 1.0f / trunc;
+  const float max_w = static_cast<float>(max_weight_);
+  cv::parallel_for_(cv::Range(0, static_cast<int>(work_list_.size())), [&](const cv::Range& range) {
+    for (int w = range.start; w < range.end; ++w) {
+      const int ti = work_list_[w];
+      Brick& b = *table_[ti];
+      const int bx = ti % nb_, by = (ti / nb_) % nb_, bz = ti / (nb_ * nb_);
+      float wx[kBrickSide], wy[kBrickSide], wz[kBrickSide];
+      for (int i = 0; i < kBrickSide; ++i) {
+        wx[i] = (globalFromStorage(bx * kBrickSide + i, 0) + 0.5f) * static_cast<float>(voxel_m_);
+        wy[i] = (globalFromStorage(by * kBrickSide + i, 1) + 0.5f) * static_cast<float>(voxel_m_);
+        wz[i] = (globalFromStorage(bz * kBrickSide + i, 2) + 0.5f) * static_cast<float>(voxel_m_);
+      }
+      int idx = 0;
+      for (int k = 0; k < kBrickSide; ++k) {
+        for (int j = 0; j < kBrickSide; ++j) {
+          const Eigen::Vector3f base = R_cw.col(1) * wy[j] + R_cw.col(2) * wz[k] + t_cw;
+          for (int i = 0; i < kBrickSide; ++i, ++idx) {
+            const Eigen::Vector3f pc = base + R_cw.col(0) * wx[i];
+            if (pc.z() <= 0.05f) continue;
+            const float iz = 1.0f / pc.z();
+            const float xn = pc.x() * iz, yn = pc.y() * iz;
+            const int u = static_cast<int>(fx * xn + cx + 0.5f);
+            const int v = static_cast<int>(fy * yn + cy + 0.5f);
+            if (u < 0 || v < 0 || u >= cols || v >= rows) continue;
+            const float d = depth_m.ptr<float>(v)[u];
+            if (!(d > 0.0f)) continue;
+            const float sdf = (d - pc.z()) * std::sqrt(1.0f + xn * xn + yn * yn);
+            if (sdf < -trunc) continue;
+            const float tsdf = std::min(1.0f, sdf * inv_trunc);
+            const float w_old = b.weight[idx];
+            // With w_old = 0 the kUnobserved value drops out: the first measurement is taken as it is.
+            b.tsdf[idx] = (w_old > 0.0f ? b.tsdf[idx] * w_old + tsdf : tsdf) / (w_old + 1.0f);
+            b.weight[idx] = static_cast<uint8_t>(std::min(max_w, w_old + 1.0f));
+          }
+        }
+      }
+    }
+  });
+  return static_cast<int>(work_list_.size());
+}
+
+void TsdfVolume::visitBrickSurface(int table_index, int min_weight, const SurfaceVisitor& visit) const {
+  const Brick& b = *table_[table_index];
+  const int bx = table_index % nb_, by = (table_index / nb_) % nb_, bz = table_index / (nb_ * nb_);
+  const float band = static_cast<float>(voxel_m_ / truncation_m_);
+  int idx = 0;
+  for (int k = 0; k < kBrickSide; ++k)
+    for (int j = 0; j < kBrickSide; ++j)
+      for (int i = 0; i < kBrickSide; ++i, ++idx) {
+        if (b.weight[idx] < min_weight || b.weight[idx] == 0 || std::fabs(b.tsdf[idx]) >= band) continue;
+        const Eigen::Vector3i g(globalFromStorage(bx * kBrickSide + i, 0), globalFromStorage(by * kBrickSide + j, 1),
+                                globalFromStorage(bz * kBrickSide + k, 2));
+        visit(((g.cast<float>() + Eigen::Vector3f::Constant(0.5f)) * static_cast<float>(voxel_m_)), b.tsdf[idx],
+              b.weight[idx]);
+      }
+}
+
+void TsdfVolume::forEachSurfaceVoxel(int min_weight, const SurfaceVisitor& visit) const {
+  for (int ti = 0; ti < static_cast<int>(table_.size()); ++ti)
+    if (table_[ti]) visitBrickSurface(ti, min_weight, visit);
+}
+
+void TsdfVolume::shiftTo(const Eigen::Vector3i& new_origin, int min_weight, const SurfaceVisitor& on_leaving) {
+  // leaving[axis][p]: storage index p on that axis holds a voxel outside the new window.
+  std::vector<uint8_t> leaving[3];
+  bool any = false;
+  for (int a = 0; a < 3; ++a) {
+    leaving[a].assign(n_, 0);
+    for (int p = 0; p < n_; ++p) {
+      const int g = globalFromStorage(p, a);
+      leaving[a][p] = (g < new_origin[a] || g >= new_origin[a] + n_);
+      any = any || leaving[a][p];
+    }
+  }
+  if (any) {
+    const float band = static_cast<float>(voxel_m_ / truncation_m_);
+    for (int ti = 0; ti < static_cast<int>(table_.size()); ++ti) {
+      if (!table_[ti]) continue;
+      const int b_idx[3] = {ti % nb_, (ti / nb_) % nb_, ti / (nb_ * nb_)};
+      bool touches = false;
+      for (int a = 0; a < 3 && !touches; ++a)
+        for (int i = 0; i < kBrickSide && !touches; ++i) touches = leaving[a][b_idx[a] * kBrickSide + i];
+      if (!touches) continue;
+      Brick& b = *table_[ti];
+      bool observed_left = false;
+      int idx = 0;
+      for (int k = 0; k < kBrickSide; ++k)
+        for (int j = 0; j < kBrickSide; ++j)
+          for (int i = 0; i < kBrickSide; ++i, ++idx) {
+            const int p[3] = {b_idx[0] * kBrickSide + i, b_idx[1] * kBrickSide + j, b_idx[2] * kBrickSide + k};
+            if (!(leaving[0][p[0]] || leaving[1][p[1]] || leaving[2][p[2]])) {
+              observed_left = observed_left || b.weight[idx] > 0;
+              continue;
+            }
+            if (b.weight[idx] > 0 && b.weight[idx] >= min_weight && std::fabs(b.tsdf[idx]) < band && on_leaving) {
+              const Eigen::Vector3i g(globalFromStorage(p[0], 0), globalFromStorage(p[1], 1), globalFromStorage(p[2], 2));
+              on_leaving((g.cast<float>() + Eigen::Vector3f::Constant(0.5f)) * static_cast<float>(voxel_m_),
+                         b.tsdf[idx], b.weight[idx]);
+            }
+            b.tsdf[idx] = kUnobserved;
+            b.weight[idx] = 0;
+          }
+      if (!observed_left) freeBrick(ti);
+    }
+  }
+  origin_ = new_origin;
+}
+
+}  // namespace stm

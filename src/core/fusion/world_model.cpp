@@ -1,0 +1,46 @@
+#include "stereo_terrain_mapping/core/fusion/world_model.h"
+
+#include <octomap/OcTree.h>
+
+namespace stm {
+
+struct WorldModel::Tree {
+  explicit Tree(double resolution) : octree(resolution) {}
+  octomap::OcTree octree;
+};
+
+WorldModel::WorldModel(double resolution_m) : tree_(new Tree(resolution_m)) {}
+WorldModel::~WorldModel() = default;
+
+double WorldModel::resolutionM() const { return tree_->octree.getResolution(); }
+
+void WorldModel::insertSurfacePoint(const Eigen::Vector3f& p) {
+  tree_->octree.updateNode(octomap::point3d(p.x(), p.y(), p.z()), true, true);
+}
+
+void WorldModel::clear() { tree_->octree.clear(); }
+
+size_t WorldModel::occupiedCells() const {
+  size_t n = 0;
+  forEachOccupied([&n](const Eigen::Vector3f&, float) { ++n; });
+  return n;
+}
+
+void WorldModel::forEachOccupied(const std::function<void(const Eigen::Vector3f&, float)>& visit) const {
+  // Inner nodes carry lazily updated occupancy: refresh before reading.
+  auto& octree = const_cast<octomap::OcTree&>(tree_->octree);
+  octree.updateInnerOccupancy();
+  for (auto it = octree.begin_leafs(); it != octree.end_leafs(); ++it) {
+    if (!octree.isNodeOccupied(*it)) continue;
+    const octomap::point3d c = it.getCoordinate();
+    visit(Eigen::Vector3f(c.x(), c.y(), c.z()), static_cast<float>(it.getSize()));
+  }
+}
+
+bool WorldModel::saveBinary(const std::string& path) const {
+  auto& octree = const_cast<octomap::OcTree&>(tree_->octree);
+  octree.updateInnerOccupancy();
+  return octree.writeBinary(path);
+}
+
+}  // namespace stm

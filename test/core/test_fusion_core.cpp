@@ -1,0 +1,355 @@
+// The CPU KinFu LS core against exact geometry: TSDF values, the cyclic shift, ICP, failure detection,
+// the world model and the 7-Scenes trajectory.
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "analytic_depth_scene.h"
+#include "stereo_terrain_mapping/core/common/rotation.h"
+#include "stereo_terrain_mapping/core/fusion/depth_pyramid.h"
+#include "stereo_terrain_mapping/core/fusion/depth_sequence.h"
+#include "stereo_terrain_mapping/core/fusion/kinfu_large_scale.h"
+#include "stereo_terrain_mapping/core/fusion/raycaster.h"
+#include "stereo_terrain_mapping/core/fusion/tsdf_volume.h"
+
+extern std::string g_data_dir;
+
+namespace stm {
+namespace {
+
+using test::AnalyticScene;
+
+PinholeCamera kinectCamera() {
+  PinholeCamera c;
+  c.fx = c.fy = 525.0;
+  c.cx = 319.5;
+  c.cy = 239.5;
+  return c;
+}
+
+double angleDeg(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  return rotationAngleBetween(a.linear(), b.linear()) * 180.0 / M_PI;
+}
+
+// Integrates `frames` views of the scene from small offsets around the origin.
+TsdfVolume integratedVolume(const AnalyticScene& scene, int resolution, double size_m, double trunc_m,
+                            const Eigen::Vector3d& centre, int frames) {
+  TsdfVolume volume(resolution, size_m, trunc_m, 128);
+  volume.reset(volume.originCentredAt(centre));
+  const PinholeCamera cam = kinectCamera();
+  for (int k = 0; k < frames; ++k) {
+    const Eigen::Isometry3d T = transformFromXyzRpy(Eigen::Vector3d(0.02 * k, -0.01 * k, 0.0),
+                                                    Eigen::Vector3d(0.01 * k, 0.005 * k, 0.0));
+    volume.integrate(scene.render(cam, T), cam, T);
+  }
+  return volume;
+}
+
+TEST(TsdfVolume, PlaneAndSphereDistancesMatchTheAnalyticOnesWithinAVoxel) {
+  AnalyticScene scene;
+  scene.planes.push_back({Eigen::Vector3d(0, 0, -1), -1.8});  // a wall 1.8 m ahead
+  scene.spheres.push_back({Eigen::Vector3d(-0.25, 0.0, 1.2), 0.25});
+  const TsdfVolume volume = integratedVolume(scene, 512, 3.0, 0.03, Eigen::Vector3d(0, 0, 1.5), 3);
+  const double voxel = volume.voxelSizeM(), trunc = volume.truncationM();
+  int checked = 0;
+  double worst = 0.0;
+  const Eigen::Vector3i lo = volume.origin(), hi = lo + Eigen::Vector3i::Constant(volume.resolution());
+  for (int z = lo.z(); z < hi.z(); ++z)
+    for (int y = lo.y(); y < hi.y(); y += 3)
+      for (int x = lo.x(); x < hi.x(); x += 3) {
+        float tsdf;
+        int weight;
+        if (!volume.voxel(Eigen::Vector3i(x, y, z), &tsdf, &weight)) continue;
+        const Eigen::Vector3d p = (Eigen::Vector3d(x, y, z) + Eigen::Vector3d::Constant(0.5)) * voxel;
+        const double truth = scene.signedDistance(p);
+        if (std::fabs(truth) > 0.7 * trunc) continue;
+        // Projective distances equal Euclidean ones only where the surface faces the camera.
+        const Eigen::Vector3d to_cam = -p.normalized();
+        Eigen::Vector3d normal(0, 0, -1);
+        if ((p - scene.spheres[0].centre).norm() < scene.spheres[0].radius + trunc)
+          normal = (p - scene.spheres[0].centre).normalized();
+        if (normal.dot(to_cam) < std::cos(25.0 * M_PI / 180.0)) continue;
+        worst = std::max(worst, std::fabs(tsdf * trunc - truth));
+        ++checked;
+      }
+  EXPECT_GT(checked, 20000);
+  EXPECT_LT(worst, voxel) << "largest difference from the analytic distance, m";
+}
+
+TEST(TsdfVolume, RaycastSurfaceLiesOnTheAnalyticSurface) {
+  AnalyticScene scene = test::roomCornerScene();
+  const TsdfVolume volume = integratedVolume(scene, 512, 3.0, 0.03, Eigen::Vector3d(0, 0, 1.5), 3);
+  const PinholeCamera cam = kinectCamera();
+  const Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  cv::Mat vertices, normals;
+  const cv::Mat hint = scene.render(cam, T);
+  const RaycastStats stats = raycastVolume(volume, cam, T, hint, 0.3, 3.5, &vertices, &normals, false);
+  EXPECT_GT(stats.hits, cam.width * cam.height * 9 / 10);
+  double sum = 0.0;
+  int n = 0;
+  for (int v = 0; v < vertices.rows; ++v)
+    for (int u = 0; u < vertices.cols; ++u) {
+      const cv::Vec3f p = vertices.at<cv::Vec3f>(v, u);
+      if (std::isnan(p[0])) continue;
+      sum += std::fabs(scene.signedDistance(Eigen::Vector3d(p[0], p[1], p[2])));
+      ++n;
+    }
+  ASSERT_GT(n, 0);
+  EXPECT_LT(sum / n, 0.25 * volume.voxelSizeM()) << "mean distance of ray-cast vertices from the surface, m";
+}
+
+// A shift by k voxels along one axis, in either direction, keeps every voxel the two windows share,
+// hands the surface of the slab that leaves to the visitor, and leaves the entering slab empty.
+class TsdfShift : public ::testing::TestWithParam<std::tuple<int, int>> {};
+
+TEST_P(TsdfShift, KeepsTheSharedSurfaceIdenticalToAnUnshiftedVolume) {
+  const int axis = std::get<0>(GetParam()), k = std::get<1>(GetParam());
+  const AnalyticScene scene = test::roomCornerScene();
+  const TsdfVolume reference = integratedVolume(scene, 128, 3.0, 0.06, Eigen::Vector3d(0, 0, 1.5), 2);
+  TsdfVolume shifted = integratedVolume(scene, 128, 3.0, 0.06, Eigen::Vector3d(0, 0, 1.5), 2);
+  Eigen::Vector3i new_origin = shifted.origin();
+  new_origin[axis] += k;
+  int left_surface = 0;
+  shifted.shiftTo(new_origin, 1, [&](const Eigen::Vector3f& p, float, int) {
+    const Eigen::Vector3i g = (p / static_cast<float>(shifted.voxelSizeM())).array().floor().cast<int>();
+    const Eigen::Vector3i rel = g - new_origin;
+    EXPECT_TRUE(rel.minCoeff() < 0 || rel.maxCoeff() >= shifted.resolution()) << "a voxel that stays was handed out";
+    ++left_surface;
+  });
+  int reference_surface_outside = 0;
+  reference.forEachSurfaceVoxel(1, [&](const Eigen::Vector3f& p, float, int) {
+    const Eigen::Vector3i g = (p / static_cast<float>(reference.voxelSizeM())).array().floor().cast<int>();
+    reference_surface_outside += !shifted.inWindow(g);
+  });
+  EXPECT_EQ(left_surface, reference_surface_outside);
+  if (std::abs(k) >= 100) {
+    EXPECT_GT(left_surface, 0) << "a shift this far moves surface out of the window";
+  }
+
+  int shared = 0, mismatched = 0, stale = 0;
+  const Eigen::Vector3i lo = shifted.origin(), hi = lo + Eigen::Vector3i::Constant(shifted.resolution());
+  for (int z = lo.z(); z < hi.z(); ++z)
+    for (int y = lo.y(); y < hi.y(); ++y)
+      for (int x = lo.x(); x < hi.x(); ++x) {
+        const Eigen::Vector3i g(x, y, z);
+        float a = 0.f, b = 0.f;
+        int wa = 0, wb = 0;
+        const bool in_a = reference.voxel(g, &a, &wa), in_b = shifted.voxel(g, &b, &wb);
+        if (reference.inWindow(g)) {
+          shared += in_a;
+          mismatched += (in_a != in_b) || (in_a && (a != b || wa != wb));
+        } else {
+          stale += in_b;  // entered the window: must hold nothing from the slab that left
+        }
+      }
+  EXPECT_GT(shared, 10000);
+  EXPECT_EQ(mismatched, 0);
+  EXPECT_EQ(stale, 0);
+
+  // Integration after the shift writes the same values as into the unshifted volume.
+  TsdfVolume reference_after = integratedVolume(scene, 128, 3.0, 0.06, Eigen::Vector3d(0, 0, 1.5), 2);
+  const PinholeCamera cam = kinectCamera();
+  const Eigen::Isometry3d T = transformFromXyzRpy(Eigen::Vector3d(0.05, 0.0, 0.1), Eigen::Vector3d(0, 0.03, 0));
+  const cv::Mat depth = scene.render(cam, T);
+  reference_after.integrate(depth, cam, T);
+  shifted.integrate(depth, cam, T);
+  mismatched = 0;
+  for (int z = lo.z(); z < hi.z(); ++z)
+    for (int y = lo.y(); y < hi.y(); y += 2)
+      for (int x = lo.x(); x < hi.x(); x += 2) {
+        const Eigen::Vector3i g(x, y, z);
+        if (!reference_after.inWindow(g)) continue;
+        float a = 0.f, b = 0.f;
+        int wa = 0, wb = 0;
+        const bool in_a = reference_after.voxel(g, &a, &wa), in_b = shifted.voxel(g, &b, &wb);
+        mismatched += (in_a != in_b) || (in_a && (a != b || wa != wb));
+      }
+  EXPECT_EQ(mismatched, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(AxesSignsAndWrapAround, TsdfShift,
+                         ::testing::Combine(::testing::Values(0, 1, 2), ::testing::Values(-37, -5, 5, 37, 100)),
+                         [](const ::testing::TestParamInfo<std::tuple<int, int>>& i) {
+                           const int k = std::get<1>(i.param);
+                           return std::string("xyz").substr(std::get<0>(i.param), 1) + (k < 0 ? "_minus" : "_plus") +
+                                  std::to_string(std::abs(k));
+                         });
+
+FusionConfig testConfig() {
+  FusionConfig c;
+  c.lost_frames_before_reset = 3;
+  return c;
+}
+
+TEST(KinfuLargeScale, IcpRecoversASixDofOffsetWithinAMillimetreAndATenthOfADegree) {
+  const AnalyticScene scene = test::roomCornerScene();
+  const PinholeCamera cam = kinectCamera();
+  KinfuLargeScale kinfu(testConfig(), cam);
+  ASSERT_TRUE(kinfu.processFrame(scene.render(cam, Eigen::Isometry3d::Identity())).tracked);
+  const Eigen::Isometry3d truth =
+      transformFromXyzRpy(Eigen::Vector3d(0.025, -0.015, 0.02),
+                          Eigen::Vector3d(1.0, -1.5, 0.8) * M_PI / 180.0);
+  const FusionFrameResult r = kinfu.processFrame(scene.render(cam, truth));
+  ASSERT_TRUE(r.tracked) << r.failure;
+  EXPECT_LT((r.T_world_camera.translation() - truth.translation()).norm(), 0.001);
+  EXPECT_LT(angleDeg(r.T_world_camera, truth), 0.1);
+  EXPECT_EQ(r.icp.degenerate_directions, 0);
+}
+
+TEST(KinfuLargeScale, ImuRotationPriorLetsIcpFollowAFastTurn) {
+  const AnalyticScene scene = test::roomCornerScene();
+  const PinholeCamera cam = kinectCamera();
+  const Eigen::Isometry3d truth =
+      transformFromXyzRpy(Eigen::Vector3d(0.01, 0.0, 0.0), Eigen::Vector3d(0.0, 14.0, 3.0) * M_PI / 180.0);
+  const Eigen::Quaterniond prior(truth.linear());
+  for (bool use_prior : {false, true}) {
+    KinfuLargeScale kinfu(testConfig(), cam);
+    kinfu.processFrame(scene.render(cam, Eigen::Isometry3d::Identity()));
+    const FusionFrameResult r = kinfu.processFrame(scene.render(cam, truth), use_prior ? &prior : nullptr);
+    const double error_m = (r.T_world_camera.translation() - truth.translation()).norm();
+    if (use_prior) {
+      ASSERT_TRUE(r.tracked) << r.failure;
+      EXPECT_TRUE(r.used_imu_prior);
+      EXPECT_LT(error_m, 0.002);
+      EXPECT_LT(angleDeg(r.T_world_camera, truth), 0.2);
+    } else {
+      // 14 degrees in one frame is beyond the motion limit: without the prior the frame must not be
+      // accepted with a wrong pose.
+      EXPECT_TRUE(!r.tracked || (error_m < 0.002 && angleDeg(r.T_world_camera, truth) < 0.2));
+    }
+  }
+}
+
+TEST(KinfuLargeScale, BlankAndPlanarFramesAreFailuresNotTracked) {
+  const AnalyticScene room = test::roomCornerScene();
+  AnalyticScene wall;  // the room's back wall alone, as a camera close to it would see it
+  wall.planes.push_back(room.planes[1]);
+  const PinholeCamera cam = kinectCamera();
+  const cv::Mat blank(cam.height, cam.width, CV_32FC1, cv::Scalar(0.0f));
+  cv::Mat all_nan(cam.height, cam.width, CV_32FC1, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+
+  KinfuLargeScale kinfu(testConfig(), cam);
+  FusionFrameResult r = kinfu.processFrame(wall.render(cam, Eigen::Isometry3d::Identity()));
+  EXPECT_FALSE(r.tracked);
+  EXPECT_EQ(r.state, TrackingState::kEmpty);
+  EXPECT_NE(r.failure.find("too plain"), std::string::npos) << r.failure;
+
+  ASSERT_TRUE(kinfu.processFrame(room.render(cam, Eigen::Isometry3d::Identity())).tracked);
+  const Eigen::Isometry3d held = kinfu.pose();
+  r = kinfu.processFrame(blank);
+  EXPECT_FALSE(r.tracked);
+  EXPECT_EQ(r.state, TrackingState::kLost);
+  EXPECT_NE(r.failure.find("too few valid depth pixels"), std::string::npos) << r.failure;
+  EXPECT_TRUE(r.T_world_camera.isApprox(held)) << "a lost frame holds the pose";
+
+  // The back wall alone, from where the camera is: three directions are free, and ICP either sees that
+  // or slides along the wall farther than the motion allows. Either way the pose is held.
+  r = kinfu.processFrame(wall.render(cam, Eigen::Isometry3d::Identity()));
+  EXPECT_FALSE(r.tracked);
+  EXPECT_TRUE(r.failure.find("ill-conditioned") != std::string::npos || r.failure.find("jumped") != std::string::npos)
+      << r.failure;
+  EXPECT_TRUE(r.T_world_camera.isApprox(held));
+
+  // Recovery: a frame of the room again tracks, at the right pose.
+  const Eigen::Isometry3d truth = transformFromXyzRpy(Eigen::Vector3d(0.01, 0, 0), Eigen::Vector3d(0, 0, 0));
+  r = kinfu.processFrame(room.render(cam, truth));
+  ASSERT_TRUE(r.tracked) << r.failure;
+  EXPECT_LT((r.T_world_camera.translation() - truth.translation()).norm(), 0.001);
+
+  // lost_frames_before_reset (3) NaN frames in a row clear the volume; the pose is kept.
+  const Eigen::Isometry3d before_reset = kinfu.pose();
+  for (int i = 0; i < 3; ++i) r = kinfu.processFrame(all_nan);
+  EXPECT_TRUE(r.volume_reset);
+  EXPECT_EQ(r.state, TrackingState::kEmpty);
+  EXPECT_EQ(kinfu.volume().allocatedBricks(), 0u);
+  r = kinfu.processFrame(room.render(cam, truth));
+  EXPECT_TRUE(r.tracked);
+  EXPECT_TRUE(r.T_world_camera.isApprox(before_reset)) << "mapping restarts where tracking was lost";
+}
+
+TEST(KinfuLargeScale, VolumeFollowsTheCameraAndTheWorldModelKeepsWhatLeft) {
+  const AnalyticScene scene = test::roomCornerScene();
+  const PinholeCamera cam = kinectCamera();
+  FusionConfig config = testConfig();
+  config.shift_threshold_m = 0.1;  // a pan of a few degrees moves the target point that far
+  KinfuLargeScale kinfu(config, cam);
+  const Eigen::Vector3i origin0 = kinfu.volume().origin();
+  int shifts = 0;
+  for (int k = 0; k <= 12; ++k) {
+    // Panning left (towards the side wall) while stepping sideways: the volume follows towards -x, and
+    // the slab at +x (back wall and floor) leaves it.
+    const Eigen::Isometry3d truth = transformFromXyzRpy(Eigen::Vector3d(-0.005 * k, 0, 0),
+                                                        Eigen::Vector3d(0, -1.2 * k * M_PI / 180.0, 0));
+    const FusionFrameResult r = kinfu.processFrame(scene.render(cam, truth));
+    ASSERT_TRUE(r.tracked) << "frame " << k << ": " << r.failure;
+    EXPECT_LT((r.T_world_camera.translation() - truth.translation()).norm(), 0.003) << "frame " << k;
+    EXPECT_LT(angleDeg(r.T_world_camera, truth), 0.1) << "frame " << k;
+    shifts += r.shifted;
+  }
+  EXPECT_GE(shifts, 1);
+  EXPECT_LT(kinfu.volume().origin().x(), origin0.x());
+  ASSERT_GT(kinfu.world().occupiedCells(), 0u);
+  // Every occupied cell holds surface: its centre is within a cell diagonal of the analytic surface.
+  double worst = 0.0;
+  kinfu.world().forEachOccupied([&](const Eigen::Vector3f& c, float size) {
+    worst = std::max(worst, std::fabs(scene.signedDistance(c.cast<double>())) / (0.87 * size));
+  });
+  EXPECT_LE(worst, 1.0);
+  const std::string path = ::testing::TempDir() + "/stm_world.bt";
+  ASSERT_TRUE(kinfu.world().saveBinary(path));
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  EXPECT_GT(static_cast<long>(in.tellg()), 100);
+}
+
+TEST(DepthPyramid, BilateralFilterKeepsHolesAndEdges) {
+  cv::Mat depth(40, 40, CV_32FC1, cv::Scalar(1.0f));
+  depth(cv::Rect(20, 0, 20, 40)).setTo(2.0f);  // a 1 m step
+  depth.at<float>(10, 10) = 0.0f;                // a hole
+  cv::Mat out;
+  bilateralFilterDepth(depth, 2, 4.5, 0.03, &out);
+  EXPECT_EQ(out.at<float>(10, 10), 0.0f);
+  EXPECT_FLOAT_EQ(out.at<float>(10, 11), 1.0f) << "the hole must not pull its neighbour towards 0";
+  EXPECT_FLOAT_EQ(out.at<float>(5, 19), 1.0f);
+  EXPECT_FLOAT_EQ(out.at<float>(5, 20), 2.0f);
+}
+
+TEST(DepthSequence, ReadsTumDepthScaledBy5000) {
+  const std::string dir = ::testing::TempDir() + "/stm_tum_seq";
+  std::system(("mkdir -p " + dir + "/depth").c_str());
+  cv::Mat png(480, 640, CV_16UC1, cv::Scalar(7500));  // 1.5 m
+  ASSERT_TRUE(cv::imwrite(dir + "/depth/1.png", png));
+  std::ofstream(dir + "/depth.txt") << "# timestamp filename\n1305031102.160407 depth/1.png\n";
+  const DepthSequence seq(dir, DepthSequenceFormat::kTum, kinectCamera());
+  ASSERT_EQ(seq.size(), 1);
+  EXPECT_DOUBLE_EQ(seq.stamp(0), 1305031102.160407);
+  EXPECT_FLOAT_EQ(seq.depth(0).at<float>(100, 100), 1.5f);
+  EXPECT_TRUE(seq.truth().empty());
+  EXPECT_THROW(DepthSequence(dir + "/missing", DepthSequenceFormat::kTum), std::runtime_error);
+}
+
+// The real-data bound of issue 4: 7-Scenes redkitchen frames 0-99, poses from KinectFusion.
+TEST(KinfuLargeScale, SevenScenesRedkitchenAteWithinTwoCentimetres) {
+  const DepthSequence seq(g_data_dir + "/7scenes_redkitchen_0-99", DepthSequenceFormat::k7Scenes);
+  ASSERT_EQ(seq.size(), 100);
+  ASSERT_EQ(seq.truth().size(), 100u);
+  EXPECT_DOUBLE_EQ(seq.camera().fx, 585.0);
+  KinfuLargeScale kinfu(FusionConfig(), seq.camera());
+  std::vector<StampedPose> estimate;
+  int untracked = 0;
+  for (int i = 0; i < seq.size(); ++i) {
+    const FusionFrameResult r = kinfu.processFrame(seq.depth(i));
+    untracked += !r.tracked;
+    estimate.push_back({seq.stamp(i), r.T_world_camera});
+  }
+  const double ate = trajectoryRmseFirstAligned(estimate, seq.truth());
+  std::printf("7-Scenes redkitchen 0-99: ATE %.2f mm, %d frames not tracked\n", 1000.0 * ate, untracked);
+  EXPECT_EQ(untracked, 0);
+  EXPECT_LT(ate, 0.02);
+}
+
+}  // namespace
+}  // namespace stm
