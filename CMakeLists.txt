@@ -13,20 +13,22 @@ add_compile_options(-Wall -Wextra)
 
 set(ROS_DEPS roscpp nodelet pluginlib tf2 tf2_ros tf2_eigen cv_bridge image_transport image_geometry
     camera_info_manager sensor_msgs stereo_msgs geometry_msgs nav_msgs std_msgs std_srvs message_filters
-    dynamic_reconfigure rosbag diagnostic_updater)
-find_package(catkin REQUIRED COMPONENTS ${ROS_DEPS})
+    dynamic_reconfigure rosbag diagnostic_updater visualization_msgs)
+find_package(catkin REQUIRED COMPONENTS ${ROS_DEPS} message_generation)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(Eigen3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(hwy REQUIRED)  # Highway: SIMD with run-time dispatch (libhwy-dev)
 find_package(octomap REQUIRED)  # the fusion world model (liboctomap-dev)
 
-generate_dynamic_reconfigure_options(cfg/Stereo.cfg)
+add_service_files(FILES SaveWorld.srv)
+generate_messages(DEPENDENCIES std_msgs)
+generate_dynamic_reconfigure_options(cfg/Stereo.cfg cfg/Kinfu.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES stm_core stm_ros
-  CATKIN_DEPENDS ${ROS_DEPS}
+  CATKIN_DEPENDS ${ROS_DEPS} message_runtime
   DEPENDS OpenCV)
 
 # ---------------------------------------------------------------------------------------------------------
@@ -35,6 +37,7 @@ catkin_package(
 add_library(stm_core
   src/core/common/pfm_io.cpp
   src/core/common/trajectory_io.cpp
+  src/core/common/output_path.cpp
   src/core/synthetic/value_noise.cpp
   src/core/synthetic/terrain_scene.cpp
   src/core/synthetic/camera_head.cpp
@@ -60,6 +63,7 @@ add_library(stm_core
   src/core/fusion/world_model.cpp
   src/core/fusion/kinfu_large_scale.cpp
   src/core/fusion/depth_sequence.cpp
+  src/core/fusion/gyro_integrator.cpp
 )
 target_include_directories(stm_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> ${EIGEN3_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
@@ -74,6 +78,7 @@ add_library(stm_ros
   src/ros/calibration_yaml.cpp
   src/ros/image_views.cpp
   src/ros/zero_copy_audit.cpp
+  src/ros/point_clouds.cpp
 )
 target_include_directories(stm_ros PUBLIC ${catkin_INCLUDE_DIRS})
 target_link_libraries(stm_ros PUBLIC stm_core ${catkin_LIBRARIES} yaml-cpp)
@@ -82,9 +87,10 @@ add_dependencies(stm_ros ${catkin_EXPORTED_TARGETS})
 add_library(stm_nodelets
   src/nodelets/static_tf_nodelet.cpp
   src/nodelets/stereo_nodelet.cpp
+  src/nodelets/kinfu_nodelet.cpp
 )
 target_link_libraries(stm_nodelets PUBLIC stm_ros)
-add_dependencies(stm_nodelets ${PROJECT_NAME}_gencfg)
+add_dependencies(stm_nodelets ${PROJECT_NAME}_gencfg ${PROJECT_NAME}_generate_messages_cpp)
 
 # ---------------------------------------------------------------------------------------------------------
 # Tools

@@ -5,4 +5,7 @@
   <class name="stereo_terrain_mapping/stereo" type="stm::StereoNodelet" base_class_type="nodelet::Nodelet">
     <description>Rectified pair to disparity, depth and points: SAD on edge images, sub-pixel, hole and speckle filters.</description>
   </class>
+  <class name="stereo_terrain_mapping/kinfu" type="stm::KinfuNodelet" base_class_type="nodelet::Nodelet">
+    <description>Depth to the camera pose in map and the fused surface: CPU KinectFusion Large Scale (moving TSDF volume, 3-level ICP, ray casting, OctoMap world model).</description>
+  </class>
 </library>

@@ -32,6 +32,10 @@
   <depend>dynamic_reconfigure</depend>
   <depend>rosbag</depend>
   <depend>diagnostic_updater</depend>
+  <depend>visualization_msgs</depend>
+  <depend>liboctomap-dev</depend>
+  <build_depend>message_generation</build_depend>
+  <exec_depend>message_runtime</exec_depend>
   <depend>libopencv-dev</depend>
   <depend>eigen</depend>
   <depend>yaml-cpp</depend>

@@ -7,6 +7,9 @@
   <arg name="stereo_params" default="$(find stereo_terrain_mapping)/config/stereo.yaml" doc="stereo parameters"/>
   <arg name="enable_static_tf" default="true" doc="publish the calibration's static transforms"/>
   <arg name="enable_stereo" default="true" doc="run the stereo depth nodelet"/>
+  <arg name="kinfu_params" default="$(find stereo_terrain_mapping)/config/kinfu.yaml" doc="mapping parameters"/>
+  <arg name="enable_kinfu" default="true" doc="run the mapping nodelet (KinFu LS on the CPU)"/>
+  <arg name="output_dir" default="/tmp/stereo_terrain_mapping" doc="the only folder services may write into"/>
   <arg name="manager_prefix" default="" doc="launch-prefix of the manager, e.g. 'gdb -ex run --args'"/>
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
@@ -22,6 +25,11 @@
     <node if="$(arg enable_stereo)" pkg="nodelet" type="nodelet" name="stereo"
           args="load stereo_terrain_mapping/stereo $(arg manager)" output="screen">
       <rosparam command="load" file="$(arg stereo_params)"/>
+    </node>
+    <node if="$(arg enable_kinfu)" pkg="nodelet" type="nodelet" name="kinfu"
+          args="load stereo_terrain_mapping/kinfu $(arg manager)" output="screen">
+      <rosparam command="load" file="$(arg kinfu_params)"/>
+      <param name="output_dir" value="$(arg output_dir)"/>
     </node>
   </group>
 </launch>

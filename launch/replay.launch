@@ -4,12 +4,14 @@
   <arg name="rate" default="1.0" doc="playback rate factor"/>
   <arg name="delay" default="3.0" doc="seconds to wait after advertising, so that subscribers connect"/>
   <arg name="ns" default="/" doc="namespace of the pipeline"/>
-  <arg name="enable_stereo" default="true"/>
+  <arg name="enable_stereo" default="true" doc="run the stereo depth nodelet"/>
+  <arg name="enable_kinfu" default="true" doc="run the mapping nodelet"/>
 
   <include file="$(find stereo_terrain_mapping)/launch/pipeline.launch">
     <arg name="ns" value="$(arg ns)"/>
     <arg name="use_sim_time" value="true"/>
     <arg name="enable_stereo" value="$(arg enable_stereo)"/>
+    <arg name="enable_kinfu" value="$(arg enable_kinfu)"/>
   </include>
   <node pkg="rosbag" type="play" name="player" required="true" output="screen"
         args="--clock --delay=$(arg delay) --rate=$(arg rate) $(arg bag)"/>

@@ -82,14 +82,33 @@ sensor_msgs::CameraInfo toCameraInfo(const StereoCamera& c, bool right, const st
   return m;
 }
 
+bool pinholeFromInfo(const sensor_msgs::CameraInfo& info, PinholeCamera* out, std::string* why) {
+  // Rectified geometry lives in P; fall back to K only where P is unset.
+  const bool p_set = info.P[0] > 0.0 && info.P[5] > 0.0;
+  const double fx = p_set ? info.P[0] : info.K[0], fy = p_set ? info.P[5] : info.K[4];
+  const double cx = p_set ? info.P[2] : info.K[2], cy = p_set ? info.P[6] : info.K[5];
+  if (!(fx > 0.0) || !(fy > 0.0) || !std::isfinite(fx) || !std::isfinite(fy) || !std::isfinite(cx) ||
+      !std::isfinite(cy)) {
+    *why = "camera_info has no focal length (K and P are zero): the camera is not calibrated";
+    return false;
+  }
+  if (info.width == 0 || info.height == 0) {
+    *why = "camera_info has no image size";
+    return false;
+  }
+  out->width = static_cast<int>(info.width);
+  out->height = static_cast<int>(info.height);
+  out->fx = fx;
+  out->fy = fy;
+  out->cx = cx;
+  out->cy = cy;
+  return true;
+}
+
 bool stereoCameraFromInfo(const sensor_msgs::CameraInfo& l, const sensor_msgs::CameraInfo& r, StereoCamera* out,
                           std::string* why) {
-  // Rectified geometry lives in P; fall back to K only where P is unset.
-  const bool p_set = l.P[0] > 0.0 && l.P[5] > 0.0;
-  const double fx = p_set ? l.P[0] : l.K[0], fy = p_set ? l.P[5] : l.K[4];
-  const double cx = p_set ? l.P[2] : l.K[2], cy = p_set ? l.P[6] : l.K[5];
-  if (!(fx > 0.0) || !(fy > 0.0) || !std::isfinite(fx) || !std::isfinite(fy)) {
-    *why = "left camera_info has no focal length (K and P are zero): the camera is not calibrated";
+  if (!pinholeFromInfo(l, &out->left, why)) {
+    *why = "left " + *why;
     return false;
   }
   if (!(r.P[0] > 0.0)) {
@@ -101,16 +120,10 @@ bool stereoCameraFromInfo(const sensor_msgs::CameraInfo& l, const sensor_msgs::C
     *why = "right camera_info P(0,3) gives no positive baseline (expected -fx * baseline)";
     return false;
   }
-  if (l.width != r.width || l.height != r.height || l.width == 0 || l.height == 0) {
-    *why = "left and right camera_info differ in size or are empty";
+  if (l.width != r.width || l.height != r.height) {
+    *why = "left and right camera_info differ in size";
     return false;
   }
-  out->left.width = static_cast<int>(l.width);
-  out->left.height = static_cast<int>(l.height);
-  out->left.fx = fx;
-  out->left.fy = fy;
-  out->left.cx = cx;
-  out->left.cy = cy;
   out->baseline_m = baseline;
   return true;
 }

@@ -32,4 +32,8 @@ sensor_msgs::CameraInfo toCameraInfo(const StereoCamera& camera, bool right, con
 bool stereoCameraFromInfo(const sensor_msgs::CameraInfo& left, const sensor_msgs::CameraInfo& right,
                           StereoCamera* out, std::string* why);
 
+// Intrinsics of the (rectified) image a camera_info describes: P when set (the rectified projection, what a
+// depth image from rectified stereo uses), else K. False (with why) when both are unusable.
+bool pinholeFromInfo(const sensor_msgs::CameraInfo& info, PinholeCamera* out, std::string* why);
+
 }  // namespace stm

@@ -34,6 +34,17 @@ KinfuLargeScale::KinfuLargeScale(const FusionConfig& config, const PinholeCamera
   placeVolume(T_world_camera0);
 }
 
+void KinfuLargeScale::setConfig(const FusionConfig& config) {
+  FusionConfig c = config;
+  c.volume_size_m = config_.volume_size_m;
+  c.volume_resolution = config_.volume_resolution;
+  c.truncation_m = config_.truncation_m;
+  c.world_resolution_m = config_.world_resolution_m;
+  repairFusionConfig(&c);
+  config_ = c;
+  icp_.setConfig(config_);
+}
+
 Eigen::Vector3d KinfuLargeScale::targetPoint(const Eigen::Isometry3d& T) const {
   return T * Eigen::Vector3d(0.0, 0.0, config_.distance_camera_target_m);
 }

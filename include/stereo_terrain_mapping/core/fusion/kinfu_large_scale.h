@@ -61,6 +61,10 @@ class KinfuLargeScale {
   // rotation_prior: the camera's rotation since the previous frame (R_prev^T R_now), from the IMU.
   FusionFrameResult processFrame(const cv::Mat& depth_m, const Eigen::Quaterniond* rotation_prior = nullptr);
 
+  // Parameters that do not change the volume's geometry take effect from the next frame; volume size,
+  // resolution, truncation and world resolution are kept (a new KinfuLargeScale changes those).
+  void setConfig(const FusionConfig& config);
+
   // Exports the volume's surface to the world model, clears the volume and starts again at this pose.
   void reset(const Eigen::Isometry3d& T_world_camera);
   // Adds the surface of the whole current volume to the world model (before saving it, say).

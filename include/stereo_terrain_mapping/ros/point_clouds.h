@@ -1,0 +1,21 @@
+// PointCloud2 messages built straight from core buffers (one pass, no intermediate PCL cloud).
+#pragma once
+
+#include <functional>
+#include <string>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <sensor_msgs/PointCloud2.h>
+
+namespace stm {
+
+// The valid entries of a vertex map (CV_32FC3, NaN = none) with their normals (same size, or empty), as an
+// unorganised cloud with fields x y z [normal_x normal_y normal_z]; every stride-th row and column.
+sensor_msgs::PointCloud2Ptr surfaceCloud(const cv::Mat& vertices, const cv::Mat& normals, int stride);
+
+// An unorganised xyz cloud of the points a visitor produces: for_each calls add(point) for each point.
+sensor_msgs::PointCloud2Ptr pointCloud(size_t expected_points,
+                                       const std::function<void(const std::function<void(const Eigen::Vector3f&)>&)>& for_each);
+
+}  // namespace stm
