@@ -109,7 +109,12 @@ target_link_libraries(stm_fusion stm_core)
 add_executable(stm_stereo_benchmark bench/stereo_benchmark.cpp)
 target_link_libraries(stm_stereo_benchmark stm_core)
 
-install(TARGETS stm_core stm_ros stm_nodelets stm_synth stm_evaluate stm_disparity stm_fusion stm_stereo_benchmark
+add_executable(stm_fusion_benchmark bench/fusion_benchmark.cpp)
+# opencv_rgbd: an imported target of OpenCV's config whatever COMPONENTS asked for (libopencv-contrib-dev).
+target_link_libraries(stm_fusion_benchmark stm_core opencv_rgbd)
+target_compile_definitions(stm_fusion_benchmark PRIVATE STM_DEFAULT_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../shared/data")
+
+install(TARGETS stm_core stm_ros stm_nodelets stm_synth stm_evaluate stm_disparity stm_fusion stm_stereo_benchmark stm_fusion_benchmark
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

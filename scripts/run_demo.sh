@@ -31,7 +31,7 @@ roslaunch --no-summary stereo_terrain_mapping demo.launch bag:="$out/sequence/se
 t2=$(date +%s)
 echo
 echo "== summary"
-echo "ran: stm_synth ($((t1 - t0)) s), then nodelets static_tf and stereo in one manager on the bag ($((t2 - t1)) s)"
+echo "ran: stm_synth ($((t1 - t0)) s), then nodelets static_tf, stereo and kinfu in one manager on the bag ($((t2 - t1)) s)"
 cat "$out/summary.md"
 echo
 echo "results in $out: summary.md, metrics.csv, replay.log, sequence/ (bag, ground truth, PFM, TUM poses)"

@@ -499,7 +499,7 @@ void KinfuNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   stat.add("icp ms", last_.timings.icp_ms);
   stat.add("integrate ms", last_.timings.integrate_ms);
   stat.add("raycast ms", last_.timings.raycast_ms);
-  stat.add("frame ms", last_.timings.total_ms);
+  stat.add("last frame ms", last_.timings.total_ms);
 }
 
 }  // namespace stm

@@ -13,8 +13,13 @@
 
 #include <cv_bridge/cv_bridge.h>
 #include <diagnostic_msgs/DiagnosticArray.h>
+#include <geometry_msgs/PoseStamped.h>
+#include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 #include <sensor_msgs/Image.h>
+
+#include "stereo_terrain_mapping/core/common/trajectory_io.h"
+#include "stereo_terrain_mapping/ros/conversions.h"
 
 namespace {
 
@@ -43,6 +48,17 @@ class Evaluator {
       arrivals_.push_back(ros::WallTime::now().toSec());
       match(m->header.stamp);
     });
+    pose_sub_ = nh.subscribe<geometry_msgs::PoseStamped>("mapping/pose", 50, [this](const geometry_msgs::PoseStampedConstPtr& m) {
+      est_poses_.push_back({m->header.stamp.toSec(), stm::fromPoseMsg(m->pose)});
+    });
+    gt_pose_sub_ = nh.subscribe<geometry_msgs::PoseStamped>("ground_truth/camera_pose", 50,
+                                                            [this](const geometry_msgs::PoseStampedConstPtr& m) {
+      gt_poses_.push_back({m->header.stamp.toSec(), stm::fromPoseMsg(m->pose)});
+    });
+    odom_sub_ = nh.subscribe<nav_msgs::Odometry>("mapping/odometry", 50, [this](const nav_msgs::OdometryConstPtr& m) {
+      ++mapped_frames_;
+      tracked_frames_ += m->pose.covariance[0] >= 0.0;
+    });
     diag_sub_ = nh.subscribe<diagnostic_msgs::DiagnosticArray>("/diagnostics", 50,
                                                                [this](const diagnostic_msgs::DiagnosticArrayConstPtr& m) {
       for (const auto& s : m->status)
@@ -70,6 +86,12 @@ class Evaluator {
     md << "| median relative depth error at 1-2 m | " << 100.0 * median(rel) << " % |\n";
     md << "| median absolute depth error at 1-2 m | " << 1000.0 * median(abs_err) << " mm |\n";
     md << "| depth density at 1-2 m | " << 100.0 * median(dens) << " % |\n";
+    std::vector<stm::StampedPose> est_m, gt_m;
+    stm::matchByStamp(est_poses_, gt_poses_, 1e-4, &est_m, &gt_m);
+    md << "| mapping: frames taken, tracked | " << mapped_frames_ << ", " << tracked_frames_ << " |\n";
+    md << "| mapping: camera ATE (first pose aligned) | "
+       << (est_m.empty() ? NAN : 1000.0 * stm::trajectoryRmseFirstAligned(est_m, gt_m)) << " mm over "
+       << est_m.size() << " poses |\n";
     for (const auto& t : timings_) md << "| " << t.first << ": median frame time | " << median(t.second) << " ms |\n";
     md << "\nPer-frame figures: metrics.csv\n";
   }
@@ -104,7 +126,9 @@ class Evaluator {
   }
 
   std::string out_;
-  ros::Subscriber gt_sub_, depth_sub_, diag_sub_;
+  ros::Subscriber gt_sub_, depth_sub_, diag_sub_, pose_sub_, gt_pose_sub_, odom_sub_;
+  std::vector<stm::StampedPose> est_poses_, gt_poses_;
+  int mapped_frames_ = 0, tracked_frames_ = 0;
   std::map<ros::Time, sensor_msgs::ImageConstPtr> gt_, est_;
   std::vector<FrameMetrics> frames_;
   std::vector<double> arrivals_;

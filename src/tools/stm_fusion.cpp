@@ -25,7 +25,7 @@ double percentile(std::vector<double> v, double q) {
 
 const char* kUsage =
     "usage: stm_fusion --sequence DIR --format 7scenes|tum|stm --out trajectory.txt [--max-frames N] "
-    "[--save-world world.bt] [--intrinsics fx,fy,cx,cy] [--resolution N] [--size-m S]\n";
+    "[--save-world world.bt] [--intrinsics fx,fy,cx,cy] [--resolution N] [--size-m S] [--icp-stride N]\n";
 
 }  // namespace
 
@@ -51,6 +51,7 @@ int main(int argc, char** argv) {
       else if (a == "--save-world") world_path = next();
       else if (a == "--resolution") config.volume_resolution = std::stoi(next());
       else if (a == "--size-m") config.volume_size_m = std::stod(next());
+      else if (a == "--icp-stride") config.icp_fine_stride = std::stoi(next());
       else if (a == "--intrinsics") {
         if (std::sscanf(next().c_str(), "%lf,%lf,%lf,%lf", &tum_camera.fx, &tum_camera.fy, &tum_camera.cx,
                         &tum_camera.cy) != 4)

@@ -56,4 +56,18 @@ double trajectoryRmseFirstAligned(const std::vector<StampedPose>& estimate,
   return std::sqrt(sum / static_cast<double>(n));
 }
 
+void matchByStamp(const std::vector<StampedPose>& estimate, const std::vector<StampedPose>& truth, double tolerance_s,
+                  std::vector<StampedPose>* matched_estimate, std::vector<StampedPose>* matched_truth) {
+  matched_estimate->clear();
+  matched_truth->clear();
+  size_t j = 0;
+  for (const StampedPose& e : estimate) {
+    while (j + 1 < truth.size() && std::fabs(truth[j + 1].t - e.t) <= std::fabs(truth[j].t - e.t)) ++j;
+    if (j < truth.size() && std::fabs(truth[j].t - e.t) <= tolerance_s) {
+      matched_estimate->push_back(e);
+      matched_truth->push_back(truth[j]);
+    }
+  }
+}
+
 }  // namespace stm

@@ -103,16 +103,22 @@ void TerrainScene::build() {
   switch (c.type) {
     case SceneType::kFlat:
       break;
-    case SceneType::kStairs:
+    case SceneType::kStairs: {
       for (int ix = 0; ix < nx_; ++ix) {
         const double x = x_of(ix);
         const double k = x < c.stairs_start_m ? 0.0 : std::floor((x - c.stairs_start_m) / c.stairs_tread_m) + 1.0;
         const float z = static_cast<float>(std::min<double>(k, c.stairs_steps) * c.stairs_rise_m);
         for (int iy = 0; iy < ny_; ++iy) at(ix, iy) = std::fabs(y_of(iy)) <= 0.5 * c.stairs_width_m ? z : 0.0f;
       }
-      // Rocks on the ground beside the flight (none on it): terrain, not a lone staircase in a plane.
-      addRocks(rng, c.stairs_side_rocks, [&c](double, double y) { return std::fabs(y) > 0.5 * c.stairs_width_m + 0.1; });
+      // Rocks on the ground beside the flight and on the plateau a landing beyond its top, none on the flight
+      // or the landing: terrain, not a lone staircase in a plane (whose top, a ridge along x, would leave
+      // depth-only tracking nothing to measure forward motion against).
+      const double top_end = c.stairs_start_m + c.stairs_steps * c.stairs_tread_m + c.stairs_landing_m;
+      addRocks(rng, c.stairs_side_rocks, [&c, top_end](double x, double y) {
+        return std::fabs(y) > 0.5 * c.stairs_width_m + 0.1 || x > top_end;
+      });
       break;
+    }
     case SceneType::kSteppingStones: {
       std::uniform_real_distribution<double> u01(0.0, 1.0);
       const double pitch = 0.36;

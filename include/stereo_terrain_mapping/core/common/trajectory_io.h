@@ -22,4 +22,9 @@ std::vector<StampedPose> readTumTrajectory(const std::string& path);
 double trajectoryRmseFirstAligned(const std::vector<StampedPose>& estimate,
                                   const std::vector<StampedPose>& truth);
 
+// Pairs each estimated pose with the truth nearest in time, within tolerance_s (both sorted by time);
+// poses without a partner are left out. Feed the result to trajectoryRmseFirstAligned.
+void matchByStamp(const std::vector<StampedPose>& estimate, const std::vector<StampedPose>& truth, double tolerance_s,
+                  std::vector<StampedPose>* matched_estimate, std::vector<StampedPose>* matched_truth);
+
 }  // namespace stm

@@ -38,7 +38,8 @@ struct SceneConfig {
   // A flight of finite width on flat ground (|y| <= width / 2), as outdoor stairs are: its ends are in view,
   // and without them the depth could not tell where along the edges the camera is (ICP would slide).
   double stairs_width_m = 1.4;
-  int stairs_side_rocks = 160;  // drawn like the rocks scene's; those on the flight or within 0.1 m of it are dropped
+  double stairs_landing_m = 1.0;  // flat top beyond the last riser, free of rocks
+  int stairs_side_rocks = 220;    // drawn like the rocks scene's; none on the flight (or within 0.1 m) or landing
   // Stepping stones: flat-topped blocks on the ground.
   double stones_start_m = 1.2;
   double stones_height_min_m = 0.10;
