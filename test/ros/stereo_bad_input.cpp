@@ -34,8 +34,8 @@ class StereoBadInput : public ::testing::Test {
     });
     ASSERT_TRUE(waitFor([this] {
       return pub_li_.getNumSubscribers() > 0 && pub_ri_.getNumSubscribers() > 0 && pub_lc_.getNumSubscribers() > 0 &&
-             pub_rc_.getNumSubscribers() > 0;
-    })) << "the stereo nodelet never subscribed to its inputs";
+             pub_rc_.getNumSubscribers() > 0 && sub_depth_.getNumPublishers() > 0;
+    })) << "the stereo nodelet and this test never connected";
     cv::Mat texture(240, 320 + 40, CV_8UC1);
     cv::RNG rng(7);
     rng.fill(texture, cv::RNG::UNIFORM, 0, 255);
