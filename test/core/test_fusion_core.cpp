@@ -246,12 +246,11 @@ TEST(KinfuLargeScale, BlankAndPlanarFramesAreFailuresNotTracked) {
   EXPECT_NE(r.failure.find("too few valid depth pixels"), std::string::npos) << r.failure;
   EXPECT_TRUE(r.T_world_camera.isApprox(held)) << "a lost frame holds the pose";
 
-  // The back wall alone, from where the camera is: three directions are free, and ICP either sees that
-  // or slides along the wall farther than the motion allows. Either way the pose is held.
+  // The back wall alone, from where the camera is: three directions are free, so the frame is not
+  // tracked (ICP would slide along the wall) and the pose is held.
   r = kinfu.processFrame(wall.render(cam, Eigen::Isometry3d::Identity()));
   EXPECT_FALSE(r.tracked);
-  EXPECT_TRUE(r.failure.find("ill-conditioned") != std::string::npos || r.failure.find("jumped") != std::string::npos)
-      << r.failure;
+  EXPECT_NE(r.failure.find("too plain"), std::string::npos) << r.failure;
   EXPECT_TRUE(r.T_world_camera.isApprox(held));
 
   // Recovery: a frame of the room again tracks, at the right pose.

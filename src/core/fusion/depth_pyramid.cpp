@@ -30,51 +30,39 @@ void bilateralFilterDepth(const cv::Mat& depth_m, int radius_px, double sigma_sp
   CV_Assert(depth_m.type() == CV_32FC1 && filtered_m->data != depth_m.data);
   filtered_m->create(depth_m.size(), CV_32FC1);
   const int r = std::max(0, radius_px);
-  const int side = 2 * r + 1;
-  std::vector<float> spatial(side * side);
-  for (int dy = -r; dy <= r; ++dy)
-    for (int dx = -r; dx <= r; ++dx)
-      spatial[(dy + r) * side + dx + r] =
-          static_cast<float>(std::exp(-(dx * dx + dy * dy) / (2.0 * sigma_space_px * sigma_space_px)));
-  // Depth weights from a table at 0.25 mm steps up to three sigmas: exp() per tap would cost more than the
-  // whole rest of the filter.
-  const float step_m = 0.00025f;
-  // The last entry is 0: differences beyond three sigmas clamp onto it, and so does a missing neighbour
-  // (0 m), as every valid depth is farther than three sigmas from zero. The tap loop has no branch.
-  const int table_size = static_cast<int>(3.0 * sigma_depth_m / step_m) + 2;
-  std::vector<float> range(table_size, 0.0f);
-  for (int i = 0; i + 1 < table_size; ++i) {
-    const double d = i * step_m;
-    range[i] = static_cast<float>(std::exp(-d * d / (2.0 * sigma_depth_m * sigma_depth_m)));
-  }
-  const float inv_step = 1.0f / step_m;
   const int rows = depth_m.rows, cols = depth_m.cols;
+  // Depth weight: Tukey's biweight (1 - d^2 / (3 sigma)^2)^2, zero beyond three sigmas; close to a Gaussian
+  // of sigma there, and unlike exp() or a table lookup it vectorises. A missing neighbour (0 m) is farther
+  // than three sigmas from any valid depth (repairFusionConfig keeps sigma below min_depth / 3), so it gets
+  // weight 0 without a branch.
+  const float inv_c2 = static_cast<float>(1.0 / (9.0 * sigma_depth_m * sigma_depth_m));
   cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
+    std::vector<float> sum(cols), weight(cols);
     for (int y = band.start; y < band.end; ++y) {
-      const float* centre_row = depth_m.ptr<float>(y);
-      float* out = filtered_m->ptr<float>(y);
-      const int y0 = std::max(0, y - r), y1 = std::min(rows - 1, y + r);
-      for (int x = 0; x < cols; ++x) {
-        const float c = centre_row[x];
-        if (c <= 0.0f) {
-          out[x] = 0.0f;
-          continue;
-        }
-        const int x0 = std::max(0, x - r), x1 = std::min(cols - 1, x + r);
-        float sum = 0.0f, weight = 0.0f;
-        for (int yy = y0; yy <= y1; ++yy) {
-          const float* row = depth_m.ptr<float>(yy);
-          const float* w_row = &spatial[(yy - y + r) * side - x + r];
-          for (int xx = x0; xx <= x1; ++xx) {
-            const float d = row[xx];
-            const int bin = std::min(static_cast<int>(std::fabs(d - c) * inv_step), table_size - 1);
-            const float w = w_row[xx] * range[bin];
-            sum += w * d;
-            weight += w;
+      const float* c = depth_m.ptr<float>(y);
+      std::fill(sum.begin(), sum.end(), 0.0f);
+      std::fill(weight.begin(), weight.end(), 0.0f);
+      // Taps in the outer loops, pixels of the row innermost: contiguous loads, one vector lane a pixel.
+      for (int dy = -r; dy <= r; ++dy) {
+        if (y + dy < 0 || y + dy >= rows) continue;
+        const float* row = depth_m.ptr<float>(y + dy);
+        for (int dx = -r; dx <= r; ++dx) {
+          const float ws = static_cast<float>(std::exp(-(dx * dx + dy * dy) / (2.0 * sigma_space_px * sigma_space_px)));
+          const int x0 = std::max(0, -dx), x1 = std::min(cols, cols - dx);
+          const float* nb = row + dx;
+          float* s_out = sum.data();
+          float* w_out = weight.data();
+          for (int x = x0; x < x1; ++x) {
+            const float d = nb[x] - c[x];
+            const float t = std::max(0.0f, 1.0f - d * d * inv_c2);
+            const float w = ws * t * t;
+            s_out[x] += w * nb[x];
+            w_out[x] += w;
           }
         }
-        out[x] = sum / weight;  // weight >= 1 from the centre tap
       }
+      float* out = filtered_m->ptr<float>(y);
+      for (int x = 0; x < cols; ++x) out[x] = c[x] > 0.0f ? sum[x] / weight[x] : 0.0f;  // weight >= 1: centre tap
     }
   });
 }

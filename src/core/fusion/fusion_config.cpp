@@ -33,6 +33,10 @@ std::string repairFusionConfig(FusionConfig* c) {
     c->icp_fine_stride = std::min(4, std::max(1, c->icp_fine_stride));
     note("icp_fine_stride clamped to 1..4");
   }
+  if (c->raycast_level < 0 || c->raycast_level > 1) {
+    c->raycast_level = std::min(1, std::max(0, c->raycast_level));
+    note("raycast_level must be 0 or 1");
+  }
   c->max_weight = std::min(255, std::max(1, c->max_weight));
   c->bilateral_radius_px = std::min(7, std::max(0, c->bilateral_radius_px));
   if (!(c->bilateral_sigma_depth_m > 0.0)) { c->bilateral_sigma_depth_m = 0.03; note("bilateral sigma: 0.03 m"); }

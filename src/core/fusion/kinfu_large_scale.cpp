@@ -67,6 +67,17 @@ void KinfuLargeScale::reset(const Eigen::Isometry3d& T_world_camera) {
   lost_frames_ = 0;
 }
 
+std::string KinfuLargeScale::plainFrame() const {
+  // The frame's own geometry, at quarter resolution (0.3 ms): ICP's system about zero motion.
+  double condition = 0.0;
+  const int degenerate = countDegenerateDirections(pyramid_.level(2), config_.icp_degenerate_ratio, &condition);
+  if (degenerate <= config_.max_degenerate_directions) return std::string();
+  std::ostringstream why;
+  why << "depth too plain to track: " << degenerate << " of 6 directions unconstrained by the frame's own "
+      << "geometry (eigenvalue ratio " << condition << "), a textureless or planar view";
+  return why.str();
+}
+
 std::string KinfuLargeScale::judge(const IcpResult& icp, const Eigen::Isometry3d& guess) const {
   std::ostringstream why;
   if (!icp.solved) {
@@ -98,9 +109,13 @@ void KinfuLargeScale::integrateAndPredict(FusionFrameResult* result) {
   }
   result->timings.integrate_ms = msSince(t0);
   t0 = std::chrono::steady_clock::now();
-  result->raycast = raycastVolume(*volume_, camera_, T_world_camera_, pyramid_.rawDepth(), config_.min_depth_m, config_.max_depth_m,
-                &ray_vertices_, &ray_normals_);
-  model_.build(&ray_vertices_, &ray_normals_, camera_, T_world_camera_);
+  // The model at half resolution by default: a quarter of the rays, for ICP pairs that are still denser
+  // than the finest level's stride-2 sampling needs (see FusionConfig::raycast_level).
+  const int level = config_.raycast_level;
+  const cv::Mat& hint = level == 0 ? pyramid_.rawDepth() : pyramid_.filteredDepth(level);
+  result->raycast = raycastVolume(*volume_, pyramid_.level(level).camera, T_world_camera_, hint, config_.min_depth_m,
+                                  config_.max_depth_m, &ray_vertices_, &ray_normals_);
+  model_.build(&ray_vertices_, &ray_normals_, pyramid_.level(level).camera, T_world_camera_, level);
   result->timings.raycast_ms = msSince(t0);
 }
 
@@ -120,19 +135,12 @@ FusionFrameResult KinfuLargeScale::processFrame(const cv::Mat& depth_m, const Ei
     std::ostringstream why;
     why << "too few valid depth pixels: " << pyramid_.validCount() << " of " << pixels;
     result.failure = why.str();
+  } else if (const std::string why = plainFrame(); !why.empty()) {
+    // A bare wall or floor: whatever ICP returned for it would slide along the plane.
+    result.failure = why;
   } else if (state_ == TrackingState::kEmpty) {
-    // A model started from a wall or a floor alone could not track the next frame: wait for structure.
-    double condition = 0.0;
-    const int degenerate = countDegenerateDirections(pyramid_.level(1), config_.icp_degenerate_ratio, &condition);
-    if (degenerate > config_.max_degenerate_directions) {
-      std::ostringstream why;
-      why << "first frame too plain to start a model: " << degenerate << " of 6 directions unconstrained "
-          << "(eigenvalue ratio " << condition << "), a textureless or planar view";
-      result.failure = why.str();
-    } else {
-      T_world_camera_ = held;
-      result.tracked = true;
-    }
+    T_world_camera_ = held;
+    result.tracked = true;
   } else {
     // Guesses in order: the IMU-rotated pose (when there is one), then the pose held as it was.
     const auto t0 = std::chrono::steady_clock::now();

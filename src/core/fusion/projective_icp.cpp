@@ -135,13 +135,15 @@ int countDegenerateDirections(const SurfaceLevel& level, double degenerate_ratio
 }
 
 void ModelPyramid::build(cv::Mat* vertices_world, cv::Mat* normals_world, const PinholeCamera& camera,
-                         const Eigen::Isometry3d& pose) {
+                         const Eigen::Isometry3d& pose, int first_level) {
   T_world_camera = pose;
-  levels[0].camera = camera;
-  std::swap(levels[0].vertices, *vertices_world);
-  std::swap(levels[0].normals, *normals_world);
-  for (int i = 1; i < kPyramidLevels; ++i) {
-    levels[i].camera = camera.scaled(std::ldexp(1.0, -i));
+  levels[first_level].camera = camera;
+  std::swap(levels[first_level].vertices, *vertices_world);
+  std::swap(levels[first_level].normals, *normals_world);
+  // Finer levels than the ray cast share its maps (headers only): ICP projects into whatever size it gets.
+  for (int i = 0; i < first_level; ++i) levels[i] = levels[first_level];
+  for (int i = first_level + 1; i < kPyramidLevels; ++i) {
+    levels[i].camera = levels[i - 1].camera.scaled(0.5);
     downsampleVertexMap(levels[i - 1].vertices, &levels[i].vertices);
     downsampleVertexMap(levels[i - 1].normals, &levels[i].normals);
     for (int y = 0; y < levels[i].normals.rows; ++y) {

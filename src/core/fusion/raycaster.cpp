@@ -20,7 +20,8 @@ struct Marcher {
   float inv_voxel, voxel, trunc, brick_m;
 
   Sample sample(const Eigen::Vector3f& p, float* f) const {
-    const Eigen::Vector3i g(fastFloor(p.x() * inv_voxel), fastFloor(p.y() * inv_voxel), fastFloor(p.z() * inv_voxel));
+    const Eigen::Vector3i g(fastFloorBounded(p.x() * inv_voxel), fastFloorBounded(p.y() * inv_voxel),
+                            fastFloorBounded(p.z() * inv_voxel));
     const TsdfVolume::Brick* b = volume.brickAt(g);
     if (!b) return Sample::kNoBrick;
     const int i = TsdfVolume::voxelInBrick(g);

@@ -151,6 +151,9 @@ int TsdfVolume::integrate(const cv::Mat& depth_m, const PinholeCamera& camera,
   const int cols = depth_m.cols, rows = depth_m.rows;
   const float inv_trunc = 1.0f / trunc;
   const float max_w = static_cast<float>(max_weight_);
+  // 1 / (w + 1) for every weight: a multiply instead of a division per voxel.
+  float inv_next[256];
+  for (int w = 0; w < 256; ++w) inv_next[w] = 1.0f / (w + 1.0f);
   cv::parallel_for_(cv::Range(0, static_cast<int>(work_list_.size())), [&](const cv::Range& range) {
     for (int w = range.start; w < range.end; ++w) {
       const int ti = work_list_[w];
@@ -179,9 +182,10 @@ int TsdfVolume::integrate(const cv::Mat& depth_m, const PinholeCamera& camera,
             const float sdf = (d - pc.z()) * std::sqrt(1.0f + xn * xn + yn * yn);
             if (sdf < -trunc) continue;
             const float tsdf = std::min(1.0f, sdf * inv_trunc);
-            const float w_old = b.weight[idx];
+            const int w_int = b.weight[idx];
+            const float w_old = static_cast<float>(w_int);
             // With w_old = 0 the kUnobserved value drops out: the first measurement is taken as it is.
-            b.tsdf[idx] = (w_old > 0.0f ? b.tsdf[idx] * w_old + tsdf : tsdf) / (w_old + 1.0f);
+            b.tsdf[idx] = (w_int > 0 ? b.tsdf[idx] * w_old + tsdf : tsdf) * inv_next[w_int];
             b.weight[idx] = static_cast<uint8_t>(std::min(max_w, w_old + 1.0f));
           }
         }

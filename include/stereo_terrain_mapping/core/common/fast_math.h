@@ -14,4 +14,11 @@ inline int fastFloor(float x) {
   return x < i ? i - 1 : i;
 }
 
+// Floor without a branch for |x| < 2^20 (a million voxels or pixels): shift into the positive range, where
+// truncation is floor, and back. One conversion, no compare: the TSDF ray caster calls it three times a sample.
+inline int fastFloorBounded(float x) {
+  constexpr int kOffset = 1 << 20;
+  return static_cast<int>(x + static_cast<float>(kOffset)) - kOffset;
+}
+
 }  // namespace stm

@@ -52,7 +52,7 @@ class DepthPyramid {
   const SurfaceLevel& level(int i) const { return levels_[i]; }
   // The sanitised, unfiltered full-resolution depth: integration uses it, as KinFu does.
   const cv::Mat& rawDepth() const { return raw_; }
-  const cv::Mat& filteredDepth() const { return depth_[0]; }
+  const cv::Mat& filteredDepth(int level = 0) const { return depth_[level]; }
   // Pixels of the finest level with both a vertex and a normal.
   int validCount() const { return valid_count_; }
 

@@ -42,6 +42,10 @@ struct FusionConfig {
   double truncation_m = 0.03;
   int max_weight = 128;                    // running-average weight cap: old surface can still be revised
 
+  // Pyramid level the model is ray cast at: 0 full resolution (KinFu), 1 half: a quarter of the rays (ray
+  // cast 41 -> 14 ms here), 7-Scenes ATE unchanged (14.9 mm), synthetic stairs 300 frames 11.5 -> 24.8 mm.
+  int raycast_level = 0;
+
   // Large scale: the volume shifts when the point distance_camera_target_m ahead of the camera moves more
   // than shift_threshold_m from the volume centre.
   double distance_camera_target_m = 1.5;

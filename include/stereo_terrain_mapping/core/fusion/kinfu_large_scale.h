@@ -82,6 +82,9 @@ class KinfuLargeScale {
  private:
   void placeVolume(const Eigen::Isometry3d& T_world_camera);
   Eigen::Vector3d targetPoint(const Eigen::Isometry3d& T_world_camera) const;
+  // Empty when the current frame's own geometry constrains at least 6 - max_degenerate_directions
+  // directions, else why not.
+  std::string plainFrame() const;
   // Empty when the ICP result is acceptable, else why not.
   std::string judge(const IcpResult& icp, const Eigen::Isometry3d& guess) const;
   void integrateAndPredict(FusionFrameResult* result);

@@ -15,11 +15,11 @@ struct ModelPyramid {
   Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();
   std::array<SurfaceLevel, kPyramidLevels> levels;
 
-  // Level 0 from the ray caster (taken over, not copied: the arguments are left with the previous
-  // buffers, for the next ray cast to reuse); coarser levels by 2x2 averaging (KinFu's resizeVMap and
-  // resizeNMap).
+  // Level first_level from the ray caster (taken over, not copied: the arguments are left with the
+  // previous buffers, for the next ray cast to reuse), finer levels sharing it, coarser levels by 2x2
+  // averaging (KinFu's resizeVMap and resizeNMap).
   void build(cv::Mat* vertices_world, cv::Mat* normals_world, const PinholeCamera& camera,
-             const Eigen::Isometry3d& pose);
+             const Eigen::Isometry3d& pose, int first_level = 0);
   bool empty() const { return levels[0].vertices.empty(); }
 };
 
