@@ -10,6 +10,7 @@
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "command_line.h"
 #include "stereo_terrain_mapping/core/common/pfm_io.h"
 #include "stereo_terrain_mapping/core/stereo/opencv_matchers.h"
 #include "stereo_terrain_mapping/core/stereo/stereo_pipeline.h"
@@ -18,12 +19,9 @@ int main(int argc, char** argv) {
   std::string left_path, right_path, out_path, matcher = "sad";
   stm::StereoConfig config;
   try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto next = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-        return argv[++i];
-      };
+    for (stm::CommandLine args(argc, argv); args.next();) {
+      const std::string& a = args.flag();
+      auto next = [&args]() { return args.value(); };
       if (a == "--left") left_path = next();
       else if (a == "--right") right_path = next();
       else if (a == "--out") out_path = next();
@@ -32,7 +30,7 @@ int main(int argc, char** argv) {
       else if (a == "--window") config.window_size = std::stoi(next());
       else if (a == "--matcher") matcher = next();
       else if (a == "--no-temporal") config.temporal_fill = false;
-      else throw std::invalid_argument("unknown argument " + a);
+      else args.unknown();
     }
     if (left_path.empty() || right_path.empty() || out_path.empty())
       throw std::invalid_argument("--left, --right and --out are required");

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "command_line.h"
 #include "stereo_terrain_mapping/core/fusion/depth_sequence.h"
 #include "stereo_terrain_mapping/core/fusion/kinfu_large_scale.h"
 
@@ -38,12 +39,9 @@ int main(int argc, char** argv) {
   tum_camera.cx = 319.5;
   tum_camera.cy = 239.5;
   try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto next = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-        return argv[++i];
-      };
+    for (stm::CommandLine args(argc, argv); args.next();) {
+      const std::string& a = args.flag();
+      auto next = [&args]() { return args.value(); };
       if (a == "--sequence") dir = next();
       else if (a == "--format") format_name = next();
       else if (a == "--out") out_path = next();
@@ -57,7 +55,7 @@ int main(int argc, char** argv) {
         if (std::sscanf(next().c_str(), "%lf,%lf,%lf,%lf", &tum_camera.fx, &tum_camera.fy, &tum_camera.cx,
                         &tum_camera.cy) != 4)
           throw std::invalid_argument("--intrinsics takes fx,fy,cx,cy");
-      } else throw std::invalid_argument("unknown argument " + a);
+      } else args.unknown();
     }
     if (dir.empty() || format_name.empty() || out_path.empty())
       throw std::invalid_argument("--sequence, --format and --out are required");

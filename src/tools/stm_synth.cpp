@@ -15,6 +15,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "bag_writer.h"
+#include "command_line.h"
 #include "stereo_terrain_mapping/core/common/pfm_io.h"
 #include "stereo_terrain_mapping/core/common/trajectory_io.h"
 #include "stereo_terrain_mapping/core/synthetic/sequence_files.h"
@@ -38,12 +39,9 @@ int main(int argc, char** argv) {
   double baseline = -1.0;
   stm::SequenceConfig config;
   try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto next = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::invalid_argument(a + " needs a value");
-        return argv[++i];
-      };
+    for (stm::CommandLine args(argc, argv); args.next();) {
+      const std::string& a = args.flag();
+      auto next = [&args]() { return args.value(); };
       if (a == "--out") out_dir = next();
       else if (a == "--scene") config.scene.type = stm::sceneTypeFromString(next());
       else if (a == "--seed") config.scene.seed = config.renderer.seed = static_cast<uint32_t>(std::stoul(next()));
@@ -62,7 +60,7 @@ int main(int argc, char** argv) {
         usage();
         return 0;
       } else {
-        throw std::invalid_argument("unknown argument " + a);
+        args.unknown();
       }
     }
     if (out_dir.empty()) throw std::invalid_argument("--out is required");

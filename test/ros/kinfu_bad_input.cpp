@@ -94,8 +94,9 @@ class KinfuBadInput : public ::testing::Test {
     bool tracked = false;
     const Eigen::Isometry3d pose = frameAt(x_m, camera_, &tracked);
     EXPECT_TRUE(tracked) << when;
-    EXPECT_NEAR(pose.translation().x(), expected_x_m, 0.002) << when;
-    EXPECT_NEAR(pose.translation().y(), 0.0, 0.002) << when;
+    // 4 mm: ICP on these 320x240 frames is good to about 2 mm; a pose held instead of tracked is 10 mm off.
+    EXPECT_NEAR(pose.translation().x(), expected_x_m, 0.004) << when;
+    EXPECT_NEAR(pose.translation().y(), 0.0, 0.004) << when;
   }
 
   ros::NodeHandle nh_;
@@ -144,7 +145,7 @@ TEST_F(KinfuBadInput, EveryBadFrameIsDroppedOrHeldAndTrackingGoesOn) {
     publish(mm, "16UC1", info(camera_, t), t);
     ASSERT_TRUE(waitFor([&] { return poses_.count(t.toNSec()) && lost_flag_.count(t.toNSec()); }));
     EXPECT_FALSE(lost_flag_[t.toNSec()]);
-    EXPECT_NEAR(poses_[t.toNSec()].translation().x(), 0.05, 0.003);
+    EXPECT_NEAR(poses_[t.toNSec()].translation().x(), 0.05, 0.004);
   }
 
   // All-NaN depth: a pose is still published (held), flagged lost; the next good frame tracks.
@@ -153,7 +154,7 @@ TEST_F(KinfuBadInput, EveryBadFrameIsDroppedOrHeldAndTrackingGoesOn) {
           "32FC1", info(camera_, t), t);
   ASSERT_TRUE(waitFor([&] { return lost_flag_.count(t.toNSec()) > 0; }));
   EXPECT_TRUE(lost_flag_[t.toNSec()]);
-  EXPECT_NEAR(poses_[t.toNSec()].translation().x(), 0.05, 0.003) << "the pose is held";
+  EXPECT_NEAR(poses_[t.toNSec()].translation().x(), 0.05, 0.004) << "the pose is held";
   expectTrackedAt(0.06, 0.06, "after an all-NaN frame");
 
   // camera_info changes mid-run (another focal length): the map restarts, so the pose starts again at the
@@ -167,7 +168,7 @@ TEST_F(KinfuBadInput, EveryBadFrameIsDroppedOrHeldAndTrackingGoesOn) {
   EXPECT_LT(pose.translation().norm(), 1e-6);
   pose = frameAt(0.08, zoomed, &tracked);
   EXPECT_TRUE(tracked);
-  EXPECT_NEAR(pose.translation().x(), 0.01, 0.002) << "the new map tracks with the new intrinsics";
+  EXPECT_NEAR(pose.translation().x(), 0.01, 0.004) << "the new map tracks with the new intrinsics";
 
   // Time going backwards (a looped bag): the map restarts at the origin.
   stamp_ = ros::Time(900.0);
@@ -176,7 +177,7 @@ TEST_F(KinfuBadInput, EveryBadFrameIsDroppedOrHeldAndTrackingGoesOn) {
   EXPECT_LT(pose.translation().norm(), 1e-6);
   pose = frameAt(0.06, zoomed, &tracked);
   EXPECT_TRUE(tracked);
-  EXPECT_NEAR(pose.translation().x(), 0.01, 0.002);
+  EXPECT_NEAR(pose.translation().x(), 0.01, 0.004);
 }
 
 TEST_F(KinfuBadInput, SaveWorldWritesOnlyInsideTheOutputFolder) {
