@@ -100,6 +100,7 @@ class KinfuNodelet : public nodelet::Nodelet {
   ros::WallTimer diagnostics_timer_;
 
   // Counters for diagnostics.
+  uint64_t imu_prior_frames_ = 0;
   uint64_t frames_ = 0, tracked_ = 0, lost_ = 0, resets_ = 0, shifts_ = 0, zero_copy_frames_ = 0;
   uint64_t bad_encoding_ = 0, bad_size_ = 0, bad_info_ = 0, time_jumps_ = 0, missing_tf_ = 0, reinit_ = 0;
   FusionFrameResult last_;
@@ -317,6 +318,7 @@ void KinfuNodelet::frameCb(const ImageConstPtr& depth_msg, const CameraInfoConst
         lookup(imu_frame_, camera_frame_, prev_stamp_, &T_ic_prev) && lookup(imu_frame_, camera_frame_, stamp, &T_ic_now)) {
       prior = Eigen::Quaterniond(T_ic_prev.linear().transpose() * dR_imu.toRotationMatrix() * T_ic_now.linear());
       have_prior = true;
+      ++imu_prior_frames_;
     } else {
       NODELET_DEBUG_THROTTLE(5.0, "kinfu: no IMU rotation between %.3f and %.3f s; ICP starts from the last pose",
                              prev_stamp_.toSec(), stamp.toSec());
@@ -491,6 +493,7 @@ void KinfuNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   stat.add("dropped: camera_info", bad_info_);
   stat.add("missing tf", missing_tf_);
   stat.add("zero-copy depth frames", zero_copy_frames_);
+  stat.add("frames with an IMU prior", imu_prior_frames_);
   stat.add("last failure", last_failure_);
   stat.add("icp inliers", last_.icp.inliers);
   stat.add("icp iterations", last_.icp.iterations);

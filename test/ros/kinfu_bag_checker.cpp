@@ -112,6 +112,8 @@ TEST(KinfuBag, TrajectorySurfaceTfAndZeroCopy) {
   // Depth reached the mapping as the stereo nodelet's own objects.
   EXPECT_GT(std::stoi(diag["zero-copy depth frames"]), 0);
   EXPECT_EQ(diag["zero-copy depth frames"], diag["frames"]);
+  // The bag's gyro (imu/data in base_link), through tf to the camera, seeded ICP on every frame but the first.
+  EXPECT_GE(std::stoi(diag["frames with an IMU prior"]) + 1, std::stoi(diag["frames"]));
 }
 
 }  // namespace
