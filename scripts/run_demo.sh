@@ -1,18 +1,22 @@
 #!/usr/bin/env bash
 # Command 1 of README.md: installs the dependencies, builds, renders the synthetic terrain sequence,
 # replays it through every nodelet in one manager and scores the output against ground truth.
-#   scripts/run_demo.sh [--scene stairs|flat|stepping_stones|rocks] [--frames N] [--seed N] [--out DIR]
+#   scripts/run_demo.sh [--scene stairs|flat|stepping_stones|rocks] [--frames N] [--seed N] [--out DIR] [--rate R]
+# --rate (default 0.4) slows the replay so that the mapping, about 100 ms a frame on two cores today, takes
+# every frame; at 1.0 it skips about half of them and may lose track where the motion between the frames it
+# takes grows too large.
 # STM_SKIP_DEPS=1 skips the apt step.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 source "$here/common.sh"
-scene=stairs frames=300 seed=1 out="$STM_REPO/output"
+scene=stairs frames=300 seed=1 rate=0.4 out="$STM_REPO/output"
 while [ $# -gt 0 ]; do
   case "$1" in
     --scene) scene=$2; shift 2 ;;
     --frames) frames=$2; shift 2 ;;
     --seed) seed=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
+    --rate) rate=$2; shift 2 ;;
     *) echo "unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -25,8 +29,8 @@ echo "== 1/2 rendering the synthetic sequence ($scene, $frames frames) into $out
 t0=$(date +%s)
 rosrun stereo_terrain_mapping stm_synth --out "$out/sequence" --scene "$scene" --frames "$frames" --seed "$seed"
 t1=$(date +%s)
-echo "== 2/2 replaying $out/sequence/sequence.bag through the pipeline (one nodelet manager)"
-roslaunch --no-summary stereo_terrain_mapping demo.launch bag:="$out/sequence/sequence.bag" out:="$out" \
+echo "== 2/2 replaying $out/sequence/sequence.bag through the pipeline (one nodelet manager) at rate $rate"
+roslaunch --no-summary stereo_terrain_mapping demo.launch bag:="$out/sequence/sequence.bag" out:="$out" rate:="$rate" \
   > "$out/replay.log" 2>&1 || { tail -40 "$out/replay.log"; echo "replay failed: see $out/replay.log"; exit 1; }
 t2=$(date +%s)
 echo

@@ -336,7 +336,9 @@ void KinfuNodelet::frameCb(const ImageConstPtr& depth_msg, const CameraInfoConst
     NODELET_WARN_THROTTLE(2.0, "kinfu: frame %.3f s not tracked (%s, %d lost in a row): %s", stamp.toSec(),
                           toString(last_.state), last_.lost_frames, last_.failure.c_str());
   }
-  if (last_.volume_reset) NODELET_WARN("kinfu: %d frames lost in a row: volume cleared, mapping restarts", last_.lost_frames);
+  if (last_.volume_reset)
+    NODELET_WARN("kinfu: %d frames lost in a row: volume cleared, mapping restarts at the held pose",
+                 config_.lost_frames_before_reset);
 
   publishPose(last_.T_world_camera, depth_msg->header);
   if (last_.tracked) publishSurface(depth_msg->header);
