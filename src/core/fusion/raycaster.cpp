@@ -102,6 +102,10 @@ RaycastStats raycastVolume(const TsdfVolume& volume, const PinholeCamera& camera
   const Eigen::Vector3f o = T_world_camera.translation().cast<float>();
   const Eigen::Vector3f lo = (volume.origin().cast<double>() * volume.voxelSizeM()).cast<float>();
   const Eigen::Vector3f hi = lo + Eigen::Vector3f::Constant(static_cast<float>(volume.sizeM()));
+  // Single-precision reciprocals: a double division per pixel cost more than the hinted march itself.
+  const float ifx = static_cast<float>(1.0 / camera.fx), ify = static_cast<float>(1.0 / camera.fy);
+  const float cx = static_cast<float>(camera.cx), cy = static_cast<float>(camera.cy);
+  const float min_z = static_cast<float>(min_depth_m), max_z = static_cast<float>(max_depth_m);
   std::atomic<int> hits{0}, hinted{0}, full{0};
   cv::parallel_for_(cv::Range(0, camera.height), [&](const cv::Range& band) {
     int band_hits = 0, band_hinted = 0, band_full = 0;
@@ -110,14 +114,13 @@ RaycastStats raycastVolume(const TsdfVolume& volume, const PinholeCamera& camera
       const float* hint = use_hint ? depth_hint_m.ptr<float>(v) : nullptr;
       float last_hint = 0.0f;  // the row's last measured depth stands in for small holes
       int last_hint_u = -1000;
+      const float ry = (v - cy) * ify;
       for (int u = 0; u < camera.width; ++u) {
         out[u] = cv::Vec3f(nan, nan, nan);
-        const Eigen::Vector3f ray_c(static_cast<float>((u - camera.cx) / camera.fx),
-                                    static_cast<float>((v - camera.cy) / camera.fy), 1.0f);
+        const Eigen::Vector3f ray_c((u - cx) * ifx, ry, 1.0f);
         const float len = ray_c.norm();
-        const Eigen::Vector3f dir = R * (ray_c / len);
-        float t0 = static_cast<float>(min_depth_m) * len, t1 = static_cast<float>(max_depth_m) * len;
-        if (!clipToBox(o, dir, lo, hi, &t0, &t1)) continue;
+        const Eigen::Vector3f dir = R * ray_c * (1.0f / len);
+        float t0 = min_z * len, t1 = max_z * len;
         float t = -1.0f;
         float h = 0.0f;
         if (hint && hint[u] > 0.0f) {
@@ -134,7 +137,9 @@ RaycastStats raycastVolume(const TsdfVolume& volume, const PinholeCamera& camera
         // With skip_unhinted, a ray is only searched around its hint: a full march costs the whole range,
         // mostly to find nothing (beyond the depth limit, sky, a wall's shadow), and ICP can only pair the
         // model with where the next frame measures, close to where this one did.
-        if (t < 0.0f && !skip_unhinted) {
+        // The window bounds a full march; a hinted one is short, and samples outside the window find no
+        // brick anyway.
+        if (t < 0.0f && !skip_unhinted && clipToBox(o, dir, lo, hi, &t0, &t1)) {
           t = m.march(o, dir, t0, t1);
           ++band_full;
         }
