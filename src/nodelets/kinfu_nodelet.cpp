@@ -101,6 +101,7 @@ class KinfuNodelet : public nodelet::Nodelet {
 
   // Counters for diagnostics.
   uint64_t imu_prior_frames_ = 0;
+  size_t world_cells_ = 0;
   uint64_t frames_ = 0, tracked_ = 0, lost_ = 0, resets_ = 0, shifts_ = 0, zero_copy_frames_ = 0;
   uint64_t bad_encoding_ = 0, bad_size_ = 0, bad_info_ = 0, time_jumps_ = 0, missing_tf_ = 0, reinit_ = 0;
   FusionFrameResult last_;
@@ -251,6 +252,7 @@ bool KinfuNodelet::start(const PinholeCamera& camera, const std::string& camera_
   camera_ = camera;
   camera_frame_ = camera_frame;
   kinfu_ = std::make_unique<KinfuLargeScale>(config_, camera, T_anchor_camera);
+  world_cells_ = 0;
   gyro_.clearBefore(stamp.toSec());
   prev_stamp_ = ros::Time();
   NODELET_INFO("kinfu: mapping starts at %.3f s: %dx%d, f %.1f px, volume %.2f m at %d^3, map = %s at start",
@@ -342,7 +344,10 @@ void KinfuNodelet::frameCb(const ImageConstPtr& depth_msg, const CameraInfoConst
 
   publishPose(last_.T_world_camera, depth_msg->header);
   if (last_.tracked) publishSurface(depth_msg->header);
-  if (last_.shifted || last_.volume_reset) publishWorld(stamp);
+  if (last_.shifted || last_.volume_reset) {
+    world_cells_ = kinfu_->world().occupiedCells();  // the world changes only here: count it once, not per update
+    publishWorld(stamp);
+  }
   diagnostics_->update();
 }
 
@@ -468,7 +473,8 @@ bool KinfuNodelet::saveWorldSrv(stereo_terrain_mapping::SaveWorld::Request& req,
   kinfu_->exportVolumeToWorld();
   res.success = kinfu_->world().saveBinary(path);
   res.path = path;
-  res.message = res.success ? "wrote " + std::to_string(kinfu_->world().occupiedCells()) + " occupied cells"
+  world_cells_ = kinfu_->world().occupiedCells();
+  res.message = res.success ? "wrote " + std::to_string(world_cells_) + " occupied cells"
                             : "cannot write " + path;
   NODELET_INFO("kinfu: save_world: %s (%s)", res.message.c_str(), path.c_str());
   publishWorld(ros::Time::now());
@@ -500,7 +506,7 @@ void KinfuNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   stat.add("icp inliers", last_.icp.inliers);
   stat.add("icp iterations", last_.icp.iterations);
   stat.add("bricks", kinfu_ ? kinfu_->volume().allocatedBricks() : 0);
-  stat.add("world cells", kinfu_ ? kinfu_->world().occupiedCells() : 0);
+  stat.add("world cells", world_cells_);
   stat.add("preprocess ms", last_.timings.preprocess_ms);
   stat.add("icp ms", last_.timings.icp_ms);
   stat.add("integrate ms", last_.timings.integrate_ms);
