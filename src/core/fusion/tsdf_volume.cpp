@@ -115,31 +115,44 @@ int TsdfVolume::integrate(const cv::Mat& depth_m, const PinholeCamera& camera,
   const float brick_m = static_cast<float>(kBrickSide * voxel_m_);
 
   // 1. Bricks along each measurement's truncation band. Every second pixel and row: at 3.5 m a pixel step
-  // of two is about 1 cm, far below a brick's 4.7 cm.
-  for (int v = 0; v < depth_m.rows; v += 2) {
-    const float* d_row = depth_m.ptr<float>(v);
-    for (int u = 0; u < depth_m.cols; u += 2) {
-      const float d = d_row[u];
-      if (!(d > 0.0f)) continue;
-      const Eigen::Vector3f ray_w =
-          R_wc * Eigen::Vector3f(static_cast<float>((u - camera.cx) / camera.fx),
-                                 static_cast<float>((v - camera.cy) / camera.fy), 1.0f);
-      // Samples no farther apart along the ray than half a brick.
-      const float band_length = 2.0f * trunc * ray_w.norm();
-      const int samples = static_cast<int>(band_length / (0.5f * brick_m)) + 2;
-      const float dz = 2.0f * trunc / (samples - 1);
-      for (int s = 0; s < samples; ++s) {
-        const Eigen::Vector3f p = (C_w + ray_w * (d - trunc + s * dz)) * inv_voxel;
-        const Eigen::Vector3i g(fastFloor(p.x()), fastFloor(p.y()), fastFloor(p.z()));
-        if (!inWindow(g)) continue;
-        const int ti = tableIndex(g);
-        if (touched_[ti] == frame_stamp_) continue;
-        touched_[ti] = frame_stamp_;
-        if (!table_[ti]) table_[ti] = allocateBrick();
-        work_list_.push_back(ti);
+  // of two is about 1 cm, far below a brick's 4.7 cm. Rows are split over threads; a brick is claimed once
+  // by whichever thread swaps this frame's stamp in first, and only new bricks are allocated serially.
+  const int stripes = std::max(1, cv::getNumThreads()) * 4;
+  std::vector<std::vector<int>> claimed(stripes);
+  const float ifx = static_cast<float>(1.0 / camera.fx), ify = static_cast<float>(1.0 / camera.fy);
+  const float cx = static_cast<float>(camera.cx), cy = static_cast<float>(camera.cy);
+  const uint32_t stamp = frame_stamp_;
+  cv::parallel_for_(cv::Range(0, stripes), [&](const cv::Range& range) {
+    for (int stripe = range.start; stripe < range.end; ++stripe) {
+      std::vector<int>& mine = claimed[stripe];
+      const int v0 = (depth_m.rows * stripe / stripes) & ~1, v1 = depth_m.rows * (stripe + 1) / stripes;
+      for (int v = v0; v < v1; v += 2) {
+        const float* d_row = depth_m.ptr<float>(v);
+        for (int u = 0; u < depth_m.cols; u += 2) {
+          const float d = d_row[u];
+          if (!(d > 0.0f)) continue;
+          const Eigen::Vector3f ray_w = R_wc * Eigen::Vector3f((u - cx) * ifx, (v - cy) * ify, 1.0f);
+          // Samples no farther apart along the ray than half a brick.
+          const float band_length = 2.0f * trunc * ray_w.norm();
+          const int samples = static_cast<int>(band_length / (0.5f * brick_m)) + 2;
+          const float dz = 2.0f * trunc / (samples - 1);
+          for (int s = 0; s < samples; ++s) {
+            const Eigen::Vector3f p = (C_w + ray_w * (d - trunc + s * dz)) * inv_voxel;
+            const Eigen::Vector3i g(fastFloor(p.x()), fastFloor(p.y()), fastFloor(p.z()));
+            if (!inWindow(g)) continue;
+            const int ti = tableIndex(g);
+            if (__atomic_load_n(&touched_[ti], __ATOMIC_RELAXED) == stamp) continue;
+            if (__atomic_exchange_n(&touched_[ti], stamp, __ATOMIC_RELAXED) != stamp) mine.push_back(ti);
+          }
+        }
       }
     }
-  }
+  });
+  for (const std::vector<int>& list : claimed)
+    for (int ti : list) {
+      if (!table_[ti]) table_[ti] = allocateBrick();
+      work_list_.push_back(ti);
+    }
 
   // 2. Every voxel of those bricks: projective distance along the ray (KinFu: measured depth scaled by the
   // ray's length minus the voxel's distance), truncated, running weighted average.
@@ -147,7 +160,6 @@ int TsdfVolume::integrate(const cv::Mat& depth_m, const PinholeCamera& camera,
   const Eigen::Matrix3f R_cw = T_cw.linear();
   const Eigen::Vector3f t_cw = T_cw.translation();
   const float fx = static_cast<float>(camera.fx), fy = static_cast<float>(camera.fy);
-  const float cx = static_cast<float>(camera.cx), cy = static_cast<float>(camera.cy);
   const int cols = depth_m.cols, rows = depth_m.rows;
   const float inv_trunc = 1.0f / trunc;
   const float max_w = static_cast<float>(max_weight_);
