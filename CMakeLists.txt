@@ -38,6 +38,7 @@ add_library(stm_core
   src/core/common/pfm_io.cpp
   src/core/common/trajectory_io.cpp
   src/core/common/output_path.cpp
+  src/core/common/bilateral_filter.cpp
   src/core/synthetic/value_noise.cpp
   src/core/synthetic/terrain_scene.cpp
   src/core/synthetic/camera_head.cpp
@@ -64,6 +65,8 @@ add_library(stm_core
   src/core/fusion/kinfu_large_scale.cpp
   src/core/fusion/depth_sequence.cpp
   src/core/fusion/gyro_integrator.cpp
+  src/core/terrain/height_map.cpp
+  src/core/terrain/height_filters.cpp
 )
 target_include_directories(stm_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> ${EIGEN3_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})

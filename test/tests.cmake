@@ -20,6 +20,8 @@ stm_add_gtest(test_fusion_core test/core/test_fusion_core.cpp)
 target_link_libraries(test_fusion_core stm_core)
 stm_add_gtest(test_fusion_helpers test/core/test_fusion_helpers.cpp)
 target_link_libraries(test_fusion_helpers stm_core)
+stm_add_gtest(test_terrain_core test/core/test_terrain_core.cpp)
+target_link_libraries(test_terrain_core stm_core)
 stm_add_gtest(test_calibration_yaml test/ros/test_calibration_yaml.cpp)
 target_link_libraries(test_calibration_yaml stm_ros)
 

@@ -5,6 +5,8 @@
 
 #include <opencv2/core/utility.hpp>
 
+#include "stereo_terrain_mapping/core/common/bilateral_filter.h"
+
 namespace stm {
 
 namespace {
@@ -27,44 +29,9 @@ void sanitizeDepth(const cv::Mat& depth_m, double min_depth_m, double max_depth_
 
 void bilateralFilterDepth(const cv::Mat& depth_m, int radius_px, double sigma_space_px, double sigma_depth_m,
                           cv::Mat* filtered_m) {
-  CV_Assert(depth_m.type() == CV_32FC1 && filtered_m->data != depth_m.data);
-  filtered_m->create(depth_m.size(), CV_32FC1);
-  const int r = std::max(0, radius_px);
-  const int rows = depth_m.rows, cols = depth_m.cols;
-  // Depth weight: Tukey's biweight (1 - d^2 / (3 sigma)^2)^2, zero beyond three sigmas; close to a Gaussian
-  // of sigma there, and unlike exp() or a table lookup it vectorises. A missing neighbour (0 m) is farther
-  // than three sigmas from any valid depth (repairFusionConfig keeps sigma below min_depth / 3), so it gets
-  // weight 0 without a branch.
-  const float inv_c2 = static_cast<float>(1.0 / (9.0 * sigma_depth_m * sigma_depth_m));
-  cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
-    std::vector<float> sum(cols), weight(cols);
-    for (int y = band.start; y < band.end; ++y) {
-      const float* c = depth_m.ptr<float>(y);
-      std::fill(sum.begin(), sum.end(), 0.0f);
-      std::fill(weight.begin(), weight.end(), 0.0f);
-      // Taps in the outer loops, pixels of the row innermost: contiguous loads, one vector lane a pixel.
-      for (int dy = -r; dy <= r; ++dy) {
-        if (y + dy < 0 || y + dy >= rows) continue;
-        const float* row = depth_m.ptr<float>(y + dy);
-        for (int dx = -r; dx <= r; ++dx) {
-          const float ws = static_cast<float>(std::exp(-(dx * dx + dy * dy) / (2.0 * sigma_space_px * sigma_space_px)));
-          const int x0 = std::max(0, -dx), x1 = std::min(cols, cols - dx);
-          const float* nb = row + dx;
-          float* s_out = sum.data();
-          float* w_out = weight.data();
-          for (int x = x0; x < x1; ++x) {
-            const float d = nb[x] - c[x];
-            const float t = std::max(0.0f, 1.0f - d * d * inv_c2);
-            const float w = ws * t * t;
-            s_out[x] += w * nb[x];
-            w_out[x] += w;
-          }
-        }
-      }
-      float* out = filtered_m->ptr<float>(y);
-      for (int x = 0; x < cols; ++x) out[x] = c[x] > 0.0f ? sum[x] / weight[x] : 0.0f;  // weight >= 1: centre tap
-    }
-  });
+  // 0 is "no measurement"; every valid depth is farther than three sigmas from it (repairFusionConfig keeps
+  // sigma below min_depth / 3), so the biweight alone would already give missing neighbours no weight.
+  bilateralFilterMissing(depth_m, 0.0f, radius_px, sigma_space_px, sigma_depth_m, filtered_m);
 }
 
 void downsampleDepth(const cv::Mat& depth_m, double sigma_depth_m, cv::Mat* half_m) {

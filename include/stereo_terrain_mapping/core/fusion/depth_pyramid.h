@@ -24,8 +24,7 @@ struct SurfaceLevel {
 void sanitizeDepth(const cv::Mat& depth_m, double min_depth_m, double max_depth_m, cv::Mat* clean_m);
 
 // Edge-preserving smoothing of a depth map where 0 means missing: missing pixels stay missing and do not
-// pull their neighbours towards zero (cv::bilateralFilter would). Weights: Gaussian in pixel distance and
-// in depth difference, cut at three sigmas.
+// pull their neighbours towards zero (cv::bilateralFilter would). bilateralFilterMissing with missing = 0.
 void bilateralFilterDepth(const cv::Mat& depth_m, int radius_px, double sigma_space_px, double sigma_depth_m,
                           cv::Mat* filtered_m);
 

@@ -1,0 +1,20 @@
+// The terrain stage's filters on the height image (CV_32FC1, NaN unknown), on caller buffers that are
+// reused from frame to frame.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+namespace stm {
+
+// The paper's hole filler: an unknown cell takes its value in `previous` (the last filtered map, same
+// geometry; may be empty) where that is known, else the median of the known cells of its 3x3
+// neighbourhood (at least min_neighbours of them), else stays unknown. In place; `scratch` holds the
+// input copy between calls. Returns the number of cells filled.
+int fillHeightHoles(cv::Mat* heights, const cv::Mat& previous, int min_neighbours, cv::Mat* scratch);
+
+// Edge-preserving smoothing: a bilateral filter, sigma_space in cells and sigma_height in metres (steps
+// much higher than sigma_height are kept sharp). Unknown cells stay unknown.
+void smoothHeights(const cv::Mat& heights, int radius_cells, double sigma_space_cells, double sigma_height_m,
+                   cv::Mat* smoothed);
+
+}  // namespace stm

@@ -1,0 +1,76 @@
+// The robot-centric height map of the terrain stage: a grid of cells in a gravity-aligned frame, each with
+// a height, its variance and the number of observations (elevation_mapping keeps height and variance; so
+// do we). It rolls with the robot by an index offset (grid_map's circular buffer), never by copying cells:
+// moving clears only the rows and columns that enter.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+namespace stm {
+
+struct HeightMapConfig {
+  double resolution_m = 0.005;  // the paper's 5 mm cells
+  int cells_x = 400;            // 2 m along x at 5 mm
+  int cells_y = 400;
+  // Measurement model of one point: variance sigma0^2 + (k * range)^2, range from the sensor (metres).
+  double sigma0_m = 0.002;
+  double sigma_per_m = 0.002;
+  double min_variance_m2 = 1e-8;  // floor, so a cell seen many times can still follow a change
+  // A point farther than this many sigmas above or below the cell's estimate restarts the cell when it
+  // is higher (something appeared), and is dropped when it is lower (a mixed pixel, seen under an edge).
+  double gate_sigmas = 4.0;
+};
+
+class HeightMap {
+ public:
+  explicit HeightMap(const HeightMapConfig& config = HeightMapConfig());
+
+  const HeightMapConfig& config() const { return config_; }
+  int cellsX() const { return config_.cells_x; }
+  int cellsY() const { return config_.cells_y; }
+  double resolutionM() const { return config_.resolution_m; }
+  // World (x, y) of the map's corner: cell (0, 0) spans [origin, origin + resolution).
+  Eigen::Vector2d origin() const { return corner_.cast<double>() * config_.resolution_m; }
+
+  // Places the map so that the cell holding `centre_xy` is in its middle. Moves by whole cells; cells
+  // that leave are forgotten, cells that enter start unknown. Returns the number of cells cleared.
+  int moveTo(const Eigen::Vector2d& centre_xy);
+  void clear();
+
+  // Fuses points in the map's frame (x, y on the grid, z up). sensor_xyz is where they were seen from
+  // (for the range-dependent variance). Points outside the grid or not finite are skipped; returns the
+  // number fused.
+  int addPoints(const std::vector<Eigen::Vector3f>& points, const Eigen::Vector3f& sensor_xyz);
+  int addPoint(const Eigen::Vector3f& p, float variance_m2);
+
+  // Logical cell (ix along x, iy along y) from a world point; false outside.
+  bool cellOf(double x, double y, int* ix, int* iy) const;
+  // Cell values by logical index; height NaN where unknown.
+  float height(int ix, int iy) const { return height_[storage(ix, iy)]; }
+  float variance(int ix, int iy) const { return variance_[storage(ix, iy)]; }
+  uint16_t count(int ix, int iy) const { return count_[storage(ix, iy)]; }
+
+  // The grid in logical order as images (row = iy, column = ix), written into caller buffers that are
+  // reused from call to call: CV_32FC1 heights (NaN unknown) and variances.
+  void copyHeights(cv::Mat* heights) const;
+  void copyVariances(cv::Mat* variances) const;
+
+ private:
+  size_t storage(int ix, int iy) const {
+    const int sx = wrap(ix + corner_.x(), config_.cells_x), sy = wrap(iy + corner_.y(), config_.cells_y);
+    return static_cast<size_t>(sy) * config_.cells_x + sx;
+  }
+  static int wrap(int i, int n) { return ((i % n) + n) % n; }
+  void clearCell(size_t s);
+
+  HeightMapConfig config_;
+  Eigen::Vector2i corner_ = Eigen::Vector2i::Zero();  // global cell index of logical cell (0, 0)
+  std::vector<float> height_, variance_;
+  std::vector<uint16_t> count_;
+};
+
+}  // namespace stm

@@ -1,0 +1,61 @@
+#include "stereo_terrain_mapping/core/common/bilateral_filter.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include <opencv2/core/utility.hpp>
+
+namespace stm {
+
+void bilateralFilterMissing(const cv::Mat& src, float missing, int radius_px, double sigma_space_px,
+                            double sigma_range, cv::Mat* dst) {
+  CV_Assert(src.type() == CV_32FC1 && dst->data != src.data);
+  dst->create(src.size(), CV_32FC1);
+  const int r = std::max(0, radius_px);
+  const int rows = src.rows, cols = src.cols;
+  const bool nan_missing = std::isnan(missing);
+  auto valid = [missing, nan_missing](float v) { return nan_missing ? v == v : v != missing; };
+  // Missing pixels become a far sentinel: their difference to any value is beyond three sigmas, so the
+  // biweight gives them exactly 0 and 0 * sentinel stays 0 (a NaN would poison the sums). The tap loop then
+  // has no test at all and vectorises.
+  constexpr float kFar = 1e18f;
+  cv::Mat clean(src.size(), CV_32FC1);
+  for (int y = 0; y < rows; ++y) {
+    const float* in = src.ptr<float>(y);
+    float* out = clean.ptr<float>(y);
+    for (int x = 0; x < cols; ++x) out[x] = valid(in[x]) ? in[x] : kFar;
+  }
+  const float inv_c2 = static_cast<float>(1.0 / (9.0 * sigma_range * sigma_range));
+  cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
+    std::vector<float> sum(cols), weight(cols);
+    for (int y = band.start; y < band.end; ++y) {
+      const float* c = clean.ptr<float>(y);
+      std::fill(sum.begin(), sum.end(), 0.0f);
+      std::fill(weight.begin(), weight.end(), 0.0f);
+      // Taps in the outer loops, pixels of the row innermost: contiguous loads, one vector lane a pixel.
+      for (int dy = -r; dy <= r; ++dy) {
+        if (y + dy < 0 || y + dy >= rows) continue;
+        const float* row = clean.ptr<float>(y + dy);
+        for (int dx = -r; dx <= r; ++dx) {
+          const float ws = static_cast<float>(std::exp(-(dx * dx + dy * dy) / (2.0 * sigma_space_px * sigma_space_px)));
+          const int x0 = std::max(0, -dx), x1 = std::min(cols, cols - dx);
+          const float* nb = row + dx;
+          float* s_out = sum.data();
+          float* w_out = weight.data();
+          for (int x = x0; x < x1; ++x) {
+            const float d = nb[x] - c[x];
+            const float t = std::max(0.0f, 1.0f - d * d * inv_c2);
+            const float w = ws * t * t;
+            s_out[x] += w * nb[x];
+            w_out[x] += w;
+          }
+        }
+      }
+      float* out = dst->ptr<float>(y);
+      for (int x = 0; x < cols; ++x) out[x] = c[x] != kFar ? sum[x] / weight[x] : missing;  // weight >= 1: centre tap
+    }
+  });
+}
+
+}  // namespace stm

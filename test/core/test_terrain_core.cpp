@@ -1,0 +1,187 @@
+// The terrain core's height map and filters: the rolling grid, per-cell fusion, the paper's hole filler
+// and the edge-preserving smoothing, against exact values and the synthetic scene's true heights.
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "stereo_terrain_mapping/core/synthetic/stereo_renderer.h"
+#include "stereo_terrain_mapping/core/synthetic/terrain_scene.h"
+#include "stereo_terrain_mapping/core/common/rotation.h"
+#include "stereo_terrain_mapping/core/terrain/height_filters.h"
+#include "stereo_terrain_mapping/core/terrain/height_map.h"
+
+namespace stm {
+namespace {
+
+const float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+HeightMapConfig smallMap() {
+  HeightMapConfig c;
+  c.cells_x = 60;
+  c.cells_y = 40;
+  c.resolution_m = 0.01;
+  return c;
+}
+
+// A height that identifies the world cell it was written for.
+float tag(double x, double y) { return static_cast<float>(std::floor(x * 100.0) * 0.001 + std::floor(y * 100.0) * 1e-6); }
+
+TEST(HeightMap, RollsByIndexOffsetKeepingCellsAtTheirWorldPlaceAndClearingOnlyWhatEnters) {
+  HeightMap map(smallMap());
+  map.moveTo(Eigen::Vector2d(0.0, 0.0));
+  auto fillAll = [&map]() {
+    for (int iy = 0; iy < map.cellsY(); ++iy)
+      for (int ix = 0; ix < map.cellsX(); ++ix) {
+        const double x = map.origin().x() + (ix + 0.5) * map.resolutionM();
+        const double y = map.origin().y() + (iy + 0.5) * map.resolutionM();
+        map.addPoint(Eigen::Vector3f(x, y, tag(x, y)), 1e-6f);
+      }
+  };
+  fillAll();
+  for (const Eigen::Vector2d& step : {Eigen::Vector2d(0.13, 0.0), Eigen::Vector2d(-0.27, 0.05), Eigen::Vector2d(0.0, -0.31),
+                                     Eigen::Vector2d(0.41, 0.22)}) {
+    const Eigen::Vector2d old_origin = map.origin();
+    const Eigen::Vector2d centre = old_origin + Eigen::Vector2d(0.30, 0.20) + step;
+    const int cleared = map.moveTo(centre);
+    const Eigen::Vector2i shift = ((map.origin() - old_origin) / map.resolutionM()).array().round().cast<int>();
+    const int kept_x = map.cellsX() - std::abs(shift.x()), kept_y = map.cellsY() - std::abs(shift.y());
+    EXPECT_EQ(cleared, map.cellsX() * map.cellsY() - kept_x * kept_y +
+                           std::abs(shift.x()) * std::abs(shift.y()))
+        << "each entering column and row cleared once (their overlap counted twice)";
+    int kept = 0, unknown = 0;
+    for (int iy = 0; iy < map.cellsY(); ++iy)
+      for (int ix = 0; ix < map.cellsX(); ++ix) {
+        const double x = map.origin().x() + (ix + 0.5) * map.resolutionM();
+        const double y = map.origin().y() + (iy + 0.5) * map.resolutionM();
+        const bool was_inside = x > old_origin.x() && y > old_origin.y() &&
+                                x < old_origin.x() + map.cellsX() * map.resolutionM() &&
+                                y < old_origin.y() + map.cellsY() * map.resolutionM();
+        if (was_inside) {
+          ASSERT_FLOAT_EQ(map.height(ix, iy), tag(x, y)) << ix << " " << iy;
+          ++kept;
+        } else {
+          ASSERT_TRUE(std::isnan(map.height(ix, iy))) << "entering cell " << ix << " " << iy << " holds stale data";
+          ++unknown;
+        }
+      }
+    EXPECT_EQ(kept, kept_x * kept_y);
+    fillAll();
+  }
+  // A jump larger than the map forgets everything.
+  EXPECT_EQ(map.moveTo(Eigen::Vector2d(50.0, -20.0)), map.cellsX() * map.cellsY());
+  EXPECT_TRUE(std::isnan(map.height(10, 10)));
+}
+
+TEST(HeightMap, FusesNoisyPointsToTheirMeanAndGatesOutliers) {
+  HeightMap map(smallMap());
+  std::mt19937 rng(5);
+  std::normal_distribution<float> noise(0.0f, 0.004f);
+  for (int i = 0; i < 400; ++i) map.addPoint(Eigen::Vector3f(0.105f, 0.055f, 0.20f + noise(rng)), 0.004f * 0.004f);
+  int ix, iy;
+  ASSERT_TRUE(map.cellOf(0.105, 0.055, &ix, &iy));
+  EXPECT_NEAR(map.height(ix, iy), 0.20f, 0.001f) << "400 points of 4 mm noise: standard error 0.2 mm";
+  EXPECT_EQ(map.count(ix, iy), 400);
+  EXPECT_NEAR(std::sqrt(map.variance(ix, iy)), 0.004f / 20.0f, 1e-4f);
+  // A point far below (a mixed pixel under an edge) is dropped; one far above restarts the cell.
+  map.addPoint(Eigen::Vector3f(0.105f, 0.055f, 0.10f), 0.004f * 0.004f);
+  EXPECT_NEAR(map.height(ix, iy), 0.20f, 0.001f);
+  map.addPoint(Eigen::Vector3f(0.105f, 0.055f, 0.35f), 0.004f * 0.004f);
+  EXPECT_FLOAT_EQ(map.height(ix, iy), 0.35f);
+  EXPECT_EQ(map.count(ix, iy), 1);
+  // Outside the grid and not finite: skipped.
+  EXPECT_EQ(map.addPoint(Eigen::Vector3f(5.0f, 0.0f, 0.0f), 1e-6f), 0);
+  EXPECT_EQ(map.addPoint(Eigen::Vector3f(kNaN, 0.0f, 0.0f), 1e-6f), 0);
+}
+
+TEST(HeightMap, GroundTruthDepthOfTheStairsGivesTheTrueHeightsWithinAMillimetre) {
+  SceneConfig scene_config;
+  scene_config.type = SceneType::kStairs;
+  const TerrainScene scene(scene_config);
+  RendererConfig rc;
+  rc.camera.width = 320;
+  rc.camera.height = 240;
+  rc.camera.fx = rc.camera.fy = 200.0;
+  rc.camera.cx = 159.5;
+  rc.camera.cy = 119.5;
+  const StereoRenderer renderer(scene, rc);
+  // Looking down the stairs' first risers from 0.7 m up, 50 deg below the horizon.
+  Eigen::Isometry3d T_map_cam = Eigen::Isometry3d::Identity();
+  T_map_cam.linear() = rotationFromRpy(-M_PI / 2 - 50.0 * M_PI / 180.0, 0.0, -M_PI / 2);
+  T_map_cam.translation() = Eigen::Vector3d(1.2, 0.0, 0.7);
+  const StereoFrame frame = renderer.render(T_map_cam, T_map_cam, 0);
+  std::vector<Eigen::Vector3f> points;
+  for (int v = 0; v < frame.depth.rows; ++v)
+    for (int u = 0; u < frame.depth.cols; ++u) {
+      const float z = frame.depth.at<float>(v, u);
+      if (std::isfinite(z)) points.push_back((T_map_cam * (rc.camera.ray(u, v) * z)).cast<float>());
+    }
+  ASSERT_GT(points.size(), 50000u);
+  HeightMapConfig hc;  // 5 mm, 2 m x 2 m
+  HeightMap map(hc);
+  map.moveTo(Eigen::Vector2d(2.0, 0.0));
+  EXPECT_GT(map.addPoints(points, T_map_cam.translation().cast<float>()), 20000);
+  double sum2 = 0.0;
+  int n = 0;
+  for (int iy = 0; iy < map.cellsY(); ++iy)
+    for (int ix = 0; ix < map.cellsX(); ++ix) {
+      if (map.count(ix, iy) == 0) continue;
+      const double x = map.origin().x() + (ix + 0.5) * map.resolutionM();
+      const double y = map.origin().y() + (iy + 0.5) * map.resolutionM();
+      // Cells straddling a riser hold whichever side their points came from: judge the treads.
+      const double h = scene.height(x, y);
+      if (std::fabs(scene.height(x - 0.01, y) - h) > 0.01 || std::fabs(scene.height(x + 0.01, y) - h) > 0.01) continue;
+      if (std::fabs(scene.height(x, y - 0.01) - h) > 0.01 || std::fabs(scene.height(x, y + 0.01) - h) > 0.01) continue;
+      sum2 += (map.height(ix, iy) - h) * (map.height(ix, iy) - h);
+      ++n;
+    }
+  ASSERT_GT(n, 10000);
+  EXPECT_LT(std::sqrt(sum2 / n), 0.001) << "height RMSE over " << n << " observed cells, m";
+}
+
+TEST(HeightFilters, HolesTakeThePreviousValueElseTheMedianOfTheirNeighbours) {
+  cv::Mat h(5, 5, CV_32FC1, cv::Scalar(0.1f));
+  h.at<float>(1, 1) = 0.5f;
+  h.at<float>(2, 2) = kNaN;  // neighbours: seven at 0.1 and one at 0.5 -> median 0.1
+  h.at<float>(4, 4) = kNaN;  // has a previous value
+  cv::Mat previous(5, 5, CV_32FC1, cv::Scalar(kNaN));
+  previous.at<float>(4, 4) = 0.3f;
+  cv::Mat scratch;
+  EXPECT_EQ(fillHeightHoles(&h, previous, 3, &scratch), 2);
+  EXPECT_FLOAT_EQ(h.at<float>(2, 2), 0.1f);
+  EXPECT_FLOAT_EQ(h.at<float>(4, 4), 0.3f);
+  // A hole with too few known neighbours stays a hole.
+  cv::Mat sparse(3, 3, CV_32FC1, cv::Scalar(kNaN));
+  sparse.at<float>(0, 0) = 0.2f;
+  EXPECT_EQ(fillHeightHoles(&sparse, cv::Mat(), 3, &scratch), 0);
+  EXPECT_TRUE(std::isnan(sparse.at<float>(1, 1)));
+}
+
+TEST(HeightFilters, SmoothingHalvesNoiseAndKeepsAStairEdgeSharp) {
+  cv::Mat h(60, 60, CV_32FC1);
+  std::mt19937 rng(9);
+  std::normal_distribution<float> noise(0.0f, 0.002f);
+  for (int y = 0; y < h.rows; ++y)
+    for (int x = 0; x < h.cols; ++x) h.at<float>(y, x) = (x < 30 ? 0.0f : 0.12f) + noise(rng);
+  h.at<float>(10, 10) = kNaN;
+  cv::Mat s;
+  smoothHeights(h, 2, 1.5, 0.01, &s);
+  EXPECT_TRUE(std::isnan(s.at<float>(10, 10)));
+  auto stddev = [](const cv::Mat& m, int x0, int x1, float mean) {
+    double sum2 = 0.0;
+    int n = 0;
+    for (int y = 15; y < 45; ++y)
+      for (int x = x0; x < x1; ++x) sum2 += (m.at<float>(y, x) - mean) * (m.at<float>(y, x) - mean), ++n;
+    return std::sqrt(sum2 / n);
+  };
+  EXPECT_LT(stddev(s, 5, 25, 0.0f), 0.5 * stddev(h, 5, 25, 0.0f));
+  // Next to the 12 cm step the cells keep their own side's height (within 1 mm on average).
+  double lower = 0.0, upper = 0.0;
+  for (int y = 15; y < 45; ++y) lower += s.at<float>(y, 29), upper += s.at<float>(y, 30);
+  EXPECT_NEAR(lower / 30.0, 0.0, 0.001);
+  EXPECT_NEAR(upper / 30.0, 0.12, 0.001);
+}
+
+}  // namespace
+}  // namespace stm
