@@ -11,4 +11,5 @@ $SUDO apt-get install -y --no-install-recommends \
   libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure \
   librostest-dev python3-rostest python3-rosbag librosbag-dev python3-sensor-msgs python3-yaml \
   liboctomap-dev libaravis-dev aravis-tools libopencv-dev libopencv-contrib-dev libeigen3-dev libgtest-dev \
-  libyaml-cpp-dev libhwy-dev libdiagnostic-updater-dev libdiagnostic-aggregator-tools
+  libyaml-cpp-dev libhwy-dev libdiagnostic-updater-dev libdiagnostic-aggregator-tools \
+  ros-message-generation ros-message-runtime libvisualization-msgs-dev libstd-srvs-dev libnav-msgs-dev
