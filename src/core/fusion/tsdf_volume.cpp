@@ -207,19 +207,26 @@ int TsdfVolume::integrate(const cv::Mat& depth_m, const PinholeCamera& camera,
   return static_cast<int>(work_list_.size());
 }
 
+bool TsdfVolume::visitIfSurface(const Brick& b, int idx, const int storage[3], int min_weight,
+                                const SurfaceVisitor& visit) const {
+  // Within one voxel of the zero crossing, observed at least min_weight (and at least once) times.
+  const int w = b.weight[idx];
+  if (w == 0 || w < min_weight || std::fabs(b.tsdf[idx]) * truncation_m_ >= voxel_m_) return false;
+  const Eigen::Vector3i g(globalFromStorage(storage[0], 0), globalFromStorage(storage[1], 1),
+                          globalFromStorage(storage[2], 2));
+  visit((g.cast<float>() + Eigen::Vector3f::Constant(0.5f)) * static_cast<float>(voxel_m_), b.tsdf[idx], w);
+  return true;
+}
+
 void TsdfVolume::visitBrickSurface(int table_index, int min_weight, const SurfaceVisitor& visit) const {
   const Brick& b = *table_[table_index];
   const int bx = table_index % nb_, by = (table_index / nb_) % nb_, bz = table_index / (nb_ * nb_);
-  const float band = static_cast<float>(voxel_m_ / truncation_m_);
   int idx = 0;
   for (int k = 0; k < kBrickSide; ++k)
     for (int j = 0; j < kBrickSide; ++j)
       for (int i = 0; i < kBrickSide; ++i, ++idx) {
-        if (b.weight[idx] < min_weight || b.weight[idx] == 0 || std::fabs(b.tsdf[idx]) >= band) continue;
-        const Eigen::Vector3i g(globalFromStorage(bx * kBrickSide + i, 0), globalFromStorage(by * kBrickSide + j, 1),
-                                globalFromStorage(bz * kBrickSide + k, 2));
-        visit(((g.cast<float>() + Eigen::Vector3f::Constant(0.5f)) * static_cast<float>(voxel_m_)), b.tsdf[idx],
-              b.weight[idx]);
+        const int p[3] = {bx * kBrickSide + i, by * kBrickSide + j, bz * kBrickSide + k};
+        visitIfSurface(b, idx, p, min_weight, visit);
       }
 }
 
@@ -241,7 +248,6 @@ void TsdfVolume::shiftTo(const Eigen::Vector3i& new_origin, int min_weight, cons
     }
   }
   if (any) {
-    const float band = static_cast<float>(voxel_m_ / truncation_m_);
     for (int ti = 0; ti < static_cast<int>(table_.size()); ++ti) {
       if (!table_[ti]) continue;
       const int b_idx[3] = {ti % nb_, (ti / nb_) % nb_, ti / (nb_ * nb_)};
@@ -260,11 +266,7 @@ void TsdfVolume::shiftTo(const Eigen::Vector3i& new_origin, int min_weight, cons
               observed_left = observed_left || b.weight[idx] > 0;
               continue;
             }
-            if (b.weight[idx] > 0 && b.weight[idx] >= min_weight && std::fabs(b.tsdf[idx]) < band && on_leaving) {
-              const Eigen::Vector3i g(globalFromStorage(p[0], 0), globalFromStorage(p[1], 1), globalFromStorage(p[2], 2));
-              on_leaving((g.cast<float>() + Eigen::Vector3f::Constant(0.5f)) * static_cast<float>(voxel_m_),
-                         b.tsdf[idx], b.weight[idx]);
-            }
+            if (on_leaving) visitIfSurface(b, idx, p, min_weight, on_leaving);
             b.tsdf[idx] = kUnobserved;
             b.weight[idx] = 0;
           }

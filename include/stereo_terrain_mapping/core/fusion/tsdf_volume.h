@@ -96,6 +96,9 @@ class TsdfVolume {
   // Global index of the voxel stored at storage index p (0 <= p < N) for the current origin.
   int globalFromStorage(int p, int axis) const { return origin_[axis] + ((p - origin_[axis]) & mask_); }
   void visitBrickSurface(int table_index, int min_weight, const SurfaceVisitor& visit) const;
+  // The one test of a surface voxel (shared by export and shift): visits it if it is one.
+  bool visitIfSurface(const Brick& b, int idx, const int storage[3], int min_weight,
+                      const SurfaceVisitor& visit) const;
 
   static constexpr int kChunkBits = 10;  // bricks come in chunks of 1024 (2.5 MB) so pointers stay valid
   int n_, nb_, mask_;
