@@ -67,6 +67,10 @@ add_library(stm_core
   src/core/fusion/gyro_integrator.cpp
   src/core/terrain/height_map.cpp
   src/core/terrain/height_filters.cpp
+  src/core/terrain/cost_map.cpp
+  src/core/terrain/foothold_selection.cpp
+  src/core/terrain/terrain_mapper.cpp
+  src/core/terrain/terrain_metrics.cpp
 )
 target_include_directories(stm_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> ${EIGEN3_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
@@ -117,7 +121,13 @@ add_executable(stm_fusion_benchmark bench/fusion_benchmark.cpp)
 target_link_libraries(stm_fusion_benchmark stm_core opencv_rgbd)
 target_compile_definitions(stm_fusion_benchmark PRIVATE STM_DEFAULT_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../shared/data")
 
-install(TARGETS stm_core stm_ros stm_nodelets stm_synth stm_evaluate stm_disparity stm_fusion stm_stereo_benchmark stm_fusion_benchmark
+# The terrain benchmark's peer is built from PCL (VoxelGrid) and OpenCV parts.
+find_package(PCL REQUIRED COMPONENTS common filters)
+add_executable(stm_terrain_benchmark bench/terrain_benchmark.cpp)
+target_include_directories(stm_terrain_benchmark PRIVATE ${PCL_INCLUDE_DIRS})
+target_link_libraries(stm_terrain_benchmark stm_core ${PCL_LIBRARIES})
+
+install(TARGETS stm_core stm_ros stm_nodelets stm_synth stm_evaluate stm_disparity stm_fusion stm_stereo_benchmark stm_fusion_benchmark stm_terrain_benchmark
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

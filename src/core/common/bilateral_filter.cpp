@@ -20,26 +20,50 @@ void bilateralFilterMissing(const cv::Mat& src, float missing, int radius_px, do
   // biweight gives them exactly 0 and 0 * sentinel stays 0 (a NaN would poison the sums). The tap loop then
   // has no test at all and vectorises.
   constexpr float kFar = 1e18f;
-  cv::Mat clean(src.size(), CV_32FC1);
+  // Kept between calls (per thread): allocating a frame-sized buffer each call costs page faults.
+  // (References taken here: inside the parallel lambda a thread_local name would be the worker's own.)
+  thread_local cv::Mat clean_buffer;
+  thread_local std::vector<int> first_buffer, last_buffer;
+  cv::Mat& clean = clean_buffer;
+  std::vector<int>& first = first_buffer;
+  std::vector<int>& last = last_buffer;
+  clean.create(src.size(), CV_32FC1);
+  first.assign(rows, cols);
+  last.assign(rows, -1);
   for (int y = 0; y < rows; ++y) {
     const float* in = src.ptr<float>(y);
     float* out = clean.ptr<float>(y);
-    for (int x = 0; x < cols; ++x) out[x] = valid(in[x]) ? in[x] : kFar;
+    for (int x = 0; x < cols; ++x) {
+      const bool v = valid(in[x]);
+      out[x] = v ? in[x] : kFar;
+      if (v) {
+        first[y] = std::min(first[y], x);
+        last[y] = x;
+      }
+    }
   }
   const float inv_c2 = static_cast<float>(1.0 / (9.0 * sigma_range * sigma_range));
   cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
     std::vector<float> sum(cols), weight(cols);
     for (int y = band.start; y < band.end; ++y) {
       const float* c = clean.ptr<float>(y);
-      std::fill(sum.begin(), sum.end(), 0.0f);
-      std::fill(weight.begin(), weight.end(), 0.0f);
+      float* out = dst->ptr<float>(y);
+      // Only the span of this row's valid pixels needs sums (a height map is mostly unknown rows and row
+      // ends); outside it every output is missing.
+      const int xa = first[y], xb = last[y] + 1;
+      if (xa >= xb) {
+        std::fill(out, out + cols, missing);
+        continue;
+      }
+      std::fill(sum.begin() + xa, sum.begin() + xb, 0.0f);
+      std::fill(weight.begin() + xa, weight.begin() + xb, 0.0f);
       // Taps in the outer loops, pixels of the row innermost: contiguous loads, one vector lane a pixel.
       for (int dy = -r; dy <= r; ++dy) {
         if (y + dy < 0 || y + dy >= rows) continue;
         const float* row = clean.ptr<float>(y + dy);
         for (int dx = -r; dx <= r; ++dx) {
           const float ws = static_cast<float>(std::exp(-(dx * dx + dy * dy) / (2.0 * sigma_space_px * sigma_space_px)));
-          const int x0 = std::max(0, -dx), x1 = std::min(cols, cols - dx);
+          const int x0 = std::max(xa, -dx), x1 = std::min(xb, cols - dx);
           const float* nb = row + dx;
           float* s_out = sum.data();
           float* w_out = weight.data();
@@ -52,8 +76,9 @@ void bilateralFilterMissing(const cv::Mat& src, float missing, int radius_px, do
           }
         }
       }
-      float* out = dst->ptr<float>(y);
-      for (int x = 0; x < cols; ++x) out[x] = c[x] != kFar ? sum[x] / weight[x] : missing;  // weight >= 1: centre tap
+      std::fill(out, out + xa, missing);
+      std::fill(out + xb, out + cols, missing);
+      for (int x = xa; x < xb; ++x) out[x] = c[x] != kFar ? sum[x] / weight[x] : missing;  // weight >= 1: centre tap
     }
   });
 }

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
+
+#include <opencv2/core/utility.hpp>
 
 #include "stereo_terrain_mapping/core/common/bilateral_filter.h"
 
@@ -12,33 +15,58 @@ int fillHeightHoles(cv::Mat* heights, const cv::Mat& previous, int min_neighbour
   CV_Assert(heights->type() == CV_32FC1);
   const bool use_previous = !previous.empty() && previous.size() == heights->size() && previous.type() == CV_32FC1;
   heights->copyTo(*scratch);  // neighbours are read from the unfilled input, so filling does not spread
-  int filled = 0;
   const int rows = heights->rows, cols = heights->cols;
+  // The span of known input cells per row: outside the union of a row's and its neighbours' spans no
+  // median is possible, only the previous value (most of a height map is unknown).
+  std::vector<int> first(rows, cols), last(rows, -1);
   for (int y = 0; y < rows; ++y) {
-    float* out = heights->ptr<float>(y);
-    for (int x = 0; x < cols; ++x) {
-      if (!std::isnan(out[x])) continue;
-      if (use_previous && !std::isnan(previous.at<float>(y, x))) {
-        out[x] = previous.at<float>(y, x);
-        ++filled;
-        continue;
+    const float* row = scratch->ptr<float>(y);
+    for (int x = 0; x < cols; ++x)
+      if (!std::isnan(row[x])) {
+        first[y] = std::min(first[y], x);
+        last[y] = x;
       }
-      float values[9];
-      int n = 0;
-      for (int dy = -1; dy <= 1; ++dy) {
-        if (y + dy < 0 || y + dy >= rows) continue;
-        const float* row = scratch->ptr<float>(y + dy);
-        for (int dx = -1; dx <= 1; ++dx) {
-          if (x + dx < 0 || x + dx >= cols) continue;
-          if (!std::isnan(row[x + dx])) values[n++] = row[x + dx];
+  }
+  const int bands = std::max(1, cv::getNumThreads()) * 4;
+  std::vector<int> filled_in(bands, 0);
+  cv::parallel_for_(cv::Range(0, bands), [&](const cv::Range& range) {
+    for (int b = range.start; b < range.end; ++b) {
+      int filled = 0;
+      for (int y = rows * b / bands; y < rows * (b + 1) / bands; ++y) {
+        float* out = heights->ptr<float>(y);
+        const float* prev = use_previous ? previous.ptr<float>(y) : nullptr;
+        int lo = cols, hi = -1;
+        for (int dy = -1; dy <= 1; ++dy)
+          if (y + dy >= 0 && y + dy < rows) lo = std::min(lo, first[y + dy] - 1), hi = std::max(hi, last[y + dy] + 1);
+        for (int x = 0; x < cols; ++x) {
+          if (!std::isnan(out[x])) continue;
+          if (prev && !std::isnan(prev[x])) {
+            out[x] = prev[x];
+            ++filled;
+            continue;
+          }
+          if (x < lo || x > hi) continue;
+          float values[9];
+          int n = 0;
+          for (int dy = -1; dy <= 1; ++dy) {
+            if (y + dy < 0 || y + dy >= rows) continue;
+            const float* row = scratch->ptr<float>(y + dy);
+            for (int dx = -1; dx <= 1; ++dx) {
+              if (x + dx < 0 || x + dx >= cols) continue;
+              if (!std::isnan(row[x + dx])) values[n++] = row[x + dx];
+            }
+          }
+          if (n < std::max(1, min_neighbours)) continue;
+          std::nth_element(values, values + n / 2, values + n);
+          out[x] = values[n / 2];
+          ++filled;
         }
       }
-      if (n < std::max(1, min_neighbours)) continue;
-      std::nth_element(values, values + n / 2, values + n);
-      out[x] = values[n / 2];
-      ++filled;
+      filled_in[b] = filled;
     }
-  }
+  });
+  int filled = 0;
+  for (int f : filled_in) filled += f;
   return filled;
 }
 

@@ -19,18 +19,29 @@ HeightMap::HeightMap(const HeightMapConfig& config) : config_(config) {
   const size_t n = static_cast<size_t>(config_.cells_x) * config_.cells_y;
   height_.assign(n, kNaN);
   variance_.assign(n, kNaN);
+  filtered_.assign(n, kNaN);
   count_.assign(n, 0);
+  inv_resolution_ = 1.0 / config_.resolution_m;
+  inv_resolution_f_ = static_cast<float>(inv_resolution_);
+}
+
+void HeightMap::setCorner(const Eigen::Vector2i& corner) {
+  corner_ = corner;
+  storage_x0_ = wrap(corner.x(), config_.cells_x);
+  storage_y0_ = wrap(corner.y(), config_.cells_y);
 }
 
 void HeightMap::clearCell(size_t s) {
   height_[s] = kNaN;
   variance_[s] = kNaN;
+  filtered_[s] = kNaN;
   count_[s] = 0;
 }
 
 void HeightMap::clear() {
   std::fill(height_.begin(), height_.end(), kNaN);
   std::fill(variance_.begin(), variance_.end(), kNaN);
+  std::fill(filtered_.begin(), filtered_.end(), kNaN);
   std::fill(count_.begin(), count_.end(), uint16_t{0});
 }
 
@@ -43,7 +54,7 @@ int HeightMap::moveTo(const Eigen::Vector2d& centre_xy) {
   int cleared = 0;
   if (std::abs(shift.x()) >= nx || std::abs(shift.y()) >= ny) {
     clear();
-    corner_ = target;
+    setCorner(target);
     return nx * ny;
   }
   // Columns entering along x: global columns in the new window and not in the old one. Their storage
@@ -60,13 +71,13 @@ int HeightMap::moveTo(const Eigen::Vector2d& centre_xy) {
     for (int sx = 0; sx < nx; ++sx) clearCell(static_cast<size_t>(sy) * nx + sx);
     cleared += nx;
   }
-  corner_ = target;
+  setCorner(target);
   return cleared;
 }
 
 bool HeightMap::cellOf(double x, double y, int* ix, int* iy) const {
-  *ix = fastFloor(x / config_.resolution_m) - corner_.x();
-  *iy = fastFloor(y / config_.resolution_m) - corner_.y();
+  *ix = fastFloor(x * inv_resolution_) - corner_.x();
+  *iy = fastFloor(y * inv_resolution_) - corner_.y();
   return *ix >= 0 && *iy >= 0 && *ix < config_.cells_x && *iy < config_.cells_y;
 }
 
@@ -74,25 +85,29 @@ int HeightMap::addPoint(const Eigen::Vector3f& p, float variance_m2) {
   if (!p.allFinite() || !(variance_m2 > 0.0f)) return 0;
   int ix, iy;
   if (!cellOf(p.x(), p.y(), &ix, &iy)) return 0;
-  const size_t s = storage(ix, iy);
+  return fuseAt(storage(ix, iy), p.z(), variance_m2);
+}
+
+int HeightMap::fuseAt(size_t s, float z, float variance_m2) {
   float& h = height_[s];
   float& var = variance_[s];
   if (count_[s] == 0) {
-    h = p.z();
+    h = z;
     var = variance_m2;
     count_[s] = 1;
     return 1;
   }
-  const float diff = p.z() - h;
-  const float gate = static_cast<float>(config_.gate_sigmas) * std::sqrt(var + variance_m2);
-  if (diff > gate) {
+  const float diff = z - h;
+  // The gate |diff| > g sqrt(var + v), squared: no square root per point.
+  const float g = static_cast<float>(config_.gate_sigmas);
+  if (diff * diff > g * g * (var + variance_m2)) {
+    if (diff < 0.0f) return 0;
     // Higher than the estimate allows: the terrain changed (or the cell saw only a lower edge). Restart.
-    h = p.z();
+    h = z;
     var = variance_m2;
     count_[s] = 1;
     return 1;
   }
-  if (diff < -gate) return 0;
   // One-dimensional Kalman update of the height.
   const float k = var / (var + variance_m2);
   h += k * diff;
@@ -111,19 +126,33 @@ int HeightMap::addPoints(const std::vector<Eigen::Vector3f>& points, const Eigen
   return fused;
 }
 
-void HeightMap::copyHeights(cv::Mat* heights) const {
-  heights->create(config_.cells_y, config_.cells_x, CV_32FC1);
-  for (int iy = 0; iy < config_.cells_y; ++iy) {
-    float* row = heights->ptr<float>(iy);
-    for (int ix = 0; ix < config_.cells_x; ++ix) row[ix] = height(ix, iy);
+// Logical row iy is storage row wrap(iy + corner.y); within it, logical columns start at storage column
+// wrap(corner.x): two contiguous spans per row.
+void HeightMap::copyLayer(const std::vector<float>& layer, cv::Mat* image) const {
+  const int nx = config_.cells_x, ny = config_.cells_y;
+  image->create(ny, nx, CV_32FC1);
+  const int sx0 = wrap(corner_.x(), nx);
+  for (int iy = 0; iy < ny; ++iy) {
+    const float* src = layer.data() + static_cast<size_t>(wrap(iy + corner_.y(), ny)) * nx;
+    float* dst = image->ptr<float>(iy);
+    std::copy(src + sx0, src + nx, dst);
+    std::copy(src, src + sx0, dst + (nx - sx0));
   }
 }
 
-void HeightMap::copyVariances(cv::Mat* variances) const {
-  variances->create(config_.cells_y, config_.cells_x, CV_32FC1);
-  for (int iy = 0; iy < config_.cells_y; ++iy) {
-    float* row = variances->ptr<float>(iy);
-    for (int ix = 0; ix < config_.cells_x; ++ix) row[ix] = variance(ix, iy);
+void HeightMap::copyHeights(cv::Mat* heights) const { copyLayer(height_, heights); }
+void HeightMap::copyVariances(cv::Mat* variances) const { copyLayer(variance_, variances); }
+void HeightMap::copyFiltered(cv::Mat* filtered) const { copyLayer(filtered_, filtered); }
+
+void HeightMap::storeFiltered(const cv::Mat& filtered) {
+  const int nx = config_.cells_x, ny = config_.cells_y;
+  CV_Assert(filtered.type() == CV_32FC1 && filtered.rows == ny && filtered.cols == nx);
+  const int sx0 = wrap(corner_.x(), nx);
+  for (int iy = 0; iy < ny; ++iy) {
+    float* dst = filtered_.data() + static_cast<size_t>(wrap(iy + corner_.y(), ny)) * nx;
+    const float* src = filtered.ptr<float>(iy);
+    std::copy(src, src + (nx - sx0), dst + sx0);
+    std::copy(src + (nx - sx0), src + nx, dst);
   }
 }
 

@@ -10,6 +10,8 @@
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
+#include "stereo_terrain_mapping/core/common/fast_math.h"
+
 namespace stm {
 
 struct HeightMapConfig {
@@ -47,6 +49,17 @@ class HeightMap {
   int addPoints(const std::vector<Eigen::Vector3f>& points, const Eigen::Vector3f& sensor_xyz);
   int addPoint(const Eigen::Vector3f& p, float variance_m2);
 
+  // The same in two steps, for callers that split the work: where a point lands in storage (-1 outside),
+  // then the fusion of one height into one storage cell (returns 1 when fused, 0 when gated out). Cells
+  // in different storage rows are independent, so threads may fuse disjoint row bands concurrently.
+  long storageIndexOf(float x, float y) const {
+    const int ix = fastFloor(x * inv_resolution_f_) - corner_.x(), iy = fastFloor(y * inv_resolution_f_) - corner_.y();
+    if (ix < 0 || iy < 0 || ix >= config_.cells_x || iy >= config_.cells_y) return -1;
+    return static_cast<long>(storage(ix, iy));
+  }
+  int fuseAt(size_t s, float z, float variance_m2);
+  size_t storageCells() const { return height_.size(); }
+
   // Logical cell (ix along x, iy along y) from a world point; false outside.
   bool cellOf(double x, double y, int* ix, int* iy) const;
   // Cell values by logical index; height NaN where unknown.
@@ -59,17 +72,32 @@ class HeightMap {
   void copyHeights(cv::Mat* heights) const;
   void copyVariances(cv::Mat* variances) const;
 
+  // A second layer rolled with the map: the last filtered heights, which the hole filler reads as its
+  // "previous frame" (it must stay in the same logical order as the cells it fills). Written from and read
+  // into logical-order images of the grid's size.
+  void storeFiltered(const cv::Mat& filtered);
+  void copyFiltered(cv::Mat* filtered) const;
+
  private:
+  // For logical indices inside the grid: one conditional subtraction per axis, no division (this runs for
+  // every fused point).
   size_t storage(int ix, int iy) const {
-    const int sx = wrap(ix + corner_.x(), config_.cells_x), sy = wrap(iy + corner_.y(), config_.cells_y);
+    int sx = ix + storage_x0_, sy = iy + storage_y0_;
+    if (sx >= config_.cells_x) sx -= config_.cells_x;
+    if (sy >= config_.cells_y) sy -= config_.cells_y;
     return static_cast<size_t>(sy) * config_.cells_x + sx;
   }
+  void setCorner(const Eigen::Vector2i& corner);
   static int wrap(int i, int n) { return ((i % n) + n) % n; }
   void clearCell(size_t s);
+  void copyLayer(const std::vector<float>& layer, cv::Mat* image) const;
 
   HeightMapConfig config_;
   Eigen::Vector2i corner_ = Eigen::Vector2i::Zero();  // global cell index of logical cell (0, 0)
-  std::vector<float> height_, variance_;
+  int storage_x0_ = 0, storage_y0_ = 0;               // its storage column and row: wrap(corner_)
+  double inv_resolution_ = 200.0;
+  float inv_resolution_f_ = 200.0f;
+  std::vector<float> height_, variance_, filtered_;
   std::vector<uint16_t> count_;
 };
 

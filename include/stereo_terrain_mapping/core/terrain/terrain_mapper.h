@@ -1,0 +1,103 @@
+// The terrain stage end to end, ROS-free: points in, filtered height map, cost map and footholds out.
+//
+// Frames. The grid lies in a gravity-aligned frame (z up; the nodelet's `map`), centred on the robot and a
+// little ahead of it, and rolls as the robot walks: elevation_mapping's robot-centric map. Eq. 3 of the
+// paper, X_f = P^-1 C X_i, moves the surface from the initial camera frame into the robot frame; here tf's
+// chain map -> base_link -> ... -> camera holds C (the camera's initial pose in the robot frame) and the
+// mapping's estimate holds P, and robotFromInitialCamera() is the equation itself.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include "stereo_terrain_mapping/core/terrain/cost_map.h"
+#include "stereo_terrain_mapping/core/terrain/foothold_selection.h"
+#include "stereo_terrain_mapping/core/terrain/height_map.h"
+
+namespace stm {
+
+// Eq. 3: C_now, the camera's current pose in the robot frame (fixed on a rigid head; with the PTU it
+// follows the joints), and P, the camera's current pose in the initial camera frame: X_robot = C_now P^-1
+// X_initial_camera. (The paper writes P^-1 C with P expressed in the robot frame, P_robot = C P C^-1: the
+// same transform.)
+inline Eigen::Isometry3d robotFromInitialCamera(const Eigen::Isometry3d& C_now, const Eigen::Isometry3d& P) {
+  return C_now * P.inverse();
+}
+
+struct TerrainConfig {
+  HeightMapConfig map;
+  double ahead_m = 0.5;            // grid centre ahead of base_link along its heading, metres
+  size_t max_points = 400000;      // larger clouds are decimated to about this many points (bounded time)
+  bool holes_from_previous = true; // the paper's temporal part: a hole takes the last filtered value
+  int hole_min_neighbours = 3;     // else the median of at least this many known 3x3 neighbours
+  int smooth_radius_cells = 2;     // bilateral window half side, cells (0 = no smoothing)
+  double smooth_sigma_space_cells = 1.5;
+  double smooth_sigma_height_m = 0.01;  // steps well above this stay sharp
+  double stance_height_m = 0.55;   // base_link above the ground it stands on: the ground level
+  CostMapConfig cost;
+  LegConfig legs;
+};
+
+TerrainConfig repairTerrainConfig(TerrainConfig c);
+
+struct TerrainUpdateStats {
+  size_t points_in = 0;    // points offered
+  size_t points_used = 0;  // after decimation
+  size_t fused = 0;        // landed in the grid and passed the gate
+  int decimation = 1;      // every decimation-th point used
+  int cells_cleared = 0;   // by the roll
+  int holes_filled = 0;
+  double fuse_ms = 0.0, filter_ms = 0.0, cost_ms = 0.0;
+};
+
+class TerrainMapper {
+ public:
+  explicit TerrainMapper(const TerrainConfig& config = TerrainConfig());
+
+  const TerrainConfig& config() const { return config_; }
+  // New parameters; the grid is rebuilt (and forgotten) only when its geometry changes.
+  void setConfig(const TerrainConfig& config);
+  void clear();
+
+  // Fuses n points (x, y, z floats at xyz + k * step_bytes, in some frame F; non-finite ones skipped),
+  // T_grid_points: F in the grid's frame. sensor_in_grid: where they were seen from. T_grid_base: the robot
+  // now (centres the grid, sets the ground level and the heading for the cost map). Then filters and costs.
+  TerrainUpdateStats update(const uint8_t* xyz, size_t n, size_t step_bytes, const Eigen::Isometry3d& T_grid_points,
+                            const Eigen::Vector3d& sensor_in_grid, const Eigen::Isometry3d& T_grid_base);
+  // Re-filters and re-costs without new points (after setConfig, or a new robot pose).
+  void recompute(const Eigen::Isometry3d& T_grid_base);
+
+  const HeightMap& map() const { return map_; }
+  const cv::Mat& rawHeights() const { return raw_; }        // fused, before filtering (NaN unknown)
+  const cv::Mat& heights() const { return filtered_; }      // filled and smoothed
+  void copyVariances(cv::Mat* variances) const { map_.copyVariances(variances); }  // on request only
+  const cv::Mat& cost() const { return cost_; }             // [0, 100]
+  Eigen::Vector2d origin() const { return map_.origin(); }  // grid corner in the grid's frame
+  double resolutionM() const { return map_.resolutionM(); }
+  double groundLevelM() const { return ground_level_m_; }
+  const Eigen::Isometry3d& T_grid_base() const { return T_grid_base_; }
+  bool empty() const { return !has_update_; }
+
+  std::array<Foothold, 4> footholds(double step_length_m) const;
+
+ private:
+  int centreOn(const Eigen::Isometry3d& T_grid_base);
+  void filterAndCost(TerrainUpdateStats* stats);
+
+  TerrainConfig config_;
+  HeightMap map_;
+  cv::Mat raw_, filled_, previous_, filtered_, cost_;
+  CostMapBuffers cost_buffers_;
+  std::vector<int32_t> cells_;  // per point of the last cloud: storage cell, height, variance
+  std::vector<float> z_, var_;
+  Eigen::Isometry3d T_grid_base_ = Eigen::Isometry3d::Identity();
+  double ground_level_m_ = 0.0;
+  bool has_update_ = false;
+};
+
+}  // namespace stm
