@@ -21,9 +21,9 @@ find_package(yaml-cpp REQUIRED)
 find_package(hwy REQUIRED)  # Highway: SIMD with run-time dispatch (libhwy-dev)
 find_package(octomap REQUIRED)  # the fusion world model (liboctomap-dev)
 
-add_service_files(FILES SaveWorld.srv)
-generate_messages(DEPENDENCIES std_msgs)
-generate_dynamic_reconfigure_options(cfg/Stereo.cfg cfg/Kinfu.cfg)
+add_service_files(FILES SaveWorld.srv SelectFootholds.srv SaveTerrain.srv)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+generate_dynamic_reconfigure_options(cfg/Stereo.cfg cfg/Kinfu.cfg cfg/Terrain.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
@@ -71,6 +71,7 @@ add_library(stm_core
   src/core/terrain/foothold_selection.cpp
   src/core/terrain/terrain_mapper.cpp
   src/core/terrain/terrain_metrics.cpp
+  src/core/terrain/terrain_files.cpp
 )
 target_include_directories(stm_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> ${EIGEN3_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
@@ -95,6 +96,7 @@ add_library(stm_nodelets
   src/nodelets/static_tf_nodelet.cpp
   src/nodelets/stereo_nodelet.cpp
   src/nodelets/kinfu_nodelet.cpp
+  src/nodelets/terrain_nodelet.cpp
 )
 target_link_libraries(stm_nodelets PUBLIC stm_ros)
 add_dependencies(stm_nodelets ${PROJECT_NAME}_gencfg ${PROJECT_NAME}_generate_messages_cpp)

@@ -8,4 +8,7 @@
   <class name="stereo_terrain_mapping/kinfu" type="stm::KinfuNodelet" base_class_type="nodelet::Nodelet">
     <description>Depth to the camera pose in map and the fused surface: CPU KinectFusion Large Scale (moving TSDF volume, 3-level ICP, ray casting, OctoMap world model).</description>
   </class>
+  <class name="stereo_terrain_mapping/terrain" type="stm::TerrainNodelet" base_class_type="nodelet::Nodelet">
+    <description>Fused surface to a robot-centric 5 mm height map (hole filling, edge-preserving smoothing), the foothold cost map and footholds.</description>
+  </class>
 </library>

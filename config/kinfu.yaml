@@ -5,6 +5,7 @@ odom_frame: odom        # map->odom when tf has odom; otherwise map->base_link. 
 base_frame: base_link   # empty: a bare depth camera, map = the first camera frame
 imu_frame: ""           # empty: the frame_id of imu/data
 output_dir: /tmp/stereo_terrain_mapping   # ~save_world writes only inside this folder
+level_map: true         # level map with the IMU attitude at the first frame (z up); heading kept
 publish_tf: true
 surface_stride: 2       # mapping/surface keeps every 2nd row and column of the ray cast (77k points at VGA)
 tf_timeout: 0.05        # seconds to wait for a transform at a frame's stamp

@@ -9,6 +9,9 @@
   <arg name="enable_stereo" default="true" doc="run the stereo depth nodelet"/>
   <arg name="kinfu_params" default="$(find stereo_terrain_mapping)/config/kinfu.yaml" doc="mapping parameters"/>
   <arg name="enable_kinfu" default="true" doc="run the mapping nodelet (KinFu LS on the CPU)"/>
+  <arg name="terrain_params" default="$(find stereo_terrain_mapping)/config/terrain.yaml" doc="terrain parameters"/>
+  <arg name="enable_terrain" default="true" doc="run the terrain nodelet (height map, cost map, footholds)"/>
+  <arg name="terrain_input" default="mapping/surface" doc="the cloud the terrain fuses"/>
   <arg name="output_dir" default="/tmp/stereo_terrain_mapping" doc="the only folder services may write into"/>
   <arg name="manager_prefix" default="" doc="launch-prefix of the manager, e.g. 'gdb -ex run --args'"/>
 
@@ -30,6 +33,12 @@
           args="load stereo_terrain_mapping/kinfu $(arg manager)" output="screen">
       <rosparam command="load" file="$(arg kinfu_params)"/>
       <param name="output_dir" value="$(arg output_dir)"/>
+    </node>
+    <node if="$(arg enable_terrain)" pkg="nodelet" type="nodelet" name="terrain"
+          args="load stereo_terrain_mapping/terrain $(arg manager)" output="screen">
+      <rosparam command="load" file="$(arg terrain_params)"/>
+      <param name="output_dir" value="$(arg output_dir)"/>
+      <remap from="input" to="$(arg terrain_input)"/>
     </node>
   </group>
 </launch>

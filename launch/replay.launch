@@ -6,12 +6,16 @@
   <arg name="ns" default="/" doc="namespace of the pipeline"/>
   <arg name="enable_stereo" default="true" doc="run the stereo depth nodelet"/>
   <arg name="enable_kinfu" default="true" doc="run the mapping nodelet"/>
+  <arg name="enable_terrain" default="true" doc="run the terrain nodelet"/>
+  <arg name="output_dir" default="/tmp/stereo_terrain_mapping" doc="the only folder services may write into"/>
 
   <include file="$(find stereo_terrain_mapping)/launch/pipeline.launch">
     <arg name="ns" value="$(arg ns)"/>
     <arg name="use_sim_time" value="true"/>
     <arg name="enable_stereo" value="$(arg enable_stereo)"/>
     <arg name="enable_kinfu" value="$(arg enable_kinfu)"/>
+    <arg name="enable_terrain" value="$(arg enable_terrain)"/>
+    <arg name="output_dir" value="$(arg output_dir)"/>
   </include>
   <node pkg="rosbag" type="play" name="player" required="true" output="screen"
         args="--clock --delay=$(arg delay) --rate=$(arg rate) $(arg bag)"/>

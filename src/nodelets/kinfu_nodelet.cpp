@@ -5,6 +5,7 @@
 // base_link (Eq. 3 of the paper: the camera's initial pose in the robot frame starts the chain). The
 // estimate goes out as map->odom (or map->base_link), so that tf's chain to the camera agrees with it.
 // With base_frame empty (a bare depth camera) map is the first camera frame and map->camera is published.
+#include <cmath>
 #include <deque>
 #include <memory>
 #include <mutex>
@@ -63,6 +64,8 @@ class KinfuNodelet : public nodelet::Nodelet {
   // Depth in metres as a view of the message where it already is (32FC1), else converted (16UC1 mm).
   bool depthView(const ImageConstPtr& msg, cv::Mat* depth_m);
   bool lookup(const std::string& target, const std::string& source, const ros::Time& stamp, Eigen::Isometry3d* T);
+  // The rotation that levels anchor_frame_ at `stamp` (roll and pitch from the IMU, heading kept).
+  bool levelling(const ros::Time& stamp, Eigen::Matrix3d* L);
   // Starts mapping at this frame: decides the map frame's anchor and builds the core.
   bool start(const PinholeCamera& camera, const std::string& camera_frame, const ros::Time& stamp);
   void publishPose(const Eigen::Isometry3d& T_map_camera, const std_msgs::Header& header);
@@ -93,6 +96,9 @@ class KinfuNodelet : public nodelet::Nodelet {
   std::shared_ptr<message_filters::Synchronizer<Policy>> sync_;
   ros::Subscriber sub_imu_;
   GyroIntegrator gyro_;
+  std::deque<std::pair<double, Eigen::Quaterniond>> attitudes_;  // the IMU's orientation, last 2 s
+  bool level_map_ = true, map_levelled_ = false;
+  double level_roll_deg_ = 0.0, level_pitch_deg_ = 0.0;
   ros::Publisher pub_pose_, pub_odom_, pub_surface_, pub_world_markers_, pub_world_points_;
   ros::ServiceServer srv_reset_, srv_save_;
   std::unique_ptr<dynamic_reconfigure::Server<stereo_terrain_mapping::KinfuConfig>> reconfigure_;
@@ -119,6 +125,7 @@ void KinfuNodelet::onInit() {
   pnh.param("publish_tf", publish_tf_, true);
   pnh.param("surface_stride", surface_stride_, 2);
   pnh.param("tf_timeout", tf_timeout_, 0.05);
+  pnh.param("level_map", level_map_, true);
 
   tf_buffer_ = std::make_unique<tf2_ros::Buffer>(ros::Duration(30.0));
   tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh);
@@ -198,6 +205,30 @@ void KinfuNodelet::imuCb(const sensor_msgs::ImuConstPtr& imu) {
     NODELET_WARN_THROTTLE(5.0, "kinfu: IMU sample out of order or not finite at %.3f s; skipped",
                           imu->header.stamp.toSec());
   if (imu_frame_.empty()) imu_frame_ = imu->header.frame_id;
+  // The attitude, when the IMU gives one (REP-145: covariance[0] = -1 says it does not): it levels the map.
+  const auto& q = imu->orientation;
+  const double norm = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
+  if (imu->orientation_covariance[0] != -1.0 && std::isfinite(norm) && std::fabs(norm - 1.0) < 0.01) {
+    attitudes_.emplace_back(imu->header.stamp.toSec(), Eigen::Quaterniond(q.w, q.x, q.y, q.z).normalized());
+    while (attitudes_.size() > 1 && attitudes_.back().first - attitudes_.front().first > 2.0) attitudes_.pop_front();
+  }
+}
+
+bool KinfuNodelet::levelling(const ros::Time& stamp, Eigen::Matrix3d* L) {
+  // The IMU attitude nearest the frame, within 0.1 s.
+  const std::pair<double, Eigen::Quaterniond>* best = nullptr;
+  for (const auto& a : attitudes_)
+    if (std::fabs(a.first - stamp.toSec()) < 0.1 && (!best || std::fabs(a.first - stamp.toSec()) < std::fabs(best->first - stamp.toSec())))
+      best = &a;
+  if (!best) return false;
+  Eigen::Isometry3d T_imu_anchor = Eigen::Isometry3d::Identity();
+  if (!imu_frame_.empty() && imu_frame_ != anchor_frame_ && !lookup(imu_frame_, anchor_frame_, stamp, &T_imu_anchor))
+    return false;
+  const Eigen::Matrix3d R_world_anchor = best->second.toRotationMatrix() * T_imu_anchor.linear();
+  // Keep the anchor's heading (map's x stays the robot's forward at the start); remove roll and pitch.
+  const double yaw = std::atan2(R_world_anchor(1, 0), R_world_anchor(0, 0));
+  *L = Eigen::AngleAxisd(-yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * R_world_anchor;
+  return true;
 }
 
 bool KinfuNodelet::depthView(const ImageConstPtr& msg, cv::Mat* depth_m) {
@@ -249,9 +280,28 @@ bool KinfuNodelet::start(const PinholeCamera& camera, const std::string& camera_
                                "map yet; waiting", base_frame_.c_str(), camera_frame.c_str(), stamp.toSec());
     return false;
   }
+  // Level the map with the IMU's attitude (REP-105: map has z up), so that heights in map are heights;
+  // the anchor's heading is kept. Without an attitude, map is the anchor at the start as it is.
+  Eigen::Isometry3d T_map_camera0 = T_anchor_camera;
+  map_levelled_ = false;
+  level_roll_deg_ = level_pitch_deg_ = 0.0;
+  if (level_map_ && anchor_frame_ != camera_frame) {
+    Eigen::Matrix3d L;
+    if (levelling(stamp, &L)) {
+      T_map_camera0 = Eigen::Isometry3d(L) * T_anchor_camera;
+      map_levelled_ = true;
+      level_roll_deg_ = std::atan2(L(2, 1), L(2, 2)) * 180.0 / M_PI;
+      level_pitch_deg_ = -std::asin(std::max(-1.0, std::min(1.0, L(2, 0)))) * 180.0 / M_PI;
+      NODELET_INFO("kinfu: map levelled by the IMU's attitude (%s at the start: roll %.2f deg, pitch %.2f deg)",
+                   anchor_frame_.c_str(), level_roll_deg_, level_pitch_deg_);
+    } else {
+      NODELET_WARN("kinfu: no IMU attitude within 0.1 s of the first frame (topic imu/data): map is %s at the "
+                   "start, not levelled; heights in map follow its tilt", anchor_frame_.c_str());
+    }
+  }
   camera_ = camera;
   camera_frame_ = camera_frame;
-  kinfu_ = std::make_unique<KinfuLargeScale>(config_, camera, T_anchor_camera);
+  kinfu_ = std::make_unique<KinfuLargeScale>(config_, camera, T_map_camera0);
   world_cells_ = 0;
   gyro_.clearBefore(stamp.toSec());
   prev_stamp_ = ros::Time();
@@ -495,6 +545,8 @@ void KinfuNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   stat.add("volume resets", resets_);
   stat.add("volume shifts", shifts_);
   stat.add("reinitialised (camera_info changed)", reinit_);
+  stat.add("map levelled by the IMU", map_levelled_ ? "yes" : "no");
+  stat.add("levelling roll, pitch (deg)", std::to_string(level_roll_deg_) + ", " + std::to_string(level_pitch_deg_));
   stat.add("time jumps", time_jumps_);
   stat.add("dropped: encoding", bad_encoding_);
   stat.add("dropped: size mismatch", bad_size_);

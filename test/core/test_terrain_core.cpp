@@ -87,6 +87,13 @@ TEST(HeightMap, FusesNoisyPointsToTheirMeanAndGatesOutliers) {
   // A point far below (a mixed pixel under an edge) is dropped; one far above restarts the cell.
   map.addPoint(Eigen::Vector3f(0.105f, 0.055f, 0.10f), 0.004f * 0.004f);
   EXPECT_NEAR(map.height(ix, iy), 0.20f, 0.001f);
+  // ...unless lower points keep coming: the max_rejections-th in a row restarts the cell there.
+  for (int i = 1; i < map.config().max_rejections - 1; ++i) map.addPoint(Eigen::Vector3f(0.105f, 0.055f, 0.10f), 0.004f * 0.004f);
+  EXPECT_NEAR(map.height(ix, iy), 0.20f, 0.001f) << "one short of max_rejections";
+  map.addPoint(Eigen::Vector3f(0.105f, 0.055f, 0.10f), 0.004f * 0.004f);
+  EXPECT_FLOAT_EQ(map.height(ix, iy), 0.10f);
+  EXPECT_EQ(map.count(ix, iy), 1);
+  for (int i = 0; i < 400; ++i) map.addPoint(Eigen::Vector3f(0.105f, 0.055f, 0.20f + noise(rng)), 0.004f * 0.004f);
   map.addPoint(Eigen::Vector3f(0.105f, 0.055f, 0.35f), 0.004f * 0.004f);
   EXPECT_FLOAT_EQ(map.height(ix, iy), 0.35f);
   EXPECT_EQ(map.count(ix, iy), 1);

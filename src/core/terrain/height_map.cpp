@@ -21,6 +21,7 @@ HeightMap::HeightMap(const HeightMapConfig& config) : config_(config) {
   variance_.assign(n, kNaN);
   filtered_.assign(n, kNaN);
   count_.assign(n, 0);
+  rejections_.assign(n, 0);
   inv_resolution_ = 1.0 / config_.resolution_m;
   inv_resolution_f_ = static_cast<float>(inv_resolution_);
 }
@@ -36,6 +37,7 @@ void HeightMap::clearCell(size_t s) {
   variance_[s] = kNaN;
   filtered_[s] = kNaN;
   count_[s] = 0;
+  rejections_[s] = 0;
 }
 
 void HeightMap::clear() {
@@ -43,6 +45,7 @@ void HeightMap::clear() {
   std::fill(variance_.begin(), variance_.end(), kNaN);
   std::fill(filtered_.begin(), filtered_.end(), kNaN);
   std::fill(count_.begin(), count_.end(), uint16_t{0});
+  std::fill(rejections_.begin(), rejections_.end(), uint8_t{0});
 }
 
 int HeightMap::moveTo(const Eigen::Vector2d& centre_xy) {
@@ -101,13 +104,16 @@ int HeightMap::fuseAt(size_t s, float z, float variance_m2) {
   // The gate |diff| > g sqrt(var + v), squared: no square root per point.
   const float g = static_cast<float>(config_.gate_sigmas);
   if (diff * diff > g * g * (var + variance_m2)) {
-    if (diff < 0.0f) return 0;
-    // Higher than the estimate allows: the terrain changed (or the cell saw only a lower edge). Restart.
+    if (diff < 0.0f && ++rejections_[s] < config_.max_rejections) return 0;
+    // Higher than the estimate allows (or lower, again and again): the terrain changed, or the cell saw
+    // only one side of an edge. Restart.
     h = z;
     var = variance_m2;
     count_[s] = 1;
+    rejections_[s] = 0;
     return 1;
   }
+  rejections_[s] = 0;
   // One-dimensional Kalman update of the height.
   const float k = var / (var + variance_m2);
   h += k * diff;

@@ -31,6 +31,7 @@ TerrainConfig repairTerrainConfig(TerrainConfig c) {
   c.map.sigma0_m = std::max(1e-4, c.map.sigma0_m);
   c.map.sigma_per_m = std::max(0.0, c.map.sigma_per_m);
   c.map.gate_sigmas = std::max(1.0, c.map.gate_sigmas);
+  c.map.max_rejections = std::min(255, std::max(1, c.map.max_rejections));
   c.max_points = std::max<size_t>(1000, c.max_points);
   c.hole_min_neighbours = std::min(8, std::max(1, c.hole_min_neighbours));
   c.smooth_radius_cells = std::min(10, std::max(0, c.smooth_radius_cells));

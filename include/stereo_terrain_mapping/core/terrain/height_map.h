@@ -23,8 +23,11 @@ struct HeightMapConfig {
   double sigma_per_m = 0.002;
   double min_variance_m2 = 1e-8;  // floor, so a cell seen many times can still follow a change
   // A point farther than this many sigmas above or below the cell's estimate restarts the cell when it
-  // is higher (something appeared), and is dropped when it is lower (a mixed pixel, seen under an edge).
+  // is higher (something appeared), and is dropped when it is lower (a mixed pixel, seen under an edge)...
   double gate_sigmas = 4.0;
+  // ...unless the cell keeps seeing lower points: after this many in a row with none accepted, the lower
+  // surface is real (something was removed, or the first view was an edge's top) and the cell restarts.
+  int max_rejections = 8;
 };
 
 class HeightMap {
@@ -99,6 +102,7 @@ class HeightMap {
   float inv_resolution_f_ = 200.0f;
   std::vector<float> height_, variance_, filtered_;
   std::vector<uint16_t> count_;
+  std::vector<uint8_t> rejections_;  // lower points dropped in a row, per cell
 };
 
 }  // namespace stm
