@@ -55,7 +55,7 @@ void peer(const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud, const Eigen::Vector2
   cv::Sobel(*heights, gx, CV_32F, 1, 0, 3, 1.0 / (8.0 * res));
   cv::Sobel(*heights, gy, CV_32F, 0, 1, 3, 1.0 / (8.0 * res));
   cv::magnitude(gx, gy, mag);
-  mag = cv::min(cv::max((mag - 0.35f) * (100.0f / 0.65f), 0.0f), 100.0f);
+  mag = cv::min(cv::max((mag - 0.5f) * (100.0f / 1.0f), 0.0f), 100.0f);
   cv::dilate(mag, dilated, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(13, 13)));
   cv::GaussianBlur(dilated, blurred, cv::Size(25, 25), 4.0);
   *cost = cv::max(dilated, blurred);

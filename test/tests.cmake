@@ -46,9 +46,12 @@ add_dependencies(test_kinfu_bad_input ${PROJECT_NAME}_generate_messages_cpp)
 add_executable(test_terrain_bad_input test/ros/terrain_bad_input.cpp)
 target_link_libraries(test_terrain_bad_input stm_ros ${GTEST_LIBRARIES})
 add_dependencies(test_terrain_bad_input ${PROJECT_NAME}_generate_messages_cpp)
+add_executable(test_terrain_bag_checker test/ros/terrain_bag_checker.cpp)
+target_link_libraries(test_terrain_bag_checker stm_ros ${GTEST_LIBRARIES})
+add_dependencies(test_terrain_bag_checker ${PROJECT_NAME}_generate_messages_cpp)
 add_executable(test_kinfu_bag_checker test/ros/kinfu_bag_checker.cpp)
 target_link_libraries(test_kinfu_bag_checker stm_ros ${GTEST_LIBRARIES})
-add_dependencies(tests stm_test_nodelets test_kinfu_bad_input test_terrain_bad_input test_kinfu_bag_checker test_zero_copy_checker test_stereo_bag_checker test_stereo_bad_input
+add_dependencies(tests stm_test_nodelets test_kinfu_bad_input test_terrain_bad_input test_terrain_bag_checker test_kinfu_bag_checker test_zero_copy_checker test_stereo_bag_checker test_stereo_bad_input
                  stm_nodelets stm_synth)
 
 add_rostest(test/ros/zero_copy_manager.test)
@@ -58,6 +61,7 @@ add_rostest(test/ros/stereo_bad_input.test)
 add_rostest(test/ros/kinfu_bad_input.test)
 add_rostest(test/ros/kinfu_synthetic_bag.test)
 add_rostest(test/ros/terrain_bad_input.test)
+add_rostest(test/ros/terrain_synthetic_bag.test)
 
 roslaunch_add_file_check(launch/pipeline.launch)
 roslaunch_add_file_check(launch/replay.launch bag:=/tmp/check.bag)

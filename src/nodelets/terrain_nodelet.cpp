@@ -51,6 +51,8 @@ class TerrainNodelet : public nodelet::Nodelet {
 
   // Byte offset of x with y and z following as float32, or false (with why) for any other layout.
   static bool xyzLayout(const PointCloud2& cloud, size_t* offset, std::string* why);
+  // The same for normal_x, normal_y, normal_z; false when the cloud has none (or in another layout).
+  static bool normalLayout(const PointCloud2& cloud, size_t* offset);
   bool lookup(const std::string& target, const std::string& source, const ros::Time& stamp, Eigen::Isometry3d* T,
               std::string* why);
   void publish(const ros::Time& stamp);
@@ -61,6 +63,7 @@ class TerrainNodelet : public nodelet::Nodelet {
   TerrainMapper mapper_;
   TerrainConfig config_;
   double step_length_m_ = 0.1;
+  bool use_normals_ = true;
   std::string map_frame_, base_frame_, sensor_frame_, output_dir_;
   double tf_timeout_ = 0.05;
   ros::Time last_stamp_;
@@ -143,14 +146,18 @@ void TerrainNodelet::reconfigureCb(stereo_terrain_mapping::TerrainConfig& c, uin
   t.map.max_rejections = c.max_rejections;
   t.ahead_m = c.ahead;
   t.max_points = static_cast<size_t>(c.max_points);
+  t.max_normal_tilt_deg = c.max_normal_tilt;
   t.holes_from_previous = c.holes_from_previous;
   t.hole_min_neighbours = c.hole_min_neighbours;
+  t.speckle_max_size = c.speckle_max_size;
+  t.speckle_max_diff_m = c.speckle_max_diff;
   t.smooth_radius_cells = c.smooth_radius;
   t.smooth_sigma_space_cells = c.smooth_sigma_space;
   t.smooth_sigma_height_m = c.smooth_sigma_height;
   t.stance_height_m = c.stance_height;
   t.cost.free_slope = c.free_slope;
   t.cost.max_slope = c.max_slope;
+  t.cost.gradient_step_m = c.gradient_step;
   t.cost.along_weight = c.along_weight;
   t.cost.across_weight = c.across_weight;
   t.cost.foot_radius_m = c.foot_radius;
@@ -175,6 +182,7 @@ void TerrainNodelet::reconfigureCb(stereo_terrain_mapping::TerrainConfig& c, uin
                        t.map.resolution_m != config_.map.resolution_m;
   config_ = t;
   step_length_m_ = c.step_length;
+  use_normals_ = c.use_normals;
   mapper_.setConfig(config_);
   if (rebuild) NODELET_INFO("terrain: grid now %dx%d cells of %.1f mm (restarted empty)", config_.map.cells_x,
                             config_.map.cells_y, 1000 * config_.map.resolution_m);
@@ -208,6 +216,21 @@ bool TerrainNodelet::xyzLayout(const PointCloud2& cloud, size_t* offset, std::st
     *why = "point_step, row_step and the data size disagree (or rows are padded)";
     return false;
   }
+  *offset = x->offset;
+  return true;
+}
+
+bool TerrainNodelet::normalLayout(const PointCloud2& cloud, size_t* offset) {
+  const sensor_msgs::PointField *x = nullptr, *y = nullptr, *z = nullptr;
+  for (const sensor_msgs::PointField& f : cloud.fields) {
+    if (f.name == "normal_x") x = &f;
+    if (f.name == "normal_y") y = &f;
+    if (f.name == "normal_z") z = &f;
+  }
+  if (!x || !y || !z || x->datatype != sensor_msgs::PointField::FLOAT32 || y->datatype != sensor_msgs::PointField::FLOAT32 ||
+      z->datatype != sensor_msgs::PointField::FLOAT32 || y->offset != x->offset + 4 || z->offset != x->offset + 8 ||
+      cloud.point_step < x->offset + 12)
+    return false;
   *offset = x->offset;
   return true;
 }
@@ -273,7 +296,10 @@ void TerrainNodelet::cloudCb(const PointCloud2ConstPtr& cloud) {
     }
   }
   const ros::WallTime t0 = ros::WallTime::now();
-  last_ = mapper_.update(cloud->data.data() + offset, n, cloud->point_step, T_map_cloud, sensor, T_map_base);
+  size_t normal_offset = 0;
+  const bool normals = use_normals_ && normalLayout(*cloud, &normal_offset);
+  last_ = mapper_.update(cloud->data.data() + offset, n, cloud->point_step, T_map_cloud, sensor, T_map_base,
+                         normals ? cloud->data.data() + normal_offset : nullptr);
   last_total_ms_ = (ros::WallTime::now() - t0).toSec() * 1000.0;
   if (last_.decimation > 1) {
     ++decimated_;
@@ -466,7 +492,10 @@ void TerrainNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
   stat.add("last cost ms", last_.cost_ms);
   stat.add("last points", last_.points_in);
   stat.add("last points fused", last_.fused);
+  stat.add("last points too steep", last_.steep);
   stat.add("last decimation", last_.decimation);
+  stat.add("last holes filled", last_.holes_filled);
+  stat.add("last speckle cells removed", last_.speckles_removed);
   stat.add("decimated clouds", decimated_);
   stat.add("dropped: empty", empty_);
   stat.add("dropped: layout", bad_layout_);

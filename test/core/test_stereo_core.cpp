@@ -89,8 +89,13 @@ TEST_F(SyntheticStereoTest, QuarterPixelDisparityAndOnePercentDepthAtOneToTwoMet
     disparityToDepth(disparity, cam.left.fx, cam.baseline_m, depth);
     std::vector<double> d_err, z_rel;
     int gt = 0;
+    // Left of min + num - 1 = 73 px the right image cannot hold every candidate: that band is invalid by
+    // design (as in StereoBM), and density is judged where a match is possible.
+    const int band = pipeline.config().min_disparity + pipeline.config().num_disparities - 1;
     for (int v = 0; v < f.depth.rows; ++v)
-      for (int u = 0; u < f.depth.cols; ++u) {
+      for (int u = 0; u < band; ++u) ASSERT_TRUE(std::isnan(disparity.at<float>(v, u))) << u << " " << v;
+    for (int v = 0; v < f.depth.rows; ++v)
+      for (int u = band; u < f.depth.cols; ++u) {
         const float z_gt = f.depth.at<float>(v, u);
         if (!(z_gt >= 1.0f && z_gt <= 2.0f)) continue;
         ++gt;

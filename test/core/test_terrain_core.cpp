@@ -87,9 +87,16 @@ TEST(HeightMap, FusesNoisyPointsToTheirMeanAndGatesOutliers) {
   // A point far below (a mixed pixel under an edge) is dropped; one far above restarts the cell.
   map.addPoint(Eigen::Vector3f(0.105f, 0.055f, 0.10f), 0.004f * 0.004f);
   EXPECT_NEAR(map.height(ix, iy), 0.20f, 0.001f);
-  // ...unless lower points keep coming: the max_rejections-th in a row restarts the cell there.
-  for (int i = 1; i < map.config().max_rejections - 1; ++i) map.addPoint(Eigen::Vector3f(0.105f, 0.055f, 0.10f), 0.004f * 0.004f);
-  EXPECT_NEAR(map.height(ix, iy), 0.20f, 0.001f) << "one short of max_rejections";
+  // ...also when many come in one frame (a cell straddling an edge sees both sides)...
+  for (int i = 0; i < 50; ++i) map.addPoint(Eigen::Vector3f(0.105f, 0.055f, 0.10f), 0.004f * 0.004f);
+  EXPECT_NEAR(map.height(ix, iy), 0.20f, 0.001f);
+  // ...unless lower points keep coming frame after frame: the max_rejections-th frame restarts the cell.
+  for (int f = 1; f < map.config().max_rejections - 1; ++f) {
+    map.beginFrame();
+    map.addPoint(Eigen::Vector3f(0.105f, 0.055f, 0.10f), 0.004f * 0.004f);
+  }
+  EXPECT_NEAR(map.height(ix, iy), 0.20f, 0.001f) << "one frame short of max_rejections";
+  map.beginFrame();
   map.addPoint(Eigen::Vector3f(0.105f, 0.055f, 0.10f), 0.004f * 0.004f);
   EXPECT_FLOAT_EQ(map.height(ix, iy), 0.10f);
   EXPECT_EQ(map.count(ix, iy), 1);

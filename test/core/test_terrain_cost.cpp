@@ -39,11 +39,14 @@ TEST(CostMap, AStepCostsTheMostWithinAFootsRadiusAndFallsOffBeyond) {
   computeCostMap(stepMap(0.12f), kRes, 0.0, 0.0, c, &b, &cost);
   const int radius = static_cast<int>(std::lround(c.foot_radius_m / kRes));  // 6 cells
   const int sigma = static_cast<int>(std::lround(c.falloff_sigma_m / kRes)); // 4 cells
-  for (int x = 100 - radius; x < 100 + radius; ++x) EXPECT_GE(cost.at<float>(60, x), 99.0f) << x;
+  // The differences span +-k cells, so the cells within k - 1 of the riser (cells 99 | 100) see it.
+  const int k = static_cast<int>(std::lround(c.gradient_step_m / kRes));  // 2 cells
+  for (int x = 100 - k - radius; x < 100 + k + radius; ++x) EXPECT_GE(cost.at<float>(60, x), 99.0f) << x;
+  EXPECT_LT(cost.at<float>(60, 100 + k + radius), 99.0f) << "the fall-off starts beyond the foot's radius";
   // Beyond the radius the cost decays with distance: Gaussian tail of the dilated band.
   for (int d = radius + 1; d < 40; ++d) EXPECT_LE(cost.at<float>(60, 100 + d), cost.at<float>(60, 100 + d - 1) + 1e-4f);
-  EXPECT_LT(cost.at<float>(60, 100 + radius + 2 * sigma), 5.0f);
-  EXPECT_LT(cost.at<float>(60, 99 - radius - 2 * sigma), 5.0f);
+  EXPECT_LT(cost.at<float>(60, 100 + k + radius + 2 * sigma), 5.0f);
+  EXPECT_LT(cost.at<float>(60, 99 - k - radius - 2 * sigma), 5.0f);
   EXPECT_LT(cost.at<float>(60, 20), 1e-3f);
   EXPECT_LT(cost.at<float>(60, 180), 1e-3f);
 }

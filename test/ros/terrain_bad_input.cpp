@@ -100,10 +100,10 @@ class TerrainBadInput : public ::testing::Test {
     return reinterpret_cast<const float*>(height_->data.data())[iy * height_->width + ix];
   }
 
-  // A good cloud after a bad one updates the map. A surface lower than the map's takes a second cloud:
-  // the cells drop the first max_rejections lower points (8; four points a cell per cloud).
+  // A good cloud after a bad one updates the map. A surface lower than the map's takes max_rejections
+  // clouds (3): until then the cells drop its points as seen under an edge.
   void expectGoodUpdate(float z) {
-    for (int k = 0; k < 2; ++k) {
+    for (int k = 0; k < 3; ++k) {
       const long updates = counter("updates");
       const int msgs = height_msgs_;
       send(patch(z, "map"));

@@ -77,6 +77,12 @@ void SadMatcher::computeBand(const cv::Mat& left, const cv::Mat& right_padded, i
     }
     sad::matchRow(B.colsum.data(), params, buf.data(), B.best_index.data(), out, lr ? B.right_cost.data() : nullptr,
                   lr ? B.right_index.data() : nullptr);
+    // Left of x = min_disparity + num_disparities - 1 some candidates d > x compare against the right
+    // image's replicated padding, and the true match may lie outside the right image altogether: whatever
+    // wins there is no measurement (up to half of these pixels were off by > 2 px near the bottom-left
+    // of the synthetic frames, and fused into ghost surfaces below the ground). Invalid, as StereoBM
+    // leaves that band; the hole filler and the mapping's other views cover it.
+    std::fill(out, out + std::min(w, base), nan);
     if (lr) {
       for (int x = 0; x < w; ++x) {
         const int b = B.best_index[x];

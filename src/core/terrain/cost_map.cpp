@@ -11,6 +11,7 @@ namespace stm {
 
 CostMapConfig repairCostMapConfig(CostMapConfig c) {
   c.free_slope = std::max(0.0, c.free_slope);
+  c.gradient_step_m = std::max(0.0, c.gradient_step_m);
   c.max_slope = std::max(c.free_slope + 1e-3, c.max_slope);
   c.along_weight = std::max(0.0, c.along_weight);
   c.across_weight = std::max(0.0, c.across_weight);
@@ -39,13 +40,15 @@ void edgeCost(const cv::Mat& heights, double resolution_m, double heading_rad, c
   const float s0 = static_cast<float>(config.free_slope);
   const float gain = static_cast<float>(100.0 / (config.max_slope - config.free_slope));
   const float frontier_cost = static_cast<float>(config.frontier_cost);
-  // One difference per axis: central where both neighbours are known, one-sided next to an unknown cell
-  // or the border, none (zero) when the cell has no known neighbour on that axis.
-  auto diff = [inv_res](float prev, float centre, float next) {
+  // One difference per axis over +-k cells: central where both ends are known, one-sided next to an
+  // unknown cell or the border, none (zero) when neither end is known.
+  const int k = std::max(1, static_cast<int>(std::lround(config.gradient_step_m / resolution_m)));
+  const float inv_k = 1.0f / static_cast<float>(k);
+  auto diff = [inv_res, inv_k](float prev, float centre, float next) {
     const bool p = !std::isnan(prev), n = !std::isnan(next);
-    if (p && n) return 0.5f * (next - prev) * inv_res;
-    if (n) return (next - centre) * inv_res;
-    if (p) return (centre - prev) * inv_res;
+    if (p && n) return 0.5f * (next - prev) * inv_res * inv_k;
+    if (n) return (next - centre) * inv_res * inv_k;
+    if (p) return (centre - prev) * inv_res * inv_k;
     return 0.0f;
   };
   const float nan = std::numeric_limits<float>::quiet_NaN();
@@ -54,6 +57,8 @@ void edgeCost(const cv::Mat& heights, double resolution_m, double heading_rad, c
     const float* up = y > 0 ? heights.ptr<float>(y - 1) : nullptr;
     const float* row = heights.ptr<float>(y);
     const float* down = y + 1 < rows ? heights.ptr<float>(y + 1) : nullptr;
+    const float* up_k = y - k >= 0 ? heights.ptr<float>(y - k) : nullptr;
+    const float* down_k = y + k < rows ? heights.ptr<float>(y + k) : nullptr;
     float* out = edge->ptr<float>(y);
     for (int x = 0; x < cols; ++x) {
       const float h = row[x];
@@ -61,8 +66,8 @@ void edgeCost(const cv::Mat& heights, double resolution_m, double heading_rad, c
         out[x] = 0.0f;
         continue;
       }
-      const float gx = diff(x > 0 ? row[x - 1] : nan, h, x + 1 < cols ? row[x + 1] : nan);
-      const float gy = diff(up ? up[x] : nan, h, down ? down[x] : nan);
+      const float gx = diff(x - k >= 0 ? row[x - k] : nan, h, x + k < cols ? row[x + k] : nan);
+      const float gy = diff(up_k ? up_k[x] : nan, h, down_k ? down_k[x] : nan);
       const float slope = std::sqrt(std::max(0.0f, qa * gx * gx + 2.0f * qb * gx * gy + qc * gy * gy));
       float e = std::min(100.0f, std::max(0.0f, (slope - s0) * gain));
       const bool frontier = (x > 0 && std::isnan(row[x - 1])) || (x + 1 < cols && std::isnan(row[x + 1])) ||

@@ -5,6 +5,7 @@
 #include <limits>
 #include <vector>
 
+#include <opencv2/calib3d.hpp>
 #include <opencv2/core/utility.hpp>
 
 #include "stereo_terrain_mapping/core/common/bilateral_filter.h"
@@ -68,6 +69,35 @@ int fillHeightHoles(cv::Mat* heights, const cv::Mat& previous, int min_neighbour
   int filled = 0;
   for (int f : filled_in) filled += f;
   return filled;
+}
+
+int removeHeightSpeckles(cv::Mat* heights, int max_size, double max_diff_m, cv::Mat* buffer, cv::Mat* scratch) {
+  CV_Assert(heights->type() == CV_32FC1);
+  if (max_size <= 0) return 0;
+  // Millimetres in int16 (+-32 m: far beyond a height map's span); unknown = the speckle value itself, which
+  // filterSpeckles leaves alone.
+  constexpr int16_t kUnknown = std::numeric_limits<int16_t>::min();
+  buffer->create(heights->size(), CV_16SC1);
+  for (int y = 0; y < heights->rows; ++y) {
+    const float* h = heights->ptr<float>(y);
+    int16_t* b = buffer->ptr<int16_t>(y);
+    for (int x = 0; x < heights->cols; ++x)
+      b[x] = std::isnan(h[x]) ? kUnknown
+                              : static_cast<int16_t>(std::max(-32000.0f, std::min(32000.0f, std::round(h[x] * 1000.0f))));
+  }
+  cv::filterSpeckles(*buffer, kUnknown, max_size, std::max(1.0, max_diff_m * 1000.0), *scratch);
+  int removed = 0;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int y = 0; y < heights->rows; ++y) {
+    float* h = heights->ptr<float>(y);
+    const int16_t* b = buffer->ptr<int16_t>(y);
+    for (int x = 0; x < heights->cols; ++x)
+      if (b[x] == kUnknown && !std::isnan(h[x])) {
+        h[x] = nan;
+        ++removed;
+      }
+  }
+  return removed;
 }
 
 void smoothHeights(const cv::Mat& heights, int radius_cells, double sigma_space_cells, double sigma_height_m,

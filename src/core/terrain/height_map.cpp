@@ -22,6 +22,7 @@ HeightMap::HeightMap(const HeightMapConfig& config) : config_(config) {
   filtered_.assign(n, kNaN);
   count_.assign(n, 0);
   rejections_.assign(n, 0);
+  rejection_frame_.assign(n, 0);
   inv_resolution_ = 1.0 / config_.resolution_m;
   inv_resolution_f_ = static_cast<float>(inv_resolution_);
 }
@@ -104,7 +105,13 @@ int HeightMap::fuseAt(size_t s, float z, float variance_m2) {
   // The gate |diff| > g sqrt(var + v), squared: no square root per point.
   const float g = static_cast<float>(config_.gate_sigmas);
   if (diff * diff > g * g * (var + variance_m2)) {
-    if (diff < 0.0f && ++rejections_[s] < config_.max_rejections) return 0;
+    if (diff < 0.0f) {
+      if (rejection_frame_[s] != frame_ || rejections_[s] == 0) {
+        rejection_frame_[s] = frame_;
+        ++rejections_[s];
+      }
+      if (rejections_[s] < config_.max_rejections) return 0;
+    }
     // Higher than the estimate allows (or lower, again and again): the terrain changed, or the cell saw
     // only one side of an edge. Restart.
     h = z;
@@ -123,6 +130,7 @@ int HeightMap::fuseAt(size_t s, float z, float variance_m2) {
 }
 
 int HeightMap::addPoints(const std::vector<Eigen::Vector3f>& points, const Eigen::Vector3f& sensor_xyz) {
+  beginFrame();
   int fused = 0;
   const float s0 = static_cast<float>(config_.sigma0_m), k = static_cast<float>(config_.sigma_per_m);
   for (const Eigen::Vector3f& p : points) {

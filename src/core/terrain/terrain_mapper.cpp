@@ -33,7 +33,10 @@ TerrainConfig repairTerrainConfig(TerrainConfig c) {
   c.map.gate_sigmas = std::max(1.0, c.map.gate_sigmas);
   c.map.max_rejections = std::min(255, std::max(1, c.map.max_rejections));
   c.max_points = std::max<size_t>(1000, c.max_points);
+  c.max_normal_tilt_deg = std::min(90.0, std::max(0.0, c.max_normal_tilt_deg));
   c.hole_min_neighbours = std::min(8, std::max(1, c.hole_min_neighbours));
+  c.speckle_max_size = std::max(0, c.speckle_max_size);
+  c.speckle_max_diff_m = std::max(0.001, c.speckle_max_diff_m);
   c.smooth_radius_cells = std::min(10, std::max(0, c.smooth_radius_cells));
   c.smooth_sigma_space_cells = std::max(0.1, c.smooth_sigma_space_cells);
   c.smooth_sigma_height_m = std::max(1e-4, c.smooth_sigma_height_m);
@@ -74,7 +77,7 @@ int TerrainMapper::centreOn(const Eigen::Isometry3d& T_grid_base) {
 
 TerrainUpdateStats TerrainMapper::update(const uint8_t* xyz, size_t n, size_t step_bytes,
                                          const Eigen::Isometry3d& T_grid_points, const Eigen::Vector3d& sensor_in_grid,
-                                         const Eigen::Isometry3d& T_grid_base) {
+                                         const Eigen::Isometry3d& T_grid_base, const uint8_t* normals) {
   TerrainUpdateStats stats;
   const auto t0 = std::chrono::steady_clock::now();
   stats.cells_cleared = centreOn(T_grid_base);
@@ -91,10 +94,15 @@ TerrainUpdateStats TerrainMapper::update(const uint8_t* xyz, size_t n, size_t st
   // variance, into buffers kept from frame to frame. Second, the fusion, by bands of storage rows: every
   // band scans the list and fuses only its own cells, so no two threads touch one cell and no lock is
   // needed. (One pass on one core spent about 26 ns a point here.)
+  map_.beginFrame();
   cells_.resize(used);
   z_.resize(used);
   var_.resize(used);
   const int chunks = std::max(1, cv::getNumThreads()) * 4;
+  // n_grid.z = row 2 of R times n: one dot product per point.
+  const Eigen::Vector3f up_in_points = R.row(2).transpose();
+  const float min_normal_z = static_cast<float>(std::cos(config_.max_normal_tilt_deg * M_PI / 180.0));
+  std::vector<size_t> steep(chunks, 0);
   cv::parallel_for_(cv::Range(0, chunks), [&](const cv::Range& range) {
     for (int c = range.start; c < range.end; ++c) {
       const size_t i0 = used * c / chunks, i1 = used * (c + 1) / chunks;
@@ -104,7 +112,16 @@ TerrainUpdateStats TerrainMapper::update(const uint8_t* xyz, size_t n, size_t st
         const Eigen::Vector3f q = R * Eigen::Vector3f(v[0], v[1], v[2]) + t;
         // Finite iff the sum is (inf - inf and NaN are NaN): one test instead of three library calls.
         const float sum = v[0] + v[1] + v[2];
-        const long s = sum - sum == 0.0f ? map_.storageIndexOf(q.x(), q.y()) : -1;
+        long s = sum - sum == 0.0f ? map_.storageIndexOf(q.x(), q.y()) : -1;
+        if (normals && s >= 0) {
+          float nv[3];
+          std::memcpy(nv, normals + i * step, sizeof(nv));
+          // |n_z|: the model's normals face the camera, up or down does not matter here.
+          if (std::fabs(up_in_points.dot(Eigen::Vector3f(nv[0], nv[1], nv[2]))) < min_normal_z) {
+            s = -1;
+            ++steep[c];
+          }
+        }
         cells_[i] = static_cast<int32_t>(s);
         z_[i] = q.z();
         // Range-dependent variance: (k * range)^2 grows with range squared, as stereo depth error does with
@@ -113,6 +130,7 @@ TerrainUpdateStats TerrainMapper::update(const uint8_t* xyz, size_t n, size_t st
       }
     }
   });
+  for (size_t v : steep) stats.steep += v;
   const int bands = std::max(1, cv::getNumThreads());
   std::vector<size_t> fused(bands, 0);
   cv::parallel_for_(cv::Range(0, bands), [&](const cv::Range& range) {
@@ -150,6 +168,8 @@ void TerrainMapper::filterAndCost(TerrainUpdateStats* stats) {
   if (config_.holes_from_previous) map_.copyFiltered(&previous_);
   stats->holes_filled = fillHeightHoles(&filled_, config_.holes_from_previous ? previous_ : cv::Mat(),
                                         config_.hole_min_neighbours, &raw_);
+  stats->speckles_removed = removeHeightSpeckles(&filled_, config_.speckle_max_size, config_.speckle_max_diff_m,
+                                                 &speckle_buffer_, &speckle_scratch_);
   if (config_.smooth_radius_cells > 0)
     smoothHeights(filled_, config_.smooth_radius_cells, config_.smooth_sigma_space_cells, config_.smooth_sigma_height_m,
                   &filtered_);

@@ -13,8 +13,13 @@
 namespace stm {
 
 struct CostMapConfig {
-  double free_slope = 0.35;       // rise over run below which a gradient costs nothing (about 19 deg)
-  double max_slope = 1.0;         // rise over run at which the edge cost reaches 100 (45 deg)
+  // With differences over +-1 cm: a 1 cm seam between two views costs nothing, a 3 cm step costs 100 (a
+  // 12 cm riser reads as 6). Ramps below 27 deg are free.
+  double free_slope = 0.5;        // rise over run below which a gradient costs nothing
+  // Half the baseline of the height differences, metres (rounded to whole cells, at least one): over one
+  // 5 mm cell, 2 mm of noise reads as a 0.4 slope; over 1 cm, as 0.2. A step stays far above max_slope.
+  double gradient_step_m = 0.01;
+  double max_slope = 1.5;         // rise over run at which the edge cost reaches 100
   double along_weight = 1.0;      // weight of the gradient along the robot's heading
   double across_weight = 1.0;     // weight of the gradient across it
   double foot_radius_m = 0.03;    // dilation radius: the paper's foot

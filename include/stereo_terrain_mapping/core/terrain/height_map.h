@@ -25,9 +25,10 @@ struct HeightMapConfig {
   // A point farther than this many sigmas above or below the cell's estimate restarts the cell when it
   // is higher (something appeared), and is dropped when it is lower (a mixed pixel, seen under an edge)...
   double gate_sigmas = 4.0;
-  // ...unless the cell keeps seeing lower points: after this many in a row with none accepted, the lower
-  // surface is real (something was removed, or the first view was an edge's top) and the cell restarts.
-  int max_rejections = 8;
+  // ...unless the cell keeps seeing lower points: when it drops some in this many frames in a row with
+  // none accepted since, the lower surface is real (something was removed) and the cell restarts. Counted
+  // in frames, not points: a cell straddling an edge sees both sides in one frame and must not flip.
+  int max_rejections = 3;
 };
 
 class HeightMap {
@@ -61,6 +62,8 @@ class HeightMap {
     return static_cast<long>(storage(ix, iy));
   }
   int fuseAt(size_t s, float z, float variance_m2);
+  // Marks the start of a frame's points (for the rejection count). addPoints calls it.
+  void beginFrame() { ++frame_; }
   size_t storageCells() const { return height_.size(); }
 
   // Logical cell (ix along x, iy along y) from a world point; false outside.
@@ -102,7 +105,9 @@ class HeightMap {
   float inv_resolution_f_ = 200.0f;
   std::vector<float> height_, variance_, filtered_;
   std::vector<uint16_t> count_;
-  std::vector<uint8_t> rejections_;  // lower points dropped in a row, per cell
+  std::vector<uint8_t> rejections_;       // frames in a row with lower points dropped, per cell
+  std::vector<uint8_t> rejection_frame_;  // the frame (mod 256) of the last count
+  uint8_t frame_ = 0;
 };
 
 }  // namespace stm

@@ -33,8 +33,12 @@ struct TerrainConfig {
   HeightMapConfig map;
   double ahead_m = 0.5;            // grid centre ahead of base_link along its heading, metres
   size_t max_points = 400000;      // larger clouds are decimated to about this many points (bounded time)
+  double max_normal_tilt_deg = 60.0;  // with normals: points on steeper surfaces are left out
   bool holes_from_previous = true; // the paper's temporal part: a hole takes the last filtered value
-  int hole_min_neighbours = 3;     // else the median of at least this many known 3x3 neighbours
+  int hole_min_neighbours = 5;     // else the median of at least this many known 3x3 neighbours (a majority:
+                                   // interior holes are filled, the map's borders do not grow)
+  int speckle_max_size = 50;       // after filling: connected regions smaller than this (cells) are removed
+  double speckle_max_diff_m = 0.03;  // neighbours closer than this in height are connected
   int smooth_radius_cells = 2;     // bilateral window half side, cells (0 = no smoothing)
   double smooth_sigma_space_cells = 1.5;
   double smooth_sigma_height_m = 0.01;  // steps well above this stay sharp
@@ -49,9 +53,11 @@ struct TerrainUpdateStats {
   size_t points_in = 0;    // points offered
   size_t points_used = 0;  // after decimation
   size_t fused = 0;        // landed in the grid and passed the gate
+  size_t steep = 0;        // left out for their normal
   int decimation = 1;      // every decimation-th point used
   int cells_cleared = 0;   // by the roll
   int holes_filled = 0;
+  int speckles_removed = 0;
   double fuse_ms = 0.0, filter_ms = 0.0, cost_ms = 0.0;
 };
 
@@ -67,8 +73,12 @@ class TerrainMapper {
   // Fuses n points (x, y, z floats at xyz + k * step_bytes, in some frame F; non-finite ones skipped),
   // T_grid_points: F in the grid's frame. sensor_in_grid: where they were seen from. T_grid_base: the robot
   // now (centres the grid, sets the ground level and the heading for the cost map). Then filters and costs.
+  // normals (optional, same layout and step, unit vectors): points whose surface is steeper than
+  // max_normal_tilt_deg (a riser's face, the rounded lip of a step in the fused model) are not heights a
+  // foot stands on and are left out.
   TerrainUpdateStats update(const uint8_t* xyz, size_t n, size_t step_bytes, const Eigen::Isometry3d& T_grid_points,
-                            const Eigen::Vector3d& sensor_in_grid, const Eigen::Isometry3d& T_grid_base);
+                            const Eigen::Vector3d& sensor_in_grid, const Eigen::Isometry3d& T_grid_base,
+                            const uint8_t* normals = nullptr);
   // Re-filters and re-costs without new points (after setConfig, or a new robot pose).
   void recompute(const Eigen::Isometry3d& T_grid_base);
 
@@ -91,7 +101,7 @@ class TerrainMapper {
 
   TerrainConfig config_;
   HeightMap map_;
-  cv::Mat raw_, filled_, previous_, filtered_, cost_;
+  cv::Mat raw_, filled_, previous_, filtered_, cost_, speckle_buffer_, speckle_scratch_;
   CostMapBuffers cost_buffers_;
   std::vector<int32_t> cells_;  // per point of the last cloud: storage cell, height, variance
   std::vector<float> z_, var_;
