@@ -62,6 +62,7 @@ add_rostest(test/ros/kinfu_bad_input.test)
 add_rostest(test/ros/kinfu_synthetic_bag.test)
 add_rostest(test/ros/terrain_bad_input.test)
 add_rostest(test/ros/terrain_synthetic_bag.test)
+add_rostest(test/ros/terrain_stones_bag.test)
 
 roslaunch_add_file_check(launch/pipeline.launch)
 roslaunch_add_file_check(launch/replay.launch bag:=/tmp/check.bag)

@@ -68,9 +68,9 @@ SceneRun runScene(SceneType type) {
     }
   }
   const TerrainMetrics& m = run.metrics;
-  std::printf("%s: %d cells, RMSE %.2f mm (%.2f mm at cell centres); edges %d, mean %.2f mm, max %.2f mm; edge cells %d, min cost %.0f, >=80 %.3f; "
+  std::printf("%s: %d cells, RMSE %.2f mm (%.2f mm at cell centres, %.2f mm off the edges); edges %d, mean %.2f mm, max %.2f mm; edge cells %d, min cost %.0f, >=80 %.3f; "
               "tread cells %d, max cost %.1f; footholds %zu found, %d missing, worst true height range under a foot %.1f mm\n",
-              toString(type).c_str(), m.observed_cells, 1000 * m.height_rmse_m, 1000 * m.height_rmse_centre_m, m.edge_samples, 1000 * m.edge_mean_error_m,
+              toString(type).c_str(), m.observed_cells, 1000 * m.height_rmse_m, 1000 * m.height_rmse_centre_m, 1000 * m.height_rmse_off_edges_m, m.edge_samples, 1000 * m.edge_mean_error_m,
               1000 * m.edge_max_error_m, m.edge_cells, m.edge_min_cost, m.edge_cost_fraction_80, m.tread_cells,
               m.tread_max_cost, run.footholds.size(), run.missing, 1000 * run.worst_foothold_range_m);
   return run;

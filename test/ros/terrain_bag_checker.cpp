@@ -40,11 +40,12 @@ cv::Mat view(const sensor_msgs::Image& m) {
 TEST(TerrainBag, HeightsCostsAndFootholdsAgainstTheScene) {
   ros::NodeHandle nh, pnh("~");
   int min_maps = 30;
-  double max_rmse_m = 0.01, max_edge_error_m = 0.01;
+  double max_rmse_m = 0.01, max_edge_error_m = 0.01, max_rmse_off_edges_m = 0.01;
   std::string scene_name = "stairs";
   pnh.param("min_maps", min_maps, min_maps);
   pnh.param("max_height_rmse_m", max_rmse_m, max_rmse_m);
   pnh.param("max_edge_error_m", max_edge_error_m, max_edge_error_m);
+  pnh.param("max_height_rmse_off_edges_m", max_rmse_off_edges_m, max_rmse_off_edges_m);
   pnh.param<std::string>("scene", scene_name, scene_name);
 
   std::vector<stm::StampedPose> estimate, truth;
@@ -107,9 +108,11 @@ TEST(TerrainBag, HeightsCostsAndFootholdsAgainstTheScene) {
   const Eigen::Vector2d origin(in.origin.position.x, in.origin.position.y);
   const stm::TerrainMetrics m =
       stm::evaluateTerrain(truth_fn, T_world_map, heights, heights, costs, origin, in.resolution, camera_xy);
-  std::printf("terrain after %d maps: %d cells within 2 m, RMSE %.2f mm (%.2f at centres); edges %d, mean %.2f mm, max %.2f mm; "
+  std::printf("terrain after %d maps: %d cells within 2 m, RMSE %.2f mm (%.2f at centres, %.2f over %d cells off the "
+              "edges' 1 cm band); edges %d, mean %.2f mm, max %.2f mm; "
               "edge cells %d, min cost %.0f; tread cells %d, max cost %.1f; update %s ms, zero-copy clouds %s of %s\n",
-              maps, m.observed_cells, 1000 * m.height_rmse_m, 1000 * m.height_rmse_centre_m, m.edge_samples,
+              maps, m.observed_cells, 1000 * m.height_rmse_m, 1000 * m.height_rmse_centre_m,
+              1000 * m.height_rmse_off_edges_m, m.off_edge_cells, m.edge_samples,
               1000 * m.edge_mean_error_m, 1000 * m.edge_max_error_m, m.edge_cells, m.edge_min_cost, m.tread_cells,
               m.tread_max_cost, diag["last update ms"].c_str(), diag["zero-copy clouds"].c_str(), diag["clouds"].c_str());
   if (const char* dump = std::getenv("STM_TERRAIN_DUMP")) {  // for looking at a failure by eye
@@ -129,6 +132,7 @@ TEST(TerrainBag, HeightsCostsAndFootholdsAgainstTheScene) {
   }
   EXPECT_GT(m.observed_cells, 30000);
   EXPECT_LE(m.height_rmse_m, max_rmse_m);
+  EXPECT_LE(m.height_rmse_off_edges_m, max_rmse_off_edges_m);
   EXPECT_GT(m.edge_samples, 200);
   EXPECT_LE(m.edge_mean_error_m, max_edge_error_m);
   EXPECT_GT(m.edge_cells, 300);

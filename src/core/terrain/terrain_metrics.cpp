@@ -92,7 +92,13 @@ TerrainMetrics evaluateTerrain(const std::function<double(double, double)>& trut
   const cv::Mat disc = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * rt + 1, 2 * rt + 1));
   cv::dilate(gt, hiT, disc);
   cv::erode(gt, loT, disc);
-  double sum2 = 0.0, sum2_centre = 0.0;
+  cv::Mat near_edge;  // within edge_band of a true jump
+  {
+    cv::Mat jump = (hi3 - lo3) > config.edge_jump_m;
+    const int rb = static_cast<int>(std::lround(config.edge_band_m / res));
+    cv::dilate(jump, near_edge, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * rb + 1, 2 * rb + 1)));
+  }
+  double sum2 = 0.0, sum2_centre = 0.0, sum2_off = 0.0;
   int edge80 = 0, tread20 = 0;
   for (int iy = 0; iy < heights.rows; ++iy)
     for (int ix = 0; ix < heights.cols; ++ix) {
@@ -102,6 +108,10 @@ TerrainMetrics evaluateTerrain(const std::function<double(double, double)>& trut
       if (seen && !std::isnan(h)) {
         sum2 += (h - gt_highest.at<float>(iy, ix)) * (h - gt_highest.at<float>(iy, ix));
         sum2_centre += (h - gt.at<float>(iy, ix)) * (h - gt.at<float>(iy, ix));
+        if (!near_edge.at<uint8_t>(iy, ix)) {
+          sum2_off += (h - gt_highest.at<float>(iy, ix)) * (h - gt_highest.at<float>(iy, ix));
+          ++m.off_edge_cells;
+        }
         ++m.observed_cells;
       }
       if (!seen) continue;  // costs are judged where the terrain was seen
@@ -118,6 +128,7 @@ TerrainMetrics evaluateTerrain(const std::function<double(double, double)>& trut
     }
   m.height_rmse_m = m.observed_cells ? std::sqrt(sum2 / m.observed_cells) : 0.0;
   m.height_rmse_centre_m = m.observed_cells ? std::sqrt(sum2_centre / m.observed_cells) : 0.0;
+  m.height_rmse_off_edges_m = m.off_edge_cells ? std::sqrt(sum2_off / m.off_edge_cells) : 0.0;
   m.edge_cost_fraction_80 = m.edge_cells ? static_cast<double>(edge80) / m.edge_cells : 1.0;
   m.tread_cost_fraction_20 = m.tread_cells ? static_cast<double>(tread20) / m.tread_cells : 1.0;
 

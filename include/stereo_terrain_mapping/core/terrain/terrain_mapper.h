@@ -33,7 +33,7 @@ struct TerrainConfig {
   HeightMapConfig map;
   double ahead_m = 0.5;            // grid centre ahead of base_link along its heading, metres
   size_t max_points = 400000;      // larger clouds are decimated to about this many points (bounded time)
-  double max_normal_tilt_deg = 60.0;  // with normals: points on steeper surfaces are left out
+  double max_normal_tilt_deg = 35.0;  // with normals: points on steeper surfaces are left out
   bool holes_from_previous = true; // the paper's temporal part: a hole takes the last filtered value
   int hole_min_neighbours = 5;     // else the median of at least this many known 3x3 neighbours (a majority:
                                    // interior holes are filled, the map's borders do not grow)

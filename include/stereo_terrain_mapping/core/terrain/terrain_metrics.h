@@ -16,6 +16,7 @@ struct TerrainMetricsConfig {
   double edge_search_m = 0.03;       // the estimated edge is looked for within this of the true one
   double tread_clearance_m = 0.07;   // a tread cell: the true height within this radius varies < tread_flatness,
   double tread_flatness_m = 0.01;    // and every cell within it was observed (costs rise next to unseen ground)
+  double edge_band_m = 0.01;         // height_rmse_off_edges_m leaves out cells this close to a true edge
 };
 
 struct TerrainMetrics {
@@ -25,6 +26,10 @@ struct TerrainMetrics {
   // RMSE against the height at the cell's centre is given too.
   double height_rmse_m = 0.0;
   double height_rmse_centre_m = 0.0;
+  // The same, leaving out the cells within edge_band of a true edge: where a step edge placed within its
+  // tolerance still makes a cell one step height wrong (the edge placement is judged on its own).
+  double height_rmse_off_edges_m = 0.0;
+  int off_edge_cells = 0;
   int edge_samples = 0;          // true edge crossings located in the estimate (rows and columns)
   double edge_mean_error_m = 0.0, edge_max_error_m = 0.0;
   int edge_cells = 0;            // cells on a true edge, in range
