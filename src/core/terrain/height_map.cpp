@@ -17,12 +17,8 @@ HeightMap::HeightMap(const HeightMapConfig& config) : config_(config) {
   if (config_.cells_x < 1 || config_.cells_y < 1 || !(config_.resolution_m > 0.0))
     throw std::invalid_argument("HeightMap: cells and resolution must be positive");
   const size_t n = static_cast<size_t>(config_.cells_x) * config_.cells_y;
-  height_.assign(n, kNaN);
-  variance_.assign(n, kNaN);
+  cells_.assign(n, Cell{kNaN, kNaN, 0, 0, 0});
   filtered_.assign(n, kNaN);
-  count_.assign(n, 0);
-  rejections_.assign(n, 0);
-  rejection_frame_.assign(n, 0);
   inv_resolution_ = 1.0 / config_.resolution_m;
   inv_resolution_f_ = static_cast<float>(inv_resolution_);
 }
@@ -34,19 +30,13 @@ void HeightMap::setCorner(const Eigen::Vector2i& corner) {
 }
 
 void HeightMap::clearCell(size_t s) {
-  height_[s] = kNaN;
-  variance_[s] = kNaN;
+  cells_[s] = Cell{kNaN, kNaN, 0, 0, 0};
   filtered_[s] = kNaN;
-  count_[s] = 0;
-  rejections_[s] = 0;
 }
 
 void HeightMap::clear() {
-  std::fill(height_.begin(), height_.end(), kNaN);
-  std::fill(variance_.begin(), variance_.end(), kNaN);
+  std::fill(cells_.begin(), cells_.end(), Cell{kNaN, kNaN, 0, 0, 0});
   std::fill(filtered_.begin(), filtered_.end(), kNaN);
-  std::fill(count_.begin(), count_.end(), uint16_t{0});
-  std::fill(rejections_.begin(), rejections_.end(), uint8_t{0});
 }
 
 int HeightMap::moveTo(const Eigen::Vector2d& centre_xy) {
@@ -92,43 +82,6 @@ int HeightMap::addPoint(const Eigen::Vector3f& p, float variance_m2) {
   return fuseAt(storage(ix, iy), p.z(), variance_m2);
 }
 
-int HeightMap::fuseAt(size_t s, float z, float variance_m2) {
-  float& h = height_[s];
-  float& var = variance_[s];
-  if (count_[s] == 0) {
-    h = z;
-    var = variance_m2;
-    count_[s] = 1;
-    return 1;
-  }
-  const float diff = z - h;
-  // The gate |diff| > g sqrt(var + v), squared: no square root per point.
-  const float g = static_cast<float>(config_.gate_sigmas);
-  if (diff * diff > g * g * (var + variance_m2)) {
-    if (diff < 0.0f) {
-      if (rejection_frame_[s] != frame_ || rejections_[s] == 0) {
-        rejection_frame_[s] = frame_;
-        ++rejections_[s];
-      }
-      if (rejections_[s] < config_.max_rejections) return 0;
-    }
-    // Higher than the estimate allows (or lower, again and again): the terrain changed, or the cell saw
-    // only one side of an edge. Restart.
-    h = z;
-    var = variance_m2;
-    count_[s] = 1;
-    rejections_[s] = 0;
-    return 1;
-  }
-  rejections_[s] = 0;
-  // One-dimensional Kalman update of the height.
-  const float k = var / (var + variance_m2);
-  h += k * diff;
-  var = std::max(static_cast<float>(config_.min_variance_m2), (1.0f - k) * var);
-  if (count_[s] < 0xFFFF) ++count_[s];
-  return 1;
-}
-
 int HeightMap::addPoints(const std::vector<Eigen::Vector3f>& points, const Eigen::Vector3f& sensor_xyz) {
   beginFrame();
   int fused = 0;
@@ -142,21 +95,28 @@ int HeightMap::addPoints(const std::vector<Eigen::Vector3f>& points, const Eigen
 
 // Logical row iy is storage row wrap(iy + corner.y); within it, logical columns start at storage column
 // wrap(corner.x): two contiguous spans per row.
-void HeightMap::copyLayer(const std::vector<float>& layer, cv::Mat* image) const {
+template <typename Get>
+void HeightMap::copyLayer(const Get& get, cv::Mat* image) const {
   const int nx = config_.cells_x, ny = config_.cells_y;
   image->create(ny, nx, CV_32FC1);
   const int sx0 = wrap(corner_.x(), nx);
   for (int iy = 0; iy < ny; ++iy) {
-    const float* src = layer.data() + static_cast<size_t>(wrap(iy + corner_.y(), ny)) * nx;
+    const size_t base = static_cast<size_t>(wrap(iy + corner_.y(), ny)) * nx;
     float* dst = image->ptr<float>(iy);
-    std::copy(src + sx0, src + nx, dst);
-    std::copy(src, src + sx0, dst + (nx - sx0));
+    for (int sx = sx0; sx < nx; ++sx) *dst++ = get(base + sx);
+    for (int sx = 0; sx < sx0; ++sx) *dst++ = get(base + sx);
   }
 }
 
-void HeightMap::copyHeights(cv::Mat* heights) const { copyLayer(height_, heights); }
-void HeightMap::copyVariances(cv::Mat* variances) const { copyLayer(variance_, variances); }
-void HeightMap::copyFiltered(cv::Mat* filtered) const { copyLayer(filtered_, filtered); }
+void HeightMap::copyHeights(cv::Mat* heights) const {
+  copyLayer([this](size_t s) { return cells_[s].height; }, heights);
+}
+void HeightMap::copyVariances(cv::Mat* variances) const {
+  copyLayer([this](size_t s) { return cells_[s].variance; }, variances);
+}
+void HeightMap::copyFiltered(cv::Mat* filtered) const {
+  copyLayer([this](size_t s) { return filtered_[s]; }, filtered);
+}
 
 void HeightMap::storeFiltered(const cv::Mat& filtered) {
   const int nx = config_.cells_x, ny = config_.cells_y;

@@ -90,59 +90,73 @@ TerrainUpdateStats TerrainMapper::update(const uint8_t* xyz, size_t n, size_t st
   const size_t used = (n + stats.decimation - 1) / stats.decimation;
   const size_t step = step_bytes * stats.decimation;
   stats.points_used = used;
-  // Two passes, both on all cores. First, per point: its storage cell (-1: not finite or outside) and its
-  // variance, into buffers kept from frame to frame. Second, the fusion, by bands of storage rows: every
-  // band scans the list and fuses only its own cells, so no two threads touch one cell and no lock is
-  // needed. (One pass on one core spent about 26 ns a point here.)
+  // Two passes, both on all cores. First, per point (chunks of the cloud in parallel): its storage cell,
+  // height and variance, appended to the bucket of the band of storage rows the cell is in. Second, the
+  // fusion, one band per thread, each reading only its own buckets: no two threads touch one cell, no
+  // lock is needed, and no point is read twice. The buckets keep their memory from frame to frame.
+  // (One pass on one core spent about 26 ns a point here; this about 8 on two.)
   map_.beginFrame();
-  cells_.resize(used);
-  z_.resize(used);
-  var_.resize(used);
-  const int chunks = std::max(1, cv::getNumThreads()) * 4;
+  const int bands = std::min(kMaxBands, std::max(1, cv::getNumThreads()));
+  const int chunks = bands * 4;
+  const long row_cells = map_.cellsX();
+  const long band_cells = row_cells * ((map_.cellsY() + bands - 1) / bands);
+  buckets_.resize(static_cast<size_t>(chunks) * bands);
+  bucket_fill_.assign(static_cast<size_t>(chunks) * bands, 0);
   // n_grid.z = row 2 of R times n: one dot product per point.
   const Eigen::Vector3f up_in_points = R.row(2).transpose();
   const float min_normal_z = static_cast<float>(std::cos(config_.max_normal_tilt_deg * M_PI / 180.0));
+  const float var0 = s0 * s0, k2 = k * k;
   std::vector<size_t> steep(chunks, 0);
   cv::parallel_for_(cv::Range(0, chunks), [&](const cv::Range& range) {
     for (int c = range.start; c < range.end; ++c) {
       const size_t i0 = used * c / chunks, i1 = used * (c + 1) / chunks;
+      // Plain pointers into buckets sized for the worst case (every point in one band): a push_back per
+      // point kept the vector's end in memory and stalled on store forwarding (a quarter of this loop).
+      FusePoint* out[kMaxBands];
+      FusePoint* begin[kMaxBands];
+      for (int b = 0; b < bands; ++b) {
+        std::vector<FusePoint>& bucket = buckets_[static_cast<size_t>(c) * bands + b];
+        if (bucket.size() < i1 - i0) bucket.resize(i1 - i0);
+        out[b] = begin[b] = bucket.data();
+      }
       for (size_t i = i0; i < i1; ++i) {
         float v[3];
         std::memcpy(v, xyz + i * step, sizeof(v));  // PointCloud2 fields carry no alignment promise
-        const Eigen::Vector3f q = R * Eigen::Vector3f(v[0], v[1], v[2]) + t;
         // Finite iff the sum is (inf - inf and NaN are NaN): one test instead of three library calls.
         const float sum = v[0] + v[1] + v[2];
-        long s = sum - sum == 0.0f ? map_.storageIndexOf(q.x(), q.y()) : -1;
-        if (normals && s >= 0) {
+        if (!(sum - sum == 0.0f)) continue;
+        const Eigen::Vector3f q = R * Eigen::Vector3f(v[0], v[1], v[2]) + t;
+        const long s = map_.storageIndexOf(q.x(), q.y());
+        if (s < 0) continue;
+        if (normals) {
           float nv[3];
           std::memcpy(nv, normals + i * step, sizeof(nv));
           // |n_z|: the model's normals face the camera, up or down does not matter here.
           if (std::fabs(up_in_points.dot(Eigen::Vector3f(nv[0], nv[1], nv[2]))) < min_normal_z) {
-            s = -1;
             ++steep[c];
+            continue;
           }
         }
-        cells_[i] = static_cast<int32_t>(s);
-        z_[i] = q.z();
         // Range-dependent variance: (k * range)^2 grows with range squared, as stereo depth error does with
         // depth (to first order, per metre of range).
-        var_[i] = s0 * s0 + k * k * (q - sensor).squaredNorm();
+        FusePoint*& w = out[s / band_cells];
+        w->cell = static_cast<uint32_t>(s);
+        w->z = q.z();
+        w->var = var0 + k2 * (q - sensor).squaredNorm();
+        ++w;
       }
+      for (int b = 0; b < bands; ++b) bucket_fill_[static_cast<size_t>(c) * bands + b] = out[b] - begin[b];
     }
   });
   for (size_t v : steep) stats.steep += v;
-  const int bands = std::max(1, cv::getNumThreads());
   std::vector<size_t> fused(bands, 0);
   cv::parallel_for_(cv::Range(0, bands), [&](const cv::Range& range) {
     for (int b = range.start; b < range.end; ++b) {
-      // Bands of whole storage rows, so a band is a contiguous index range.
-      const long row = map_.cellsX(), rows = map_.cellsY();
-      const long lo = row * (rows * b / bands), hi = row * (rows * (b + 1) / bands);
       size_t f = 0;
-      for (size_t i = 0; i < used; ++i) {
-        const long s = cells_[i];
-        if (s < lo || s >= hi) continue;
-        f += map_.fuseAt(static_cast<size_t>(s), z_[i], var_[i]);
+      for (int c = 0; c < chunks; ++c) {
+        const size_t k = static_cast<size_t>(c) * bands + b;
+        const FusePoint* p = buckets_[k].data();
+        for (size_t i = 0; i < bucket_fill_[k]; ++i) f += map_.fuseAt(p[i].cell, p[i].z, p[i].var);
       }
       fused[b] = f;
     }

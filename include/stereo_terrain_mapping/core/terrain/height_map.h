@@ -4,6 +4,7 @@
 // moving clears only the rows and columns that enter.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -64,14 +65,14 @@ class HeightMap {
   int fuseAt(size_t s, float z, float variance_m2);
   // Marks the start of a frame's points (for the rejection count). addPoints calls it.
   void beginFrame() { ++frame_; }
-  size_t storageCells() const { return height_.size(); }
+  size_t storageCells() const { return cells_.size(); }
 
   // Logical cell (ix along x, iy along y) from a world point; false outside.
   bool cellOf(double x, double y, int* ix, int* iy) const;
   // Cell values by logical index; height NaN where unknown.
-  float height(int ix, int iy) const { return height_[storage(ix, iy)]; }
-  float variance(int ix, int iy) const { return variance_[storage(ix, iy)]; }
-  uint16_t count(int ix, int iy) const { return count_[storage(ix, iy)]; }
+  float height(int ix, int iy) const { return cells_[storage(ix, iy)].height; }
+  float variance(int ix, int iy) const { return cells_[storage(ix, iy)].variance; }
+  uint16_t count(int ix, int iy) const { return cells_[storage(ix, iy)].count; }
 
   // The grid in logical order as images (row = iy, column = ix), written into caller buffers that are
   // reused from call to call: CV_32FC1 heights (NaN unknown) and variances.
@@ -96,18 +97,62 @@ class HeightMap {
   void setCorner(const Eigen::Vector2i& corner);
   static int wrap(int i, int n) { return ((i % n) + n) % n; }
   void clearCell(size_t s);
-  void copyLayer(const std::vector<float>& layer, cv::Mat* image) const;
+  template <typename Get>
+  void copyLayer(const Get& get, cv::Mat* image) const;
 
   HeightMapConfig config_;
   Eigen::Vector2i corner_ = Eigen::Vector2i::Zero();  // global cell index of logical cell (0, 0)
   int storage_x0_ = 0, storage_y0_ = 0;               // its storage column and row: wrap(corner_)
   double inv_resolution_ = 200.0;
   float inv_resolution_f_ = 200.0f;
-  std::vector<float> height_, variance_, filtered_;
-  std::vector<uint16_t> count_;
-  std::vector<uint8_t> rejections_;       // frames in a row with lower points dropped, per cell
-  std::vector<uint8_t> rejection_frame_;  // the frame (mod 256) of the last count
+  // One cell's state in one 12-byte record: fusing a point touches one cache line, not five arrays.
+  struct Cell {
+    float height;
+    float variance;
+    uint16_t count;
+    uint8_t rejections;       // frames in a row with lower points dropped
+    uint8_t rejection_frame;  // the frame (mod 256) of the last count
+  };
+  std::vector<Cell> cells_;
+  std::vector<float> filtered_;
   uint8_t frame_ = 0;
 };
+
+// Inline: called once per fused point (300k a frame).
+inline int HeightMap::fuseAt(size_t s, float z, float variance_m2) {
+  Cell& c = cells_[s];
+  if (c.count == 0) {
+    c.height = z;
+    c.variance = variance_m2;
+    c.count = 1;
+    return 1;
+  }
+  const float diff = z - c.height;
+  // The gate |diff| > g sqrt(var + v), squared: no square root per point.
+  const float g = static_cast<float>(config_.gate_sigmas);
+  if (diff * diff > g * g * (c.variance + variance_m2)) {
+    if (diff < 0.0f) {
+      if (c.rejection_frame != frame_ || c.rejections == 0) {
+        c.rejection_frame = frame_;
+        ++c.rejections;
+      }
+      if (c.rejections < config_.max_rejections) return 0;
+    }
+    // Higher than the estimate allows (or lower, frame after frame): the terrain changed, or the cell saw
+    // only one side of an edge. Restart.
+    c.height = z;
+    c.variance = variance_m2;
+    c.count = 1;
+    c.rejections = 0;
+    return 1;
+  }
+  c.rejections = 0;
+  // One-dimensional Kalman update of the height.
+  const float k = c.variance / (c.variance + variance_m2);
+  c.height += k * diff;
+  c.variance = std::max(static_cast<float>(config_.min_variance_m2), (1.0f - k) * c.variance);
+  if (c.count < 0xFFFF) ++c.count;
+  return 1;
+}
 
 }  // namespace stm

@@ -103,8 +103,13 @@ class TerrainMapper {
   HeightMap map_;
   cv::Mat raw_, filled_, previous_, filtered_, cost_, speckle_buffer_, speckle_scratch_;
   CostMapBuffers cost_buffers_;
-  std::vector<int32_t> cells_;  // per point of the last cloud: storage cell, height, variance
-  std::vector<float> z_, var_;
+  struct FusePoint {
+    uint32_t cell;  // storage index
+    float z, var;
+  };
+  static constexpr int kMaxBands = 64;
+  std::vector<std::vector<FusePoint>> buckets_;  // [chunk * bands + band]
+  std::vector<size_t> bucket_fill_;              // points in each
   Eigen::Isometry3d T_grid_base_ = Eigen::Isometry3d::Identity();
   double ground_level_m_ = 0.0;
   bool has_update_ = false;
