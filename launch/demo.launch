@@ -3,11 +3,15 @@
   <arg name="bag" doc="bag written by stm_synth"/>
   <arg name="out" doc="folder for metrics.csv and summary.md"/>
   <arg name="rate" default="1.0"/>
+  <arg name="scene" default="stairs" doc="the scene the bag was rendered from, for the terrain's ground truth"/>
+  <arg name="seed" default="1" doc="the seed it was rendered with"/>
   <include file="$(find stereo_terrain_mapping)/launch/replay.launch">
     <arg name="bag" value="$(arg bag)"/>
     <arg name="rate" value="$(arg rate)"/>
   </include>
   <node pkg="stereo_terrain_mapping" type="stm_evaluate" name="evaluate" output="screen">
     <param name="out" value="$(arg out)"/>
+    <param name="scene" value="$(arg scene)"/>
+    <param name="seed" value="$(arg seed)"/>
   </node>
 </launch>

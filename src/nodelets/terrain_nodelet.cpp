@@ -31,6 +31,7 @@
 #include "stereo_terrain_mapping/core/terrain/terrain_files.h"
 #include "stereo_terrain_mapping/core/terrain/terrain_mapper.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
+#include "stereo_terrain_mapping/ros/point_clouds.h"
 #include "stereo_terrain_mapping/ros/zero_copy_audit.h"
 
 namespace stm {
@@ -72,7 +73,7 @@ class TerrainNodelet : public nodelet::Nodelet {
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   ros::Subscriber sub_cloud_;
-  ros::Publisher pub_height_, pub_height_info_, pub_cost_grid_, pub_cost_image_, pub_footholds_;
+  ros::Publisher pub_height_, pub_height_info_, pub_cost_grid_, pub_cost_image_, pub_footholds_, pub_height_cloud_;
   ros::ServiceServer srv_select_, srv_save_, srv_reset_;
   std::unique_ptr<dynamic_reconfigure::Server<stereo_terrain_mapping::TerrainConfig>> reconfigure_;
   std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
@@ -125,6 +126,7 @@ void TerrainNodelet::onInit() {
   pub_cost_grid_ = nh.advertise<nav_msgs::OccupancyGrid>("terrain/cost_map", 2);
   pub_cost_image_ = nh.advertise<sensor_msgs::Image>("terrain/cost_image", 2);
   pub_footholds_ = nh.advertise<visualization_msgs::MarkerArray>("terrain/footholds", 2);
+  pub_height_cloud_ = nh.advertise<PointCloud2>("terrain/height_cloud", 2);  // for rviz: one point a known cell
   srv_select_ = pnh.advertiseService("select_footholds", &TerrainNodelet::selectSrv, this);
   srv_save_ = pnh.advertiseService("save", &TerrainNodelet::saveSrv, this);
   srv_reset_ = pnh.advertiseService("reset", &TerrainNodelet::resetSrv, this);
@@ -359,6 +361,21 @@ void TerrainNodelet::publish(const ros::Time& stamp) {
     auto markers = boost::make_shared<visualization_msgs::MarkerArray>();
     fillFootholdMarkers(mapper_.footholds(step_length_m_), stamp, markers.get());
     pub_footholds_.publish(markers);
+  }
+  if (pub_height_cloud_.getNumSubscribers() > 0) {
+    sensor_msgs::PointCloud2Ptr cloud =
+        pointCloud(static_cast<size_t>(heights.rows) * heights.cols, [&](const std::function<void(const Eigen::Vector3f&)>& add) {
+          for (int y = 0; y < heights.rows; ++y) {
+            const float* h = heights.ptr<float>(y);
+            for (int x = 0; x < heights.cols; ++x)
+              if (!std::isnan(h[x]))
+                add(Eigen::Vector3f(static_cast<float>(origin.x() + (x + 0.5) * res),
+                                    static_cast<float>(origin.y() + (y + 0.5) * res), h[x]));
+          }
+        });
+    cloud->header.stamp = stamp;
+    cloud->header.frame_id = map_frame_;
+    pub_height_cloud_.publish(cloud);
   }
 }
 

@@ -1,8 +1,9 @@
 // stm_evaluate: a ROS node for the demo and replays with ground truth. It compares what the pipeline
 // publishes with the synthetic bag's ground truth, frame by frame, collects the nodelets' timings from
-// /diagnostics, and on shutdown writes OUT/metrics.csv and OUT/summary.md.
+// /diagnostics, and on shutdown writes OUT/metrics.csv and OUT/summary.md, with the last height map and cost
+// map scored against the scene and written as OUT/terrain_height.png and OUT/terrain_cost.png.
 //
-//   rosrun stereo_terrain_mapping stm_evaluate _out:=DIR
+//   rosrun stereo_terrain_mapping stm_evaluate _out:=DIR _scene:=stairs _seed:=1
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -14,11 +15,16 @@
 #include <cv_bridge/cv_bridge.h>
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <geometry_msgs/PoseStamped.h>
+#include <nav_msgs/MapMetaData.h>
 #include <nav_msgs/Odometry.h>
+#include <opencv2/imgcodecs.hpp>
 #include <ros/ros.h>
 #include <sensor_msgs/Image.h>
 
 #include "stereo_terrain_mapping/core/common/trajectory_io.h"
+#include "stereo_terrain_mapping/core/synthetic/terrain_scene.h"
+#include "stereo_terrain_mapping/core/terrain/terrain_files.h"
+#include "stereo_terrain_mapping/core/terrain/terrain_metrics.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
 
 namespace {
@@ -38,7 +44,23 @@ double median(std::vector<double> v) {
 
 class Evaluator {
  public:
-  explicit Evaluator(ros::NodeHandle& nh, const std::string& out) : out_(out) {
+  Evaluator(ros::NodeHandle& nh, const std::string& out, const std::string& scene, int seed)
+      : out_(out), scene_(scene), seed_(seed) {
+    height_sub_ = nh.subscribe<sensor_msgs::Image>("terrain/height_map", 2, [this](const sensor_msgs::ImageConstPtr& m) {
+      pending_height_ = m;
+    });
+    cost_sub_ = nh.subscribe<sensor_msgs::Image>("terrain/cost_image", 2, [this](const sensor_msgs::ImageConstPtr& m) {
+      // A height map and its costs of one update (same stamp), placed by the info of that update.
+      if (pending_height_ && pending_height_->header.stamp == m->header.stamp && info_ &&
+          info_->map_load_time == m->header.stamp) {
+        height_ = pending_height_;
+        cost_ = m;
+        terrain_info_ = *info_;
+        ++terrain_updates_;
+      }
+    });
+    info_sub_ = nh.subscribe<nav_msgs::MapMetaData>("terrain/height_map_info", 2,
+                                                    [this](const nav_msgs::MapMetaDataConstPtr& m) { info_ = m; });
     gt_sub_ = nh.subscribe<sensor_msgs::Image>("ground_truth/depth", 20, [this](const sensor_msgs::ImageConstPtr& m) {
       gt_[m->header.stamp] = m;
       match(m->header.stamp);
@@ -63,7 +85,8 @@ class Evaluator {
                                                                [this](const diagnostic_msgs::DiagnosticArrayConstPtr& m) {
       for (const auto& s : m->status)
         for (const auto& kv : s.values)
-          if (kv.key == "last frame ms") timings_[s.name].push_back(std::atof(kv.value.c_str()));
+          if (kv.key == "last frame ms" || kv.key == "last update ms")
+            timings_[s.name].push_back(std::atof(kv.value.c_str()));
     });
   }
 
@@ -93,7 +116,47 @@ class Evaluator {
        << (est_m.empty() ? NAN : 1000.0 * stm::trajectoryRmseFirstAligned(est_m, gt_m)) << " mm over "
        << est_m.size() << " poses |\n";
     for (const auto& t : timings_) md << "| " << t.first << ": median frame time | " << median(t.second) << " ms |\n";
+    writeTerrain(md, est_m, gt_m);
     md << "\nPer-frame figures: metrics.csv\n";
+  }
+
+  // The last height map against the scene: map placed in the scene by the first pose pair (the mapping
+  // starts from tf, so its first pose is exact), judged within 2 m of the camera.
+  void writeTerrain(std::ofstream& md, const std::vector<stm::StampedPose>& est_m,
+                    const std::vector<stm::StampedPose>& gt_m) const {
+    md << "| terrain: height maps received | " << terrain_updates_ << " |\n";
+    if (!height_ || !cost_ || est_m.empty()) return;
+    const cv::Mat h(height_->height, height_->width, CV_32FC1, const_cast<uint8_t*>(height_->data.data()), height_->step);
+    const cv::Mat c(cost_->height, cost_->width, CV_32FC1, const_cast<uint8_t*>(cost_->data.data()), cost_->step);
+    cv::imwrite(out_ + "/terrain_height.png", stm::colourHeights(h));
+    cv::imwrite(out_ + "/terrain_cost.png", stm::colourCosts(c));
+    md << "| terrain: maps | terrain_height.png, terrain_cost.png (+y up, unknown black) |\n";
+    stm::SceneType type;
+    try {
+      type = stm::sceneTypeFromString(scene_);
+    } catch (const std::exception&) {
+      return;
+    }
+    stm::SceneConfig sc;
+    sc.type = type;
+    sc.seed = static_cast<uint32_t>(seed_);
+    const stm::TerrainScene scene(sc);
+    const Eigen::Isometry3d T_world_map = gt_m.front().pose * est_m.front().pose.inverse();
+    Eigen::Vector2d camera_xy = est_m.back().pose.translation().head<2>();
+    for (const auto& e : est_m)
+      if (std::fabs(e.t - height_->header.stamp.toSec()) < 1e-4) camera_xy = e.pose.translation().head<2>();
+    const stm::TerrainMetrics m = stm::evaluateTerrain(
+        [&scene](double x, double y) { return scene.height(x, y); }, T_world_map, h, h, c,
+        Eigen::Vector2d(terrain_info_.origin.position.x, terrain_info_.origin.position.y), terrain_info_.resolution,
+        camera_xy);
+    md << "| terrain: height RMSE within 2 m (all cells; off the edges' 1 cm band) | " << 1000.0 * m.height_rmse_m
+       << " mm; " << 1000.0 * m.height_rmse_off_edges_m << " mm over " << m.observed_cells << " cells |\n";
+    md << "| terrain: step edges placed (mean, max) | " << 1000.0 * m.edge_mean_error_m << " mm, "
+       << 1000.0 * m.edge_max_error_m << " mm over " << m.edge_samples << " crossings |\n";
+    md << "| terrain: edge cells costed >= 80 | " << 100.0 * m.edge_cost_fraction_80 << " % of " << m.edge_cells
+       << " (lowest " << m.edge_min_cost << ") |\n";
+    md << "| terrain: tread cells costed < 20 | " << 100.0 * m.tread_cost_fraction_20 << " % of " << m.tread_cells
+       << " (highest " << m.tread_max_cost << ") |\n";
   }
 
  private:
@@ -125,7 +188,13 @@ class Evaluator {
       ROS_INFO("stm_evaluate: %zu frames, last median depth error %.2f %%", frames_.size(), 100.0 * f.median_rel_depth_err);
   }
 
-  std::string out_;
+  std::string out_, scene_;
+  int seed_ = 1;
+  ros::Subscriber height_sub_, cost_sub_, info_sub_;
+  sensor_msgs::ImageConstPtr pending_height_, height_, cost_;
+  nav_msgs::MapMetaDataConstPtr info_;
+  nav_msgs::MapMetaData terrain_info_;
+  int terrain_updates_ = 0;
   ros::Subscriber gt_sub_, depth_sub_, diag_sub_, pose_sub_, gt_pose_sub_, odom_sub_;
   std::vector<stm::StampedPose> est_poses_, gt_poses_;
   int mapped_frames_ = 0, tracked_frames_ = 0;
@@ -140,9 +209,12 @@ class Evaluator {
 int main(int argc, char** argv) {
   ros::init(argc, argv, "stm_evaluate");
   ros::NodeHandle nh, pnh("~");
-  std::string out;
+  std::string out, scene;
   pnh.param<std::string>("out", out, ".");
-  Evaluator evaluator(nh, out);
+  pnh.param<std::string>("scene", scene, "stairs");
+  int seed = 1;
+  pnh.param("seed", seed, 1);
+  Evaluator evaluator(nh, out, scene, seed);
   ros::spin();  // until roslaunch ends the replay (SIGINT)
   evaluator.write();
   std::printf("stm_evaluate: wrote %s/summary.md\n", out.c_str());
