@@ -47,15 +47,20 @@ class TerrainBadInput : public ::testing::Test {
           for (const auto& kv : s.values) counters_[kv.key] = kv.value;
     });
     // The robot stands at the origin of map, base_link 0.55 m above the ground at z = 0.
-    geometry_msgs::TransformStamped t;
-    t.header.frame_id = "map";
-    t.child_frame_id = "base_link";
-    t.transform.translation.z = 0.55;
-    t.transform.rotation.w = 1.0;
-    static_tf_.sendTransform(t);
+    sendRaised("base_link", 0.55);
     ASSERT_TRUE(waitFor([this] {
       return pub_cloud_.getNumSubscribers() > 0 && sub_height_.getNumPublishers() > 0 && sub_grid_.getNumPublishers() > 0;
     })) << "the terrain nodelet and this test never connected";
+  }
+
+  // A static transform map -> child: child's origin dz above map's, axes aligned.
+  void sendRaised(const std::string& child, double dz) {
+    geometry_msgs::TransformStamped t;
+    t.header.frame_id = "map";
+    t.child_frame_id = child;
+    t.transform.translation.z = dz;
+    t.transform.rotation.w = 1.0;
+    static_tf_.sendTransform(t);
   }
 
   bool waitFor(const std::function<bool()>& done, double timeout_s = 20.0) {
@@ -141,12 +146,7 @@ TEST_F(TerrainBadInput, AMissingTransformDropsTheCloudUntilTheTransformAppears) 
   ASSERT_TRUE(waitCounter("dropped: no transform", missing + 1));
   EXPECT_EQ(height_msgs_, msgs) << "no map from a cloud tf cannot place";
   // The transform appears: survey_frame is 0.1 m above map. The same cloud now lands at 0.15 m.
-  geometry_msgs::TransformStamped t;
-  t.header.frame_id = "map";
-  t.child_frame_id = "survey_frame";
-  t.transform.translation.z = 0.1;
-  t.transform.rotation.w = 1.0;
-  static_tf_.sendTransform(t);
+  sendRaised("survey_frame", 0.1);
   const long updates = counter("updates");
   ASSERT_TRUE(waitFor([&] {
     send(patch(0.05f, "survey_frame"));
