@@ -84,23 +84,53 @@ void computeCostMap(const cv::Mat& heights, double resolution_m, double heading_
   edgeCost(heights, resolution_m, heading_rad, config, &b->edge);
   // Dilation by the foot's radius (a disc), then the fall-off: the larger of the dilated cost and its
   // Gaussian blur, so that cells within a foot's radius of an edge keep the edge's full cost and the cost
-  // decays beyond.
-  const int r = static_cast<int>(std::lround(config.foot_radius_m / resolution_m));
+  // decays beyond. Both spread the cost over centimetres, so they run on a half-resolution image (2x2
+  // max-pooled: no edge is lost) and come back by nearest neighbour, then the full-resolution edges are
+  // laid over it: the same within one cell, on the safe side, for a quarter of the work (the 13x13 disc
+  // and the 25-tap blur were most of the cost map's time at 5 mm).
+  const bool coarse = config.coarse_spread && heights.rows >= 4 && heights.cols >= 4;
+  const double res = coarse ? 2.0 * resolution_m : resolution_m;
+  const cv::Mat* edges = &b->edge;
+  if (coarse) {
+    const int rows = (heights.rows + 1) / 2, cols = (heights.cols + 1) / 2;
+    b->coarse.create(rows, cols, CV_32FC1);
+    for (int y = 0; y < rows; ++y) {
+      const float* a = b->edge.ptr<float>(2 * y);
+      const float* c = b->edge.ptr<float>(std::min(2 * y + 1, heights.rows - 1));
+      float* out = b->coarse.ptr<float>(y);
+      for (int x = 0; x < cols; ++x) {
+        const int x1 = std::min(2 * x + 1, heights.cols - 1);
+        out[x] = std::max(std::max(a[2 * x], a[x1]), std::max(c[2 * x], c[x1]));
+      }
+    }
+    edges = &b->coarse;
+  }
+  // Rounded up: on the coarse grid a radius of r fine cells is ceil(r / 2) coarse ones.
+  const int r = static_cast<int>(std::ceil(config.foot_radius_m / res - 1e-6));
   if (r != b->kernel_radius) {
     b->kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1));
     b->kernel_radius = r;
   }
-  const cv::Mat* edges = &b->edge;
   if (r > 0) {
-    cv::dilate(b->edge, b->dilated, b->kernel);
+    cv::dilate(*edges, b->dilated, b->kernel);
     edges = &b->dilated;
   }
-  const double sigma = config.falloff_sigma_m / resolution_m;
+  const double sigma = config.falloff_sigma_m / res;
   if (sigma > 0.3) {
     const int k = 2 * static_cast<int>(std::ceil(3.0 * sigma)) + 1;
     cv::GaussianBlur(*edges, b->blurred, cv::Size(k, k), sigma, sigma, cv::BORDER_REPLICATE);
     cv::max(b->blurred, *edges, b->blurred);
     edges = &b->blurred;
+  }
+  if (coarse) {
+    b->spread.create(heights.size(), CV_32FC1);
+    for (int y = 0; y < heights.rows; ++y) {
+      const float* c = edges->ptr<float>(y / 2);
+      const float* e = b->edge.ptr<float>(y);
+      float* out = b->spread.ptr<float>(y);
+      for (int x = 0; x < heights.cols; ++x) out[x] = std::max(c[x / 2], e[x]);
+    }
+    edges = &b->spread;
   }
   cost->create(heights.size(), CV_32FC1);
   const float we = static_cast<float>(config.edge_weight), wh = static_cast<float>(config.height_weight);

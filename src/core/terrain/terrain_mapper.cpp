@@ -183,7 +183,7 @@ void TerrainMapper::filterAndCost(TerrainUpdateStats* stats) {
   stats->holes_filled = fillHeightHoles(&filled_, config_.holes_from_previous ? previous_ : cv::Mat(),
                                         config_.hole_min_neighbours, &raw_);
   stats->speckles_removed = removeHeightSpeckles(&filled_, config_.speckle_max_size, config_.speckle_max_diff_m,
-                                                 &speckle_buffer_, &speckle_scratch_);
+                                                 &speckle_labels_);
   if (config_.smooth_radius_cells > 0)
     smoothHeights(filled_, config_.smooth_radius_cells, config_.smooth_sigma_space_cells, config_.smooth_sigma_height_m,
                   &filtered_);

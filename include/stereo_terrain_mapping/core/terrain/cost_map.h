@@ -31,6 +31,9 @@ struct CostMapConfig {
   // see (the ground behind a stone or beside a flight of stairs is occluded). It enters the edge image
   // with this cost, so a foot is not placed within its radius of unseen ground. 0 = not at all.
   double frontier_cost = 100.0;
+  // Dilate and blur at half resolution (within one cell of the full-resolution result, on the safe side;
+  // a quarter of the work).
+  bool coarse_spread = true;
 };
 
 // Repairs values out of range (negative radii, max_slope <= free_slope) instead of failing.
@@ -38,7 +41,7 @@ CostMapConfig repairCostMapConfig(CostMapConfig c);
 
 // Scratch images reused between calls (sized on first use).
 struct CostMapBuffers {
-  cv::Mat edge, dilated, blurred, kernel;
+  cv::Mat edge, coarse, dilated, blurred, spread, kernel;
   int kernel_radius = -1;
 };
 

@@ -14,9 +14,9 @@ int fillHeightHoles(cv::Mat* heights, const cv::Mat& previous, int min_neighbour
 
 // The speckle part of the paper's filter (section IV-A.2, which V-B applies to the height map too): cells
 // are connected when neighbours differ by at most max_diff_m; connected regions of fewer than max_size
-// cells become unknown (isolated outliers: a mixed pixel, a stray ray-cast surface). cv::filterSpeckles
-// on heights in millimetres; `buffer` is reused between calls. Returns the number of cells removed.
-int removeHeightSpeckles(cv::Mat* heights, int max_size, double max_diff_m, cv::Mat* buffer, cv::Mat* scratch);
+// cells become unknown (isolated outliers: a mixed pixel, a stray ray-cast surface). A flood fill over
+// the known cells; `labels` is reused between calls. Returns the number of cells removed.
+int removeHeightSpeckles(cv::Mat* heights, int max_size, double max_diff_m, cv::Mat* labels);
 
 // Edge-preserving smoothing: a bilateral filter, sigma_space in cells and sigma_height in metres (steps
 // much higher than sigma_height are kept sharp). Unknown cells stay unknown.

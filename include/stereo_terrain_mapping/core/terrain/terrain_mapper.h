@@ -101,7 +101,7 @@ class TerrainMapper {
 
   TerrainConfig config_;
   HeightMap map_;
-  cv::Mat raw_, filled_, previous_, filtered_, cost_, speckle_buffer_, speckle_scratch_;
+  cv::Mat raw_, filled_, previous_, filtered_, cost_, speckle_labels_;
   CostMapBuffers cost_buffers_;
   struct FusePoint {
     uint32_t cell;  // storage index
