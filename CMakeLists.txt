@@ -87,6 +87,7 @@ add_library(stm_ros
   src/ros/image_views.cpp
   src/ros/zero_copy_audit.cpp
   src/ros/point_clouds.cpp
+  src/ros/tf_lookup.cpp
 )
 target_include_directories(stm_ros PUBLIC ${catkin_INCLUDE_DIRS})
 target_link_libraries(stm_ros PUBLIC stm_core ${catkin_LIBRARIES} yaml-cpp)

@@ -8,4 +8,4 @@ output_dir: /tmp/stereo_terrain_mapping   # ~save_world writes only inside this 
 level_map: true         # level map with the IMU attitude at the first frame (z up); heading kept
 publish_tf: true
 surface_stride: 2       # mapping/surface keeps every 2nd row and column of the ray cast (77k points at VGA)
-tf_timeout: 0.05        # seconds to wait for a transform at a frame's stamp
+tf_timeout: 0.05        # wall-clock seconds to wait for a transform at a frame's stamp (sim time may stop)

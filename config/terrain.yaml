@@ -4,7 +4,7 @@ map_frame: map                          # the grid's frame: gravity-aligned, z u
 base_frame: base_link                   # centres the grid, gives the heading and the ground level
 sensor_frame: camera_left_optical_frame # ranges for the height noise model; empty: the cloud's origin
 output_dir: /tmp/stereo_terrain_mapping # ~save writes only inside this folder
-tf_timeout: 0.05                        # seconds to wait for a transform at a cloud's stamp
+tf_timeout: 0.05                        # wall-clock seconds to wait for a transform at a cloud's stamp
 # Hips in base_link, metres, [x, y] for LF RF LH RH (HyQ).
 hips: [0.3735, 0.207, 0.3735, -0.207, -0.3735, 0.207, -0.3735, -0.207]
 hip_height: 0.0                         # metres, in base_link

@@ -39,6 +39,7 @@
 #include "stereo_terrain_mapping/core/fusion/kinfu_large_scale.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
 #include "stereo_terrain_mapping/ros/point_clouds.h"
+#include "stereo_terrain_mapping/ros/tf_lookup.h"
 #include "stereo_terrain_mapping/ros/zero_copy_audit.h"
 
 namespace stm {
@@ -255,12 +256,7 @@ bool KinfuNodelet::depthView(const ImageConstPtr& msg, cv::Mat* depth_m) {
 
 bool KinfuNodelet::lookup(const std::string& target, const std::string& source, const ros::Time& stamp,
                           Eigen::Isometry3d* T) {
-  try {
-    *T = fromTransformMsg(tf_buffer_->lookupTransform(target, source, stamp, ros::Duration(tf_timeout_)).transform);
-    return true;
-  } catch (const tf2::TransformException&) {
-    return false;
-  }
+  return lookupTransformWall(*tf_buffer_, target, source, stamp, tf_timeout_, T, nullptr);
 }
 
 bool KinfuNodelet::start(const PinholeCamera& camera, const std::string& camera_frame, const ros::Time& stamp) {

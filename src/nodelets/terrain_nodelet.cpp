@@ -32,6 +32,7 @@
 #include "stereo_terrain_mapping/core/terrain/terrain_mapper.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
 #include "stereo_terrain_mapping/ros/point_clouds.h"
+#include "stereo_terrain_mapping/ros/tf_lookup.h"
 #include "stereo_terrain_mapping/ros/zero_copy_audit.h"
 
 namespace stm {
@@ -153,6 +154,7 @@ void TerrainNodelet::reconfigureCb(stereo_terrain_mapping::TerrainConfig& c, uin
   t.hole_min_neighbours = c.hole_min_neighbours;
   t.speckle_max_size = c.speckle_max_size;
   t.speckle_max_diff_m = c.speckle_max_diff;
+  t.rim_erosion_cells = c.rim_erosion;
   t.smooth_radius_cells = c.smooth_radius;
   t.smooth_sigma_space_cells = c.smooth_sigma_space;
   t.smooth_sigma_height_m = c.smooth_sigma_height;
@@ -239,13 +241,7 @@ bool TerrainNodelet::normalLayout(const PointCloud2& cloud, size_t* offset) {
 
 bool TerrainNodelet::lookup(const std::string& target, const std::string& source, const ros::Time& stamp,
                             Eigen::Isometry3d* T, std::string* why) {
-  try {
-    *T = fromTransformMsg(tf_buffer_->lookupTransform(target, source, stamp, ros::Duration(tf_timeout_)).transform);
-    return true;
-  } catch (const tf2::TransformException& e) {
-    *why = e.what();
-    return false;
-  }
+  return lookupTransformWall(*tf_buffer_, target, source, stamp, tf_timeout_, T, why);
 }
 
 void TerrainNodelet::cloudCb(const PointCloud2ConstPtr& cloud) {
@@ -513,6 +509,7 @@ void TerrainNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
   stat.add("last decimation", last_.decimation);
   stat.add("last holes filled", last_.holes_filled);
   stat.add("last speckle cells removed", last_.speckles_removed);
+  stat.add("last rim cells removed", last_.rim_cells_removed);
   stat.add("decimated clouds", decimated_);
   stat.add("dropped: empty", empty_);
   stat.add("dropped: layout", bad_layout_);

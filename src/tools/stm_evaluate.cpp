@@ -18,6 +18,7 @@
 #include <nav_msgs/MapMetaData.h>
 #include <nav_msgs/Odometry.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <ros/ros.h>
 #include <sensor_msgs/Image.h>
 
@@ -149,8 +150,25 @@ class Evaluator {
         [&scene](double x, double y) { return scene.height(x, y); }, T_world_map, h, h, c,
         Eigen::Vector2d(terrain_info_.origin.position.x, terrain_info_.origin.position.y), terrain_info_.resolution,
         camera_xy);
+    // The signed error of every known cell, for the eye: turbo colours over -5..+5 cm, unknown black.
+    cv::Mat err_grey(h.size(), CV_8UC1, cv::Scalar(0)), err_colour;
+    for (int iy = 0; iy < h.rows; ++iy)
+      for (int ix = 0; ix < h.cols; ++ix) {
+        const float z = h.at<float>(iy, ix);
+        if (std::isnan(z)) continue;
+        const Eigen::Vector3d p = T_world_map * Eigen::Vector3d(terrain_info_.origin.position.x + (ix + 0.5) * terrain_info_.resolution,
+                                                                terrain_info_.origin.position.y + (iy + 0.5) * terrain_info_.resolution, z);
+        err_grey.at<uint8_t>(iy, ix) = cv::saturate_cast<uint8_t>(128.0 + (p.z() - scene.height(p.x(), p.y())) * 2540.0);
+      }
+    cv::applyColorMap(err_grey, err_colour, cv::COLORMAP_TURBO);
+    err_colour.setTo(cv::Scalar(0, 0, 0), err_grey == 0);
+    cv::flip(err_colour, err_colour, 0);
+    cv::imwrite(out_ + "/terrain_error.png", err_colour);
+    md << "| terrain: error map | terrain_error.png (turbo over -5..+5 cm, +y up) |\n";
     md << "| terrain: height RMSE within 2 m (all cells; off the edges' 1 cm band) | " << 1000.0 * m.height_rmse_m
        << " mm; " << 1000.0 * m.height_rmse_off_edges_m << " mm over " << m.observed_cells << " cells |\n";
+    md << "| terrain: height bias (mean error; the mapping's drift shows here) | " << 1000.0 * m.height_bias_m
+       << " mm |\n";
     md << "| terrain: step edges placed (mean, max) | " << 1000.0 * m.edge_mean_error_m << " mm, "
        << 1000.0 * m.edge_max_error_m << " mm over " << m.edge_samples << " crossings |\n";
     md << "| terrain: edge cells costed >= 80 | " << 100.0 * m.edge_cost_fraction_80 << " % of " << m.edge_cells

@@ -172,6 +172,36 @@ TEST(HeightFilters, HolesTakeThePreviousValueElseTheMedianOfTheirNeighbours) {
   EXPECT_TRUE(std::isnan(sparse.at<float>(1, 1)));
 }
 
+TEST(HeightFilters, SmallIsolatedRegionsAreRemovedAsSpecklesLargeOnesStay) {
+  cv::Mat h(60, 60, CV_32FC1, cv::Scalar(0.0f));
+  h(cv::Rect(10, 10, 3, 3)).setTo(0.10f);  // 9 cells 10 cm up: a stray surface
+  h(cv::Rect(30, 30, 10, 10)).setTo(0.10f);  // 100 cells: a stone
+  h(cv::Rect(50, 50, 2, 2)).setTo(0.01f);  // 1 cm up: connected to the ground within 3 cm
+  cv::Mat labels;
+  EXPECT_EQ(removeHeightSpeckles(&h, 50, 0.03, &labels), 9);
+  EXPECT_TRUE(std::isnan(h.at<float>(11, 11)));
+  EXPECT_FLOAT_EQ(h.at<float>(35, 35), 0.10f);
+  EXPECT_FLOAT_EQ(h.at<float>(50, 50), 0.01f);
+  EXPECT_FLOAT_EQ(h.at<float>(0, 0), 0.0f);
+}
+
+TEST(HeightFilters, OcclusionRimsGoButTheFootOfAStepUpStays) {
+  // Seen from x < 0 (the sensor left of the grid, row 20): ground up to column 19, a gap (the riser's foot,
+  // hidden under its lip) at 20-21, a 12 cm landing 22-39, then the ground behind it, unseen, 40-49.
+  cv::Mat h(40, 50, CV_32FC1, cv::Scalar(0.0f));
+  h(cv::Rect(20, 0, 2, 40)).setTo(kNaN);
+  h(cv::Rect(22, 0, 18, 40)).setTo(0.12f);
+  h(cv::Rect(40, 0, 10, 40)).setTo(kNaN);
+  cv::Mat mask;
+  const int removed = erodeOcclusionRims(&h, Eigen::Vector2f(-30.0f, 20.5f), 2, 10, 0.02f, &mask);
+  for (int y = 5; y < 35; ++y) {
+    EXPECT_FALSE(std::isnan(h.at<float>(y, 19))) << "ground before a step up stays, row " << y;
+    EXPECT_FALSE(std::isnan(h.at<float>(y, 37))) << "the landing away from its far rim stays";
+    EXPECT_TRUE(std::isnan(h.at<float>(y, 38)) && std::isnan(h.at<float>(y, 39))) << "the far rim goes";
+  }
+  EXPECT_GE(removed, 2 * 30);
+}
+
 TEST(HeightFilters, SmoothingHalvesNoiseAndKeepsAStairEdgeSharp) {
   cv::Mat h(60, 60, CV_32FC1);
   std::mt19937 rng(9);

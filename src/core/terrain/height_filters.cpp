@@ -6,8 +6,10 @@
 #include <vector>
 
 #include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "stereo_terrain_mapping/core/common/bilateral_filter.h"
+#include "stereo_terrain_mapping/core/common/fast_math.h"
 
 namespace stm {
 
@@ -116,6 +118,60 @@ int removeHeightSpeckles(cv::Mat* heights, int max_size, double max_diff_m, cv::
       h[i] = nan;
       ++removed;
     }
+  return removed;
+}
+
+int erodeOcclusionRims(cv::Mat* heights, const Eigen::Vector2f& sensor_cell, int cells, int lookahead,
+                       float step_up_m, cv::Mat* mask) {
+  CV_Assert(heights->type() == CV_32FC1);
+  if (cells <= 0) return 0;
+  const int rows = heights->rows, cols = heights->cols;
+  mask->create(rows, cols, CV_8UC1);
+  const cv::Mat& h = *heights;
+  // Decide on the input for every cell first, then remove: a removed cell must not make its neighbour a rim.
+  cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
+    for (int y = band.start; y < band.end; ++y) {
+      const float* row = h.ptr<float>(y);
+      uint8_t* m = mask->ptr<uint8_t>(y);
+      for (int x = 0; x < cols; ++x) {
+        m[x] = 0;
+        const float z = row[x];
+        if (std::isnan(z)) continue;
+        Eigen::Vector2f away(x + 0.5f - sensor_cell.x(), y + 0.5f - sensor_cell.y());
+        const float norm = away.norm();
+        if (norm < 1.0f) continue;
+        away /= norm;
+        int gap = 0;
+        for (int k = 1; k <= cells && !gap; ++k) {
+          const int px = fastFloor(x + 0.5f + k * away.x()), py = fastFloor(y + 0.5f + k * away.y());
+          if (px < 0 || py < 0 || px >= cols || py >= rows) break;  // the grid's border is no gap
+          if (std::isnan(h.at<float>(py, px))) gap = k;
+        }
+        if (!gap) continue;
+        bool step_up = false;
+        for (int j = gap + 1; j <= gap + lookahead; ++j) {
+          const int qx = fastFloor(x + 0.5f + j * away.x()), qy = fastFloor(y + 0.5f + j * away.y());
+          if (qx < 0 || qy < 0 || qx >= cols || qy >= rows) break;
+          const float q = h.at<float>(qy, qx);
+          if (std::isnan(q)) continue;
+          step_up = q > z + step_up_m;
+          break;
+        }
+        m[x] = step_up ? 0 : 1;
+      }
+    }
+  });
+  int removed = 0;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int y = 0; y < rows; ++y) {
+    float* row = heights->ptr<float>(y);
+    const uint8_t* m = mask->ptr<uint8_t>(y);
+    for (int x = 0; x < cols; ++x)
+      if (m[x]) {
+        row[x] = nan;
+        ++removed;
+      }
+  }
   return removed;
 }
 

@@ -37,6 +37,8 @@ TerrainConfig repairTerrainConfig(TerrainConfig c) {
   c.hole_min_neighbours = std::min(8, std::max(1, c.hole_min_neighbours));
   c.speckle_max_size = std::max(0, c.speckle_max_size);
   c.speckle_max_diff_m = std::max(0.001, c.speckle_max_diff_m);
+  c.rim_erosion_cells = std::min(10, std::max(0, c.rim_erosion_cells));
+  c.rim_lookahead_cells = std::min(50, std::max(1, c.rim_lookahead_cells));
   c.smooth_radius_cells = std::min(10, std::max(0, c.smooth_radius_cells));
   c.smooth_sigma_space_cells = std::max(0.1, c.smooth_sigma_space_cells);
   c.smooth_sigma_height_m = std::max(1e-4, c.smooth_sigma_height_m);
@@ -81,6 +83,7 @@ TerrainUpdateStats TerrainMapper::update(const uint8_t* xyz, size_t n, size_t st
   TerrainUpdateStats stats;
   const auto t0 = std::chrono::steady_clock::now();
   stats.cells_cleared = centreOn(T_grid_base);
+  sensor_in_grid_ = sensor_in_grid;
   stats.points_in = n;
   stats.decimation = n > config_.max_points ? static_cast<int>((n + config_.max_points - 1) / config_.max_points) : 1;
   const Eigen::Matrix3f R = T_grid_points.linear().cast<float>();
@@ -184,6 +187,9 @@ void TerrainMapper::filterAndCost(TerrainUpdateStats* stats) {
                                         config_.hole_min_neighbours, &raw_);
   stats->speckles_removed = removeHeightSpeckles(&filled_, config_.speckle_max_size, config_.speckle_max_diff_m,
                                                  &speckle_labels_);
+  const Eigen::Vector2f sensor_cell = ((sensor_in_grid_.head<2>() - map_.origin()) / map_.resolutionM()).cast<float>();
+  stats->rim_cells_removed = erodeOcclusionRims(&filled_, sensor_cell, config_.rim_erosion_cells,
+                                                config_.rim_lookahead_cells, 0.02f, &rim_mask_);
   if (config_.smooth_radius_cells > 0)
     smoothHeights(filled_, config_.smooth_radius_cells, config_.smooth_sigma_space_cells, config_.smooth_sigma_height_m,
                   &filtered_);

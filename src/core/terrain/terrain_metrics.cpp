@@ -71,11 +71,11 @@ TerrainMetrics evaluateTerrain(const std::function<double(double, double)>& trut
   TerrainMetrics m;
   cv::Mat gt, gt_highest;
   truthAtCells(truth, T_scene_grid, heights.size(), origin, res, &gt, &gt_highest);
-  cv::Mat unseen_near;  // 1 where some cell within the tread clearance was never observed
+  cv::Mat unseen_near;  // 1 where some cell within the tread clearance is unknown in the estimate
   {
-    cv::Mat unseen(observed.size(), CV_8UC1);
-    for (int iy = 0; iy < observed.rows; ++iy)
-      for (int ix = 0; ix < observed.cols; ++ix) unseen.at<uint8_t>(iy, ix) = std::isnan(observed.at<float>(iy, ix)) ? 1 : 0;
+    cv::Mat unseen(heights.size(), CV_8UC1);
+    for (int iy = 0; iy < heights.rows; ++iy)
+      for (int ix = 0; ix < heights.cols; ++ix) unseen.at<uint8_t>(iy, ix) = std::isnan(heights.at<float>(iy, ix)) ? 1 : 0;
     const int r = static_cast<int>(std::ceil(config.tread_clearance_m / res));
     cv::dilate(unseen, unseen_near, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)));
   }
@@ -98,7 +98,7 @@ TerrainMetrics evaluateTerrain(const std::function<double(double, double)>& trut
     const int rb = static_cast<int>(std::lround(config.edge_band_m / res));
     cv::dilate(jump, near_edge, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * rb + 1, 2 * rb + 1)));
   }
-  double sum2 = 0.0, sum2_centre = 0.0, sum2_off = 0.0;
+  double sum2 = 0.0, sum2_centre = 0.0, sum2_off = 0.0, sum_signed = 0.0;
   int edge80 = 0, tread20 = 0;
   for (int iy = 0; iy < heights.rows; ++iy)
     for (int ix = 0; ix < heights.cols; ++ix) {
@@ -107,6 +107,7 @@ TerrainMetrics evaluateTerrain(const std::function<double(double, double)>& trut
       const float h = heights.at<float>(iy, ix), c = cost.at<float>(iy, ix);
       if (seen && !std::isnan(h)) {
         sum2 += (h - gt_highest.at<float>(iy, ix)) * (h - gt_highest.at<float>(iy, ix));
+        sum_signed += h - gt_highest.at<float>(iy, ix);
         sum2_centre += (h - gt.at<float>(iy, ix)) * (h - gt.at<float>(iy, ix));
         if (!near_edge.at<uint8_t>(iy, ix)) {
           sum2_off += (h - gt_highest.at<float>(iy, ix)) * (h - gt_highest.at<float>(iy, ix));
@@ -127,6 +128,7 @@ TerrainMetrics evaluateTerrain(const std::function<double(double, double)>& trut
       }
     }
   m.height_rmse_m = m.observed_cells ? std::sqrt(sum2 / m.observed_cells) : 0.0;
+  m.height_bias_m = m.observed_cells ? sum_signed / m.observed_cells : 0.0;
   m.height_rmse_centre_m = m.observed_cells ? std::sqrt(sum2_centre / m.observed_cells) : 0.0;
   m.height_rmse_off_edges_m = m.off_edge_cells ? std::sqrt(sum2_off / m.off_edge_cells) : 0.0;
   m.edge_cost_fraction_80 = m.edge_cells ? static_cast<double>(edge80) / m.edge_cells : 1.0;

@@ -2,6 +2,7 @@
 // reused from frame to frame.
 #pragma once
 
+#include <Eigen/Core>
 #include <opencv2/core.hpp>
 
 namespace stm {
@@ -17,6 +18,15 @@ int fillHeightHoles(cv::Mat* heights, const cv::Mat& previous, int min_neighbour
 // cells become unknown (isolated outliers: a mixed pixel, a stray ray-cast surface). A flood fill over
 // the known cells; `labels` is reused between calls. Returns the number of cells removed.
 int removeHeightSpeckles(cv::Mat* heights, int max_size, double max_diff_m, cv::Mat* labels);
+
+// Occlusion rims: a known cell with unknown ground within `cells` behind it (away from the sensor at
+// sensor_cell, in cell coordinates: column, row) is made unknown, unless a higher surface comes next within
+// `lookahead` cells (then the gap is the foot of a step up, hidden under its lip, and the cell is fine).
+// At an occluding edge (a stone's or a landing's lip over ground it hides) block matching fattens the
+// foreground and the fused model overhangs, by a centimetre or so: the rim is the least reliable part.
+// `mask` is reused between calls. Returns the number of cells removed.
+int erodeOcclusionRims(cv::Mat* heights, const Eigen::Vector2f& sensor_cell, int cells, int lookahead,
+                       float step_up_m, cv::Mat* mask);
 
 // Edge-preserving smoothing: a bilateral filter, sigma_space in cells and sigma_height in metres (steps
 // much higher than sigma_height are kept sharp). Unknown cells stay unknown.

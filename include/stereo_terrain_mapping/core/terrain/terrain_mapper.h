@@ -39,6 +39,8 @@ struct TerrainConfig {
                                    // interior holes are filled, the map's borders do not grow)
   int speckle_max_size = 50;       // after filling: connected regions smaller than this (cells) are removed
   double speckle_max_diff_m = 0.03;  // neighbours closer than this in height are connected
+  int rim_erosion_cells = 2;       // then cells this close to unseen ground behind them (occlusion rims)
+  int rim_lookahead_cells = 10;    // are left unknown, unless a step up follows within this many cells
   int smooth_radius_cells = 2;     // bilateral window half side, cells (0 = no smoothing)
   double smooth_sigma_space_cells = 1.5;
   double smooth_sigma_height_m = 0.01;  // steps well above this stay sharp
@@ -58,6 +60,7 @@ struct TerrainUpdateStats {
   int cells_cleared = 0;   // by the roll
   int holes_filled = 0;
   int speckles_removed = 0;
+  int rim_cells_removed = 0;
   double fuse_ms = 0.0, filter_ms = 0.0, cost_ms = 0.0;
 };
 
@@ -101,7 +104,7 @@ class TerrainMapper {
 
   TerrainConfig config_;
   HeightMap map_;
-  cv::Mat raw_, filled_, previous_, filtered_, cost_, speckle_labels_;
+  cv::Mat raw_, filled_, previous_, filtered_, cost_, speckle_labels_, rim_mask_;
   CostMapBuffers cost_buffers_;
   struct FusePoint {
     uint32_t cell;  // storage index
@@ -111,6 +114,7 @@ class TerrainMapper {
   std::vector<std::vector<FusePoint>> buckets_;  // [chunk * bands + band]
   std::vector<size_t> bucket_fill_;              // points in each
   Eigen::Isometry3d T_grid_base_ = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d sensor_in_grid_ = Eigen::Vector3d::Zero();  // of the last update
   double ground_level_m_ = 0.0;
   bool has_update_ = false;
 };

@@ -15,7 +15,7 @@ struct TerrainMetricsConfig {
   double edge_jump_m = 0.05;         // a true height change above this between neighbouring cells is an edge
   double edge_search_m = 0.03;       // the estimated edge is looked for within this of the true one
   double tread_clearance_m = 0.07;   // a tread cell: the true height within this radius varies < tread_flatness,
-  double tread_flatness_m = 0.01;    // and every cell within it was observed (costs rise next to unseen ground)
+  double tread_flatness_m = 0.01;    // and every cell within it is known in the estimate (costs rise next to unknown ground)
   double edge_band_m = 0.01;         // height_rmse_off_edges_m leaves out cells this close to a true edge
 };
 
@@ -29,6 +29,7 @@ struct TerrainMetrics {
   // The same, leaving out the cells within edge_band of a true edge: where a step edge placed within its
   // tolerance still makes a cell one step height wrong (the edge placement is judged on its own).
   double height_rmse_off_edges_m = 0.0;
+  double height_bias_m = 0.0;  // mean signed error (estimate - truth) over the observed cells: drift shows here
   int off_edge_cells = 0;
   int edge_samples = 0;          // true edge crossings located in the estimate (rows and columns)
   double edge_mean_error_m = 0.0, edge_max_error_m = 0.0;
