@@ -39,7 +39,7 @@ struct TerrainConfig {
                                    // interior holes are filled, the map's borders do not grow)
   int speckle_max_size = 50;       // after filling: connected regions smaller than this (cells) are removed
   double speckle_max_diff_m = 0.03;  // neighbours closer than this in height are connected
-  int rim_erosion_cells = 2;       // then cells this close to unseen ground behind them (occlusion rims)
+  int rim_erosion_cells = 4;       // then cells this close to unseen ground behind them (occlusion rims)
   int rim_lookahead_cells = 10;    // are left unknown, unless a step up follows within this many cells
   int smooth_radius_cells = 2;     // bilateral window half side, cells (0 = no smoothing)
   double smooth_sigma_space_cells = 1.5;
