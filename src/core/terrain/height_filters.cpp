@@ -128,15 +128,28 @@ int erodeOcclusionRims(cv::Mat* heights, const Eigen::Vector2f& sensor_cell, int
   const int rows = heights->rows, cols = heights->cols;
   mask->create(rows, cols, CV_8UC1);
   const cv::Mat& h = *heights;
+  // Only cells with an unknown one within `cells` (a square) can be rims: find them with one erosion of
+  // the known mask (the grid's border counts as known), and walk the rays from those alone.
+  thread_local cv::Mat interior_buffer;
+  cv::Mat& interior = interior_buffer;
+  interior.create(rows, cols, CV_8UC1);
+  for (int y = 0; y < rows; ++y) {
+    const float* row = h.ptr<float>(y);
+    uint8_t* k = interior.ptr<uint8_t>(y);
+    for (int x = 0; x < cols; ++x) k[x] = std::isnan(row[x]) ? 0 : 255;
+  }
+  cv::erode(interior, interior, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * cells + 1, 2 * cells + 1)),
+            cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(255));
   // Decide on the input for every cell first, then remove: a removed cell must not make its neighbour a rim.
   cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
     for (int y = band.start; y < band.end; ++y) {
       const float* row = h.ptr<float>(y);
+      const uint8_t* inside = interior.ptr<uint8_t>(y);
       uint8_t* m = mask->ptr<uint8_t>(y);
       for (int x = 0; x < cols; ++x) {
         m[x] = 0;
         const float z = row[x];
-        if (std::isnan(z)) continue;
+        if (inside[x] || std::isnan(z)) continue;
         Eigen::Vector2f away(x + 0.5f - sensor_cell.x(), y + 0.5f - sensor_cell.y());
         const float norm = away.norm();
         if (norm < 1.0f) continue;
