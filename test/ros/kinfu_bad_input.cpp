@@ -17,6 +17,7 @@
 #include <std_srvs/Trigger.h>
 
 #include "../core/analytic_depth_scene.h"
+#include "wait_for.h"
 #include "stereo_terrain_mapping/SaveWorld.h"
 #include "stereo_terrain_mapping/core/common/rotation.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
@@ -54,11 +55,7 @@ class KinfuBadInput : public ::testing::Test {
     scene_ = stm::test::roomCornerScene();
   }
 
-  bool waitFor(const std::function<bool()>& done, double timeout_s = 20.0) {
-    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout_s);
-    while (ros::ok() && !done() && ros::WallTime::now() < deadline) ros::spinOnce(), ros::WallDuration(0.005).sleep();
-    return done();
-  }
+  bool waitFor(const std::function<bool()>& done, double timeout_s = 20.0) { return stm::test::waitFor(done, timeout_s); }
   int counter(const std::string& key) { return counters_.count(key) ? std::stoi(counters_[key]) : 0; }
   bool waitCounter(const std::string& key, int at_least) {
     return waitFor([&] { return counter(key) >= at_least; });

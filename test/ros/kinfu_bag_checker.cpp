@@ -17,17 +17,14 @@
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
 
+#include "wait_for.h"
 #include "stereo_terrain_mapping/core/common/trajectory_io.h"
 #include "stereo_terrain_mapping/core/synthetic/terrain_scene.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
 
 namespace {
 
-bool waitFor(const std::function<bool()>& done, double timeout_s) {
-  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout_s);
-  while (ros::ok() && !done() && ros::WallTime::now() < deadline) ros::spinOnce(), ros::WallDuration(0.005).sleep();
-  return done();
-}
+using stm::test::waitFor;
 
 TEST(KinfuBag, TrajectorySurfaceTfAndZeroCopy) {
   ros::NodeHandle nh, pnh("~");

@@ -11,6 +11,7 @@
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
 
+#include "wait_for.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
 
 namespace {
@@ -50,11 +51,7 @@ class StereoBadInput : public ::testing::Test {
     camera_.baseline_m = 0.12;
   }
 
-  bool waitFor(const std::function<bool()>& done, double timeout_s = 15.0) {
-    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout_s);
-    while (ros::ok() && !done() && ros::WallTime::now() < deadline) ros::spinOnce(), ros::WallDuration(0.005).sleep();
-    return done();
-  }
+  bool waitFor(const std::function<bool()>& done, double timeout_s = 15.0) { return stm::test::waitFor(done, timeout_s); }
 
   int counter(const std::string& key) { return counters_.count(key) ? std::stoi(counters_[key]) : 0; }
 

@@ -20,6 +20,7 @@
 #include <sensor_msgs/point_cloud2_iterator.h>
 #include <tf2_ros/static_transform_broadcaster.h>
 
+#include "wait_for.h"
 #include "stereo_terrain_mapping/SaveTerrain.h"
 #include "stereo_terrain_mapping/SelectFootholds.h"
 #include "stereo_terrain_mapping/ros/point_clouds.h"
@@ -63,11 +64,7 @@ class TerrainBadInput : public ::testing::Test {
     static_tf_.sendTransform(t);
   }
 
-  bool waitFor(const std::function<bool()>& done, double timeout_s = 20.0) {
-    const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout_s);
-    while (ros::ok() && !done() && ros::WallTime::now() < deadline) ros::spinOnce(), ros::WallDuration(0.005).sleep();
-    return done();
-  }
+  bool waitFor(const std::function<bool()>& done, double timeout_s = 20.0) { return stm::test::waitFor(done, timeout_s); }
   long counter(const std::string& key) { return counters_.count(key) ? std::stol(counters_[key]) : 0; }
   bool waitCounter(const std::string& key, long at_least) {
     return waitFor([&] { return counter(key) >= at_least; });

@@ -18,6 +18,7 @@
 #include <ros/ros.h>
 #include <sensor_msgs/Image.h>
 
+#include "wait_for.h"
 #include "stereo_terrain_mapping/SelectFootholds.h"
 #include "stereo_terrain_mapping/core/common/pfm_io.h"
 #include "stereo_terrain_mapping/core/common/trajectory_io.h"
@@ -27,11 +28,7 @@
 
 namespace {
 
-bool waitFor(const std::function<bool()>& done, double timeout_s) {
-  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout_s);
-  while (ros::ok() && !done() && ros::WallTime::now() < deadline) ros::spinOnce(), ros::WallDuration(0.005).sleep();
-  return done();
-}
+using stm::test::waitFor;
 
 cv::Mat view(const sensor_msgs::Image& m) {
   return cv::Mat(m.height, m.width, CV_32FC1, const_cast<uint8_t*>(m.data.data()), m.step);
