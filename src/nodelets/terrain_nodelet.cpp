@@ -182,13 +182,10 @@ void TerrainNodelet::reconfigureCb(stereo_terrain_mapping::TerrainConfig& c, uin
   c.max_slope = t.cost.max_slope;
   c.max_retraction = t.legs.max_retraction_m;
   std::lock_guard<std::mutex> lock(mutex_);
-  const bool rebuild = t.map.cells_x != config_.map.cells_x || t.map.cells_y != config_.map.cells_y ||
-                       t.map.resolution_m != config_.map.resolution_m;
   config_ = t;
   step_length_m_ = c.step_length;
   use_normals_ = c.use_normals;
-  mapper_.setConfig(config_);
-  if (rebuild) NODELET_INFO("terrain: grid now %dx%d cells of %.1f mm (restarted empty)", config_.map.cells_x,
+  if (mapper_.setConfig(config_)) NODELET_INFO("terrain: grid now %dx%d cells of %.1f mm (restarted empty)", config_.map.cells_x,
                             config_.map.cells_y, 1000 * config_.map.resolution_m);
   else if (!mapper_.empty()) mapper_.recompute(mapper_.T_grid_base());
 }

@@ -127,8 +127,7 @@ class Evaluator {
                     const std::vector<stm::StampedPose>& gt_m) const {
     md << "| terrain: height maps received | " << terrain_updates_ << " |\n";
     if (!height_ || !cost_ || est_m.empty()) return;
-    const cv::Mat h(height_->height, height_->width, CV_32FC1, const_cast<uint8_t*>(height_->data.data()), height_->step);
-    const cv::Mat c(cost_->height, cost_->width, CV_32FC1, const_cast<uint8_t*>(cost_->data.data()), cost_->step);
+    const cv::Mat h = cv_bridge::toCvShare(height_, "32FC1")->image, c = cv_bridge::toCvShare(cost_, "32FC1")->image;
     cv::imwrite(out_ + "/terrain_height.png", stm::colourHeights(h));
     cv::imwrite(out_ + "/terrain_cost.png", stm::colourCosts(c));
     md << "| terrain: maps | terrain_height.png, terrain_cost.png (+y up, unknown black) |\n";

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include <cv_bridge/cv_bridge.h>
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <geometry_msgs/PoseStamped.h>
 #include <gtest/gtest.h>
@@ -29,10 +30,6 @@
 namespace {
 
 using stm::test::waitFor;
-
-cv::Mat view(const sensor_msgs::Image& m) {
-  return cv::Mat(m.height, m.width, CV_32FC1, const_cast<uint8_t*>(m.data.data()), m.step);
-}
 
 TEST(TerrainBag, HeightsCostsAndFootholdsAgainstTheScene) {
   ros::NodeHandle nh, pnh("~");
@@ -101,7 +98,7 @@ TEST(TerrainBag, HeightsCostsAndFootholdsAgainstTheScene) {
   scene_config.type = stm::sceneTypeFromString(scene_name);
   const stm::TerrainScene scene(scene_config);
   auto truth_fn = [&scene](double x, double y) { return scene.height(x, y); };
-  const cv::Mat heights = view(*h), costs = view(*c);
+  const cv::Mat heights = cv_bridge::toCvShare(h, "32FC1")->image, costs = cv_bridge::toCvShare(c, "32FC1")->image;
   const Eigen::Vector2d origin(in.origin.position.x, in.origin.position.y);
   const stm::TerrainMetrics m =
       stm::evaluateTerrain(truth_fn, T_world_map, heights, heights, costs, origin, in.resolution, camera_xy);

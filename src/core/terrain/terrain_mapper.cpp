@@ -53,7 +53,7 @@ TerrainConfig repairTerrainConfig(TerrainConfig c) {
 TerrainMapper::TerrainMapper(const TerrainConfig& config)
     : config_(repairTerrainConfig(config)), map_(config_.map) {}
 
-void TerrainMapper::setConfig(const TerrainConfig& config) {
+bool TerrainMapper::setConfig(const TerrainConfig& config) {
   const TerrainConfig repaired = repairTerrainConfig(config);
   const bool rebuild = !sameGeometry(repaired.map, config_.map);
   config_ = repaired;
@@ -61,6 +61,7 @@ void TerrainMapper::setConfig(const TerrainConfig& config) {
     map_ = HeightMap(config_.map);
     has_update_ = false;
   }
+  return rebuild;
 }
 
 void TerrainMapper::clear() {

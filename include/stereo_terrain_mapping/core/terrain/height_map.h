@@ -65,7 +65,6 @@ class HeightMap {
   int fuseAt(size_t s, float z, float variance_m2);
   // Marks the start of a frame's points (for the rejection count). addPoints calls it.
   void beginFrame() { ++frame_; }
-  size_t storageCells() const { return cells_.size(); }
 
   // Logical cell (ix along x, iy along y) from a world point; false outside.
   bool cellOf(double x, double y, int* ix, int* iy) const;

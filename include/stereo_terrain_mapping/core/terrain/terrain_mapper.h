@@ -69,8 +69,8 @@ class TerrainMapper {
   explicit TerrainMapper(const TerrainConfig& config = TerrainConfig());
 
   const TerrainConfig& config() const { return config_; }
-  // New parameters; the grid is rebuilt (and forgotten) only when its geometry changes.
-  void setConfig(const TerrainConfig& config);
+  // New parameters; the grid is rebuilt (and forgotten) only when its geometry changes. Returns whether it was.
+  bool setConfig(const TerrainConfig& config);
   void clear();
 
   // Fuses n points (x, y, z floats at xyz + k * step_bytes, in some frame F; non-finite ones skipped),
