@@ -23,7 +23,7 @@ find_package(octomap REQUIRED)  # the fusion world model (liboctomap-dev)
 
 add_service_files(FILES SaveWorld.srv SelectFootholds.srv SaveTerrain.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
-generate_dynamic_reconfigure_options(cfg/Stereo.cfg cfg/Kinfu.cfg cfg/Terrain.cfg)
+generate_dynamic_reconfigure_options(cfg/Stereo.cfg cfg/Kinfu.cfg cfg/Terrain.cfg cfg/Ptu.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
@@ -72,12 +72,21 @@ add_library(stm_core
   src/core/terrain/terrain_mapper.cpp
   src/core/terrain/terrain_metrics.cpp
   src/core/terrain/terrain_files.cpp
+  src/core/ptu/ptu_limits.cpp
+  src/core/ptu/ptu_protocol.cpp
+  src/core/ptu/serial_port.cpp
+  src/core/ptu/ptu_driver.cpp
+  src/core/ptu/ptu_simulator.cpp
+  src/core/ptu/pty_simulator_server.cpp
+  src/core/ptu/gaze_controller.cpp
+  src/core/ptu/compensation_simulation.cpp
 )
 target_include_directories(stm_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> ${EIGEN3_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
 # sad_kernels.cpp re-includes itself by its path from the package root (Highway's foreach_target).
 target_include_directories(stm_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${OCTOMAP_INCLUDE_DIRS})
-target_link_libraries(stm_core PUBLIC ${OpenCV_LIBS} PRIVATE hwy::hwy ${OCTOMAP_LIBRARIES})
+find_package(Threads REQUIRED)
+target_link_libraries(stm_core PUBLIC ${OpenCV_LIBS} Threads::Threads PRIVATE hwy::hwy ${OCTOMAP_LIBRARIES})
 
 # ---------------------------------------------------------------------------------------------------------
 # ROS layer: message conversions shared by nodelets and tools, then the nodelets.
@@ -98,6 +107,7 @@ add_library(stm_nodelets
   src/nodelets/stereo_nodelet.cpp
   src/nodelets/kinfu_nodelet.cpp
   src/nodelets/terrain_nodelet.cpp
+  src/nodelets/ptu_nodelet.cpp
 )
 target_link_libraries(stm_nodelets PUBLIC stm_ros)
 add_dependencies(stm_nodelets ${PROJECT_NAME}_gencfg ${PROJECT_NAME}_generate_messages_cpp)
@@ -124,6 +134,12 @@ add_executable(stm_fusion_benchmark bench/fusion_benchmark.cpp)
 target_link_libraries(stm_fusion_benchmark stm_core opencv_rgbd)
 target_compile_definitions(stm_fusion_benchmark PRIVATE STM_DEFAULT_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../shared/data")
 
+add_executable(stm_ptu_benchmark bench/ptu_benchmark.cpp)
+target_link_libraries(stm_ptu_benchmark stm_core)
+
+add_executable(stm_ptu_simulator src/tools/stm_ptu_simulator.cpp)
+target_link_libraries(stm_ptu_simulator stm_core)
+
 # The terrain benchmark's peer is built from PCL (VoxelGrid) and OpenCV parts.
 find_package(PCL REQUIRED COMPONENTS common filters)
 add_executable(stm_terrain_benchmark bench/terrain_benchmark.cpp)
@@ -131,6 +147,7 @@ target_include_directories(stm_terrain_benchmark PRIVATE ${PCL_INCLUDE_DIRS})
 target_link_libraries(stm_terrain_benchmark stm_core ${PCL_LIBRARIES})
 
 install(TARGETS stm_core stm_ros stm_nodelets stm_synth stm_evaluate stm_disparity stm_fusion stm_stereo_benchmark stm_fusion_benchmark stm_terrain_benchmark
+  stm_ptu_benchmark stm_ptu_simulator
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

@@ -11,4 +11,7 @@
   <class name="stereo_terrain_mapping/terrain" type="stm::TerrainNodelet" base_class_type="nodelet::Nodelet">
     <description>Fused surface to a robot-centric 5 mm height map (hole filling, edge-preserving smoothing), the foothold cost map and footholds.</description>
   </class>
+  <class name="stereo_terrain_mapping/ptu" type="stm::PtuNodelet" base_class_type="nodelet::Nodelet">
+    <description>FLIR PTU-D46 over a serial line: IMU-driven gaze compensation with a PD loop per axis, joint states and their tf.</description>
+  </class>
 </library>

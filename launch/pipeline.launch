@@ -12,6 +12,9 @@
   <arg name="terrain_params" default="$(find stereo_terrain_mapping)/config/terrain.yaml" doc="terrain parameters"/>
   <arg name="enable_terrain" default="true" doc="run the terrain nodelet (height map, cost map, footholds)"/>
   <arg name="terrain_input" default="mapping/surface" doc="the cloud the terrain fuses"/>
+  <arg name="enable_ptu" default="false" doc="run the PTU nodelet (off for bags, which carry the joints already)"/>
+  <arg name="ptu_port" default="/dev/ttyUSB0" doc="the PTU's serial device (stm_ptu_simulator makes one: --link PATH)"/>
+  <arg name="ptu_params" default="$(find stereo_terrain_mapping)/config/ptu.yaml" doc="PTU parameters"/>
   <arg name="output_dir" default="/tmp/stereo_terrain_mapping" doc="the only folder services may write into"/>
   <arg name="manager_prefix" default="" doc="launch-prefix of the manager, e.g. 'gdb -ex run --args'"/>
 
@@ -39,6 +42,12 @@
       <rosparam command="load" file="$(arg terrain_params)"/>
       <param name="output_dir" value="$(arg output_dir)"/>
       <remap from="input" to="$(arg terrain_input)"/>
+    </node>
+    <node if="$(arg enable_ptu)" pkg="nodelet" type="nodelet" name="ptu"
+          args="load stereo_terrain_mapping/ptu $(arg manager)" output="screen">
+      <rosparam command="load" file="$(arg ptu_params)"/>
+      <rosparam command="load" file="$(arg calibration)"/>
+      <param name="port" value="$(arg ptu_port)"/>
     </node>
   </group>
 </launch>

@@ -1,0 +1,434 @@
+// stereo_terrain_mapping/ptu: the pan/tilt unit that keeps the camera's gaze still while the robot trots
+// (paper section IV-C). Thin: reads parameters and messages, runs the ROS-free driver and gaze controller in
+// a control thread at the unit's rate, and publishes what the unit reports.
+//
+// In: imu/data (the body attitude and rate; orientation required), ptu/cmd (JointState, manual positioning:
+// suspends compensation for ~manual_timeout). Out: ptu/joint_states stamped when the unit read its encoders,
+// tf ptu_base_link -> ptu_pan_link -> ptu_tilt_link, diagnostics. The serial link is reopened, with
+// back-off, whenever it fails; resolution and limits are read again each time.
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include <boost/make_shared.hpp>
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <dynamic_reconfigure/server.h>
+#include <geometry_msgs/TransformStamped.h>
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <sensor_msgs/Imu.h>
+#include <sensor_msgs/JointState.h>
+#include <tf2_ros/transform_broadcaster.h>
+
+#include "stereo_terrain_mapping/PtuConfig.h"
+#include "stereo_terrain_mapping/core/ptu/gaze_controller.h"
+#include "stereo_terrain_mapping/core/ptu/ptu_driver.h"
+#include "stereo_terrain_mapping/ros/calibration_yaml.h"
+
+namespace stm {
+
+namespace {
+double steadyNow() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+constexpr double kDeg = M_PI / 180.0;
+}  // namespace
+
+class PtuNodelet : public nodelet::Nodelet {
+ public:
+  ~PtuNodelet() override;
+
+ private:
+  enum class Mode { kCompensating, kManual, kHolding };
+
+  void onInit() override;
+  void imuCb(const sensor_msgs::ImuConstPtr& imu);
+  void cmdCb(const sensor_msgs::JointStateConstPtr& cmd);
+  void reconfigureCb(stereo_terrain_mapping::PtuConfig& config, uint32_t level);
+  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat);
+  void controlLoop();
+  bool ensureConnected(double now);
+  void publish(const PtuJointReading& reading, double now);
+  bool loadHead(ros::NodeHandle& pnh, CameraHeadConfig* head);
+
+  // Set at start.
+  PtuDriverConfig driver_config_;
+  double control_rate_ = 60.0;
+  int max_timeouts_ = 3;
+  double reconnect_min_ = 0.5, reconnect_max_ = 5.0;
+  bool park_on_shutdown_ = true;
+  std::string ptu_base_frame_, pan_frame_, tilt_frame_, pan_joint_, tilt_joint_;
+  CameraHeadConfig head_;
+
+  std::unique_ptr<PtuDriver> driver_;  // the control thread's own, as are the two below
+  double next_try_ = 0.0, backoff_ = 0.0;  // reconnect back-off, steady clock
+  std::unique_ptr<GazeController> controller_;
+  std::thread thread_;
+  std::atomic<bool> running_{false};
+
+  std::mutex mutex_;  // everything below: callbacks, reconfigure, diagnostics and the control thread
+  stereo_terrain_mapping::PtuConfig config_;
+  bool have_imu_ = false;
+  Eigen::Quaterniond q_imu_ = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d omega_imu_ = Eigen::Vector3d::Zero();
+  double imu_received_ = 0.0;  // steady clock
+  ros::Time last_imu_stamp_;
+  bool heading_reset_ = false;
+  PanTilt manual_target_;
+  double manual_until_ = -1.0;  // steady clock
+  // Diagnostics.
+  Mode mode_ = Mode::kHolding;
+  bool connected_ = false;
+  std::string link_error_, why_holding_;
+  uint64_t cycles_ = 0, failed_exchanges_ = 0, reconnects_ = 0, connects_ = 0, bad_imu_ = 0, bad_cmd_ = 0;
+  uint64_t imu_time_jumps_ = 0;
+  double round_trip_ms_ = 0.0, cycle_rate_ = 0.0;
+  PtuJointReading last_reading_;
+  std::size_t timeouts_ = 0, error_replies_ = 0, dropped_bytes_ = 0;
+
+  ros::Subscriber sub_imu_, sub_cmd_;
+  ros::Publisher pub_joints_;
+  std::unique_ptr<tf2_ros::TransformBroadcaster> tf_broadcaster_;
+  std::unique_ptr<dynamic_reconfigure::Server<stereo_terrain_mapping::PtuConfig>> reconfigure_;
+  std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
+  ros::WallTimer diagnostics_timer_;
+};
+
+PtuNodelet::~PtuNodelet() {
+  running_ = false;
+  if (thread_.joinable()) thread_.join();
+}
+
+bool PtuNodelet::loadHead(ros::NodeHandle& pnh, CameraHeadConfig* head) {
+  XmlRpc::XmlRpcValue list;
+  if (!pnh.getParam("static_transforms", list)) {
+    NODELET_WARN("ptu: no %s/static_transforms (load config/calibration.yaml into the nodelet); pointing with the "
+                 "default head geometry", pnh.getNamespace().c_str());
+    return false;
+  }
+  try {
+    HeadCalibration cal;
+    cal.transforms = staticTransformsFromXmlRpc(list);
+    std::vector<double> offset;
+    if (pnh.getParam("ptu_pan_to_tilt_xyz", offset) && offset.size() == 3)
+      cal.pan_to_tilt_m = Eigen::Vector3d(offset[0], offset[1], offset[2]);
+    *head = cameraHeadFromCalibration(cal);
+    return true;
+  } catch (const std::exception& e) {
+    NODELET_ERROR("ptu: calibration unusable (%s); pointing with the default head geometry", e.what());
+    return false;
+  }
+}
+
+void PtuNodelet::onInit() {
+  ros::NodeHandle& nh = getNodeHandle();
+  ros::NodeHandle& pnh = getPrivateNodeHandle();
+  pnh.param<std::string>("port", driver_config_.device, "/dev/ttyUSB0");
+  pnh.param("baud", driver_config_.baud, 38400);
+  pnh.param("reply_timeout", driver_config_.reply_timeout_s, 0.1);
+  int accel = 8000;
+  pnh.param("acceleration", accel, 8000);
+  driver_config_.acceleration = std::max(0, accel);
+  pnh.param("control_rate", control_rate_, 60.0);
+  if (!(control_rate_ > 0.0 && control_rate_ <= 200.0)) {
+    NODELET_WARN("ptu: control_rate %.1f Hz out of (0, 200]; using 60", control_rate_);
+    control_rate_ = 60.0;
+  }
+  driver_config_.stop_horizon_s = 2.0 / control_rate_;
+  pnh.param("max_timeouts", max_timeouts_, 3);
+  pnh.param("reconnect_min", reconnect_min_, 0.5);
+  pnh.param("reconnect_max", reconnect_max_, 5.0);
+  pnh.param("park_on_shutdown", park_on_shutdown_, true);
+  pnh.param<std::string>("ptu_base_frame", ptu_base_frame_, "ptu_base_link");
+  pnh.param<std::string>("pan_frame", pan_frame_, "ptu_pan_link");
+  pnh.param<std::string>("tilt_frame", tilt_frame_, "ptu_tilt_link");
+  pnh.param<std::string>("pan_joint", pan_joint_, "ptu_pan");
+  pnh.param<std::string>("tilt_joint", tilt_joint_, "ptu_tilt");
+  loadHead(pnh, &head_);
+
+  controller_ = std::make_unique<GazeController>(GazeConfig(), PdGains(), head_);
+  driver_ = std::make_unique<PtuDriver>(driver_config_, steadyNow);
+  tf_broadcaster_ = std::make_unique<tf2_ros::TransformBroadcaster>();
+  pub_joints_ = nh.advertise<sensor_msgs::JointState>("ptu/joint_states", 10);
+
+  reconfigure_ = std::make_unique<dynamic_reconfigure::Server<stereo_terrain_mapping::PtuConfig>>(pnh);
+  reconfigure_->setCallback([this](stereo_terrain_mapping::PtuConfig& c, uint32_t level) { reconfigureCb(c, level); });
+
+  diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
+  diagnostics_->setHardwareID("PTU-D46 on " + driver_config_.device);
+  diagnostics_->add("ptu", this, &PtuNodelet::diagnose);
+  diagnostics_timer_ = nh.createWallTimer(ros::WallDuration(0.5), [this](const ros::WallTimerEvent&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    diagnostics_->update();
+  });
+
+  sub_imu_ = nh.subscribe<sensor_msgs::Imu>("imu/data", 20, &PtuNodelet::imuCb, this);
+  sub_cmd_ = nh.subscribe<sensor_msgs::JointState>("ptu/cmd", 5, &PtuNodelet::cmdCb, this);
+  NODELET_INFO("ptu: %s at %d baud, %.0f Hz loop, gaze from %s", driver_config_.device.c_str(), driver_config_.baud,
+               control_rate_, sub_imu_.getTopic().c_str());
+  running_ = true;
+  thread_ = std::thread([this] { controlLoop(); });
+}
+
+void PtuNodelet::reconfigureCb(stereo_terrain_mapping::PtuConfig& c, uint32_t /*level*/) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  config_ = c;
+  GazeConfig gaze;
+  gaze.gaze_pitch_rad = c.gaze_pitch * kDeg;
+  gaze.heading_time_constant_s = c.heading_time_constant;
+  PdGains gains;
+  gains.kp = c.kp;
+  gains.kd = c.kd;
+  gains.feedforward = c.feedforward;
+  gains.lead_s = c.lead;
+  gains.rate_filter_s = c.rate_filter;
+  controller_->setGaze(gaze);
+  controller_->setGains(gains);
+}
+
+void PtuNodelet::imuCb(const sensor_msgs::ImuConstPtr& imu) {
+  const auto& o = imu->orientation;
+  const auto& w = imu->angular_velocity;
+  const Eigen::Quaterniond q(o.w, o.x, o.y, o.z);
+  std::lock_guard<std::mutex> lock(mutex_);
+  // REP-145: covariance[0] = -1 says the IMU has no orientation estimate.
+  if (imu->orientation_covariance[0] == -1.0 || !std::isfinite(q.norm()) || std::abs(q.norm() - 1.0) > 0.01 ||
+      !std::isfinite(w.x) || !std::isfinite(w.y) || !std::isfinite(w.z)) {
+    ++bad_imu_;
+    NODELET_WARN_THROTTLE(5.0, "ptu: imu/data without a usable orientation (|q| = %.3f, covariance[0] = %.1f) or "
+                               "with a non-finite rate: dropped (%lu so far)",
+                          q.norm(), imu->orientation_covariance[0], static_cast<unsigned long>(bad_imu_));
+    return;
+  }
+  if (have_imu_ && imu->header.stamp < last_imu_stamp_) {
+    ++imu_time_jumps_;
+    heading_reset_ = true;
+    NODELET_WARN("ptu: imu/data went back in time by %.3f s (a bag looped?): the gaze heading restarts",
+                 (last_imu_stamp_ - imu->header.stamp).toSec());
+  }
+  last_imu_stamp_ = imu->header.stamp;
+  q_imu_ = q.normalized();
+  omega_imu_ = Eigen::Vector3d(w.x, w.y, w.z);
+  imu_received_ = steadyNow();
+  have_imu_ = true;
+}
+
+void PtuNodelet::cmdCb(const sensor_msgs::JointStateConstPtr& cmd) {
+  double pan = NAN, tilt = NAN;
+  if (cmd->name.empty() && cmd->position.size() == 2) {
+    pan = cmd->position[0];
+    tilt = cmd->position[1];
+  } else {
+    for (std::size_t i = 0; i < cmd->name.size() && i < cmd->position.size(); ++i) {
+      if (cmd->name[i] == pan_joint_) pan = cmd->position[i];
+      if (cmd->name[i] == tilt_joint_) tilt = cmd->position[i];
+    }
+  }
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!std::isfinite(pan) || !std::isfinite(tilt)) {
+    ++bad_cmd_;
+    NODELET_WARN("ptu: ptu/cmd needs finite positions for '%s' and '%s' (radians), or two unnamed positions: ignored",
+                 pan_joint_.c_str(), tilt_joint_.c_str());
+    return;
+  }
+  manual_target_ = {pan, tilt};
+  manual_until_ = steadyNow() + config_.manual_timeout;
+}
+
+bool PtuNodelet::ensureConnected(double now) {
+  if (driver_->connected()) return true;
+  if (now < next_try_) return false;
+  if (driver_->connect()) {
+    const JointRange pan = driver_->panRange(), tilt = driver_->tiltRange();
+    std::lock_guard<std::mutex> lock(mutex_);
+    controller_->setRanges(pan, tilt);
+    controller_->reset();
+    reconnects_ += connects_ > 0 ? 1 : 0;
+    ++connects_;
+    connected_ = true;
+    link_error_.clear();
+    backoff_ = 0.0;
+    NODELET_INFO("ptu: connected to %s: pan %.1f..%.1f deg, tilt %.1f..%.1f deg (down positive), %.0f deg/s, %s",
+                 driver_config_.device.c_str(), pan.min_rad / kDeg, pan.max_rad / kDeg, tilt.min_rad / kDeg,
+                 tilt.max_rad / kDeg, pan.max_speed_rad_s / kDeg,
+                 driver_->hasCombinedQuery() ? "combined position query" : "separate position queries");
+    return true;
+  }
+  backoff_ = backoff_ <= 0.0 ? reconnect_min_ : std::min(reconnect_max_, 2.0 * backoff_);
+  next_try_ = now + backoff_;
+  std::lock_guard<std::mutex> lock(mutex_);
+  connected_ = false;
+  if (link_error_ != driver_->error())
+    NODELET_ERROR("ptu: %s; retrying every %.1f s at most", driver_->error().c_str(), reconnect_max_);
+  link_error_ = driver_->error();
+  return false;
+}
+
+void PtuNodelet::controlLoop() {
+  const double period = 1.0 / control_rate_;
+  double next = steadyNow();
+  PtuJointReading reading;
+  bool have_reading = false;
+  int consecutive_failures = 0;
+  double rate_window_start = next;
+  uint64_t rate_window_cycles = 0;
+  while (running_ && ros::ok()) {
+    next += period;
+    const double now = steadyNow();
+    if (next < now - period) next = now;  // fell behind (a reconnect): do not try to catch up
+    if (!ensureConnected(now)) {
+      have_reading = false;
+      std::this_thread::sleep_for(std::chrono::duration<double>(std::min(0.1, period)));
+      next = steadyNow();
+      continue;
+    }
+    // The set-point for this cycle, by mode.
+    GazeSetpoint sp;
+    PanTilt cmd;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      const bool imu_fresh = have_imu_ && now - imu_received_ <= config_.imu_timeout;
+      if (heading_reset_) {
+        controller_->reset();
+        heading_reset_ = false;
+      }
+      if (now < manual_until_) {
+        mode_ = Mode::kManual;
+        sp = GazeController::fixedSetpoint(manual_target_);
+      } else if (config_.compensate && imu_fresh) {
+        mode_ = Mode::kCompensating;
+        controller_->updateHeading(q_imu_, imu_received_);
+        sp = controller_->setpoint(q_imu_, omega_imu_);
+      } else {
+        mode_ = Mode::kHolding;
+        why_holding_ = !config_.compensate ? "compensation off" : !have_imu_ ? "no imu/data yet" : "imu/data stale";
+        // The nominal joints: the gaze for a level body at the current heading.
+        const Eigen::Quaterniond level(Eigen::AngleAxisd(controller_->heading(), Eigen::Vector3d::UnitZ()));
+        sp = GazeController::fixedSetpoint(controller_->setpoint(level, Eigen::Vector3d::Zero()).position);
+        if (config_.compensate && have_imu_)
+          NODELET_WARN_THROTTLE(5.0, "ptu: imu/data %.2f s old (timeout %.2f s): holding the nominal joints",
+                                now - imu_received_, config_.imu_timeout);
+      }
+      const double limit = config_.speed_limit * kDeg;
+      if (have_reading) {
+        cmd = controller_->command(sp, reading, now);
+      }
+      cmd.pan = std::clamp(cmd.pan, -limit, limit);
+      cmd.tilt = std::clamp(cmd.tilt, -limit, limit);
+    }
+    const double sent = steadyNow();
+    PtuJointReading fresh;
+    if (driver_->exchange(cmd.pan, cmd.tilt, &fresh)) {
+      reading = fresh;
+      have_reading = true;
+      consecutive_failures = 0;
+      publish(reading, steadyNow());
+      std::lock_guard<std::mutex> lock(mutex_);
+      round_trip_ms_ = 1e3 * (steadyNow() - sent);
+      ++cycles_;
+      ++rate_window_cycles;
+      const double t = steadyNow();
+      if (t - rate_window_start >= 1.0) {
+        cycle_rate_ = rate_window_cycles / (t - rate_window_start);
+        rate_window_start = t;
+        rate_window_cycles = 0;
+      }
+    } else {
+      ++consecutive_failures;
+      std::lock_guard<std::mutex> lock(mutex_);
+      ++failed_exchanges_;
+      NODELET_WARN_THROTTLE(2.0, "ptu: exchange failed: %s", driver_->error().c_str());
+      if (!driver_->connected() || consecutive_failures >= max_timeouts_) {
+        NODELET_ERROR("ptu: link to %s lost (%s); reconnecting", driver_config_.device.c_str(), driver_->error().c_str());
+        driver_->disconnect();
+        connected_ = false;
+        link_error_ = driver_->error();
+        have_reading = false;
+        consecutive_failures = 0;
+      }
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      timeouts_ = driver_->timeouts();
+      error_replies_ = driver_->errorReplies();
+      dropped_bytes_ = driver_->droppedBytes();
+    }
+    std::this_thread::sleep_until(std::chrono::steady_clock::time_point(
+        std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(next))));
+  }
+  if (park_on_shutdown_ && driver_->connected()) {
+    const Eigen::Quaterniond level(Eigen::AngleAxisd(controller_->heading(), Eigen::Vector3d::UnitZ()));
+    const PanTilt nominal = controller_->setpoint(level, Eigen::Vector3d::Zero()).position;
+    driver_->moveTo(nominal.pan, nominal.tilt, 30.0 * kDeg);
+  }
+  driver_->disconnect();
+}
+
+void PtuNodelet::publish(const PtuJointReading& reading, double now) {
+  // The reading's stamp is on the steady clock: carry it to ROS time by its age.
+  const ros::Time stamp = ros::Time::now() - ros::Duration(std::max(0.0, now - reading.stamp));
+  auto js = boost::make_shared<sensor_msgs::JointState>();
+  js->header.stamp = stamp;
+  js->name = {pan_joint_, tilt_joint_};
+  js->position = {reading.pan_rad, reading.tilt_rad};
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    last_reading_ = reading;
+  }
+  pub_joints_.publish(js);
+
+  std::vector<geometry_msgs::TransformStamped> tfs(2);
+  const Eigen::Quaterniond qp(Eigen::AngleAxisd(reading.pan_rad, Eigen::Vector3d::UnitZ()));
+  const Eigen::Quaterniond qt(Eigen::AngleAxisd(reading.tilt_rad, Eigen::Vector3d::UnitY()));
+  tfs[0].header.stamp = tfs[1].header.stamp = stamp;
+  tfs[0].header.frame_id = ptu_base_frame_;
+  tfs[0].child_frame_id = pan_frame_;
+  tfs[0].transform.rotation.w = qp.w();
+  tfs[0].transform.rotation.z = qp.z();
+  tfs[1].header.frame_id = pan_frame_;
+  tfs[1].child_frame_id = tilt_frame_;
+  tfs[1].transform.translation.x = head_.pan_to_tilt_m.x();
+  tfs[1].transform.translation.y = head_.pan_to_tilt_m.y();
+  tfs[1].transform.translation.z = head_.pan_to_tilt_m.z();
+  tfs[1].transform.rotation.w = qt.w();
+  tfs[1].transform.rotation.y = qt.y();
+  tf_broadcaster_->sendTransform(tfs);
+}
+
+void PtuNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
+  const char* mode = mode_ == Mode::kCompensating ? "compensating" : mode_ == Mode::kManual ? "manual" : "holding";
+  if (!connected_) {
+    stat.summaryf(diagnostic_msgs::DiagnosticStatus::ERROR, "link down: %s", link_error_.c_str());
+  } else if (mode_ == Mode::kHolding && config_.compensate) {
+    stat.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "holding the nominal joints: %s", why_holding_.c_str());
+  } else if (cycle_rate_ > 0.0 && cycle_rate_ < 0.8 * control_rate_) {
+    stat.summaryf(diagnostic_msgs::DiagnosticStatus::WARN, "%s at %.1f Hz of %.0f Hz", mode, cycle_rate_, control_rate_);
+  } else {
+    stat.summaryf(diagnostic_msgs::DiagnosticStatus::OK, "%s", mode);
+  }
+  stat.add("device", driver_config_.device);
+  stat.add("link", connected_ ? "connected" : "down");
+  stat.add("mode", mode);
+  stat.add("cycle rate (Hz)", cycle_rate_);
+  stat.add("round trip (ms)", round_trip_ms_);
+  stat.add("pan (deg)", last_reading_.pan_rad / kDeg);
+  stat.add("tilt (deg)", last_reading_.tilt_rad / kDeg);
+  stat.add("cycles", cycles_);
+  stat.add("connects", connects_);
+  stat.add("reconnects", reconnects_);
+  stat.add("failed exchanges", failed_exchanges_);
+  stat.add("reply timeouts", timeouts_);
+  stat.add("error replies", error_replies_);
+  stat.add("noise bytes dropped", dropped_bytes_);
+  stat.add("bad imu messages", bad_imu_);
+  stat.add("imu time jumps", imu_time_jumps_);
+  stat.add("bad ptu/cmd messages", bad_cmd_);
+  if (!link_error_.empty()) stat.add("last link error", link_error_);
+}
+
+}  // namespace stm
+
+PLUGINLIB_EXPORT_CLASS(stm::PtuNodelet, nodelet::Nodelet)
