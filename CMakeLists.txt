@@ -15,7 +15,7 @@ set(ROS_DEPS roscpp nodelet pluginlib tf2 tf2_ros tf2_eigen cv_bridge image_tran
     camera_info_manager sensor_msgs stereo_msgs geometry_msgs nav_msgs std_msgs std_srvs message_filters
     dynamic_reconfigure rosbag diagnostic_updater visualization_msgs)
 find_package(catkin REQUIRED COMPONENTS ${ROS_DEPS} message_generation)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d video)
 find_package(Eigen3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(hwy REQUIRED)  # Highway: SIMD with run-time dispatch (libhwy-dev)
@@ -80,6 +80,10 @@ add_library(stm_core
   src/core/ptu/pty_simulator_server.cpp
   src/core/ptu/gaze_controller.cpp
   src/core/ptu/compensation_simulation.cpp
+  src/core/calibration/camera_model.cpp
+  src/core/calibration/calibration_solver.cpp
+  src/core/calibration/marker_tracker.cpp
+  src/core/calibration/calibration_scene.cpp
 )
 target_include_directories(stm_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> ${EIGEN3_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
@@ -97,6 +101,7 @@ add_library(stm_ros
   src/ros/zero_copy_audit.cpp
   src/ros/point_clouds.cpp
   src/ros/tf_lookup.cpp
+  src/ros/calibration_output.cpp
 )
 target_include_directories(stm_ros PUBLIC ${catkin_INCLUDE_DIRS})
 target_link_libraries(stm_ros PUBLIC stm_core ${catkin_LIBRARIES} yaml-cpp)
@@ -134,6 +139,9 @@ add_executable(stm_fusion_benchmark bench/fusion_benchmark.cpp)
 target_link_libraries(stm_fusion_benchmark stm_core opencv_rgbd)
 target_compile_definitions(stm_fusion_benchmark PRIVATE STM_DEFAULT_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../shared/data")
 
+add_executable(stm_calibrate src/tools/stm_calibrate.cpp)
+target_link_libraries(stm_calibrate stm_ros)
+
 add_executable(stm_ptu_benchmark bench/ptu_benchmark.cpp)
 target_link_libraries(stm_ptu_benchmark stm_core)
 
@@ -147,7 +155,7 @@ target_include_directories(stm_terrain_benchmark PRIVATE ${PCL_INCLUDE_DIRS})
 target_link_libraries(stm_terrain_benchmark stm_core ${PCL_LIBRARIES})
 
 install(TARGETS stm_core stm_ros stm_nodelets stm_synth stm_evaluate stm_disparity stm_fusion stm_stereo_benchmark stm_fusion_benchmark stm_terrain_benchmark
-  stm_ptu_benchmark stm_ptu_simulator
+  stm_ptu_benchmark stm_ptu_simulator stm_calibrate
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
