@@ -21,9 +21,9 @@ find_package(yaml-cpp REQUIRED)
 find_package(hwy REQUIRED)  # Highway: SIMD with run-time dispatch (libhwy-dev)
 find_package(octomap REQUIRED)  # the fusion world model (liboctomap-dev)
 
-add_service_files(FILES SaveWorld.srv SelectFootholds.srv SaveTerrain.srv)
+add_service_files(FILES SaveWorld.srv SelectFootholds.srv SaveTerrain.srv SolveCalibration.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
-generate_dynamic_reconfigure_options(cfg/Stereo.cfg cfg/Kinfu.cfg cfg/Terrain.cfg cfg/Ptu.cfg)
+generate_dynamic_reconfigure_options(cfg/Stereo.cfg cfg/Kinfu.cfg cfg/Terrain.cfg cfg/Ptu.cfg cfg/Calibration.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
@@ -113,6 +113,7 @@ add_library(stm_nodelets
   src/nodelets/kinfu_nodelet.cpp
   src/nodelets/terrain_nodelet.cpp
   src/nodelets/ptu_nodelet.cpp
+  src/nodelets/calibration_nodelet.cpp
 )
 target_link_libraries(stm_nodelets PUBLIC stm_ros)
 add_dependencies(stm_nodelets ${PROJECT_NAME}_gencfg ${PROJECT_NAME}_generate_messages_cpp)

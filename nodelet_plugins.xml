@@ -14,4 +14,7 @@
   <class name="stereo_terrain_mapping/ptu" type="stm::PtuNodelet" base_class_type="nodelet::Nodelet">
     <description>FLIR PTU-D46 over a serial line: IMU-driven gaze compensation with a PD loop per axis, joint states and their tf.</description>
   </class>
+  <class name="stereo_terrain_mapping/calibration" type="stm::CalibrationNodelet" base_class_type="nodelet::Nodelet">
+    <description>Camera-to-robot calibration from a coloured marker on the foot: CAMShift tracking in both images, tf for the marker, Levenberg-Marquardt with Brown distortion; writes the calibration yaml and camera_info files.</description>
+  </class>
 </library>

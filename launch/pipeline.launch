@@ -15,6 +15,8 @@
   <arg name="enable_ptu" default="false" doc="run the PTU nodelet (off for bags, which carry the joints already)"/>
   <arg name="ptu_port" default="/dev/ttyUSB0" doc="the PTU's serial device (stm_ptu_simulator makes one: --link PATH)"/>
   <arg name="ptu_params" default="$(find stereo_terrain_mapping)/config/ptu.yaml" doc="PTU parameters"/>
+  <arg name="enable_calibration" default="false" doc="run the calibration nodelet (services ~start, ~stop, ~solve)"/>
+  <arg name="marker_frame" default="foot_marker" doc="the foot marker's frame, from the leg kinematics"/>
   <arg name="output_dir" default="/tmp/stereo_terrain_mapping" doc="the only folder services may write into"/>
   <arg name="manager_prefix" default="" doc="launch-prefix of the manager, e.g. 'gdb -ex run --args'"/>
 
@@ -48,6 +50,12 @@
       <rosparam command="load" file="$(arg ptu_params)"/>
       <rosparam command="load" file="$(arg calibration)"/>
       <param name="port" value="$(arg ptu_port)"/>
+    </node>
+    <node if="$(arg enable_calibration)" pkg="nodelet" type="nodelet" name="calibration"
+          args="load stereo_terrain_mapping/calibration $(arg manager)" output="screen">
+      <rosparam command="load" file="$(arg calibration)"/>
+      <param name="marker_frame" value="$(arg marker_frame)"/>
+      <param name="output_dir" value="$(arg output_dir)"/>
     </node>
   </group>
 </launch>
