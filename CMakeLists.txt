@@ -23,11 +23,11 @@ find_package(octomap REQUIRED)  # the fusion world model (liboctomap-dev)
 
 add_service_files(FILES SaveWorld.srv SelectFootholds.srv SaveTerrain.srv SolveCalibration.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
-generate_dynamic_reconfigure_options(cfg/Stereo.cfg cfg/Kinfu.cfg cfg/Terrain.cfg cfg/Ptu.cfg cfg/Calibration.cfg)
+generate_dynamic_reconfigure_options(cfg/Stereo.cfg cfg/Kinfu.cfg cfg/Terrain.cfg cfg/Ptu.cfg cfg/Calibration.cfg cfg/Capture.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES stm_core stm_ros
+  LIBRARIES stm_core stm_capture stm_ros
   CATKIN_DEPENDS ${ROS_DEPS} message_runtime
   DEPENDS OpenCV)
 
@@ -84,6 +84,7 @@ add_library(stm_core
   src/core/calibration/calibration_solver.cpp
   src/core/calibration/marker_tracker.cpp
   src/core/calibration/calibration_scene.cpp
+  src/core/capture/clock_mapper.cpp
 )
 target_include_directories(stm_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> ${EIGEN3_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
@@ -91,6 +92,12 @@ target_include_directories(stm_core PUBLIC
 target_include_directories(stm_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${OCTOMAP_INCLUDE_DIRS})
 find_package(Threads REQUIRED)
 target_link_libraries(stm_core PUBLIC ${OpenCV_LIBS} Threads::Threads PRIVATE hwy::hwy ${OCTOMAP_LIBRARIES})
+
+# The Aravis camera wrapper: ROS-free too, in its own library so that only capture links glib and Aravis.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)  # libaravis-dev
+add_library(stm_capture src/core/capture/aravis_camera.cpp)
+target_link_libraries(stm_capture PUBLIC stm_core PRIVATE PkgConfig::ARAVIS)
 
 # ---------------------------------------------------------------------------------------------------------
 # ROS layer: message conversions shared by nodelets and tools, then the nodelets.
@@ -114,8 +121,9 @@ add_library(stm_nodelets
   src/nodelets/terrain_nodelet.cpp
   src/nodelets/ptu_nodelet.cpp
   src/nodelets/calibration_nodelet.cpp
+  src/nodelets/capture_nodelet.cpp
 )
-target_link_libraries(stm_nodelets PUBLIC stm_ros)
+target_link_libraries(stm_nodelets PUBLIC stm_ros stm_capture)
 add_dependencies(stm_nodelets ${PROJECT_NAME}_gencfg ${PROJECT_NAME}_generate_messages_cpp)
 
 # ---------------------------------------------------------------------------------------------------------
@@ -155,7 +163,7 @@ add_executable(stm_terrain_benchmark bench/terrain_benchmark.cpp)
 target_include_directories(stm_terrain_benchmark PRIVATE ${PCL_INCLUDE_DIRS})
 target_link_libraries(stm_terrain_benchmark stm_core ${PCL_LIBRARIES})
 
-install(TARGETS stm_core stm_ros stm_nodelets stm_synth stm_evaluate stm_disparity stm_fusion stm_stereo_benchmark stm_fusion_benchmark stm_terrain_benchmark
+install(TARGETS stm_core stm_capture stm_ros stm_nodelets stm_synth stm_evaluate stm_disparity stm_fusion stm_stereo_benchmark stm_fusion_benchmark stm_terrain_benchmark
   stm_ptu_benchmark stm_ptu_simulator stm_calibrate
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}

@@ -17,4 +17,7 @@
   <class name="stereo_terrain_mapping/calibration" type="stm::CalibrationNodelet" base_class_type="nodelet::Nodelet">
     <description>Camera-to-robot calibration from a coloured marker on the foot: CAMShift tracking in both images, tf for the marker, Levenberg-Marquardt with Brown distortion; writes the calibration yaml and camera_info files.</description>
   </class>
+  <class name="stereo_terrain_mapping/capture" type="stm::CaptureNodelet" base_class_type="nodelet::Nodelet">
+    <description>Two GenICam cameras through Aravis as one synchronised pair (software, hardware or free-running), timestamps paired, published from the driver's buffers without a copy, with camera_info.</description>
+  </class>
 </library>

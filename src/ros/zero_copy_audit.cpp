@@ -1,6 +1,7 @@
 #include "stereo_terrain_mapping/ros/zero_copy_audit.h"
 
 #include <array>
+#include <map>
 #include <mutex>
 
 namespace stm {
@@ -15,7 +16,28 @@ std::mutex g_mutex;
 std::array<Entry, 1024> g_ring;
 size_t g_next = 0;
 
+std::map<const char*, std::size_t> g_driver_memory;  // begin -> bytes
+
 }  // namespace
+
+void noteDriverMemory(const void* begin, std::size_t bytes) {
+  std::lock_guard<std::mutex> lock(g_mutex);
+  g_driver_memory[static_cast<const char*>(begin)] = bytes;
+}
+
+void forgetDriverMemory(const void* begin) {
+  std::lock_guard<std::mutex> lock(g_mutex);
+  g_driver_memory.erase(static_cast<const char*>(begin));
+}
+
+bool isDriverMemory(const void* pixels) {
+  std::lock_guard<std::mutex> lock(g_mutex);
+  const char* p = static_cast<const char*>(pixels);
+  auto it = g_driver_memory.upper_bound(p);
+  if (it == g_driver_memory.begin()) return false;
+  --it;
+  return p >= it->first && p < it->first + it->second;
+}
 
 void noteZeroCopyPublished(const void* msg, const ros::Time& stamp) {
   std::lock_guard<std::mutex> lock(g_mutex);

@@ -1,6 +1,7 @@
 // Test-only nodelets for the zero-copy tests. pointer_source publishes small images at 50 Hz and notes
 // each one in the zero-copy audit; pointer_sink subscribes to any sensor_msgs/Image topic and reports how
-// many messages arrived and how many were the very objects a publisher in this process handed over.
+// many messages arrived, how many were the very objects a publisher in this process handed over, and how
+// many carried their pixels in a capture driver's own buffers.
 #include <boost/make_shared.hpp>
 #include <nodelet/nodelet.h>
 #include <pluginlib/class_list_macros.hpp>
@@ -43,14 +44,15 @@ class PointerSinkNodelet : public nodelet::Nodelet {
     sub_ = getNodeHandle().subscribe<sensor_msgs::Image>(topic, 5, [this](const sensor_msgs::ImageConstPtr& msg) {
       ++received_;
       if (stm::wasPublishedInThisProcess(msg.get(), msg->header.stamp)) ++shared_;
+      if (!msg->data.empty() && stm::isDriverMemory(msg->data.data())) ++driver_memory_;
       std_msgs::Int32MultiArray r;
-      r.data = {received_, shared_};
+      r.data = {received_, shared_, driver_memory_};
       report_.publish(r);
     });
   }
   ros::Subscriber sub_;
   ros::Publisher report_;
-  int received_ = 0, shared_ = 0;
+  int received_ = 0, shared_ = 0, driver_memory_ = 0;
 };
 
 }  // namespace stm_test
