@@ -148,6 +148,9 @@ add_executable(stm_fusion_benchmark bench/fusion_benchmark.cpp)
 target_link_libraries(stm_fusion_benchmark stm_core opencv_rgbd)
 target_compile_definitions(stm_fusion_benchmark PRIVATE STM_DEFAULT_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../shared/data")
 
+add_executable(stm_capture_benchmark bench/capture_benchmark.cpp)
+target_link_libraries(stm_capture_benchmark stm_capture)
+
 add_executable(stm_calibrate src/tools/stm_calibrate.cpp)
 target_link_libraries(stm_calibrate stm_ros)
 
@@ -164,7 +167,7 @@ target_include_directories(stm_terrain_benchmark PRIVATE ${PCL_INCLUDE_DIRS})
 target_link_libraries(stm_terrain_benchmark stm_core ${PCL_LIBRARIES})
 
 install(TARGETS stm_core stm_capture stm_ros stm_nodelets stm_synth stm_evaluate stm_disparity stm_fusion stm_stereo_benchmark stm_fusion_benchmark stm_terrain_benchmark
-  stm_ptu_benchmark stm_ptu_simulator stm_calibrate
+  stm_ptu_benchmark stm_ptu_simulator stm_calibrate stm_capture_benchmark
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

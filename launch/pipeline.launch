@@ -15,6 +15,10 @@
   <arg name="enable_ptu" default="false" doc="run the PTU nodelet (off for bags, which carry the joints already)"/>
   <arg name="ptu_port" default="/dev/ttyUSB0" doc="the PTU's serial device (stm_ptu_simulator makes one: --link PATH)"/>
   <arg name="ptu_params" default="$(find stereo_terrain_mapping)/config/ptu.yaml" doc="PTU parameters"/>
+  <arg name="enable_capture" default="false" doc="run the Aravis capture nodelet (off for bags, which carry the images)"/>
+  <arg name="capture_params" default="$(find stereo_terrain_mapping)/config/capture.yaml" doc="capture parameters (device ids)"/>
+  <arg name="left_camera_info_url" default="file://$(find stereo_terrain_mapping)/config/camera_left.yaml" doc="left camera_info"/>
+  <arg name="right_camera_info_url" default="file://$(find stereo_terrain_mapping)/config/camera_right.yaml" doc="right camera_info"/>
   <arg name="enable_calibration" default="false" doc="run the calibration nodelet (services ~start, ~stop, ~solve)"/>
   <arg name="marker_frame" default="foot_marker" doc="the foot marker's frame, from the leg kinematics"/>
   <arg name="output_dir" default="/tmp/stereo_terrain_mapping" doc="the only folder services may write into"/>
@@ -25,6 +29,12 @@
     <node pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen"
           launch-prefix="$(arg manager_prefix)">
       <param name="num_worker_threads" value="4"/>
+    </node>
+    <node if="$(arg enable_capture)" pkg="nodelet" type="nodelet" name="capture"
+          args="load stereo_terrain_mapping/capture $(arg manager)" output="screen">
+      <rosparam command="load" file="$(arg capture_params)"/>
+      <param name="left_camera_info_url" value="$(arg left_camera_info_url)"/>
+      <param name="right_camera_info_url" value="$(arg right_camera_info_url)"/>
     </node>
     <node if="$(arg enable_static_tf)" pkg="nodelet" type="nodelet" name="static_tf"
           args="load stereo_terrain_mapping/static_tf $(arg manager)" output="screen">

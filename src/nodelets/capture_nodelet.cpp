@@ -37,6 +37,10 @@ namespace {
 using ImagePtr = boost::shared_ptr<sensor_msgs::Image>;
 namespace enc = sensor_msgs::image_encodings;
 
+double steadyNow() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
 int64_t hostNowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
@@ -105,7 +109,7 @@ class CaptureNodelet : public nodelet::Nodelet {
   Side left_{"left"}, right_{"right"};
   std::unique_ptr<FramePairer<ImagePtr>> pairer_;
   PairingStats pairing_;
-  uint64_t bytes_copied_ = 0, pairs_published_ = 0, incomplete_ = 0;
+  uint64_t bytes_copied_ = 0, frames_captured_ = 0, pairs_published_ = 0, incomplete_ = 0;
   bool acquiring_ = false;
   std::string state_ = "starting";
 
@@ -228,7 +232,7 @@ bool CaptureNodelet::ensureOpen(Side& s, double now) {
     s.backoff = 0.0;
     s.error.clear();
     s.clock.reset();
-    s.last_frame = now;
+    s.last_frame = steadyNow();  // opening took a while (device discovery): the frame timeout starts now
     NODELET_INFO("capture: %s camera '%s' open, %s, %zu bytes a frame", s.name, s.device_id.c_str(),
                  cs.pixel_format.c_str(), s.camera.payloadBytes());
     return true;
@@ -263,7 +267,7 @@ ImagePtr CaptureNodelet::lend(Side& s, const Frame& f, const ros::Time& stamp) {
 void CaptureNodelet::loop() {
   double next_trigger = 0.0;
   while (running_ && ros::ok()) {
-    const double now = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+    const double now = steadyNow();
     stereo_terrain_mapping::CaptureConfig c;
     bool reopen;
     {
@@ -328,11 +332,15 @@ void CaptureNodelet::loop() {
       // Host time of the exposure: the camera's clock mapped through the fastest arrivals.
       s->clock.observe(f.camera_ns, host);
       const int64_t stamp_ns = s->clock.toHost(f.camera_ns);
-      s->last_frame = now;
+      s->last_frame = steadyNow();
       ros::Time stamp;
       stamp.fromNSec(static_cast<uint64_t>(stamp_ns));
       ImagePtr msg = lend(*s, f, stamp);
       if (!msg) continue;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        ++frames_captured_;
+      }
       if (enc::isBayer(msg->encoding) && c.debayer) {
         // The one copy: debayering makes new pixels.
         const cv::Mat raw(msg->height, msg->width, CV_8UC1, const_cast<uint8_t*>(msg->data.data()), msg->step);
@@ -378,11 +386,12 @@ void CaptureNodelet::loop() {
       }
     }
     // A camera that stopped answering: reconnect it.
+    const double checked = steadyNow();
     for (Side* s : {&left_, &right_}) {
       if (!s->camera.isOpen()) continue;
       if (s->camera.controlLost()) closeSide(*s, "control lost (heartbeat)");
-      else if (now - s->last_frame > c.frame_timeout)
-        closeSide(*s, "no frame for " + std::to_string(now - s->last_frame) + " s (" +
+      else if (checked - s->last_frame > c.frame_timeout)
+        closeSide(*s, "no frame for " + std::to_string(checked - s->last_frame) + " s (" +
                           std::to_string(s->camera.stats().frames) + " frames, " +
                           std::to_string(s->camera.stats().incomplete) + " incomplete buffers since open)");
     }
@@ -422,7 +431,8 @@ void CaptureNodelet::diagnosePair(diagnostic_updater::DiagnosticStatusWrapper& s
   stat.add("dropped left (unpaired)", pairing_.dropped_left);
   stat.add("dropped right (unpaired)", pairing_.dropped_right);
   stat.add("incomplete buffers", incomplete_);
-  stat.add("bytes copied per frame", pairs_published_ ? static_cast<double>(bytes_copied_) / (2.0 * pairs_published_) : 0.0);
+  stat.add("frames captured", frames_captured_);
+  stat.add("bytes copied per frame", frames_captured_ ? static_cast<double>(bytes_copied_) / frames_captured_ : 0.0);
 }
 
 }  // namespace stm

@@ -80,7 +80,11 @@ bool AravisCamera::open(const CameraSettings& s, const MemoryFactory& memory, st
   settings_ = s;
   control_lost_ = false;
   unresponsive_ = false;
+  stats_ = CameraStats();
   GError* e = nullptr;
+  // A fresh discovery first: opened from a stale device list, a GigE Vision camera answers its control
+  // channel but its stream never arrives (seen with arv-fake-gv-camera restarted under the same id).
+  arv_update_device_list();
   camera_ = arv_camera_new(s.device_id.c_str(), &e);
   if (!camera_) {
     *error = "cannot open camera '" + s.device_id + "' (" + takeError(&e) + "); available: " + joined(listDevices());
