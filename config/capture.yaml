@@ -1,8 +1,7 @@
 # Capture nodelet (stereo_terrain_mapping/capture). Tunables (trigger, pixel format, rate, exposure, gain,
 # region, pairing) are in cfg/Capture.cfg; these are read once at start.
-left_device_id: Fake_1                # GenICam ids as arv-tool-0.8 lists them
-right_device_id: Fake_1
-enable_fake_interface: true           # Aravis' in-process fake cameras (Fake_1); false on the robot
+# Device ids and enable_fake_interface come from pipeline.launch's arguments (left_device_id,
+# right_device_id, enable_fake_interface); a node loading this file alone sets them as parameters.
 left_frame_id: camera_left_optical_frame
 right_frame_id: camera_right_optical_frame
 lazy: true                            # acquire only while someone subscribes

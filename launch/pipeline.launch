@@ -16,6 +16,10 @@
   <arg name="ptu_port" default="/dev/ttyUSB0" doc="the PTU's serial device (stm_ptu_simulator makes one: --link PATH)"/>
   <arg name="ptu_params" default="$(find stereo_terrain_mapping)/config/ptu.yaml" doc="PTU parameters"/>
   <arg name="enable_capture" default="false" doc="run the Aravis capture nodelet (off for bags, which carry the images)"/>
+  <arg name="left_device_id" default="Fake_1" doc="left camera's GenICam id"/>
+  <arg name="right_device_id" default="Fake_1" doc="right camera's GenICam id"/>
+  <arg name="enable_fake_interface" default="true" doc="allow Aravis' in-process fake cameras"/>
+  <arg name="enable_diagnostics_aggregator" default="true" doc="group /diagnostics by stage into /diagnostics_agg"/>
   <arg name="capture_params" default="$(find stereo_terrain_mapping)/config/capture.yaml" doc="capture parameters (device ids)"/>
   <arg name="left_camera_info_url" default="file://$(find stereo_terrain_mapping)/config/camera_left.yaml" doc="left camera_info"/>
   <arg name="right_camera_info_url" default="file://$(find stereo_terrain_mapping)/config/camera_right.yaml" doc="right camera_info"/>
@@ -35,6 +39,9 @@
       <rosparam command="load" file="$(arg capture_params)"/>
       <param name="left_camera_info_url" value="$(arg left_camera_info_url)"/>
       <param name="right_camera_info_url" value="$(arg right_camera_info_url)"/>
+      <param name="left_device_id" value="$(arg left_device_id)"/>
+      <param name="right_device_id" value="$(arg right_device_id)"/>
+      <param name="enable_fake_interface" value="$(arg enable_fake_interface)"/>
     </node>
     <node if="$(arg enable_static_tf)" pkg="nodelet" type="nodelet" name="static_tf"
           args="load stereo_terrain_mapping/static_tf $(arg manager)" output="screen">
@@ -66,6 +73,10 @@
       <rosparam command="load" file="$(arg calibration)"/>
       <param name="marker_frame" value="$(arg marker_frame)"/>
       <param name="output_dir" value="$(arg output_dir)"/>
+    </node>
+    <node if="$(arg enable_diagnostics_aggregator)" pkg="diagnostic_aggregator" type="aggregator_node"
+          name="diagnostic_aggregator" output="log">
+      <rosparam command="load" file="$(find stereo_terrain_mapping)/config/diagnostics.yaml"/>
     </node>
   </group>
 </launch>

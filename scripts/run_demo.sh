@@ -30,12 +30,21 @@ t0=$(date +%s)
 rosrun stereo_terrain_mapping stm_synth --out "$out/sequence" --scene "$scene" --frames "$frames" --seed "$seed"
 t1=$(date +%s)
 echo "== 2/2 replaying $out/sequence/sequence.bag through the pipeline (one nodelet manager) at rate $rate"
+rm -f "$out/progress.txt"
 roslaunch --no-summary stereo_terrain_mapping demo.launch bag:="$out/sequence/sequence.bag" out:="$out" rate:="$rate" scene:="$scene" seed:="$seed" \
-  > "$out/replay.log" 2>&1 || { tail -40 "$out/replay.log"; echo "replay failed: see $out/replay.log"; exit 1; }
+  > "$out/replay.log" 2>&1 &
+replay_pid=$!
+# Progress every 15 s while the replay runs (stm_evaluate writes it every 30 frames).
+while kill -0 "$replay_pid" 2>/dev/null; do
+  sleep 15
+  if [ -f "$out/progress.txt" ]; then echo "   ... $(cat "$out/progress.txt") of $frames"; fi
+done
+wait "$replay_pid" || { tail -40 "$out/replay.log"; echo "replay failed: see $out/replay.log"; exit 1; }
 t2=$(date +%s)
 echo
 echo "== summary"
 echo "ran: stm_synth ($((t1 - t0)) s), then nodelets static_tf, stereo, kinfu and terrain in one manager on the bag ($((t2 - t1)) s)"
 cat "$out/summary.md"
 echo
-echo "results in $out: summary.md, metrics.csv, terrain_height.png, terrain_cost.png, replay.log, sequence/ (bag, ground truth, PFM, TUM poses)"
+echo "report: $out/report.md (maps, trajectory plot, timings, rates, latency, errors against ground truth)"
+echo "results in $out: report.md, summary.md, metrics.csv, terrain_height.png, terrain_cost.png, terrain_error.png, trajectory.png, replay.log, sequence/ (bag, ground truth, PFM, TUM poses)"

@@ -12,4 +12,5 @@ $SUDO apt-get install -y --no-install-recommends \
   librostest-dev python3-rostest python3-rosbag librosbag-dev python3-sensor-msgs python3-yaml \
   liboctomap-dev libaravis-dev aravis-tools libopencv-dev libopencv-contrib-dev libeigen3-dev libgtest-dev \
   libyaml-cpp-dev libhwy-dev libdiagnostic-updater-dev libdiagnostic-aggregator-tools \
-  ros-message-generation ros-message-runtime libvisualization-msgs-dev libstd-srvs-dev libnav-msgs-dev
+  ros-message-generation ros-message-runtime libvisualization-msgs-dev libstd-srvs-dev libnav-msgs-dev \
+  libdiagnostic-aggregator-dev rviz xvfb imagemagick libgl1-mesa-dri

@@ -50,7 +50,17 @@ class Evaluator {
     height_sub_ = nh.subscribe<sensor_msgs::Image>("terrain/height_map", 2, [this](const sensor_msgs::ImageConstPtr& m) {
       pending_height_ = m;
     });
+    // End-to-end latency: the wall time from a stereo image reaching the pipeline to the cost map made from it
+    // (the stamp travels along: depth, surface and maps keep the image's).
+    image_sub_ = nh.subscribe<sensor_msgs::Image>("stereo/left/image_raw", 20, [this](const sensor_msgs::ImageConstPtr& m) {
+      image_wall_[m->header.stamp] = ros::WallTime::now().toSec();
+      while (image_wall_.size() > 400) image_wall_.erase(image_wall_.begin());
+    });
     cost_sub_ = nh.subscribe<sensor_msgs::Image>("terrain/cost_image", 2, [this](const sensor_msgs::ImageConstPtr& m) {
+      const double now = ros::WallTime::now().toSec();
+      cost_arrivals_.push_back(now);
+      const auto it = image_wall_.find(m->header.stamp);
+      if (it != image_wall_.end()) latencies_ms_.push_back(1e3 * (now - it->second));
       // A height map and its costs of one update (same stamp), placed by the info of that update.
       if (pending_height_ && pending_height_->header.stamp == m->header.stamp && info_ &&
           info_->map_load_time == m->header.stamp) {
@@ -73,6 +83,7 @@ class Evaluator {
     });
     pose_sub_ = nh.subscribe<geometry_msgs::PoseStamped>("mapping/pose", 50, [this](const geometry_msgs::PoseStampedConstPtr& m) {
       est_poses_.push_back({m->header.stamp.toSec(), stm::fromPoseMsg(m->pose)});
+      pose_arrivals_.push_back(ros::WallTime::now().toSec());
     });
     gt_pose_sub_ = nh.subscribe<geometry_msgs::PoseStamped>("ground_truth/camera_pose", 50,
                                                             [this](const geometry_msgs::PoseStampedConstPtr& m) {
@@ -117,8 +128,84 @@ class Evaluator {
        << (est_m.empty() ? NAN : 1000.0 * stm::trajectoryRmseFirstAligned(est_m, gt_m)) << " mm over "
        << est_m.size() << " poses |\n";
     for (const auto& t : timings_) md << "| " << t.first << ": median frame time | " << median(t.second) << " ms |\n";
+    md << "| rates (wall clock): stereo/depth, mapping/pose, terrain maps | " << rate << ", " << wallRate(pose_arrivals_)
+       << ", " << wallRate(cost_arrivals_) << " Hz |\n";
+    std::vector<double> lat = latencies_ms_;
+    std::sort(lat.begin(), lat.end());
+    md << "| end-to-end latency, image in to cost map out (median, 95 %) | "
+       << (lat.empty() ? NAN : lat[lat.size() / 2]) << ", " << (lat.empty() ? NAN : lat[lat.size() * 95 / 100])
+       << " ms over " << lat.size() << " maps (target: under 100 ms) |\n";
     writeTerrain(md, est_m, gt_m);
+    writeTrajectoryPlot(est_m, gt_m);
+    md << "| mapping: trajectory plot | trajectory.png (top view and height; estimate red, truth green) |\n";
     md << "\nPer-frame figures: metrics.csv\n";
+    md.close();
+    writeReport();
+  }
+
+  static double wallRate(const std::vector<double>& t) {
+    return t.size() > 2 ? (t.size() - 1) / (t.back() - t.front()) : NAN;
+  }
+
+  // The estimated and true camera paths, first poses aligned: a top view (x right, y up) and the height over
+  // time, in one PNG drawn with OpenCV.
+  void writeTrajectoryPlot(const std::vector<stm::StampedPose>& est_m, const std::vector<stm::StampedPose>& gt_m) const {
+    if (est_m.size() < 2) return;
+    const Eigen::Isometry3d align = gt_m.front().pose * est_m.front().pose.inverse();
+    std::vector<Eigen::Vector3d> e, g;
+    for (std::size_t i = 0; i < est_m.size(); ++i) {
+      e.push_back((align * est_m[i].pose).translation());
+      g.push_back(gt_m[i].pose.translation());
+    }
+    Eigen::Vector3d lo = g[0], hi = g[0];
+    for (const auto* v : {&e, &g})
+      for (const auto& p : *v) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+    const int W = 900, H = 420, pad = 40;
+    cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
+    const double span_xy = std::max({hi.x() - lo.x(), hi.y() - lo.y(), 0.05});
+    const double sxy = std::min(440.0 - 2 * pad, H - 2.0 * pad) / span_xy;
+    auto top = [&](const Eigen::Vector3d& p) {
+      return cv::Point(pad + static_cast<int>((p.x() - lo.x()) * sxy), H - pad - static_cast<int>((p.y() - lo.y()) * sxy));
+    };
+    const double span_z = std::max(hi.z() - lo.z(), 0.02);
+    auto side = [&](std::size_t i, const Eigen::Vector3d& p) {
+      return cv::Point(480 + static_cast<int>(i * (W - 480 - pad) / std::max<std::size_t>(1, e.size() - 1)),
+                       H - pad - static_cast<int>((p.z() - lo.z()) / span_z * (H - 2 * pad)));
+    };
+    for (std::size_t i = 1; i < e.size(); ++i) {
+      cv::line(img, top(g[i - 1]), top(g[i]), cv::Scalar(0, 160, 0), 2);
+      cv::line(img, top(e[i - 1]), top(e[i]), cv::Scalar(0, 0, 220), 1);
+      cv::line(img, side(i - 1, g[i - 1]), side(i, g[i]), cv::Scalar(0, 160, 0), 2);
+      cv::line(img, side(i - 1, e[i - 1]), side(i, e[i]), cv::Scalar(0, 0, 220), 1);
+    }
+    char text[128];
+    std::snprintf(text, sizeof(text), "top view: %.2f m across", span_xy);
+    cv::putText(img, text, {pad, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1);
+    std::snprintf(text, sizeof(text), "camera height over %zu frames: %.0f mm range", e.size(), 1e3 * span_z);
+    cv::putText(img, text, {480, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1);
+    cv::imwrite(out_ + "/trajectory.png", img);
+  }
+
+  // report.md: the summary's table with the images inline, for a browser or any Markdown viewer.
+  void writeReport() const {
+    std::ifstream in(out_ + "/summary.md");
+    std::ofstream md(out_ + "/report.md");
+    md << "# stereo_terrain_mapping: demo report\n\n";
+    md << "Synthetic " << scene_ << " sequence (seed " << seed_ << ") replayed through the pipeline's nodelets "
+       << "(static_tf, stereo, kinfu, terrain) in one manager, scored against the renderer's ground truth.\n\n";
+    md << "| height map | cost map | height error |\n|---|---|---|\n";
+    md << "| ![height](terrain_height.png) | ![cost](terrain_cost.png) | ![error](terrain_error.png) |\n\n";
+    md << "![trajectory](trajectory.png)\n\n";
+    std::string line;
+    bool first = true;
+    while (std::getline(in, line)) {
+      if (first && line.rfind("# ", 0) == 0) {  // the summary's own title
+        first = false;
+        md << "## Figures\n";
+        continue;
+      }
+      md << line << '\n';
+    }
   }
 
   // The last height map against the scene: map placed in the scene by the first pose pair (the mapping
@@ -201,13 +288,19 @@ class Evaluator {
     frames_.push_back(f);
     est_.erase(e);
     gt_.erase(g);
-    if (frames_.size() % 30 == 0)
+    if (frames_.size() % 30 == 0) {
       ROS_INFO("stm_evaluate: %zu frames, last median depth error %.2f %%", frames_.size(), 100.0 * f.median_rel_depth_err);
+      // One line a progress file for the demo script to show while the replay runs.
+      std::ofstream(out_ + "/progress.txt") << frames_.size() << " frames replayed, " << terrain_updates_
+                                             << " terrain updates\n";
+    }
   }
 
   std::string out_, scene_;
   int seed_ = 1;
-  ros::Subscriber height_sub_, cost_sub_, info_sub_;
+  ros::Subscriber height_sub_, cost_sub_, info_sub_, image_sub_;
+  std::map<ros::Time, double> image_wall_;
+  std::vector<double> latencies_ms_, cost_arrivals_, pose_arrivals_;
   sensor_msgs::ImageConstPtr pending_height_, height_, cost_;
   nav_msgs::MapMetaDataConstPtr info_;
   nav_msgs::MapMetaData terrain_info_;
@@ -234,6 +327,6 @@ int main(int argc, char** argv) {
   Evaluator evaluator(nh, out, scene, seed);
   ros::spin();  // until roslaunch ends the replay (SIGINT)
   evaluator.write();
-  std::printf("stm_evaluate: wrote %s/summary.md\n", out.c_str());
+  std::printf("stm_evaluate: wrote %s/summary.md and report.md\n", out.c_str());
   return 0;
 }

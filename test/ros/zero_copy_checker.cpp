@@ -15,7 +15,7 @@ TEST(ZeroCopy, MessagesAreSharedExactlyWhenInOneManager) {
   int received = 0, shared = 0;
   ros::Subscriber sub = nh.subscribe<std_msgs::Int32MultiArray>("zero_copy/report", 10,
                                                                 [&](const std_msgs::Int32MultiArrayConstPtr& m) {
-                                                                  if (m->data.size() == 2) {
+                                                                  if (m->data.size() >= 2) {  // a third number: pixels in driver memory (capture only)
                                                                     received = m->data[0];
                                                                     shared = m->data[1];
                                                                   }

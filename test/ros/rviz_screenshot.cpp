@@ -1,0 +1,98 @@
+// rviz in a real X server (Xvfb): once the pipeline publishes cost maps and clouds, screenshots of the whole
+// screen (ImageMagick's import) are taken until the view shows the cost map's colour scale and the point
+// clouds' colours, or a deadline passes. The last screenshot is kept with the test results
+// (ROS_TEST_RESULTS_DIR or ~/.ros/test_results, stereo_terrain_mapping/rviz_screenshot.png).
+//
+// What is counted: rviz's "costmap" scheme draws cost 100 (and our unknown cells, 100) magenta and costs
+// 1-98 from blue to red; the clouds use AxisColor, a rainbow by height, so many pixels of green, yellow and
+// cyan hues appear only if a cloud is drawn (the background is dark grey, the images grey).
+#include <sys/stat.h>
+
+#include <cstdlib>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nav_msgs/OccupancyGrid.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <ros/ros.h>
+#include <sensor_msgs/PointCloud2.h>
+
+#include "wait_for.h"
+
+namespace {
+
+using stm::test::waitFor;
+
+struct ColourCounts {
+  int magenta = 0;   // cost map: lethal / unknown
+  int cost_scale = 0;  // cost map: blue-to-red gradient (hue 0-120 deg... in rviz's costmap palette)
+  int rainbow = 0;   // AxisColor clouds: green, yellow, cyan hues
+  int total = 0;
+};
+
+ColourCounts count(const cv::Mat& bgr) {
+  cv::Mat hsv;
+  cv::cvtColor(bgr, hsv, cv::COLOR_BGR2HSV);
+  ColourCounts c;
+  c.total = static_cast<int>(bgr.total());
+  for (int y = 0; y < hsv.rows; ++y)
+    for (int x = 0; x < hsv.cols; ++x) {
+      const cv::Vec3b p = hsv.at<cv::Vec3b>(y, x);
+      const int h = p[0] * 2, s = p[1], v = p[2];  // h in degrees
+      if (s < 120 || v < 90) continue;  // greys and dark: background, grid, images
+      if (h >= 280 && h <= 320) ++c.magenta;
+      else if (h >= 60 && h <= 200) ++c.rainbow;
+      else ++c.cost_scale;
+    }
+  return c;
+}
+
+std::string resultsDir() {
+  const char* env = std::getenv("ROS_TEST_RESULTS_DIR");
+  std::string base = env ? env : std::string(std::getenv("HOME") ? std::getenv("HOME") : "/tmp") + "/.ros/test_results";
+  base += "/stereo_terrain_mapping";
+  ::mkdir(base.c_str(), 0755);
+  return base;
+}
+
+TEST(RvizScreenshot, CostMapAndCloudsAreDrawn) {
+  ros::NodeHandle nh, pnh("~");
+  std::string display;
+  pnh.param<std::string>("display", display, ":97");
+  int maps = 0, clouds = 0;
+  auto sub_map = nh.subscribe<nav_msgs::OccupancyGrid>("terrain/cost_map", 2, [&](const nav_msgs::OccupancyGridConstPtr&) { ++maps; });
+  auto sub_cloud = nh.subscribe<sensor_msgs::PointCloud2>("terrain/height_cloud", 2, [&](const sensor_msgs::PointCloud2ConstPtr&) { ++clouds; });
+  ASSERT_TRUE(waitFor([&] { return maps >= 5 && clouds >= 5; }, 240.0)) << maps << " cost maps, " << clouds << " height clouds";
+
+  const std::string path = resultsDir() + "/rviz_screenshot.png";
+  const std::string cmd = "DISPLAY=" + display + " import -window root " + path + " 2>/dev/null";
+  ColourCounts c;
+  // Screenshots until what is counted shows (rviz draws the next frame when data arrives), or 60 s.
+  const bool shown = waitFor([&] {
+    if (std::system(cmd.c_str()) != 0) return false;
+    const cv::Mat shot = cv::imread(path);
+    if (shot.empty()) return false;
+    c = count(shot);
+    return c.magenta > 2000 && c.rainbow > 2000;
+  }, 60.0);
+  RecordProperty("screenshot", path);
+  RecordProperty("magenta_px", c.magenta);
+  RecordProperty("rainbow_px", c.rainbow);
+  RecordProperty("cost_scale_px", c.cost_scale);
+  EXPECT_TRUE(shown) << "screenshot " << path << ": " << c.magenta << " cost-map magenta px, " << c.rainbow
+                     << " cloud rainbow px, " << c.cost_scale << " other saturated px of " << c.total;
+  EXPECT_GT(c.magenta, 2000);
+  EXPECT_GT(c.rainbow, 2000);
+  // Not a blank frame: the screen holds the 1280x800 view.
+  EXPECT_EQ(c.total, 1280 * 800);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "rviz_screenshot");
+  ros::NodeHandle nh;
+  return RUN_ALL_TESTS();
+}
