@@ -16,7 +16,7 @@
   <arg name="robot_address" default="localhost" doc="the robot's computer (split:=true)"/>
   <arg name="vision_address" default="localhost" doc="the vision computer (split:=true)"/>
   <arg name="env_loader" default="/opt/stm/env.sh" doc="env-loader script on both computers (split:=true): sources the workspace"/>
-  <arg name="ssh_user" default="$(env USER)" doc="user on both computers (split:=true)"/>
+  <arg name="ssh_user" default="$(optenv USER root)" doc="user on both computers (split:=true)"/>
 
   <machine if="$(arg split)" name="robot" address="$(arg robot_address)" env-loader="$(arg env_loader)" user="$(arg ssh_user)"/>
   <machine if="$(arg split)" name="vision" address="$(arg vision_address)" env-loader="$(arg env_loader)" user="$(arg ssh_user)" default="true"/>

@@ -84,7 +84,7 @@ class TerrainNodelet : public nodelet::Nodelet {
   uint64_t clouds_ = 0, updates_ = 0, zero_copy_clouds_ = 0, empty_ = 0, bad_layout_ = 0, missing_tf_ = 0;
   uint64_t decimated_ = 0, time_jumps_ = 0, no_sensor_tf_ = 0;
   TerrainUpdateStats last_;
-  double last_total_ms_ = 0.0;
+  double last_total_ms_ = 0.0, latency_ms_ = 0.0;
   std::string last_problem_;
 };
 
@@ -309,6 +309,9 @@ void TerrainNodelet::cloudCb(const PointCloud2ConstPtr& cloud) {
   last_stamp_ = stamp;
   last_problem_.clear();
   publish(stamp);
+  // The cloud keeps the stereo image's stamp: now minus it is the latency from capture to the maps (in ROS
+  // time: on a replay at a reduced rate, scaled by that rate).
+  latency_ms_ = 1e3 * (ros::Time::now() - stamp).toSec();
 }
 
 void TerrainNodelet::publish(const ros::Time& stamp) {
@@ -497,6 +500,7 @@ void TerrainNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
   stat.add("updates", updates_);
   stat.add("zero-copy clouds", zero_copy_clouds_);
   stat.add("last update ms", last_total_ms_);
+  stat.add("latency from capture ms", latency_ms_);
   stat.add("last fuse ms", last_.fuse_ms);
   stat.add("last filter ms", last_.filter_ms);
   stat.add("last cost ms", last_.cost_ms);
