@@ -41,6 +41,8 @@
   <depend>yaml-cpp</depend>
   <depend>libhwy-dev</depend>
 
+  <exec_depend>diagnostic_aggregator</exec_depend>
+  <exec_depend>rviz</exec_depend>
   <test_depend>rostest</test_depend>
   <test_depend>roslaunch</test_depend>
   <test_depend>gtest</test_depend>

@@ -96,6 +96,7 @@ add_rostest(test/ros/terrain_stones_bag.test)
 
 roslaunch_add_file_check(launch/pipeline.launch)
 roslaunch_add_file_check(launch/robot.launch)
+roslaunch_add_file_check(launch/robot.launch split:=true)
 roslaunch_add_file_check(launch/rviz.launch)
 roslaunch_add_file_check(launch/replay.launch bag:=/tmp/check.bag)
 roslaunch_add_file_check(launch/demo.launch bag:=/tmp/check.bag out:=/tmp)
