@@ -85,20 +85,11 @@ void CalibrationNodelet::onInit() {
   pnh.param<std::string>("marker_frame", marker_frame_, "foot_marker");
   pnh.param<std::string>("output_dir", output_dir_, "/tmp/stereo_terrain_mapping");
   pnh.param("tf_timeout", tf_timeout_, 0.1);
-  XmlRpc::XmlRpcValue list;
-  if (pnh.getParam("static_transforms", list)) {
-    try {
-      head_.transforms = staticTransformsFromXmlRpc(list);
-      std::vector<double> o;
-      if (pnh.getParam("ptu_pan_to_tilt_xyz", o) && o.size() == 3) head_.pan_to_tilt_m = Eigen::Vector3d(o[0], o[1], o[2]);
-      have_head_ = true;
-    } catch (const std::exception& e) {
-      NODELET_ERROR("calibration: ~static_transforms unusable (%s); ~solve will write the camera transforms only", e.what());
-    }
-  } else {
-    NODELET_WARN("calibration: no ~static_transforms (load config/calibration.yaml into the nodelet): ~solve will write "
-                 "the camera transforms only, not the whole head calibration");
-  }
+  std::string why;
+  have_head_ = headCalibrationFromParams(pnh, &head_, &why);
+  if (!have_head_)
+    NODELET_WARN("calibration: %s: ~solve will write the camera transforms only, not the whole head calibration",
+                 why.c_str());
 
   tf_buffer_ = std::make_unique<tf2_ros::Buffer>(ros::Duration(30.0));
   tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh);

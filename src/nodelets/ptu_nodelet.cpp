@@ -103,24 +103,18 @@ PtuNodelet::~PtuNodelet() {
 }
 
 bool PtuNodelet::loadHead(ros::NodeHandle& pnh, CameraHeadConfig* head) {
-  XmlRpc::XmlRpcValue list;
-  if (!pnh.getParam("static_transforms", list)) {
-    NODELET_WARN("ptu: no %s/static_transforms (load config/calibration.yaml into the nodelet); pointing with the "
-                 "default head geometry", pnh.getNamespace().c_str());
-    return false;
-  }
+  HeadCalibration cal;
+  std::string why;
   try {
-    HeadCalibration cal;
-    cal.transforms = staticTransformsFromXmlRpc(list);
-    std::vector<double> offset;
-    if (pnh.getParam("ptu_pan_to_tilt_xyz", offset) && offset.size() == 3)
-      cal.pan_to_tilt_m = Eigen::Vector3d(offset[0], offset[1], offset[2]);
-    *head = cameraHeadFromCalibration(cal);
-    return true;
+    if (headCalibrationFromParams(pnh, &cal, &why)) {
+      *head = cameraHeadFromCalibration(cal);
+      return true;
+    }
   } catch (const std::exception& e) {
-    NODELET_ERROR("ptu: calibration unusable (%s); pointing with the default head geometry", e.what());
-    return false;
+    why = e.what();
   }
+  NODELET_WARN("ptu: %s; pointing with the default head geometry", why.c_str());
+  return false;
 }
 
 void PtuNodelet::onInit() {

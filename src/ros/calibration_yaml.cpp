@@ -75,6 +75,25 @@ std::vector<StaticTransform> staticTransformsFromXmlRpc(XmlRpc::XmlRpcValue& lis
   return out;
 }
 
+bool headCalibrationFromParams(const ros::NodeHandle& pnh, HeadCalibration* calibration, std::string* why) {
+  XmlRpc::XmlRpcValue list;
+  if (!pnh.getParam("static_transforms", list)) {
+    *why = "no " + pnh.getNamespace() + "/static_transforms (load config/calibration.yaml into the nodelet)";
+    return false;
+  }
+  try {
+    HeadCalibration c;
+    c.transforms = staticTransformsFromXmlRpc(list);
+    std::vector<double> o;
+    if (pnh.getParam("ptu_pan_to_tilt_xyz", o) && o.size() == 3) c.pan_to_tilt_m = Eigen::Vector3d(o[0], o[1], o[2]);
+    *calibration = c;
+    return true;
+  } catch (const std::exception& e) {
+    *why = std::string("calibration unusable: ") + e.what();
+    return false;
+  }
+}
+
 CameraHeadConfig cameraHeadFromCalibration(const HeadCalibration& c) {
   CameraHeadConfig h;
   h.T_base_ptubase = find(c, "base_link", "ptu_base_link").T_parent_child;

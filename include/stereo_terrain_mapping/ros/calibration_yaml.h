@@ -7,6 +7,7 @@
 
 #include <Eigen/Geometry>
 #include <XmlRpcValue.h>
+#include <ros/node_handle.h>
 
 #include "stereo_terrain_mapping/core/synthetic/camera_head.h"
 
@@ -28,6 +29,10 @@ HeadCalibration loadCalibrationYaml(const std::string& path);
 
 // Parses the `static_transforms` list as the parameter server holds it. Throws std::runtime_error.
 std::vector<StaticTransform> staticTransformsFromXmlRpc(XmlRpc::XmlRpcValue& list);
+
+// The calibration as a nodelet holds it when config/calibration.yaml is loaded into its private namespace
+// (~static_transforms, ~ptu_pan_to_tilt_xyz). False with *why when the list is missing or malformed.
+bool headCalibrationFromParams(const ros::NodeHandle& pnh, HeadCalibration* calibration, std::string* why);
 
 // The head's kinematic chain from the calibration: needs base_link->ptu_base_link,
 // ptu_tilt_link->camera_link and camera_link->camera_{left,right}_optical_frame. Throws when one is missing.
