@@ -1,7 +1,8 @@
 // rviz in a real X server (Xvfb): once the pipeline publishes cost maps and clouds, screenshots of the whole
 // screen (ImageMagick's import) are taken until the view shows the cost map's colour scale and the point
 // clouds' colours, or a deadline passes. The last screenshot is kept with the test results
-// (ROS_TEST_RESULTS_DIR or ~/.ros/test_results, stereo_terrain_mapping/rviz_screenshot.png).
+// (ROS_TEST_RESULTS_DIR or ~/.ros/test_results, stereo_terrain_mapping/rviz_screenshot.png). It also checks that
+// /diagnostics_agg groups the running stages (Stereo, Mapping, Terrain).
 //
 // What is counted: rviz's "costmap" scheme draws cost 100 (and our unknown cells, 100) magenta and costs
 // 1-98 from blue to red; the clouds use AxisColor, a rainbow by height, so many pixels of green, yellow and
@@ -11,6 +12,9 @@
 #include <cstdlib>
 #include <string>
 
+#include <set>
+
+#include <diagnostic_msgs/DiagnosticArray.h>
 #include <gtest/gtest.h>
 #include <nav_msgs/OccupancyGrid.h>
 #include <opencv2/imgcodecs.hpp>
@@ -63,7 +67,14 @@ TEST(RvizScreenshot, CostMapAndCloudsAreDrawn) {
   int maps = 0, clouds = 0;
   auto sub_map = nh.subscribe<nav_msgs::OccupancyGrid>("terrain/cost_map", 2, [&](const nav_msgs::OccupancyGridConstPtr&) { ++maps; });
   auto sub_cloud = nh.subscribe<sensor_msgs::PointCloud2>("terrain/height_cloud", 2, [&](const sensor_msgs::PointCloud2ConstPtr&) { ++clouds; });
+  // The aggregated health (what rqt_robot_monitor shows): one group per running stage.
+  std::set<std::string> groups;
+  auto sub_agg = nh.subscribe<diagnostic_msgs::DiagnosticArray>("/diagnostics_agg", 5, [&](const diagnostic_msgs::DiagnosticArrayConstPtr& m) {
+    for (const auto& st : m->status) groups.insert(st.name);
+  });
   ASSERT_TRUE(waitFor([&] { return maps >= 5 && clouds >= 5; }, 240.0)) << maps << " cost maps, " << clouds << " height clouds";
+  ASSERT_TRUE(waitFor([&] { return groups.count("/Stereo") && groups.count("/Mapping") && groups.count("/Terrain"); }, 30.0))
+      << groups.size() << " groups in /diagnostics_agg";
 
   const std::string path = resultsDir() + "/rviz_screenshot.png";
   const std::string cmd = "DISPLAY=" + display + " import -window root " + path + " 2>/dev/null";
