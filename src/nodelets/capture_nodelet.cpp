@@ -210,6 +210,12 @@ bool CaptureNodelet::ensureOpen(Side& s, double now) {
   cs.trigger = c.trigger == 0 ? TriggerMode::kSoftware : c.trigger == 1 ? TriggerMode::kHardware : TriggerMode::kFreeRunning;
   cs.width = c.width;
   cs.height = c.height;
+  if (cs.width == 0 && cs.height == 0 && s.info->isCalibrated()) {
+    // No region asked for: the calibrated size, so that images and camera_info agree downstream.
+    const sensor_msgs::CameraInfo info = s.info->getCameraInfo();
+    cs.width = static_cast<int>(info.width);
+    cs.height = static_cast<int>(info.height);
+  }
   // Each buffer's memory: the data of an Image that lives as long as the stream or a lease needs it.
   const MemoryFactory memory = [](std::size_t bytes, std::shared_ptr<void>* owner) {
     auto msg = boost::make_shared<sensor_msgs::Image>();

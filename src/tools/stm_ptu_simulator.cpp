@@ -2,6 +2,7 @@
 // anyone without the unit at hand. The PTU nodelet opens --link as its serial port.
 //
 //   stm_ptu_simulator --link /tmp/ptu [--latency S] [--baud N] [--acceleration POS_PER_S2] [--no-combined-query]
+// Runs from a launch file too (ROS remapping arguments, NAME:=VALUE, are ignored).
 #include <csignal>
 #include <cstdio>
 #include <string>
@@ -26,6 +27,7 @@ int main(int argc, char** argv) {
       else if (cl.flag() == "--baud") config.baud = std::stoi(cl.value());
       else if (cl.flag() == "--acceleration") config.unit.acceleration = std::stol(cl.value());
       else if (cl.flag() == "--no-combined-query") config.unit.has_combined_query = false;
+      else if (cl.flag().find(":=") != std::string::npos) continue;  // roslaunch's __name:= and __log:=
       else cl.unknown();
     }
   } catch (const std::exception& e) {
