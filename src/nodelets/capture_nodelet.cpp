@@ -343,10 +343,7 @@ void CaptureNodelet::loop() {
       stamp.fromNSec(static_cast<uint64_t>(stamp_ns));
       ImagePtr msg = lend(*s, f, stamp);
       if (!msg) continue;
-      {
-        std::lock_guard<std::mutex> lock(mutex_);
-        ++frames_captured_;
-      }
+      std::size_t copied = 0;
       if (enc::isBayer(msg->encoding) && c.debayer) {
         // The one copy: debayering makes new pixels.
         const cv::Mat raw(msg->height, msg->width, CV_8UC1, const_cast<uint8_t*>(msg->data.data()), msg->step);
@@ -359,9 +356,14 @@ void CaptureNodelet::loop() {
         bgr->data.resize(bgr->step * bgr->height);
         cv::Mat out(bgr->height, bgr->width, CV_8UC3, bgr->data.data(), bgr->step);
         cv::cvtColor(raw, out, debayerCode(msg->encoding));
-        std::lock_guard<std::mutex> lock(mutex_);
-        bytes_copied_ += bgr->data.size();
+        copied = bgr->data.size();
         msg = bgr;
+      }
+      {
+        // Together, so that the diagnostics never see a frame without its copied bytes.
+        std::lock_guard<std::mutex> lock(mutex_);
+        ++frames_captured_;
+        bytes_copied_ += copied;
       }
       auto pair = pairer_->push(s == &left_, stamp_ns, msg);
       if (!pair) continue;
