@@ -18,6 +18,7 @@
 
 #include "../src/tools/command_line.h"
 #include "stereo_terrain_mapping/core/capture/aravis_camera.h"
+#include "stereo_terrain_mapping/core/common/steady_clock.h"
 
 namespace {
 
@@ -25,10 +26,6 @@ double cpuSeconds() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
   return u.ru_utime.tv_sec + u.ru_stime.tv_sec + 1e-6 * (u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-}
-
-double steady() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
 struct Result {
@@ -41,9 +38,9 @@ Result run(stm::AravisCamera* cams, double seconds, double rate, bool copy) {
   Result r;
   uint64_t copied = 0;
   std::string error;
-  const double t0 = steady(), c0 = cpuSeconds();
+  const double t0 = stm::steadySeconds(), c0 = cpuSeconds();
   double next = t0;
-  while (steady() - t0 < seconds) {
+  while (stm::steadySeconds() - t0 < seconds) {
     for (int i = 0; i < 2; ++i) cams[i].softwareTrigger(&error);
     int got = 0;
     for (int i = 0; i < 2; ++i) {
@@ -64,8 +61,7 @@ Result run(stm::AravisCamera* cams, double seconds, double rate, bool copy) {
     }
     if (got == 2) ++r.pairs;
     next += 1.0 / rate;
-    std::this_thread::sleep_until(std::chrono::steady_clock::time_point(
-        std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(next))));
+    stm::sleepUntilSteady(next);
   }
   r.cpu_ms_per_pair = r.pairs ? 1e3 * (cpuSeconds() - c0) / r.pairs : 0.0;
   r.bytes_copied_per_frame = r.pairs ? static_cast<double>(copied) / (2.0 * r.pairs) : 0.0;

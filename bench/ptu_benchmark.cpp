@@ -15,16 +15,13 @@
 #include <cmath>
 
 #include "../src/tools/command_line.h"
+#include "stereo_terrain_mapping/core/common/steady_clock.h"
 #include "stereo_terrain_mapping/core/ptu/compensation_simulation.h"
 #include "stereo_terrain_mapping/core/ptu/ptu_driver.h"
 #include "stereo_terrain_mapping/core/ptu/pty_simulator_server.h"
 
 namespace {
 constexpr double kDeg = 180.0 / M_PI;
-
-double now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 void print(const char* name, const stm::GazeErrors& e) {
   std::printf("%-14s rms pitch %.3f deg  rms yaw %.3f deg  rms angle %.3f deg  max %.3f deg  image roll %.3f deg rms  (pan up to %.1f deg/s, tilt %.1f deg/s)\n",
@@ -46,7 +43,7 @@ void realtime(const stm::TerrainScene& scene, const stm::CompensationSimConfig& 
   stm::PtuDriverConfig dc;
   dc.device = server.devicePath();
   dc.baud = config.baud;
-  stm::PtuDriver driver(dc, now);
+  stm::PtuDriver driver(dc, stm::steadySeconds);
   if (!driver.connect()) {
     std::printf("realtime: %s\n", driver.error().c_str());
     return;
@@ -69,14 +66,14 @@ void realtime(const stm::TerrainScene& scene, const stm::CompensationSimConfig& 
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   driver.exchange(0.0, 0.0, &reading);
-  const double t0 = now();
+  const double t0 = stm::steadySeconds();
   reading.stamp -= t0;
   double next = t0;
   int cycles = 0, failures = 0, scored = 0;
   double sum_fixed = 0.0, sum_comp = 0.0;
   const double res = config.unit.limits.pan.radPerPosition();
-  while (now() - t0 < seconds) {
-    const double t = now() - t0;
+  while (stm::steadySeconds() - t0 < seconds) {
+    const double t = stm::steadySeconds() - t0;
     const stm::BodyState s = motion.state(t);
     const Eigen::Quaterniond q(s.T_map_base.linear());
     controller.updateHeading(q, t);
@@ -92,17 +89,16 @@ void realtime(const stm::TerrainScene& scene, const stm::CompensationSimConfig& 
       ++scored;
     }
     const stm::PanTilt u = controller.command(controller.setpoint(q, s.omega_base), reading, t);
-    const double sent = now();
+    const double sent = stm::steadySeconds();
     if (driver.exchange(u.pan, u.tilt, &reading)) {
-      round_trips.push_back(now() - sent);
+      round_trips.push_back(stm::steadySeconds() - sent);
       reading.stamp -= t0;
     } else {
       ++failures;
     }
     ++cycles;
     next += 1.0 / config.control_rate_hz;
-    std::this_thread::sleep_until(std::chrono::steady_clock::time_point(
-        std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(next))));
+    stm::sleepUntilSteady(next);
   }
   if (scored > 0) {
     const double f = std::sqrt(sum_fixed / scored) * kDeg, c = std::sqrt(sum_comp / scored) * kDeg;

@@ -26,6 +26,7 @@
 #include <sensor_msgs/image_encodings.h>
 
 #include "stereo_terrain_mapping/CaptureConfig.h"
+#include "stereo_terrain_mapping/core/common/steady_clock.h"
 #include "stereo_terrain_mapping/core/capture/aravis_camera.h"
 #include "stereo_terrain_mapping/core/capture/clock_mapper.h"
 #include "stereo_terrain_mapping/core/capture/frame_pairer.h"
@@ -36,10 +37,6 @@ namespace stm {
 namespace {
 using ImagePtr = boost::shared_ptr<sensor_msgs::Image>;
 namespace enc = sensor_msgs::image_encodings;
-
-double steadyNow() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 int64_t hostNowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -238,7 +235,7 @@ bool CaptureNodelet::ensureOpen(Side& s, double now) {
     s.backoff = 0.0;
     s.error.clear();
     s.clock.reset();
-    s.last_frame = steadyNow();  // opening took a while (device discovery): the frame timeout starts now
+    s.last_frame = steadySeconds();  // opening took a while (device discovery): the frame timeout starts now
     NODELET_INFO("capture: %s camera '%s' open, %s, %zu bytes a frame", s.name, s.device_id.c_str(),
                  cs.pixel_format.c_str(), s.camera.payloadBytes());
     return true;
@@ -273,7 +270,7 @@ ImagePtr CaptureNodelet::lend(Side& s, const Frame& f, const ros::Time& stamp) {
 void CaptureNodelet::loop() {
   double next_trigger = 0.0;
   while (running_ && ros::ok()) {
-    const double now = steadyNow();
+    const double now = steadySeconds();
     stereo_terrain_mapping::CaptureConfig c;
     bool reopen;
     {
@@ -338,7 +335,7 @@ void CaptureNodelet::loop() {
       // Host time of the exposure: the camera's clock mapped through the fastest arrivals.
       s->clock.observe(f.camera_ns, host);
       const int64_t stamp_ns = s->clock.toHost(f.camera_ns);
-      s->last_frame = steadyNow();
+      s->last_frame = steadySeconds();
       ros::Time stamp;
       stamp.fromNSec(static_cast<uint64_t>(stamp_ns));
       ImagePtr msg = lend(*s, f, stamp);
@@ -394,7 +391,7 @@ void CaptureNodelet::loop() {
       }
     }
     // A camera that stopped answering: reconnect it.
-    const double checked = steadyNow();
+    const double checked = steadySeconds();
     for (Side* s : {&left_, &right_}) {
       if (!s->camera.isOpen()) continue;
       if (s->camera.controlLost()) closeSide(*s, "control lost (heartbeat)");

@@ -24,6 +24,7 @@
 #include <tf2_ros/transform_broadcaster.h>
 
 #include "stereo_terrain_mapping/PtuConfig.h"
+#include "stereo_terrain_mapping/core/common/steady_clock.h"
 #include "stereo_terrain_mapping/core/ptu/gaze_controller.h"
 #include "stereo_terrain_mapping/core/ptu/ptu_driver.h"
 #include "stereo_terrain_mapping/ros/calibration_yaml.h"
@@ -31,9 +32,6 @@
 namespace stm {
 
 namespace {
-double steadyNow() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 constexpr double kDeg = M_PI / 180.0;
 }  // namespace
 
@@ -144,7 +142,7 @@ void PtuNodelet::onInit() {
   loadHead(pnh, &head_);
 
   controller_ = std::make_unique<GazeController>(GazeConfig(), PdGains(), head_);
-  driver_ = std::make_unique<PtuDriver>(driver_config_, steadyNow);
+  driver_ = std::make_unique<PtuDriver>(driver_config_, steadySeconds);
   tf_broadcaster_ = std::make_unique<tf2_ros::TransformBroadcaster>();
   pub_joints_ = nh.advertise<sensor_msgs::JointState>("ptu/joint_states", 10);
 
@@ -206,7 +204,7 @@ void PtuNodelet::imuCb(const sensor_msgs::ImuConstPtr& imu) {
   last_imu_stamp_ = imu->header.stamp;
   q_imu_ = q.normalized();
   omega_imu_ = Eigen::Vector3d(w.x, w.y, w.z);
-  imu_received_ = steadyNow();
+  imu_received_ = steadySeconds();
   have_imu_ = true;
 }
 
@@ -229,7 +227,7 @@ void PtuNodelet::cmdCb(const sensor_msgs::JointStateConstPtr& cmd) {
     return;
   }
   manual_target_ = {pan, tilt};
-  manual_until_ = steadyNow() + config_.manual_timeout;
+  manual_until_ = steadySeconds() + config_.manual_timeout;
 }
 
 bool PtuNodelet::ensureConnected(double now) {
@@ -263,7 +261,7 @@ bool PtuNodelet::ensureConnected(double now) {
 
 void PtuNodelet::controlLoop() {
   const double period = 1.0 / control_rate_;
-  double next = steadyNow();
+  double next = steadySeconds();
   PtuJointReading reading;
   bool have_reading = false;
   int consecutive_failures = 0;
@@ -271,12 +269,12 @@ void PtuNodelet::controlLoop() {
   uint64_t rate_window_cycles = 0;
   while (running_ && ros::ok()) {
     next += period;
-    const double now = steadyNow();
+    const double now = steadySeconds();
     if (next < now - period) next = now;  // fell behind (a reconnect): do not try to catch up
     if (!ensureConnected(now)) {
       have_reading = false;
       std::this_thread::sleep_for(std::chrono::duration<double>(std::min(0.1, period)));
-      next = steadyNow();
+      next = steadySeconds();
       continue;
     }
     // The set-point for this cycle, by mode.
@@ -313,18 +311,18 @@ void PtuNodelet::controlLoop() {
       cmd.pan = std::clamp(cmd.pan, -limit, limit);
       cmd.tilt = std::clamp(cmd.tilt, -limit, limit);
     }
-    const double sent = steadyNow();
+    const double sent = steadySeconds();
     PtuJointReading fresh;
     if (driver_->exchange(cmd.pan, cmd.tilt, &fresh)) {
       reading = fresh;
       have_reading = true;
       consecutive_failures = 0;
-      publish(reading, steadyNow());
+      publish(reading, steadySeconds());
       std::lock_guard<std::mutex> lock(mutex_);
-      round_trip_ms_ = 1e3 * (steadyNow() - sent);
+      round_trip_ms_ = 1e3 * (steadySeconds() - sent);
       ++cycles_;
       ++rate_window_cycles;
-      const double t = steadyNow();
+      const double t = steadySeconds();
       if (t - rate_window_start >= 1.0) {
         cycle_rate_ = rate_window_cycles / (t - rate_window_start);
         rate_window_start = t;
@@ -350,8 +348,7 @@ void PtuNodelet::controlLoop() {
       error_replies_ = driver_->errorReplies();
       dropped_bytes_ = driver_->droppedBytes();
     }
-    std::this_thread::sleep_until(std::chrono::steady_clock::time_point(
-        std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(next))));
+    sleepUntilSteady(next);
   }
   if (park_on_shutdown_ && driver_->connected()) {
     const Eigen::Quaterniond level(Eigen::AngleAxisd(controller_->heading(), Eigen::Vector3d::UnitZ()));

@@ -13,15 +13,12 @@
 #include <string>
 #include <thread>
 
+#include "stereo_terrain_mapping/core/common/steady_clock.h"
 #include "stereo_terrain_mapping/core/ptu/ptu_driver.h"
 #include "stereo_terrain_mapping/core/ptu/pty_simulator_server.h"
 
 namespace stm {
 namespace {
-
-double now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 class PtuSerial : public ::testing::Test {
  protected:
@@ -48,9 +45,9 @@ class PtuSerial : public ::testing::Test {
   // Runs 60 Hz exchanges with the given velocities until done() or the deadline; true if done() held.
   bool cycleUntil(PtuDriver* d, double pan_v, double tilt_v, const std::function<bool(const PtuJointReading&)>& done,
                   double deadline_s, PtuJointReading* last = nullptr) {
-    const double end = now() + deadline_s;
+    const double end = steadySeconds() + deadline_s;
     PtuJointReading r;
-    while (now() < end) {
+    while (steadySeconds() < end) {
       if (d->exchange(pan_v, tilt_v, &r)) {
         if (last) *last = r;
         if (done(r)) return true;
@@ -72,7 +69,7 @@ TEST_F(PtuSerial, ConnectReadsTheUnitsOwnLimits) {
   config_.unit.limits.tilt.min_position = -1500;
   config_.unit.limits.tilt.max_speed = 3000;
   startServer();
-  PtuDriver d(driverConfig(), now);
+  PtuDriver d(driverConfig(), steadySeconds);
   ASSERT_TRUE(d.connect()) << d.error();
   EXPECT_NEAR(d.unitLimits().pan.resolution_arcsec, 92.5714, 1e-4);
   EXPECT_EQ(d.unitLimits().pan.max_position, 5000);
@@ -85,10 +82,10 @@ TEST_F(PtuSerial, ConnectReadsTheUnitsOwnLimits) {
 
 TEST_F(PtuSerial, VelocityCommandsMoveTheUnitAndReadingsFollow) {
   startServer();
-  PtuDriver d(driverConfig(), now);
+  PtuDriver d(driverConfig(), steadySeconds);
   ASSERT_TRUE(d.connect()) << d.error();
   PtuJointReading r;
-  const double t0 = now();
+  const double t0 = steadySeconds();
   ASSERT_TRUE(cycleUntil(&d, 0.5, 0.25, [](const PtuJointReading& x) { return x.pan_rad > 0.3; }, 3.0, &r));
   EXPECT_GT(r.tilt_rad, 0.1);  // positive joint tilt: the unit's tilt went negative (down)
   double pan_unit, tilt_unit;
@@ -96,14 +93,14 @@ TEST_F(PtuSerial, VelocityCommandsMoveTheUnitAndReadingsFollow) {
   EXPECT_LT(tilt_unit, 0.0);
   // The reading's stamp lies within the exchange, not after it.
   EXPECT_GT(r.stamp, t0);
-  EXPECT_LT(r.stamp, now());
+  EXPECT_LT(r.stamp, steadySeconds());
   EXPECT_EQ(d.errorReplies(), 0u);
 }
 
 TEST_F(PtuSerial, FallsBackToSeparateQueriesWithoutTheCombinedOne) {
   config_.unit.has_combined_query = false;
   startServer();
-  PtuDriver d(driverConfig(), now);
+  PtuDriver d(driverConfig(), steadySeconds);
   ASSERT_TRUE(d.connect()) << d.error();
   EXPECT_FALSE(d.hasCombinedQuery());
   ASSERT_TRUE(cycleUntil(&d, -0.5, 0.0, [](const PtuJointReading& x) { return x.pan_rad < -0.2; }, 3.0));
@@ -111,7 +108,7 @@ TEST_F(PtuSerial, FallsBackToSeparateQueriesWithoutTheCombinedOne) {
 
 TEST_F(PtuSerial, NothingOutOfRangeIsEverSent) {
   startServer();
-  PtuDriver d(driverConfig(), now);
+  PtuDriver d(driverConfig(), steadySeconds);
   ASSERT_TRUE(d.connect()) << d.error();
   const JointRange pan = d.panRange();
   // A velocity far above the limit, held until the axis sits at its end of travel.
@@ -126,13 +123,13 @@ TEST_F(PtuSerial, NothingOutOfRangeIsEverSent) {
 
 TEST_F(PtuSerial, SilentUnitTimesOutAndTheLinkRecovers) {
   startServer();
-  PtuDriver d(driverConfig(), now);
+  PtuDriver d(driverConfig(), steadySeconds);
   ASSERT_TRUE(d.connect()) << d.error();
   server_->setSilent(true);
   PtuJointReading r;
-  const double t0 = now();
+  const double t0 = steadySeconds();
   EXPECT_FALSE(d.exchange(0.0, 0.0, &r));
-  EXPECT_LT(now() - t0, 0.3);
+  EXPECT_LT(steadySeconds() - t0, 0.3);
   EXPECT_NE(d.error().find("no reply"), std::string::npos) << d.error();
   EXPECT_EQ(d.timeouts(), 1u);
   server_->setSilent(false);
@@ -142,7 +139,7 @@ TEST_F(PtuSerial, SilentUnitTimesOutAndTheLinkRecovers) {
 TEST_F(PtuSerial, LineNoiseIsDroppedNotMisread) {
   startServer();
   server_->setNoiseBytes(25);
-  PtuDriver d(driverConfig(), now);
+  PtuDriver d(driverConfig(), steadySeconds);
   ASSERT_TRUE(d.connect()) << d.error();
   int good = 0;
   cycleUntil(&d, 0.3, 0.0, [&](const PtuJointReading& x) {
@@ -155,7 +152,7 @@ TEST_F(PtuSerial, LineNoiseIsDroppedNotMisread) {
 
 TEST_F(PtuSerial, UnitPowerCycledUnderARunningDriver) {
   startServer();
-  PtuDriver d(driverConfig(), now);
+  PtuDriver d(driverConfig(), steadySeconds);
   ASSERT_TRUE(d.connect()) << d.error();
   ASSERT_TRUE(cycleUntil(&d, 0.3, 0.0, [](const PtuJointReading& x) { return x.pan_rad > 0.1; }, 2.0));
   server_->stop();
@@ -173,10 +170,10 @@ TEST_F(PtuSerial, UnitPowerCycledUnderARunningDriver) {
 TEST_F(PtuSerial, WrongBaudAndMissingDeviceSayWhy) {
   PtuDriverConfig c = driverConfig();
   c.baud = 12345;
-  PtuDriver d(c, now);
+  PtuDriver d(c, steadySeconds);
   EXPECT_FALSE(d.connect());
   EXPECT_NE(d.error().find("baud"), std::string::npos) << d.error();
-  PtuDriver missing(driverConfig(), now);
+  PtuDriver missing(driverConfig(), steadySeconds);
   EXPECT_FALSE(missing.connect());
   EXPECT_NE(missing.error().find("cannot open"), std::string::npos) << missing.error();
 }

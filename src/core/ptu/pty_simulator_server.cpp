@@ -1,5 +1,7 @@
 #include "stereo_terrain_mapping/core/ptu/pty_simulator_server.h"
 
+#include "stereo_terrain_mapping/core/common/steady_clock.h"
+
 #include <fcntl.h>
 #include <poll.h>
 #include <stdlib.h>
@@ -16,10 +18,6 @@
 namespace stm {
 
 PtySimulatorServer::PtySimulatorServer(const PtySimulatorConfig& config) : config_(config), sim_(config.unit) {}
-
-double PtySimulatorServer::now() const {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 std::string PtySimulatorServer::devicePath() const {
   return config_.link_path.empty() ? slave_path_ : config_.link_path;
@@ -76,7 +74,7 @@ void PtySimulatorServer::stop() {
 
 void PtySimulatorServer::unitPositions(double* pan, double* tilt) {
   std::lock_guard<std::mutex> lock(mutex_);
-  sim_.advanceTo(now());
+  sim_.advanceTo(steadySeconds());
   *pan = sim_.position(true);
   *tilt = sim_.position(false);
 }
@@ -92,10 +90,10 @@ void PtySimulatorServer::serve() {
   double line_free_at = 0.0;  // the serial line sends one byte after another
   while (running_) {
     double wait = 0.02;
-    if (!outbox.empty()) wait = std::max(0.0, std::min(wait, outbox.front().due - now()));
+    if (!outbox.empty()) wait = std::max(0.0, std::min(wait, outbox.front().due - steadySeconds()));
     pollfd p{master_, POLLIN, 0};
     const int r = ::poll(&p, 1, static_cast<int>(wait * 1000.0 + 0.5));
-    const double t = now();
+    const double t = steadySeconds();
     if (r > 0 && (p.revents & POLLIN)) {
       char buf[512];
       const ssize_t n = ::read(master_, buf, sizeof(buf));
@@ -118,7 +116,7 @@ void PtySimulatorServer::serve() {
         }
       }
     }
-    while (!outbox.empty() && outbox.front().due <= now()) {
+    while (!outbox.empty() && outbox.front().due <= steadySeconds()) {
       const std::string& b = outbox.front().bytes;
       if (::write(master_, b.data(), b.size()) < 0 && errno != EAGAIN) break;
       outbox.pop_front();

@@ -46,7 +46,6 @@ class PtySimulatorServer {
 
  private:
   void serve();
-  double now() const;
 
   PtySimulatorConfig config_;
   std::mutex mutex_;  // guards sim_
