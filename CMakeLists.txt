@@ -39,6 +39,7 @@ add_library(stm_core
   src/core/common/trajectory_io.cpp
   src/core/common/output_path.cpp
   src/core/common/bilateral_filter.cpp
+  src/core/common/speckle_filter.cpp
   src/core/synthetic/value_noise.cpp
   src/core/synthetic/terrain_scene.cpp
   src/core/synthetic/camera_head.cpp

@@ -6,8 +6,11 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "stereo_terrain_mapping/core/common/speckle_filter.h"
 #include "stereo_terrain_mapping/core/stereo/disparity_filters.h"
 #include "stereo_terrain_mapping/core/stereo/disparity_metrics.h"
 #include "stereo_terrain_mapping/core/stereo/opencv_matchers.h"
@@ -189,11 +192,51 @@ TEST(DisparitySpeckles, RemovesSmallRegionsKeepsLargeOnes) {
   cv::Mat d(60, 60, CV_32FC1, cv::Scalar(20.0f));
   d(cv::Rect(10, 10, 3, 3)).setTo(40.0f);  // 9-pixel speckle
   d(cv::Rect(30, 30, 20, 20)).setTo(30.0f);  // 400-pixel region
-  cv::Mat scratch;
-  filterDisparitySpeckles(d, 100, 1.0, scratch);
+  SpeckleScratch scratch;
+  EXPECT_EQ(removeSpeckles(&d, 100, 1.0f, &scratch), 9);
   EXPECT_TRUE(std::isnan(d.at<float>(11, 11)));
   EXPECT_FLOAT_EQ(d.at<float>(40, 40), 30.0f);
   EXPECT_FLOAT_EQ(d.at<float>(0, 0), 20.0f);
+}
+
+TEST(DisparitySpeckles, RemovesExactlyWhatCvFilterSpecklesRemoves) {
+  // Patchy random disparities on OpenCV's 1/16 px grid (so both see the same values), holes included:
+  // regions of every size and shape, joined and split by the difference rule. With 4 threads the rows are
+  // labelled in 3 bands and joined along 2 seams; with 1, in one band.
+  cv::RNG rng(7);
+  const int threads_before = cv::getNumThreads();
+  for (int trial = 0; trial < 6; ++trial) {
+    cv::setNumThreads(trial % 2 ? 1 : 4);
+    cv::Mat coarse(30, 40, CV_32FC1), d;
+    rng.fill(coarse, cv::RNG::UNIFORM, 10.0, 14.0);
+    cv::resize(coarse, d, cv::Size(320, 240), 0, 0, cv::INTER_NEAREST);
+    cv::Mat noise(d.size(), CV_32FC1);
+    rng.fill(noise, cv::RNG::UNIFORM, -0.6, 0.6);
+    d += noise;
+    for (int y = 0; y < d.rows; ++y)
+      for (int x = 0; x < d.cols; ++x) {
+        float& v = d.at<float>(y, x);
+        v = rng.uniform(0.0, 1.0) < 0.1 ? kNan : std::round(v * 16.0f) / 16.0f;
+      }
+    cv::Mat fixed(d.size(), CV_16SC1);
+    for (int y = 0; y < d.rows; ++y)
+      for (int x = 0; x < d.cols; ++x)
+        fixed.at<int16_t>(y, x) = std::isnan(d.at<float>(y, x)) ? -1 : static_cast<int16_t>(d.at<float>(y, x) * 16.0f);
+    cv::filterSpeckles(fixed, -1, 60, 16.0);
+    SpeckleScratch scratch;
+    const int removed = removeSpeckles(&d, 60, 1.0f, &scratch);
+    int expected_removed = 0, mismatches = 0;
+    for (int y = 0; y < d.rows; ++y)
+      for (int x = 0; x < d.cols; ++x) {
+        const bool cv_invalid = fixed.at<int16_t>(y, x) == -1;
+        mismatches += cv_invalid != std::isnan(d.at<float>(y, x));
+        expected_removed += cv_invalid;
+      }
+    EXPECT_EQ(mismatches, 0) << "trial " << trial;
+    EXPECT_GT(removed, 1000) << "trial " << trial;  // the test has speckles to remove
+    EXPECT_LT(expected_removed, d.rows * d.cols / 2);  // and large regions to keep
+  }
+  cv::setNumThreads(threads_before);
 }
 
 TEST(DisparityToDepth, ZIsFocalTimesBaselineOverDisparityNanWhereInvalid) {

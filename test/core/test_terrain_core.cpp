@@ -9,6 +9,7 @@
 #include "stereo_terrain_mapping/core/synthetic/stereo_renderer.h"
 #include "stereo_terrain_mapping/core/synthetic/terrain_scene.h"
 #include "stereo_terrain_mapping/core/common/rotation.h"
+#include "stereo_terrain_mapping/core/common/speckle_filter.h"
 #include "stereo_terrain_mapping/core/terrain/height_filters.h"
 #include "stereo_terrain_mapping/core/terrain/height_map.h"
 
@@ -177,8 +178,8 @@ TEST(HeightFilters, SmallIsolatedRegionsAreRemovedAsSpecklesLargeOnesStay) {
   h(cv::Rect(10, 10, 3, 3)).setTo(0.10f);  // 9 cells 10 cm up: a stray surface
   h(cv::Rect(30, 30, 10, 10)).setTo(0.10f);  // 100 cells: a stone
   h(cv::Rect(50, 50, 2, 2)).setTo(0.01f);  // 1 cm up: connected to the ground within 3 cm
-  cv::Mat labels;
-  EXPECT_EQ(removeHeightSpeckles(&h, 50, 0.03, &labels), 9);
+  SpeckleScratch scratch;
+  EXPECT_EQ(removeSpeckles(&h, 49, 0.03f, &scratch), 9);
   EXPECT_TRUE(std::isnan(h.at<float>(11, 11)));
   EXPECT_FLOAT_EQ(h.at<float>(35, 35), 0.10f);
   EXPECT_FLOAT_EQ(h.at<float>(50, 50), 0.01f);

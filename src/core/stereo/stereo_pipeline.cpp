@@ -2,6 +2,7 @@
 
 #include <opencv2/core/utility.hpp>
 
+#include "stereo_terrain_mapping/core/common/speckle_filter.h"
 #include "stereo_terrain_mapping/core/stereo/disparity_filters.h"
 #include "stereo_terrain_mapping/core/stereo/edge_prefilter.h"
 
@@ -30,7 +31,7 @@ void StereoPipeline::process(const cv::Mat& left, const cv::Mat& right, cv::Mat&
   t0 = cv::getTickCount();
   if (previous_.size() != disparity.size()) previous_.release();
   fillDisparityHoles(disparity, previous_, c.temporal_fill, c.median_fill);
-  filterDisparitySpeckles(disparity, c.speckle_window_size, c.speckle_range, speckle_scratch_);
+  removeSpeckles(&disparity, c.speckle_window_size, static_cast<float>(c.speckle_range), &speckle_scratch_);
   if (c.temporal_fill) disparity.copyTo(previous_);
   timings_.filter_ms = msSince(t0);
 }

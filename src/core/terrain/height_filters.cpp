@@ -72,55 +72,6 @@ int fillHeightHoles(cv::Mat* heights, const cv::Mat& previous, int min_neighbour
   return filled;
 }
 
-int removeHeightSpeckles(cv::Mat* heights, int max_size, double max_diff_m, cv::Mat* labels) {
-  CV_Assert(heights->type() == CV_32FC1 && heights->isContinuous());
-  if (max_size <= 0) return 0;
-  // Connected components by union-find in raster order, on the float heights: cv::filterSpeckles wants
-  // int16 (two conversion passes) and its flood fill spent 1.7 ms on a 400x400 map here; this is three
-  // sequential passes over the cells.
-  const int rows = heights->rows, cols = heights->cols, n = rows * cols;
-  labels->create(rows, cols, CV_32SC1);  // parent of each cell (-1: unknown), then region sizes at roots
-  int32_t* parent = labels->ptr<int32_t>(0);
-  float* h = heights->ptr<float>(0);
-  const float diff = static_cast<float>(max_diff_m);
-  auto find = [parent](int i) {
-    while (parent[i] != i) {
-      parent[i] = parent[parent[i]];  // path halving
-      i = parent[i];
-    }
-    return i;
-  };
-  auto unite = [&](int a, int b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  };
-  for (int y = 0, i = 0; y < rows; ++y)
-    for (int x = 0; x < cols; ++x, ++i) {
-      if (std::isnan(h[i])) {
-        parent[i] = -1;
-        continue;
-      }
-      parent[i] = i;
-      if (x > 0 && parent[i - 1] >= 0 && std::fabs(h[i] - h[i - 1]) <= diff) unite(i, i - 1);
-      if (y > 0 && parent[i - cols] >= 0 && std::fabs(h[i] - h[i - cols]) <= diff) unite(i, i - cols);
-    }
-  // Sizes, counted at the roots in a second array.
-  thread_local std::vector<int32_t> size_buffer;
-  std::vector<int32_t>& size = size_buffer;
-  size.assign(n, 0);
-  for (int i = 0; i < n; ++i)
-    if (parent[i] >= 0) ++size[parent[i] = find(i)];
-  int removed = 0;
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  for (int i = 0; i < n; ++i)
-    if (parent[i] >= 0 && size[parent[i]] < max_size) {
-      h[i] = nan;
-      ++removed;
-    }
-  return removed;
-}
-
 int erodeOcclusionRims(cv::Mat* heights, const Eigen::Vector2f& sensor_cell, int cells, int lookahead,
                        float step_up_m, cv::Mat* mask) {
   CV_Assert(heights->type() == CV_32FC1);

@@ -186,8 +186,9 @@ void TerrainMapper::filterAndCost(TerrainUpdateStats* stats) {
   if (config_.holes_from_previous) map_.copyFiltered(&previous_);
   stats->holes_filled = fillHeightHoles(&filled_, config_.holes_from_previous ? previous_ : cv::Mat(),
                                         config_.hole_min_neighbours, &raw_);
-  stats->speckles_removed = removeHeightSpeckles(&filled_, config_.speckle_max_size, config_.speckle_max_diff_m,
-                                                 &speckle_labels_);
+  // speckle_max_size counts as "fewer than": regions of at most max_size - 1 cells go.
+  stats->speckles_removed = removeSpeckles(&filled_, config_.speckle_max_size - 1,
+                                           static_cast<float>(config_.speckle_max_diff_m), &speckle_scratch_);
   const Eigen::Vector2f sensor_cell = ((sensor_in_grid_.head<2>() - map_.origin()) / map_.resolutionM()).cast<float>();
   stats->rim_cells_removed = erodeOcclusionRims(&filled_, sensor_cell, config_.rim_erosion_cells,
                                                 config_.rim_lookahead_cells, 0.02f, &rim_mask_);

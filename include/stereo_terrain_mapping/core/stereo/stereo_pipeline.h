@@ -5,6 +5,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "stereo_terrain_mapping/core/common/speckle_filter.h"
 #include "stereo_terrain_mapping/core/stereo/sad_matcher.h"
 #include "stereo_terrain_mapping/core/stereo/stereo_config.h"
 
@@ -29,7 +30,8 @@ class StereoPipeline {
 
  private:
   SadMatcher matcher_;
-  cv::Mat left_edges_, right_edges_, previous_, speckle_scratch_;
+  cv::Mat left_edges_, right_edges_, previous_;
+  SpeckleScratch speckle_scratch_;
   StereoTimings timings_;
 };
 

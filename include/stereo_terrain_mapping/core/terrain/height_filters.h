@@ -13,11 +13,7 @@ namespace stm {
 // input copy between calls. Returns the number of cells filled.
 int fillHeightHoles(cv::Mat* heights, const cv::Mat& previous, int min_neighbours, cv::Mat* scratch);
 
-// The speckle part of the paper's filter (section IV-A.2, which V-B applies to the height map too): cells
-// are connected when neighbours differ by at most max_diff_m; connected regions of fewer than max_size
-// cells become unknown (isolated outliers: a mixed pixel, a stray ray-cast surface). A flood fill over
-// the known cells; `labels` is reused between calls. Returns the number of cells removed.
-int removeHeightSpeckles(cv::Mat* heights, int max_size, double max_diff_m, cv::Mat* labels);
+// The speckle part of the paper's filter is core/common/speckle_filter.h, shared with the disparities.
 
 // Occlusion rims: a known cell with unknown ground within `cells` behind it (away from the sensor at
 // sensor_cell, in cell coordinates: column, row) is made unknown, unless a higher surface comes next within

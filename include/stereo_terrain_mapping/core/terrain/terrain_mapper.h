@@ -15,6 +15,7 @@
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
+#include "stereo_terrain_mapping/core/common/speckle_filter.h"
 #include "stereo_terrain_mapping/core/terrain/cost_map.h"
 #include "stereo_terrain_mapping/core/terrain/foothold_selection.h"
 #include "stereo_terrain_mapping/core/terrain/height_map.h"
@@ -104,7 +105,8 @@ class TerrainMapper {
 
   TerrainConfig config_;
   HeightMap map_;
-  cv::Mat raw_, filled_, previous_, filtered_, cost_, speckle_labels_, rim_mask_;
+  cv::Mat raw_, filled_, previous_, filtered_, cost_, rim_mask_;
+  SpeckleScratch speckle_scratch_;
   CostMapBuffers cost_buffers_;
   struct FusePoint {
     uint32_t cell;  // storage index
