@@ -20,6 +20,11 @@
 
 namespace {
 
+double median(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
 template <typename F>
 double medianMs(int runs, F&& f) {
   std::vector<double> t;
@@ -29,8 +34,7 @@ double medianMs(int runs, F&& f) {
     f();
     t.push_back((cv::getTickCount() - t0) * 1000.0 / cv::getTickFrequency());
   }
-  std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
-  return t[t.size() / 2];
+  return median(t);
 }
 
 struct Pair {
@@ -97,6 +101,11 @@ int main(int argc, char** argv) {
     std::printf("(real pairs skipped: %s)\n", e.what());
   }
 
+  struct Split {
+    std::string name;
+    double prefilter, match, filter;
+  };
+  std::vector<Split> splits;
   std::printf("%-26s %5s %10s %10s %10s %12s\n", "input", "disp", "ours ms", "BM ms", "SGBM ms", "ours/BM");
   for (Pair& p : pairs) {
     stm::StereoPipeline ours(p.config);
@@ -104,10 +113,15 @@ int main(int argc, char** argv) {
     stm::OpenCvMatcher sgbm(stm::OpenCvMatcher::Kind::kSgbm, p.config);
     cv::Mat d, z;
     // Ours: the full step, rectified pair to filtered disparity and depth.
+    std::vector<double> pre, match, filt;
     const double t_ours = medianMs(runs, [&] {
       ours.process(p.left, p.right, d);
       stm::disparityToDepth(d, p.fb > 0 ? p.fb : 1.0, 1.0, z);
+      pre.push_back(ours.lastTimings().prefilter_ms);
+      match.push_back(ours.lastTimings().match_ms);
+      filt.push_back(ours.lastTimings().filter_ms);
     });
+    splits.push_back({p.name, median(pre), median(match), median(filt)});
     const double t_bm = medianMs(runs, [&] {
       bm.compute(p.left, p.right, d);
       stm::disparityToDepth(d, p.fb > 0 ? p.fb : 1.0, 1.0, z);
@@ -116,6 +130,10 @@ int main(int argc, char** argv) {
     std::printf("%-26s %5d %10.2f %10.2f %10.2f %12.2f\n", p.name.c_str(), p.config.num_disparities, t_ours, t_bm,
                 t_sgbm, t_ours / t_bm);
   }
+
+  std::printf("\nours split into steps (median ms): prefilter, SAD matching, hole fill + speckle filter\n");
+  for (const Split& s : splits)
+    std::printf("%-26s %10.2f %10.2f %10.2f\n", s.name.c_str(), s.prefilter, s.match, s.filter);
 
   std::printf("\naccuracy (bad-1.0 / bad-2.0: share of GT pixels missing or off by more than 1 / 2 px)\n");
   std::printf("%-14s %-5s %8s %8s %8s %8s\n", "scene", "who", "bad1", "bad2", "density", "MAE px");

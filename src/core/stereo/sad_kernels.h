@@ -1,7 +1,8 @@
 // The SAD matcher's two hot loops, compiled for several instruction sets with Highway and picked at run
 // time (SSE2/SSSE3/SSE4 on any x86-64, AVX2 and AVX-512 where the CPU has them): a portable binary that
 // still uses the widest vectors of the machine it runs on. Vectors are capped at 16 lanes of uint16, so
-// any multiple of 16 disparities works on every target. Private to sad_matcher.cpp.
+// any multiple of 16 disparities works on every target (32 lanes on AVX-512 when the range is a multiple
+// of 32). Private to sad_matcher.cpp.
 #pragma once
 
 #include <cstdint>
@@ -20,12 +21,27 @@ struct RowParams {
   int uniqueness_ratio;               // percent, 0 = off
 };
 
-// Slides the SAD window along one row of column sums and writes each pixel's sub-pixel disparity (NaN
-// when invalid) and winning reversed index d' (-1 when invalid). `buf` holds num_disp window sums.
-// right_cost/right_index (width + base + 16 entries, may be null) collect right-reference winners for the
-// left-right check.
-void matchRow(const uint16_t* colsum, const RowParams& p, uint16_t* buf, int* best_index, float* out,
-              uint16_t* right_cost, uint16_t* right_index);
+// Rows entering and leaving the vertical window when it moves down one row (all null: the column sums are
+// up to date already).
+struct RowUpdate {
+  const uint8_t *add_left = nullptr, *add_right = nullptr, *sub_left = nullptr, *sub_right = nullptr;
+};
+
+// Each pixel's three costs around its winner, for the sub-pixel fit (width + 16 entries each).
+struct FitCosts {
+  int32_t *minus, *centre, *plus;
+};
+
+// Moves the column sums down by `update` as it goes, slides the SAD window along the row and writes each
+// pixel's winning reversed index d' (-1 when invalid) and the costs around it. `buf` holds num_disp window
+// sums. right_cost/right_index (width + base + 16 entries, may be null) collect right-reference winners for
+// the left-right check.
+void matchRow(uint16_t* colsum, const RowUpdate& update, const RowParams& p, uint16_t* buf, int32_t* best_index,
+              const FitCosts& fit, uint16_t* right_cost, uint16_t* right_index);
+
+// The row's sub-pixel disparities from matchRow's winners (best_index: width + 16 entries), NaN where
+// invalid.
+void fitRow(const int32_t* best_index, const FitCosts& fit, int width, int base, bool parabola, float* out);
 
 }  // namespace sad
 }  // namespace stm

@@ -56,7 +56,10 @@ void SadMatcher::computeBand(const cv::Mat& left, const cv::Mat& right_padded, i
     B.right_cost.resize(static_cast<size_t>(w) + base + 16);
     B.right_index.resize(B.right_cost.size());
   }
-  B.best_index.resize(w);
+  // Room for a whole last vector in the sub-pixel pass.
+  B.best_index.assign(static_cast<size_t>(w) + 16, -1);
+  B.fit_costs.assign(3 * (static_cast<size_t>(w) + 16), 0);
+  const sad::FitCosts fit{B.fit_costs.data(), B.fit_costs.data() + w + 16, B.fit_costs.data() + 2 * (w + 16)};
   std::vector<uint16_t> buf(nd);
   auto row = [&](int y) { return std::clamp(y, 0, h - 1); };
   for (int k = -r; k <= r; ++k)
@@ -65,18 +68,20 @@ void SadMatcher::computeBand(const cv::Mat& left, const cv::Mat& right_padded, i
   const sad::RowParams params{w, nd, r, base, config_.subpixel == SubpixelMethod::kParabola, config_.uniqueness_ratio};
   const float nan = std::numeric_limits<float>::quiet_NaN();
   for (int y = y0; y < y1; ++y) {
+    sad::RowUpdate update;
     if (y > y0) {
       const int ya = row(y + r), ys = row(y - r - 1);
-      sad::updateColumnSums(left.ptr<uint8_t>(ya), right_padded.ptr<uint8_t>(ya), left.ptr<uint8_t>(ys),
-                            right_padded.ptr<uint8_t>(ys), w, nd, B.colsum.data());
+      update = {left.ptr<uint8_t>(ya), right_padded.ptr<uint8_t>(ya), left.ptr<uint8_t>(ys),
+                right_padded.ptr<uint8_t>(ys)};
     }
     float* out = disparity.ptr<float>(y);
     if (lr) {
       std::fill(B.right_cost.begin(), B.right_cost.end(), kInvalidCost);
       std::fill(B.right_index.begin(), B.right_index.end(), 0);
     }
-    sad::matchRow(B.colsum.data(), params, buf.data(), B.best_index.data(), out, lr ? B.right_cost.data() : nullptr,
-                  lr ? B.right_index.data() : nullptr);
+    sad::matchRow(B.colsum.data(), update, params, buf.data(), B.best_index.data(), fit,
+                  lr ? B.right_cost.data() : nullptr, lr ? B.right_index.data() : nullptr);
+    sad::fitRow(B.best_index.data(), fit, w, base, params.parabola, out);
     // Left of x = min_disparity + num_disparities - 1 some candidates d > x compare against the right
     // image's replicated padding, and the true match may lie outside the right image altogether: whatever
     // wins there is no measurement (up to half of these pixels were off by > 2 px near the bottom-left

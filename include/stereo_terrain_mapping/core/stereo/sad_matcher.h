@@ -1,9 +1,10 @@
 // SAD block matcher over a disparity range, built for speed on a CPU (our own, not OpenCV's StereoBM):
 // column sums updated incrementally as the window moves down, window sums updated incrementally along the
-// row, every step vectorised over 16 disparities at a time with OpenCV's universal intrinsics, and bands
+// row, every step vectorised over 16 or 32 disparities at a time with Highway (sad_kernels.h), and bands
 // of rows split over threads. Sub-pixel disparity by an equiangular (or parabola) fit of the SAD costs.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -31,7 +32,8 @@ class SadMatcher {
     std::vector<uint16_t> colsum;  // [x][d'] column sums of absolute differences
     std::vector<uint16_t> right_cost;  // left-right check: best cost per right pixel
     std::vector<uint16_t> right_index;
-    std::vector<int> best_index;       // per pixel of the row, d' of the left match
+    std::vector<int32_t> best_index;   // per pixel of the row, d' of the left match
+    std::vector<int32_t> fit_costs;    // per pixel of the row, the costs at d' - 1, d', d' + 1
   };
   std::vector<BandBuffers> bands_;
 };
