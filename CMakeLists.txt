@@ -71,6 +71,7 @@ add_library(stm_core
   src/core/terrain/cost_map.cpp
   src/core/terrain/foothold_selection.cpp
   src/core/terrain/terrain_mapper.cpp
+  src/core/terrain/terrain_kernels.cpp
   src/core/terrain/terrain_metrics.cpp
   src/core/terrain/terrain_files.cpp
   src/core/ptu/ptu_limits.cpp

@@ -1,6 +1,7 @@
 // The cost map, foothold selection, Eq. 3 and the terrain mapper's handling of its input, against values
 // derived by hand.
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <random>
 #include <vector>
@@ -235,6 +236,63 @@ TEST(TerrainMapper, DecimatesAHugeCloudToItsPointBudget) {
   int ix, iy;
   ASSERT_TRUE(m.map().cellOf(0.5, 0.0, &ix, &iy));
   EXPECT_NEAR(m.heights().at<float>(iy, ix), 0.05f, 1e-5f);
+}
+
+TEST(TerrainMapper, StridedPointsWithNormalsInARotatedFrameLandWhereTheyShould) {
+  // PointCloud2's usual layout (x y z pad, normal_x normal_y normal_z pad: 32 bytes a point), in a frame
+  // turned 30 deg about z and lifted 0.4 m, a count that is no multiple of any vector width (the vector
+  // kernel's tail), and every kind of point it must drop: not finite, off the grid, too steep.
+  struct Point {
+    float x, y, z, pad0, nx, ny, nz, pad1;
+  };
+  Eigen::Isometry3d T_grid_points = Eigen::Isometry3d::Identity();
+  T_grid_points.linear() = Eigen::AngleAxisd(M_PI / 6, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  T_grid_points.translation() = Eigen::Vector3d(0.0, 0.0, 0.4);
+  const Eigen::Isometry3d T_points_grid = T_grid_points.inverse();
+  TerrainConfig config;
+  config.hole_min_neighbours = 8;  // no median fill, so only fused cells are known
+  config.speckle_max_size = 0;
+  config.rim_erosion_cells = 0;
+  config.smooth_radius_cells = 0;
+  TerrainMapper m(config);
+  std::vector<Point> cloud;
+  std::vector<Eigen::Vector3d> expected;  // grid points that must be fused, one per cell
+  size_t steep = 0, dropped = 0;
+  for (int i = 0; i < 1003; ++i) {
+    // Cell centres on a 5 mm grid ahead of the robot: (0.3 + 0.01 (i % 40), -0.2 + 0.01 (i / 40)).
+    const Eigen::Vector3d g(0.3025 + 0.01 * (i % 40), -0.1975 + 0.01 * (i / 40), 0.001 * (i % 17));
+    const Eigen::Vector3d q = T_points_grid * g;
+    Eigen::Vector3d n = T_points_grid.linear() * Eigen::Vector3d(0.0, 0.0, i % 2 ? 1.0 : -1.0);  // either way up
+    Point p{static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z()), 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+    if (i % 11 == 3) {
+      n = T_points_grid.linear() * Eigen::Vector3d(1.0, 0.0, 0.2).normalized();  // a riser: too steep
+      ++steep;
+    } else if (i % 13 == 5) {
+      p.y = std::numeric_limits<float>::quiet_NaN();
+      ++dropped;
+    } else if (i % 17 == 7) {
+      p.x += 5.0f;  // far off the grid
+      ++dropped;
+    } else {
+      expected.push_back(g);
+    }
+    p.nx = static_cast<float>(n.x());
+    p.ny = static_cast<float>(n.y());
+    p.nz = static_cast<float>(n.z());
+    cloud.push_back(p);
+  }
+  const uint8_t* bytes = reinterpret_cast<const uint8_t*>(cloud.data());
+  const TerrainUpdateStats s = m.update(bytes, cloud.size(), sizeof(Point), T_grid_points, Eigen::Vector3d(0.0, 0.0, 1.0),
+                                        standingAt(0.0, 0.0), bytes + offsetof(Point, nx));
+  EXPECT_EQ(s.steep, steep);
+  EXPECT_EQ(s.fused, expected.size());
+  EXPECT_EQ(s.fused + s.steep + dropped, cloud.size());
+  int ix, iy;
+  for (const Eigen::Vector3d& g : expected) {
+    ASSERT_TRUE(m.map().cellOf(g.x(), g.y(), &ix, &iy));
+    ASSERT_NEAR(m.rawHeights().at<float>(iy, ix), g.z(), 1e-5) << g.transpose();
+  }
+  EXPECT_EQ(cv::countNonZero(m.rawHeights() == m.rawHeights()), static_cast<int>(expected.size()));
 }
 
 TEST(TerrainMapper, FilledCellsRollWithTheMapAndKeepTheirWorldPlace) {

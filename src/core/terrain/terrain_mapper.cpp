@@ -8,6 +8,7 @@
 
 #include <opencv2/core/utility.hpp>
 
+#include "src/core/terrain/terrain_kernels.h"
 #include "stereo_terrain_mapping/core/terrain/height_filters.h"
 
 namespace stm {
@@ -111,45 +112,42 @@ TerrainUpdateStats TerrainMapper::update(const uint8_t* xyz, size_t n, size_t st
   const float min_normal_z = static_cast<float>(std::cos(config_.max_normal_tilt_deg * M_PI / 180.0));
   const float var0 = s0 * s0, k2 = k * k;
   std::vector<size_t> steep(chunks, 0);
+  terrain_kernels::PointTransform pt;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) pt.R[3 * r + c] = R(r, c);
+    pt.t[r] = t[r];
+    pt.sensor[r] = sensor[r];
+    pt.up[r] = up_in_points[r];
+  }
+  pt.var0 = var0;
+  pt.k2 = k2;
+  pt.min_normal_z = min_normal_z;
+  const HeightMap::StorageIndexer index = map_.indexer();
+  pt.inv_resolution = index.inv_resolution;
+  pt.corner_x = index.corner_x;
+  pt.corner_y = index.corner_y;
+  pt.cells_x = index.cells_x;
+  pt.cells_y = index.cells_y;
+  pt.storage_x0 = index.storage_x0;
+  pt.storage_y0 = index.storage_y0;
+  pt.bands = bands;
+  for (int b = 0; b < bands; ++b) pt.band_start[b] = static_cast<int32_t>(b * band_cells);
   cv::parallel_for_(cv::Range(0, chunks), [&](const cv::Range& range) {
     for (int c = range.start; c < range.end; ++c) {
       const size_t i0 = used * c / chunks, i1 = used * (c + 1) / chunks;
-      // Plain pointers into buckets sized for the worst case (every point in one band): a push_back per
-      // point kept the vector's end in memory and stalled on store forwarding (a quarter of this loop).
-      FusePoint* out[kMaxBands];
-      FusePoint* begin[kMaxBands];
+      // Buckets sized for the worst case (every point in one band) plus a vector's spill.
+      terrain_kernels::BandBucket out[kMaxBands];
       for (int b = 0; b < bands; ++b) {
-        std::vector<FusePoint>& bucket = buckets_[static_cast<size_t>(c) * bands + b];
-        if (bucket.size() < i1 - i0) bucket.resize(i1 - i0);
-        out[b] = begin[b] = bucket.data();
-      }
-      for (size_t i = i0; i < i1; ++i) {
-        float v[3];
-        std::memcpy(v, xyz + i * step, sizeof(v));  // PointCloud2 fields carry no alignment promise
-        // Finite iff the sum is (inf - inf and NaN are NaN): one test instead of three library calls.
-        const float sum = v[0] + v[1] + v[2];
-        if (!(sum - sum == 0.0f)) continue;
-        const Eigen::Vector3f q = R * Eigen::Vector3f(v[0], v[1], v[2]) + t;
-        const long s = map_.storageIndexOf(q.x(), q.y());
-        if (s < 0) continue;
-        if (normals) {
-          float nv[3];
-          std::memcpy(nv, normals + i * step, sizeof(nv));
-          // |n_z|: the model's normals face the camera, up or down does not matter here.
-          if (std::fabs(up_in_points.dot(Eigen::Vector3f(nv[0], nv[1], nv[2]))) < min_normal_z) {
-            ++steep[c];
-            continue;
-          }
+        Bucket& bucket = buckets_[static_cast<size_t>(c) * bands + b];
+        if (bucket.cell.size() < i1 - i0 + 16) {
+          bucket.cell.resize(i1 - i0 + 16);
+          bucket.z.resize(i1 - i0 + 16);
+          bucket.var.resize(i1 - i0 + 16);
         }
-        // Range-dependent variance: (k * range)^2 grows with range squared, as stereo depth error does with
-        // depth (to first order, per metre of range).
-        FusePoint*& w = out[s / band_cells];
-        w->cell = static_cast<uint32_t>(s);
-        w->z = q.z();
-        w->var = var0 + k2 * (q - sensor).squaredNorm();
-        ++w;
+        out[b] = {bucket.cell.data(), bucket.z.data(), bucket.var.data(), 0};
       }
-      for (int b = 0; b < bands; ++b) bucket_fill_[static_cast<size_t>(c) * bands + b] = out[b] - begin[b];
+      steep[c] = terrain_kernels::bucketPoints(xyz, normals, i0, i1, step, pt, out);
+      for (int b = 0; b < bands; ++b) bucket_fill_[static_cast<size_t>(c) * bands + b] = out[b].count;
     }
   });
   for (size_t v : steep) stats.steep += v;
@@ -159,8 +157,8 @@ TerrainUpdateStats TerrainMapper::update(const uint8_t* xyz, size_t n, size_t st
       size_t f = 0;
       for (int c = 0; c < chunks; ++c) {
         const size_t k = static_cast<size_t>(c) * bands + b;
-        const FusePoint* p = buckets_[k].data();
-        for (size_t i = 0; i < bucket_fill_[k]; ++i) f += map_.fuseAt(p[i].cell, p[i].z, p[i].var);
+        const Bucket& p = buckets_[k];
+        for (size_t i = 0; i < bucket_fill_[k]; ++i) f += map_.fuseAt(static_cast<size_t>(p.cell[i]), p.z[i], p.var[i]);
       }
       fused[b] = f;
     }

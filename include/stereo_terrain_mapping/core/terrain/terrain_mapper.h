@@ -108,12 +108,12 @@ class TerrainMapper {
   cv::Mat raw_, filled_, previous_, filtered_, cost_, rim_mask_;
   SpeckleScratch speckle_scratch_;
   CostMapBuffers cost_buffers_;
-  struct FusePoint {
-    uint32_t cell;  // storage index
-    float z, var;
+  struct Bucket {  // one chunk's points that land in one band of storage rows
+    std::vector<int32_t> cell;  // storage index
+    std::vector<float> z, var;
   };
-  static constexpr int kMaxBands = 64;
-  std::vector<std::vector<FusePoint>> buckets_;  // [chunk * bands + band]
+  static constexpr int kMaxBands = 64;  // terrain_kernels::kMaxBands
+  std::vector<Bucket> buckets_;  // [chunk * bands + band]
   std::vector<size_t> bucket_fill_;              // points in each
   Eigen::Isometry3d T_grid_base_ = Eigen::Isometry3d::Identity();
   Eigen::Vector3d sensor_in_grid_ = Eigen::Vector3d::Zero();  // of the last update

@@ -1,0 +1,126 @@
+// Highway's dynamic dispatch: this file is compiled once per target by foreach_target.h.
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "src/core/terrain/terrain_kernels.cpp"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+
+#include <hwy/highway.h>
+
+#include <algorithm>
+#include <cstring>
+#include <limits>
+
+#include "src/core/terrain/terrain_kernels.h"
+
+HWY_BEFORE_NAMESPACE();
+namespace stm {
+namespace terrain_kernels {
+namespace HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+// One vector of points from `base` (lane k at base + k * step bytes).
+template <class DF, class VI>
+HWY_INLINE void LoadPoints(DF df, const uint8_t* base, VI offsets, hn::Vec<DF>* x, hn::Vec<DF>* y, hn::Vec<DF>* z) {
+  // PointCloud2 fields carry no alignment promise; gathers do not need one.
+  const float* f = reinterpret_cast<const float*>(base);
+  *x = hn::GatherOffset(df, f, offsets);
+  *y = hn::GatherOffset(df, f + 1, offsets);
+  *z = hn::GatherOffset(df, f + 2, offsets);
+}
+
+size_t BucketBlock(const uint8_t* xyz, const uint8_t* normals, size_t step, const PointTransform& p,
+                   BandBucket* buckets) {
+  const hn::ScalableTag<float> df;
+  const hn::RebindToSigned<decltype(df)> di;
+  const auto offsets = hn::Mul(hn::Iota(di, 0), hn::Set(di, static_cast<int32_t>(step)));
+  hn::Vec<decltype(df)> x, y, z;
+  LoadPoints(df, xyz, offsets, &x, &y, &z);
+  // Finite iff the sum is (inf - inf and NaN are NaN).
+  const auto sum = hn::Add(hn::Add(x, y), z);
+  auto valid = hn::RebindMask(di, hn::Eq(hn::Sub(sum, sum), hn::Zero(df)));
+  auto row = [&](int r, float t) {
+    return hn::MulAdd(hn::Set(df, p.R[3 * r]), x,
+                      hn::MulAdd(hn::Set(df, p.R[3 * r + 1]), y, hn::MulAdd(hn::Set(df, p.R[3 * r + 2]), z, hn::Set(df, t))));
+  };
+  const auto qx = row(0, p.t[0]), qy = row(1, p.t[1]), qz = row(2, p.t[2]);
+  const auto inv = hn::Set(df, p.inv_resolution);
+  // Floor, then to int: NaN and far points give garbage indices, which the masks drop.
+  const auto ix = hn::Sub(hn::ConvertTo(di, hn::Floor(hn::Mul(qx, inv))), hn::Set(di, p.corner_x));
+  const auto iy = hn::Sub(hn::ConvertTo(di, hn::Floor(hn::Mul(qy, inv))), hn::Set(di, p.corner_y));
+  const auto minus1 = hn::Set(di, -1), cx = hn::Set(di, p.cells_x), cy = hn::Set(di, p.cells_y);
+  valid = hn::And(valid, hn::And(hn::And(hn::Gt(ix, minus1), hn::Lt(ix, cx)), hn::And(hn::Gt(iy, minus1), hn::Lt(iy, cy))));
+  auto sx = hn::Add(ix, hn::Set(di, p.storage_x0)), sy = hn::Add(iy, hn::Set(di, p.storage_y0));
+  sx = hn::IfThenElse(hn::Lt(sx, cx), sx, hn::Sub(sx, cx));
+  sy = hn::IfThenElse(hn::Lt(sy, cy), sy, hn::Sub(sy, cy));
+  const auto cell = hn::Add(hn::Mul(sy, cx), sx);
+  size_t steep = 0;
+  if (normals) {
+    hn::Vec<decltype(df)> nx, ny, nz;
+    LoadPoints(df, normals, offsets, &nx, &ny, &nz);
+    // |n_z| in the grid: the model's normals face the camera, up or down does not matter here.
+    const auto up = hn::Abs(hn::MulAdd(hn::Set(df, p.up[0]), nx, hn::MulAdd(hn::Set(df, p.up[1]), ny, hn::Mul(hn::Set(df, p.up[2]), nz))));
+    const auto flat = hn::RebindMask(di, hn::Ge(up, hn::Set(df, p.min_normal_z)));
+    steep = hn::CountTrue(di, hn::AndNot(flat, valid));
+    valid = hn::And(valid, flat);
+  }
+  // Range-dependent variance: (k * range)^2 grows with range squared, as stereo depth error does with depth.
+  const auto dx = hn::Sub(qx, hn::Set(df, p.sensor[0])), dy = hn::Sub(qy, hn::Set(df, p.sensor[1])),
+             dz = hn::Sub(qz, hn::Set(df, p.sensor[2]));
+  const auto var = hn::MulAdd(hn::Set(df, p.k2), hn::MulAdd(dx, dx, hn::MulAdd(dy, dy, hn::Mul(dz, dz))), hn::Set(df, p.var0));
+  auto band = hn::Zero(di);
+  for (int k = 1; k < p.bands; ++k)
+    band = hn::Add(band, hn::IfThenElseZero(hn::Gt(cell, hn::Set(di, p.band_start[k] - 1)), hn::Set(di, 1)));
+  for (int b = 0; b < p.bands; ++b) {
+    const auto m = p.bands == 1 ? valid : hn::And(valid, hn::Eq(band, hn::Set(di, b)));
+    BandBucket& out = buckets[b];
+    // CompressStore may write a whole vector: the buckets have room for one more.
+    const size_t n = hn::CompressStore(cell, m, di, out.cell + out.count);
+    hn::CompressStore(qz, hn::RebindMask(df, m), df, out.z + out.count);
+    hn::CompressStore(var, hn::RebindMask(df, m), df, out.var + out.count);
+    out.count += n;
+  }
+  return steep;
+}
+
+size_t BucketPoints(const uint8_t* xyz, const uint8_t* normals, size_t i0, size_t i1, size_t step,
+                    const PointTransform& p, BandBucket* buckets) {
+  const hn::ScalableTag<float> df;
+  const size_t n = hn::Lanes(df);
+  size_t steep = 0, i = i0;
+  for (; i + n <= i1; i += n)
+    steep += BucketBlock(xyz + i * step, normals ? normals + i * step : nullptr, step, p, buckets);
+  if (i < i1) {
+    // The last partial vector, from a padded copy: NaN points fill the lanes past the cloud's end.
+    constexpr size_t kMax = HWY_MAX_BYTES / sizeof(float);
+    float tail_xyz[3 * kMax], tail_normals[3 * kMax];
+    std::fill(tail_xyz, tail_xyz + 3 * kMax, std::numeric_limits<float>::quiet_NaN());
+    std::fill(tail_normals, tail_normals + 3 * kMax, 0.0f);
+    for (size_t k = 0; i + k < i1; ++k) {
+      std::memcpy(tail_xyz + 3 * k, xyz + (i + k) * step, 3 * sizeof(float));
+      if (normals) std::memcpy(tail_normals + 3 * k, normals + (i + k) * step, 3 * sizeof(float));
+    }
+    steep += BucketBlock(reinterpret_cast<const uint8_t*>(tail_xyz),
+                         normals ? reinterpret_cast<const uint8_t*>(tail_normals) : nullptr, 3 * sizeof(float), p,
+                         buckets);
+  }
+  return steep;
+}
+
+}  // namespace HWY_NAMESPACE
+}  // namespace terrain_kernels
+}  // namespace stm
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace stm {
+namespace terrain_kernels {
+
+HWY_EXPORT(BucketPoints);
+
+size_t bucketPoints(const uint8_t* xyz, const uint8_t* normals, size_t i0, size_t i1, size_t step,
+                    const PointTransform& p, BandBucket* buckets) {
+  return HWY_DYNAMIC_DISPATCH(BucketPoints)(xyz, normals, i0, i1, step, p, buckets);
+}
+
+}  // namespace terrain_kernels
+}  // namespace stm
+#endif
