@@ -94,15 +94,17 @@ void computeCostMap(const cv::Mat& heights, double resolution_m, double heading_
   if (coarse) {
     const int rows = (heights.rows + 1) / 2, cols = (heights.cols + 1) / 2;
     b->coarse.create(rows, cols, CV_32FC1);
-    for (int y = 0; y < rows; ++y) {
-      const float* a = b->edge.ptr<float>(2 * y);
-      const float* c = b->edge.ptr<float>(std::min(2 * y + 1, heights.rows - 1));
-      float* out = b->coarse.ptr<float>(y);
-      for (int x = 0; x < cols; ++x) {
-        const int x1 = std::min(2 * x + 1, heights.cols - 1);
-        out[x] = std::max(std::max(a[2 * x], a[x1]), std::max(c[2 * x], c[x1]));
+    cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
+      for (int y = band.start; y < band.end; ++y) {
+        const float* a = b->edge.ptr<float>(2 * y);
+        const float* c = b->edge.ptr<float>(std::min(2 * y + 1, heights.rows - 1));
+        float* out = b->coarse.ptr<float>(y);
+        for (int x = 0; x < cols; ++x) {
+          const int x1 = std::min(2 * x + 1, heights.cols - 1);
+          out[x] = std::max(std::max(a[2 * x], a[x1]), std::max(c[2 * x], c[x1]));
+        }
       }
-    }
+    });
     edges = &b->coarse;
   }
   // Rounded up: on the coarse grid a radius of r fine cells is ceil(r / 2) coarse ones.
@@ -124,12 +126,15 @@ void computeCostMap(const cv::Mat& heights, double resolution_m, double heading_
   }
   if (coarse) {
     b->spread.create(heights.size(), CV_32FC1);
-    for (int y = 0; y < heights.rows; ++y) {
-      const float* c = edges->ptr<float>(y / 2);
-      const float* e = b->edge.ptr<float>(y);
-      float* out = b->spread.ptr<float>(y);
-      for (int x = 0; x < heights.cols; ++x) out[x] = std::max(c[x / 2], e[x]);
-    }
+    const cv::Mat* spread_from = edges;
+    cv::parallel_for_(cv::Range(0, heights.rows), [&](const cv::Range& band) {
+      for (int y = band.start; y < band.end; ++y) {
+        const float* c = spread_from->ptr<float>(y / 2);
+        const float* e = b->edge.ptr<float>(y);
+        float* out = b->spread.ptr<float>(y);
+        for (int x = 0; x < heights.cols; ++x) out[x] = std::max(c[x / 2], e[x]);
+      }
+    });
     edges = &b->spread;
   }
   cost->create(heights.size(), CV_32FC1);

@@ -1,6 +1,7 @@
 #include "stereo_terrain_mapping/core/terrain/height_filters.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -21,14 +22,16 @@ int fillHeightHoles(cv::Mat* heights, const cv::Mat& previous, int min_neighbour
   // The span of known input cells per row: outside the union of a row's and its neighbours' spans no
   // median is possible, only the previous value (most of a height map is unknown).
   std::vector<int> first(rows, cols), last(rows, -1);
-  for (int y = 0; y < rows; ++y) {
-    const float* row = scratch->ptr<float>(y);
-    for (int x = 0; x < cols; ++x)
-      if (!std::isnan(row[x])) {
-        first[y] = std::min(first[y], x);
-        last[y] = x;
-      }
-  }
+  cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
+    for (int y = band.start; y < band.end; ++y) {
+      const float* row = scratch->ptr<float>(y);
+      int a = 0, b = cols - 1;
+      while (a < cols && std::isnan(row[a])) ++a;
+      while (b >= a && std::isnan(row[b])) --b;
+      first[y] = a;
+      last[y] = a < cols ? b : -1;
+    }
+  });
   const int bands = std::max(1, cv::getNumThreads()) * 4;
   std::vector<int> filled_in(bands, 0);
   cv::parallel_for_(cv::Range(0, bands), [&](const cv::Range& range) {
@@ -84,11 +87,13 @@ int erodeOcclusionRims(cv::Mat* heights, const Eigen::Vector2f& sensor_cell, int
   thread_local cv::Mat interior_buffer;
   cv::Mat& interior = interior_buffer;
   interior.create(rows, cols, CV_8UC1);
-  for (int y = 0; y < rows; ++y) {
-    const float* row = h.ptr<float>(y);
-    uint8_t* k = interior.ptr<uint8_t>(y);
-    for (int x = 0; x < cols; ++x) k[x] = std::isnan(row[x]) ? 0 : 255;
-  }
+  cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
+    for (int y = band.start; y < band.end; ++y) {
+      const float* row = h.ptr<float>(y);
+      uint8_t* k = interior.ptr<uint8_t>(y);
+      for (int x = 0; x < cols; ++x) k[x] = row[x] == row[x] ? 255 : 0;  // not NaN, branch-free
+    }
+  });
   cv::erode(interior, interior, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * cells + 1, 2 * cells + 1)),
             cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(255));
   // Decide on the input for every cell first, then remove: a removed cell must not make its neighbour a rim.
@@ -125,17 +130,20 @@ int erodeOcclusionRims(cv::Mat* heights, const Eigen::Vector2f& sensor_cell, int
       }
     }
   });
-  int removed = 0;
+  std::atomic<int> removed{0};
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  for (int y = 0; y < rows; ++y) {
-    float* row = heights->ptr<float>(y);
-    const uint8_t* m = mask->ptr<uint8_t>(y);
-    for (int x = 0; x < cols; ++x)
-      if (m[x]) {
-        row[x] = nan;
-        ++removed;
+  cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
+    int n = 0;
+    for (int y = band.start; y < band.end; ++y) {
+      float* row = heights->ptr<float>(y);
+      const uint8_t* m = mask->ptr<uint8_t>(y);
+      for (int x = 0; x < cols; ++x) {
+        n += m[x];
+        row[x] = m[x] ? nan : row[x];
       }
-  }
+    }
+    removed += n;
+  });
   return removed;
 }
 
