@@ -7,8 +7,9 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 # Portable: no -march=native. SIMD goes through OpenCV's universal intrinsics (compiled for the x86-64
-# baseline, SSE2) and, in the SAD matcher's hot loops, Highway, which compiles them for several targets
-# and picks the widest the CPU has at run time (SSE4, AVX2, AVX-512).
+# baseline, SSE2), Highway in the SAD matcher's and the terrain's point kernels, which compiles them for
+# several targets and picks the widest the CPU has at run time (SSE4, AVX2, AVX-512), and GCC's
+# target_clones (an AVX2 + FMA copy beside the baseline one, picked at load time) on a few hot loops.
 add_compile_options(-Wall -Wextra)
 
 set(ROS_DEPS roscpp nodelet pluginlib tf2 tf2_ros tf2_eigen cv_bridge image_transport image_geometry
@@ -60,6 +61,7 @@ add_library(stm_core
   src/core/fusion/fusion_config.cpp
   src/core/fusion/depth_pyramid.cpp
   src/core/fusion/tsdf_volume.cpp
+  src/core/fusion/fusion_kernels.cpp
   src/core/fusion/raycaster.cpp
   src/core/fusion/projective_icp.cpp
   src/core/fusion/world_model.cpp
@@ -94,6 +96,9 @@ target_include_directories(stm_core PUBLIC
 target_include_directories(stm_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${OCTOMAP_INCLUDE_DIRS})
 find_package(Threads REQUIRED)
 target_link_libraries(stm_core PUBLIC ${OpenCV_LIBS} Threads::Threads PRIVATE hwy::hwy ${OCTOMAP_LIBRARIES})
+# Calls between the core's own functions go direct, not through the PLT (nothing interposes them): the
+# ray caster's trilinear lookups spent 5 % of a mapping frame in TsdfVolume::voxel via its PLT stub.
+target_compile_options(stm_core PRIVATE -fno-semantic-interposition)
 
 # The Aravis camera wrapper: ROS-free too, in its own library so that only capture links glib and Aravis.
 find_package(PkgConfig REQUIRED)

@@ -4,6 +4,8 @@
 
 #include "stereo_terrain_mapping/core/fusion/projective_icp.h"
 
+#include "src/core/fusion/fusion_kernels.h"
+
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -30,75 +32,54 @@ struct Accumulator {
   }
 };
 
-// One image row's sums in float (at most a few hundred terms, well within float's precision), added to the
-// double accumulator once per row: the 28 products then vectorise.
-struct RowSums {
-  float s[28];
-  int count = 0;
-  RowSums() { std::fill(std::begin(s), std::end(s), 0.0f); }
-  void add(const float j[6], float r) {
-    const float p[28] = {j[0] * j[0], j[0] * j[1], j[0] * j[2], j[0] * j[3], j[0] * j[4], j[0] * j[5],
-                         j[1] * j[1], j[1] * j[2], j[1] * j[3], j[1] * j[4], j[1] * j[5],
-                         j[2] * j[2], j[2] * j[3], j[2] * j[4], j[2] * j[5],
-                         j[3] * j[3], j[3] * j[4], j[3] * j[5],
-                         j[4] * j[4], j[4] * j[5],
-                         j[5] * j[5],
-                         j[0] * r, j[1] * r, j[2] * r, j[3] * r, j[4] * r, j[5] * r, r * r};
-    for (int k = 0; k < 28; ++k) s[k] += p[k];
-    ++count;
-  }
-  void flushInto(Accumulator* acc) const {
-    for (int k = 0; k < 21; ++k) acc->ata[k] += s[k];
-    for (int a = 0; a < 6; ++a) acc->atb[a] += s[21 + a];
-    acc->r2 += s[27];
-    acc->count += count;
-  }
-};
+// One image row's sums in float (at most a few hundred terms, well within float's precision, summed by
+// fusion_kernels::accumulateIcpRow in vector lanes), added to the double accumulator once per row.
+void addRowSums(const float s[28], int count, Accumulator* acc) {
+  for (int k = 0; k < 21; ++k) acc->ata[k] += s[k];
+  for (int a = 0; a < 6; ++a) acc->atb[a] += s[21 + a];
+  acc->r2 += s[27];
+  acc->count += count;
+}
 
 Accumulator accumulate(const SurfaceLevel& cur, const SurfaceLevel& mod, const Eigen::Isometry3f& T_wc,
                        const Eigen::Isometry3f& T_mw, float dist_gate, float cos_gate, int stride) {
   const int rows = cur.vertices.rows, cols = cur.vertices.cols;
   const int stripes = std::max(1, std::min(rows, 16));
   std::vector<Accumulator> parts(stripes);
-  const Eigen::Matrix3f R_wc = T_wc.linear();
-  const Eigen::Vector3f t_wc = T_wc.translation();
-  const Eigen::Matrix3f R_mw = T_mw.linear();
-  const Eigen::Vector3f t_mw = T_mw.translation();
-  const float fx = static_cast<float>(mod.camera.fx), fy = static_cast<float>(mod.camera.fy);
-  const float cx = static_cast<float>(mod.camera.cx), cy = static_cast<float>(mod.camera.cy);
-  const int mw = mod.vertices.cols, mh = mod.vertices.rows;
-  const float gate2 = dist_gate * dist_gate;
+  fusion_kernels::IcpRow row;
+  const Eigen::Matrix3f R_wc = T_wc.linear(), R_mw = T_mw.linear();
+  for (int a = 0; a < 3; ++a) {
+    for (int b = 0; b < 3; ++b) {
+      row.R_wc[3 * a + b] = R_wc(a, b);
+      row.R_mw[3 * a + b] = R_mw(a, b);
+    }
+    row.t_wc[a] = T_wc.translation()[a];
+    row.t_mw[a] = T_mw.translation()[a];
+  }
+  row.cols = cols;
+  row.stride = stride;
+  row.fx = static_cast<float>(mod.camera.fx);
+  row.fy = static_cast<float>(mod.camera.fy);
+  row.cx = static_cast<float>(mod.camera.cx);
+  row.cy = static_cast<float>(mod.camera.cy);
+  row.model_vertices = mod.vertices.ptr<float>(0);
+  row.model_normals = mod.normals.ptr<float>(0);
+  CV_Assert(mod.vertices.step == mod.normals.step);
+  row.model_cols = mod.vertices.cols;
+  row.model_rows = mod.vertices.rows;
+  row.model_step = static_cast<int>(mod.vertices.step / sizeof(float));
+  row.gate2 = dist_gate * dist_gate;
+  row.cos_gate = cos_gate;
   cv::parallel_for_(cv::Range(0, stripes), [&](const cv::Range& range) {
+    fusion_kernels::IcpRow r = row;
     for (int s = range.start; s < range.end; ++s) {
-      Accumulator& acc = parts[s];
       const int y0 = rows * s / stripes, y1 = rows * (s + 1) / stripes;
       for (int y = y0 + (y0 % stride ? stride - y0 % stride : 0); y < y1; y += stride) {
-        RowSums row;
-        const cv::Vec3f* vc = cur.vertices.ptr<cv::Vec3f>(y);
-        const cv::Vec3f* nc = cur.normals.ptr<cv::Vec3f>(y);
-        for (int x = 0; x < cols; x += stride) {
-          if (std::isnan(nc[x][0])) continue;
-          const Eigen::Vector3f p = R_wc * Eigen::Vector3f(vc[x][0], vc[x][1], vc[x][2]) + t_wc;
-          const Eigen::Vector3f q = R_mw * p + t_mw;  // in the model's camera
-          if (q.z() <= 0.0f) continue;
-          const int u = static_cast<int>(fx * q.x() / q.z() + cx + 0.5f);
-          const int v = static_cast<int>(fy * q.y() / q.z() + cy + 0.5f);
-          if (u < 0 || v < 0 || u >= mw || v >= mh) continue;
-          const cv::Vec3f& mv = mod.vertices.ptr<cv::Vec3f>(v)[u];
-          const cv::Vec3f& mn = mod.normals.ptr<cv::Vec3f>(v)[u];
-          if (std::isnan(mn[0])) continue;
-          const Eigen::Vector3f m(mv[0], mv[1], mv[2]);
-          const Eigen::Vector3f n(mn[0], mn[1], mn[2]);
-          const Eigen::Vector3f diff = p - m;
-          if (diff.squaredNorm() > gate2) continue;
-          const Eigen::Vector3f n_cur = R_wc * Eigen::Vector3f(nc[x][0], nc[x][1], nc[x][2]);
-          if (n_cur.dot(n) < cos_gate) continue;
-          // Linearised about the camera centre: p' = c + R(w) (p - c) + t.
-          const Eigen::Vector3f arm = (p - t_wc).cross(n);
-          const float j[6] = {arm.x(), arm.y(), arm.z(), n.x(), n.y(), n.z()};
-          row.add(j, n.dot(diff));
-        }
-        row.flushInto(&acc);
+        r.vertices = cur.vertices.ptr<float>(y);
+        r.normals = cur.normals.ptr<float>(y);
+        float sums[28] = {0.0f};
+        const int count = fusion_kernels::accumulateIcpRow(r, sums);
+        addRowSums(sums, count, &parts[s]);
       }
     }
   });

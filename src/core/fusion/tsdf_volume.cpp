@@ -1,5 +1,7 @@
 #include "stereo_terrain_mapping/core/fusion/tsdf_volume.h"
 
+#include "src/core/fusion/fusion_kernels.h"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -89,8 +91,11 @@ bool TsdfVolume::interpolate(const Eigen::Vector3f& p_world, float* tsdf) const 
     }
   } else {
     for (int c = 0; c < 8; ++c) {
-      int w;
-      if (!voxel(g0 + Eigen::Vector3i(c & 1, (c >> 1) & 1, (c >> 2) & 1), &values[c], &w)) return false;
+      const Eigen::Vector3i g = g0 + Eigen::Vector3i(c & 1, (c >> 1) & 1, (c >> 2) & 1);
+      const Brick* b = brickAt(g);
+      if (!b) return false;
+      values[c] = b->tsdf[voxelInBrick(g)];
+      if (!observed(values[c])) return false;
     }
   }
   const float x00 = values[0] + (values[1] - values[0]) * f.x();
@@ -161,11 +166,23 @@ int TsdfVolume::integrate(const cv::Mat& depth_m, const PinholeCamera& camera,
   const Eigen::Vector3f t_cw = T_cw.translation();
   const float fx = static_cast<float>(camera.fx), fy = static_cast<float>(camera.fy);
   const int cols = depth_m.cols, rows = depth_m.rows;
-  const float inv_trunc = 1.0f / trunc;
-  const float max_w = static_cast<float>(max_weight_);
-  // 1 / (w + 1) for every weight: a multiply instead of a division per voxel.
-  float inv_next[256];
-  for (int w = 0; w < 256; ++w) inv_next[w] = 1.0f / (w + 1.0f);
+  // The voxel loop is fusion_kernels::updateBrick (a brick row a vector).
+  fusion_kernels::BrickUpdate update;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) update.R[3 * r + c] = R_cw(r, c);
+    update.t[r] = t_cw[r];
+  }
+  update.fx = fx;
+  update.fy = fy;
+  update.cx = cx;
+  update.cy = cy;
+  update.depth = depth_m.ptr<float>(0);
+  update.cols = cols;
+  update.rows = rows;
+  update.stride = static_cast<int>(depth_m.step / sizeof(float));
+  update.trunc = trunc;
+  update.inv_trunc = 1.0f / trunc;
+  update.max_weight = static_cast<float>(max_weight_);
   cv::parallel_for_(cv::Range(0, static_cast<int>(work_list_.size())), [&](const cv::Range& range) {
     for (int w = range.start; w < range.end; ++w) {
       const int ti = work_list_[w];
@@ -177,31 +194,7 @@ int TsdfVolume::integrate(const cv::Mat& depth_m, const PinholeCamera& camera,
         wy[i] = (globalFromStorage(by * kBrickSide + i, 1) + 0.5f) * static_cast<float>(voxel_m_);
         wz[i] = (globalFromStorage(bz * kBrickSide + i, 2) + 0.5f) * static_cast<float>(voxel_m_);
       }
-      int idx = 0;
-      for (int k = 0; k < kBrickSide; ++k) {
-        for (int j = 0; j < kBrickSide; ++j) {
-          const Eigen::Vector3f base = R_cw.col(1) * wy[j] + R_cw.col(2) * wz[k] + t_cw;
-          for (int i = 0; i < kBrickSide; ++i, ++idx) {
-            const Eigen::Vector3f pc = base + R_cw.col(0) * wx[i];
-            if (pc.z() <= 0.05f) continue;
-            const float iz = 1.0f / pc.z();
-            const float xn = pc.x() * iz, yn = pc.y() * iz;
-            const int u = static_cast<int>(fx * xn + cx + 0.5f);
-            const int v = static_cast<int>(fy * yn + cy + 0.5f);
-            if (u < 0 || v < 0 || u >= cols || v >= rows) continue;
-            const float d = depth_m.ptr<float>(v)[u];
-            if (!(d > 0.0f)) continue;
-            const float sdf = (d - pc.z()) * std::sqrt(1.0f + xn * xn + yn * yn);
-            if (sdf < -trunc) continue;
-            const float tsdf = std::min(1.0f, sdf * inv_trunc);
-            const int w_int = b.weight[idx];
-            const float w_old = static_cast<float>(w_int);
-            // With w_old = 0 the kUnobserved value drops out: the first measurement is taken as it is.
-            b.tsdf[idx] = (w_int > 0 ? b.tsdf[idx] * w_old + tsdf : tsdf) * inv_next[w_int];
-            b.weight[idx] = static_cast<uint8_t>(std::min(max_w, w_old + 1.0f));
-          }
-        }
-      }
+      fusion_kernels::updateBrick(update, wx, wy, wz, b.tsdf, b.weight);
     }
   });
   return static_cast<int>(work_list_.size());

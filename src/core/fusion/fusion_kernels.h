@@ -1,0 +1,47 @@
+// The TSDF integration's voxel update, vectorised with Highway over one brick row (8 voxels a vector) and
+// picked at run time, like the SAD matcher's kernels (sad_kernels.h). Private to tsdf_volume.cpp.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+namespace stm {
+namespace fusion_kernels {
+
+struct BrickUpdate {
+  float R[9], t[3];           // camera <- world, row major
+  float fx, fy, cx, cy;
+  const float* depth;         // metres, row major, `stride` floats a row; NaN or <= 0 where missing
+  int cols, rows, stride;
+  float trunc, inv_trunc;     // truncation distance, m, and its inverse
+  float max_weight;
+};
+
+// One 8^3 brick: voxel centres wx[i], wy[j], wz[k] (world, m), tsdf and weight in x-fastest order. Each
+// voxel that sees a measurement in front of it (or less than one truncation behind) takes the projective
+// distance into its running weighted average, as TsdfVolume::integrate documents.
+void updateBrick(const BrickUpdate& p, const float* wx, const float* wy, const float* wz, float* tsdf,
+                 uint8_t* weight);
+
+// Projective point-to-plane ICP's sums over one row of the current frame (ProjectiveIcp): each pixel is
+// moved into the world and projected into the model's view, paired with the model's vertex there, gated by
+// distance and normal angle, and its Jacobian row j = [(p - c) x n, n] and residual r = n . (p - m)
+// summed as the upper triangle of j^T j (21), j^T r (6) and r^2, in that order.
+struct IcpRow {
+  const float* vertices;  // the current level's row: x y z per pixel (CV_32FC3)
+  const float* normals;   // the same; NaN x where unknown
+  int cols, stride;       // pixels in the row, every stride-th used
+  float R_wc[9], t_wc[3]; // world <- current camera, row major
+  float R_mw[9], t_mw[3]; // model camera <- world
+  float fx, fy, cx, cy;   // the model's camera
+  const float* model_vertices;  // world, CV_32FC3, model_step floats a row
+  const float* model_normals;
+  int model_cols, model_rows, model_step;
+  float gate2, cos_gate;  // squared distance gate (m^2), cosine of the angle gate
+};
+
+// Adds the row's sums to sums[28]; returns the number of pairs.
+int accumulateIcpRow(const IcpRow& row, float* sums);
+
+}  // namespace fusion_kernels
+}  // namespace stm
