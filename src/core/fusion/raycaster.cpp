@@ -29,10 +29,8 @@ struct Marcher {
     return TsdfVolume::observed(*f) ? Sample::kObserved : Sample::kUnobserved;
   }
 
-  // First positive-to-negative crossing in [t0, t1] along o + t * dir (dir unit length). Returns kNone
-  // when there is none, kBehind when the first observed sample is already negative (behind a surface, or
-  // entered through its back).
-  static constexpr float kNone = -1.0f, kBehind = -2.0f;
+  // First positive-to-negative crossing in [t0, t1] along o + t * dir (dir unit length). Returns a negative
+  // value when there is none, or when the ray meets the back of a surface (negative before any positive).
   float march(const Eigen::Vector3f& o, const Eigen::Vector3f& dir, float t0, float t1) const {
     float t = t0, t_prev = -1.0f, f_prev = 0.0f;
     bool have_prev = false;
@@ -54,7 +52,7 @@ struct Marcher {
         continue;
       }
       if (f < 0.0f) {
-        if (!have_prev) return kBehind;
+        if (!have_prev) return -1.0f;  // behind a surface, or entered through its back
         float fi_prev, fi;
         if (volume.interpolate(o + dir * t_prev, &fi_prev) && volume.interpolate(p, &fi) && fi_prev > 0.0f &&
             fi < 0.0f) {
@@ -68,7 +66,7 @@ struct Marcher {
       f_prev = f;
       t += std::max(voxel, f * trunc * 0.8f);
     }
-    return kNone;
+    return -1.0f;
   }
 };
 
@@ -132,13 +130,8 @@ RaycastStats raycastVolume(const TsdfVolume& volume, const PinholeCamera& camera
           h = last_hint;
         }
         if (h > 0.0f) {
-          // From one truncation before the measured depth: the model's surface is nearly always within
-          // that of the new measurement (ICP has aligned them to a centimetre or so), and each truncation
-          // searched costs about two samples of a five-sample march. Where the model lies farther in front
-          // (the first sample is already behind it), the search starts again from two truncations before.
-          const float th = h * len, end = std::min(t1, th + 3.0f * m.trunc);
-          t = m.march(o, dir, std::max(t0, th - 1.5f * m.trunc), end);
-          if (t == Marcher::kBehind) t = m.march(o, dir, std::max(t0, th - 2.0f * m.trunc), end);
+          const float th = h * len;
+          t = m.march(o, dir, std::max(t0, th - 2.0f * m.trunc), std::min(t1, th + 3.0f * m.trunc));
           band_hinted += t > 0.0f;
         }
         // With skip_unhinted, a ray is only searched around its hint: a full march costs the whole range,
