@@ -86,13 +86,70 @@ bool clipToBox(const Eigen::Vector3f& o, const Eigen::Vector3f& dir, const Eigen
   return *t0 <= *t1;
 }
 
+struct RayRows {
+  const Marcher& m;
+  Eigen::Matrix3f R;  // world <- camera
+  Eigen::Vector3f o, lo, hi;
+  float ifx, ify, cx, cy, min_z, max_z;
+  bool skip_unhinted;
+};
+
+struct RayCounts {
+  int hits = 0, hinted = 0, full = 0;
+};
+
+// One image row of rays. Compiled for AVX2 + FMA as well as the baseline and picked at load time
+// (target_clones): the march is scalar and latency-bound, and the wider target's FMA and three-operand
+// forms shorten its dependency chains.
+__attribute__((target_clones("arch=x86-64-v3", "default"))) void castRow(const RayRows& rr, int v, int width,
+                                                                         const float* hint, cv::Vec3f* out,
+                                                                         RayCounts* counts) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const Marcher& m = rr.m;
+  float last_hint = 0.0f;  // the row's last measured depth stands in for small holes
+  int last_hint_u = -1000;
+  const float ry = (v - rr.cy) * rr.ify;
+  for (int u = 0; u < width; ++u) {
+    out[u] = cv::Vec3f(nan, nan, nan);
+    const Eigen::Vector3f ray_c((u - rr.cx) * rr.ifx, ry, 1.0f);
+    const float len = ray_c.norm();
+    const Eigen::Vector3f dir = rr.R * ray_c * (1.0f / len);
+    float t0 = rr.min_z * len, t1 = rr.max_z * len;
+    float t = -1.0f;
+    float h = 0.0f;
+    if (hint && hint[u] > 0.0f) {
+      h = last_hint = hint[u];
+      last_hint_u = u;
+    } else if (u - last_hint_u <= 8) {
+      h = last_hint;
+    }
+    if (h > 0.0f) {
+      const float th = h * len;
+      t = m.march(rr.o, dir, std::max(t0, th - 2.0f * m.trunc), std::min(t1, th + 3.0f * m.trunc));
+      counts->hinted += t > 0.0f;
+    }
+    // With skip_unhinted, a ray is only searched around its hint: a full march costs the whole range,
+    // mostly to find nothing (beyond the depth limit, sky, a wall's shadow), and ICP can only pair the
+    // model with where the next frame measures, close to where this one did.
+    // The window bounds a full march; a hinted one is short, and samples outside the window find no
+    // brick anyway.
+    if (t < 0.0f && !rr.skip_unhinted && clipToBox(rr.o, dir, rr.lo, rr.hi, &t0, &t1)) {
+      t = m.march(rr.o, dir, t0, t1);
+      ++counts->full;
+    }
+    if (t < 0.0f) continue;
+    const Eigen::Vector3f p = rr.o + dir * t;
+    out[u] = cv::Vec3f(p.x(), p.y(), p.z());
+    ++counts->hits;
+  }
+}
+
 }  // namespace
 
 RaycastStats raycastVolume(const TsdfVolume& volume, const PinholeCamera& camera,
                            const Eigen::Isometry3d& T_world_camera, const cv::Mat& depth_hint_m,
                            double min_depth_m, double max_depth_m, cv::Mat* vertices_world, cv::Mat* normals_world,
                            bool skip_unhinted) {
-  const float nan = std::numeric_limits<float>::quiet_NaN();
   vertices_world->create(camera.height, camera.width, CV_32FC3);
   const bool use_hint = !depth_hint_m.empty() && depth_hint_m.rows == camera.height && depth_hint_m.cols == camera.width;
   const Marcher m{volume, static_cast<float>(1.0 / volume.voxelSizeM()), static_cast<float>(volume.voxelSizeM()),
@@ -106,52 +163,16 @@ RaycastStats raycastVolume(const TsdfVolume& volume, const PinholeCamera& camera
   const float ifx = static_cast<float>(1.0 / camera.fx), ify = static_cast<float>(1.0 / camera.fy);
   const float cx = static_cast<float>(camera.cx), cy = static_cast<float>(camera.cy);
   const float min_z = static_cast<float>(min_depth_m), max_z = static_cast<float>(max_depth_m);
+  const RayRows rays{m, R, o, lo, hi, ifx, ify, cx, cy, min_z, max_z, skip_unhinted};
   std::atomic<int> hits{0}, hinted{0}, full{0};
   cv::parallel_for_(cv::Range(0, camera.height), [&](const cv::Range& band) {
-    int band_hits = 0, band_hinted = 0, band_full = 0;
-    for (int v = band.start; v < band.end; ++v) {
-      cv::Vec3f* out = vertices_world->ptr<cv::Vec3f>(v);
-      const float* hint = use_hint ? depth_hint_m.ptr<float>(v) : nullptr;
-      float last_hint = 0.0f;  // the row's last measured depth stands in for small holes
-      int last_hint_u = -1000;
-      const float ry = (v - cy) * ify;
-      for (int u = 0; u < camera.width; ++u) {
-        out[u] = cv::Vec3f(nan, nan, nan);
-        const Eigen::Vector3f ray_c((u - cx) * ifx, ry, 1.0f);
-        const float len = ray_c.norm();
-        const Eigen::Vector3f dir = R * ray_c * (1.0f / len);
-        float t0 = min_z * len, t1 = max_z * len;
-        float t = -1.0f;
-        float h = 0.0f;
-        if (hint && hint[u] > 0.0f) {
-          h = last_hint = hint[u];
-          last_hint_u = u;
-        } else if (u - last_hint_u <= 8) {
-          h = last_hint;
-        }
-        if (h > 0.0f) {
-          const float th = h * len;
-          t = m.march(o, dir, std::max(t0, th - 2.0f * m.trunc), std::min(t1, th + 3.0f * m.trunc));
-          band_hinted += t > 0.0f;
-        }
-        // With skip_unhinted, a ray is only searched around its hint: a full march costs the whole range,
-        // mostly to find nothing (beyond the depth limit, sky, a wall's shadow), and ICP can only pair the
-        // model with where the next frame measures, close to where this one did.
-        // The window bounds a full march; a hinted one is short, and samples outside the window find no
-        // brick anyway.
-        if (t < 0.0f && !skip_unhinted && clipToBox(o, dir, lo, hi, &t0, &t1)) {
-          t = m.march(o, dir, t0, t1);
-          ++band_full;
-        }
-        if (t < 0.0f) continue;
-        const Eigen::Vector3f p = o + dir * t;
-        out[u] = cv::Vec3f(p.x(), p.y(), p.z());
-        ++band_hits;
-      }
-    }
-    hits += band_hits;
-    hinted += band_hinted;
-    full += band_full;
+    RayCounts counts;
+    for (int v = band.start; v < band.end; ++v)
+      castRow(rays, v, camera.width, use_hint ? depth_hint_m.ptr<float>(v) : nullptr,
+              vertices_world->ptr<cv::Vec3f>(v), &counts);
+    hits += counts.hits;
+    hinted += counts.hinted;
+    full += counts.full;
   });
   computeNormalMap(*vertices_world, o, 0.1f, normals_world);
   return RaycastStats{hits.load(), hinted.load(), full.load()};
