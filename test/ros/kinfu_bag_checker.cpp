@@ -36,6 +36,8 @@ TEST(KinfuBag, TrajectorySurfaceTfAndZeroCopy) {
   pnh.param("max_median_surface_error_m", max_surface_err_m, max_surface_err_m);
   pnh.param("min_tracked_fraction", min_tracked, min_tracked);
   pnh.param<std::string>("scene", scene_name, scene_name);
+  double wait_s = 240.0;  // for min_frames poses: the bag is rendered first, then played
+  pnh.param("wait_s", wait_s, wait_s);
 
   std::vector<stm::StampedPose> estimate, truth;
   std::map<uint64_t, bool> lost;
@@ -61,7 +63,7 @@ TEST(KinfuBag, TrajectorySurfaceTfAndZeroCopy) {
         for (const auto& kv : s.values) diag[kv.key] = kv.value;
   });
 
-  ASSERT_TRUE(waitFor([&] { return static_cast<int>(estimate.size()) >= min_frames; }, 240.0))
+  ASSERT_TRUE(waitFor([&] { return static_cast<int>(estimate.size()) >= min_frames; }, wait_s))
       << "only " << estimate.size() << " poses on mapping/pose";
   ASSERT_TRUE(waitFor([&] { return surface && !diag.empty(); }, 30.0));
 
