@@ -2,9 +2,10 @@
 # Command 1 of README.md: installs the dependencies, builds, renders the synthetic terrain sequence,
 # replays it through every nodelet in one manager and scores the output against ground truth.
 #   scripts/run_demo.sh [--scene stairs|flat|stepping_stones|rocks] [--frames N] [--seed N] [--out DIR] [--rate R]
-# --rate (default 0.4) slows the replay so that the mapping, about 100 ms a frame on two cores today, takes
-# every frame; at 1.0 it skips about half of them and may lose track where the motion between the frames it
-# takes grows too large.
+# --rate (default 0.4) slows the replay so that the mapping, 50-60 ms a frame on two cores today (beside
+# stereo and terrain on the same cores), takes every frame on slower machines too; at 1.0 it took 289 of 300
+# frames here and kept track, but where it skips more the motion between the frames it takes can grow too
+# large to track.
 # STM_SKIP_DEPS=1 skips the apt step.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
