@@ -42,13 +42,13 @@ size_t BucketBlock(const uint8_t* xyz, const uint8_t* normals, size_t step, cons
                       hn::MulAdd(hn::Set(df, p.R[3 * r + 1]), y, hn::MulAdd(hn::Set(df, p.R[3 * r + 2]), z, hn::Set(df, t))));
   };
   const auto qx = row(0, p.t[0]), qy = row(1, p.t[1]), qz = row(2, p.t[2]);
-  const auto inv = hn::Set(df, p.inv_resolution);
+  const auto inv = hn::Set(df, p.grid.inv_resolution);
   // Floor, then to int: NaN and far points give garbage indices, which the masks drop.
-  const auto ix = hn::Sub(hn::ConvertTo(di, hn::Floor(hn::Mul(qx, inv))), hn::Set(di, p.corner_x));
-  const auto iy = hn::Sub(hn::ConvertTo(di, hn::Floor(hn::Mul(qy, inv))), hn::Set(di, p.corner_y));
-  const auto minus1 = hn::Set(di, -1), cx = hn::Set(di, p.cells_x), cy = hn::Set(di, p.cells_y);
+  const auto ix = hn::Sub(hn::ConvertTo(di, hn::Floor(hn::Mul(qx, inv))), hn::Set(di, p.grid.corner_x));
+  const auto iy = hn::Sub(hn::ConvertTo(di, hn::Floor(hn::Mul(qy, inv))), hn::Set(di, p.grid.corner_y));
+  const auto minus1 = hn::Set(di, -1), cx = hn::Set(di, p.grid.cells_x), cy = hn::Set(di, p.grid.cells_y);
   valid = hn::And(valid, hn::And(hn::And(hn::Gt(ix, minus1), hn::Lt(ix, cx)), hn::And(hn::Gt(iy, minus1), hn::Lt(iy, cy))));
-  auto sx = hn::Add(ix, hn::Set(di, p.storage_x0)), sy = hn::Add(iy, hn::Set(di, p.storage_y0));
+  auto sx = hn::Add(ix, hn::Set(di, p.grid.storage_x0)), sy = hn::Add(iy, hn::Set(di, p.grid.storage_y0));
   sx = hn::IfThenElse(hn::Lt(sx, cx), sx, hn::Sub(sx, cx));
   sy = hn::IfThenElse(hn::Lt(sy, cy), sy, hn::Sub(sy, cy));
   const auto cell = hn::Add(hn::Mul(sy, cx), sx);

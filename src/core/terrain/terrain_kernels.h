@@ -6,6 +6,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "stereo_terrain_mapping/core/terrain/height_map.h"
+
 namespace stm {
 namespace terrain_kernels {
 
@@ -17,9 +19,7 @@ struct PointTransform {
   float up[3];        // the grid's z axis in the points' frame, for the normals' tilt
   float var0, k2;     // variance = var0 + k2 * range^2
   float min_normal_z; // |n . up| below this: too steep, skipped
-  // The height map's storage indexing (HeightMap::StorageIndexer).
-  float inv_resolution;
-  int corner_x, corner_y, cells_x, cells_y, storage_x0, storage_y0;
+  HeightMap::StorageLayout grid;  // storageIndexOf's arithmetic, done here a vector of points at a time
   int bands;
   int32_t band_start[kMaxBands];  // first storage index of each band of rows
 };

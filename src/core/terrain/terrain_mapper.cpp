@@ -99,7 +99,8 @@ TerrainUpdateStats TerrainMapper::update(const uint8_t* xyz, size_t n, size_t st
   // height and variance, appended to the bucket of the band of storage rows the cell is in. Second, the
   // fusion, one band per thread, each reading only its own buckets: no two threads touch one cell, no
   // lock is needed, and no point is read twice. The buckets keep their memory from frame to frame.
-  // (One pass on one core spent about 26 ns a point here; this about 8 on two.)
+  // (One pass on one core spent about 26 ns a point here; this, with the first pass in terrain_kernels,
+  // about 4 on two.)
   map_.beginFrame();
   const int bands = std::min(kMaxBands, std::max(1, cv::getNumThreads()));
   const int chunks = bands * 4;
@@ -122,15 +123,9 @@ TerrainUpdateStats TerrainMapper::update(const uint8_t* xyz, size_t n, size_t st
   pt.var0 = var0;
   pt.k2 = k2;
   pt.min_normal_z = min_normal_z;
-  const HeightMap::StorageIndexer index = map_.indexer();
-  pt.inv_resolution = index.inv_resolution;
-  pt.corner_x = index.corner_x;
-  pt.corner_y = index.corner_y;
-  pt.cells_x = index.cells_x;
-  pt.cells_y = index.cells_y;
-  pt.storage_x0 = index.storage_x0;
-  pt.storage_y0 = index.storage_y0;
+  pt.grid = map_.storageLayout();
   pt.bands = bands;
+  static_assert(kMaxBands == terrain_kernels::kMaxBands, "the mapper's bands are the kernel's");
   for (int b = 0; b < bands; ++b) pt.band_start[b] = static_cast<int32_t>(b * band_cells);
   cv::parallel_for_(cv::Range(0, chunks), [&](const cv::Range& range) {
     for (int c = range.start; c < range.end; ++c) {

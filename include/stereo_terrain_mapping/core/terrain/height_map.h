@@ -57,22 +57,20 @@ class HeightMap {
   // The same in two steps, for callers that split the work: where a point lands in storage (-1 outside),
   // then the fusion of one height into one storage cell (returns 1 when fused, 0 when gated out). Cells
   // in different storage rows are independent, so threads may fuse disjoint row bands concurrently.
-  long storageIndexOf(float x, float y) const { return indexer()(x, y); }
-  // storageIndexOf's arithmetic as a value: a loop that also writes through pointers keeps it in registers
-  // instead of reloading the map's fields for every point (the compiler cannot rule out aliasing).
-  struct StorageIndexer {
-    float inv_resolution;
-    int corner_x, corner_y, cells_x, cells_y, storage_x0, storage_y0;
-    long operator()(float x, float y) const {
-      const int ix = fastFloor(x * inv_resolution) - corner_x, iy = fastFloor(y * inv_resolution) - corner_y;
-      if (ix < 0 || iy < 0 || ix >= cells_x || iy >= cells_y) return -1;
-      int sx = ix + storage_x0, sy = iy + storage_y0;
-      if (sx >= cells_x) sx -= cells_x;
-      if (sy >= cells_y) sy -= cells_y;
-      return static_cast<long>(sy) * cells_x + sx;
-    }
+  long storageIndexOf(float x, float y) const {
+    const int ix = fastFloor(x * inv_resolution_f_) - corner_.x(), iy = fastFloor(y * inv_resolution_f_) - corner_.y();
+    if (ix < 0 || iy < 0 || ix >= config_.cells_x || iy >= config_.cells_y) return -1;
+    return static_cast<long>(storage(ix, iy));
+  }
+  // What storageIndexOf reads, as plain values, for callers that compute it themselves a vector of points
+  // at a time (the terrain mapper's point kernel).
+  struct StorageLayout {
+    float inv_resolution;  // cells per metre
+    int corner_x, corner_y;  // global cell of logical cell (0, 0)
+    int cells_x, cells_y;
+    int storage_x0, storage_y0;  // storage column and row of logical cell (0, 0)
   };
-  StorageIndexer indexer() const {
+  StorageLayout storageLayout() const {
     return {inv_resolution_f_, corner_.x(), corner_.y(), config_.cells_x, config_.cells_y, storage_x0_, storage_y0_};
   }
   int fuseAt(size_t s, float z, float variance_m2);
