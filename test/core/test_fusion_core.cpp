@@ -102,6 +102,40 @@ TEST(TsdfVolume, RaycastSurfaceLiesOnTheAnalyticSurface) {
   EXPECT_LT(sum / n, 0.25 * volume.voxelSizeM()) << "mean distance of ray-cast vertices from the surface, m";
 }
 
+// The hinted search is the vector march (fusion_kernels::marchRays); without a hint every ray takes the
+// scalar march over its whole range. The two bracket each crossing with different samples, and they part
+// at silhouettes (a ray that grazes the sphere in the volume but met the wall in the hint's frame), so
+// each is held to the analytic surface, and the hinted one must find nearly every surface the full one
+// does.
+TEST(TsdfVolume, HintedVectorMarchIsAsAccurateAsTheScalarFullMarch) {
+  AnalyticScene scene = test::roomCornerScene();
+  scene.spheres.push_back({Eigen::Vector3d(0.2, 0.1, 1.1), 0.2});
+  const TsdfVolume volume = integratedVolume(scene, 512, 3.0, 0.03, Eigen::Vector3d(0, 0, 1.5), 3);
+  const PinholeCamera cam = kinectCamera();
+  const Eigen::Isometry3d T = transformFromXyzRpy(Eigen::Vector3d(0.01, 0.0, 0.0), Eigen::Vector3d(0.0, 0.01, 0.0));
+  cv::Mat hinted, hinted_normals, full, full_normals;
+  const RaycastStats hs = raycastVolume(volume, cam, T, scene.render(cam, T), 0.3, 3.5, &hinted, &hinted_normals, true);
+  const RaycastStats fs = raycastVolume(volume, cam, T, cv::Mat(), 0.3, 3.5, &full, &full_normals, false);
+  EXPECT_EQ(fs.hinted, 0);
+  EXPECT_EQ(hs.full_marches, 0);
+  EXPECT_GT(hs.hits, fs.hits * 98 / 100) << "the hinted search found " << hs.hits << " of " << fs.hits;
+  auto meanDistance = [&](const cv::Mat& vertices) {
+    double sum = 0.0;
+    int n = 0;
+    for (int v = 0; v < vertices.rows; ++v)
+      for (int u = 0; u < vertices.cols; ++u) {
+        const cv::Vec3f p = vertices.at<cv::Vec3f>(v, u);
+        if (std::isnan(p[0])) continue;
+        sum += std::fabs(scene.signedDistance(Eigen::Vector3d(p[0], p[1], p[2])));
+        ++n;
+      }
+    return n ? sum / n : 1e9;
+  };
+  const double hinted_mean = meanDistance(hinted), full_mean = meanDistance(full);
+  EXPECT_LT(hinted_mean, 0.25 * volume.voxelSizeM()) << "mean distance of the hinted surface, m";
+  EXPECT_LT(hinted_mean, full_mean + 0.05 * volume.voxelSizeM()) << "against " << full_mean << " m for the full march";
+}
+
 // A shift by k voxels along one axis, in either direction, keeps every voxel the two windows share,
 // hands the surface of the slab that leaves to the visitor, and leaves the entering slab empty.
 class TsdfShift : public ::testing::TestWithParam<std::tuple<int, int>> {};

@@ -143,6 +143,136 @@ int AccumulateIcpRow(const IcpRow& r, float* sums) {
   return count;
 }
 
+// The volume as MarchRays reads it: voxels by global index, a vector at a time.
+struct VolumeLanes {
+  using DF = hn::ScalableTag<float>;
+  using DI = hn::RebindToSigned<DF>;
+  using VF = hn::Vec<DF>;
+  using VI = hn::Vec<DI>;
+  using MI = hn::Mask<DI>;
+
+  explicit VolumeLanes(const RayMarch& m)
+      : base(m.tsdf_base),
+        offsets(m.brick_offset),
+        gx0(hn::Set(di, m.origin[0])),
+        gy0(hn::Set(di, m.origin[1])),
+        gz0(hn::Set(di, m.origin[2])),
+        mask(hn::Set(di, m.mask)),
+        outside(hn::Set(di, ~m.mask)),
+        nb(hn::Set(di, m.bricks_per_side)),
+        no_brick(hn::Set(di, m.no_brick)) {}
+
+  // The tsdf of voxel (gx, gy, gz) in the lanes of `want`; *has is false where its brick is missing or
+  // outside the window (and in the lanes not wanted). TsdfVolume's brickAt and voxelInBrick, for 8^3 bricks.
+  VF voxel(VI gx, VI gy, VI gz, MI want, MI* has) const {
+    // In the window: each axis's offset from the origin in [0, N), N a power of two.
+    const auto off_bits = hn::Or(hn::Or(hn::Sub(gx, gx0), hn::Sub(gy, gy0)), hn::Sub(gz, gz0));
+    const auto in_window = hn::And(want, hn::Eq(hn::And(off_bits, outside), hn::Zero(di)));
+    const auto bx = hn::ShiftRight<3>(hn::And(gx, mask)), by = hn::ShiftRight<3>(hn::And(gy, mask));
+    const auto bz = hn::ShiftRight<3>(hn::And(gz, mask));
+    const auto table_index = hn::Add(hn::Mul(hn::Add(hn::Mul(bz, nb), by), nb), bx);
+    const auto brick = hn::GatherIndex(di, offsets, hn::IfThenElseZero(in_window, table_index));
+    *has = hn::And(in_window, hn::Ne(brick, no_brick));
+    const auto seven = hn::Set(di, 7);
+    const auto in_brick =
+        hn::Add(hn::And(gx, seven), hn::Add(hn::ShiftLeft<3>(hn::And(gy, seven)), hn::ShiftLeft<6>(hn::And(gz, seven))));
+    return hn::GatherIndex(df, base, hn::IfThenElseZero(*has, hn::Add(brick, in_brick)));
+  }
+
+  // Trilinear tsdf at world points (x, y, z) / voxel, as TsdfVolume::interpolate; *ok is false unless all
+  // eight neighbours were observed.
+  VF trilinear(VF x, VF y, VF z, MI want, MI* ok) const {
+    const auto half = hn::Set(df, 0.5f), one = hn::Set(df, 1.0f);
+    const auto qx = hn::Sub(x, half), qy = hn::Sub(y, half), qz = hn::Sub(z, half);
+    const auto fx0 = hn::Floor(qx), fy0 = hn::Floor(qy), fz0 = hn::Floor(qz);
+    const auto ax = hn::Sub(qx, fx0), ay = hn::Sub(qy, fy0), az = hn::Sub(qz, fz0);
+    const auto gx = hn::ConvertTo(di, fx0), gy = hn::ConvertTo(di, fy0), gz = hn::ConvertTo(di, fz0);
+    const auto i1 = hn::Set(di, 1);
+    VF c[8];
+    MI all = want;
+    for (int k = 0; k < 8; ++k) {
+      MI has;
+      c[k] = voxel((k & 1) ? hn::Add(gx, i1) : gx, (k & 2) ? hn::Add(gy, i1) : gy, (k & 4) ? hn::Add(gz, i1) : gz,
+                   all, &has);
+      all = hn::And(has, hn::RebindMask(di, hn::Le(c[k], one)));
+    }
+    *ok = all;
+    const auto x00 = hn::MulAdd(hn::Sub(c[1], c[0]), ax, c[0]), x10 = hn::MulAdd(hn::Sub(c[3], c[2]), ax, c[2]);
+    const auto x01 = hn::MulAdd(hn::Sub(c[5], c[4]), ax, c[4]), x11 = hn::MulAdd(hn::Sub(c[7], c[6]), ax, c[6]);
+    const auto y0 = hn::MulAdd(hn::Sub(x10, x00), ay, x00), y1 = hn::MulAdd(hn::Sub(x11, x01), ay, x01);
+    return hn::MulAdd(hn::Sub(y1, y0), az, y0);
+  }
+
+  DF df;
+  DI di;
+  const float* base;
+  const int32_t* offsets;
+  VI gx0, gy0, gz0, mask, outside, nb, no_brick;
+};
+
+void MarchRays(const RayMarch& m, int count, const float* dx, const float* dy, const float* dz, const float* t0,
+               const float* t1, float* t_out) {
+  const VolumeLanes vol(m);
+  const hn::ScalableTag<float> df;
+  const hn::RebindToSigned<decltype(df)> di;
+  const int n = static_cast<int>(hn::Lanes(df));
+  const auto zero = hn::Zero(df), one = hn::Set(df, 1.0f), minus1 = hn::Set(df, -1.0f);
+  const auto ox = hn::Set(df, m.o[0]), oy = hn::Set(df, m.o[1]), oz = hn::Set(df, m.o[2]);
+  const auto inv_voxel = hn::Set(df, m.inv_voxel), voxel = hn::Set(df, m.voxel);
+  const auto step_unobserved = hn::Set(df, 0.8f * m.trunc), brick_m = hn::Set(df, m.brick_m);
+  for (int i = 0; i < count; i += n) {
+    const auto lanes = hn::FirstN(df, static_cast<size_t>(count - i));
+    const auto vdx = hn::MaskedLoad(lanes, df, dx + i), vdy = hn::MaskedLoad(lanes, df, dy + i);
+    const auto vdz = hn::MaskedLoad(lanes, df, dz + i), t_end = hn::MaskedLoad(lanes, df, t1 + i);
+    auto t = hn::MaskedLoad(lanes, df, t0 + i);
+    auto active = hn::And(lanes, hn::Le(t, t_end));
+    auto t_prev = zero, f_prev = zero, t_hit = zero, f_hit = zero, tp_hit = zero, fp_hit = zero;
+    auto have_prev = hn::Lt(one, zero), hit_any = have_prev;  // all false
+    while (!hn::AllFalse(df, active = hn::And(active, hn::Le(t, t_end)))) {
+      const auto gx = hn::ConvertTo(di, hn::Floor(hn::Mul(hn::MulAdd(vdx, t, ox), inv_voxel)));
+      const auto gy = hn::ConvertTo(di, hn::Floor(hn::Mul(hn::MulAdd(vdy, t, oy), inv_voxel)));
+      const auto gz = hn::ConvertTo(di, hn::Floor(hn::Mul(hn::MulAdd(vdz, t, oz), inv_voxel)));
+      hn::Mask<decltype(di)> has_i;
+      const auto f = vol.voxel(gx, gy, gz, hn::RebindMask(di, active), &has_i);
+      const auto has = hn::RebindMask(df, has_i);
+      const auto observed = hn::And(has, hn::Le(f, one));
+      const auto negative = hn::And(observed, hn::Lt(f, zero));
+      const auto hit = hn::And(negative, have_prev);
+      hit_any = hn::Or(hit_any, hit);
+      t_hit = hn::IfThenElse(hit, t, t_hit);
+      f_hit = hn::IfThenElse(hit, f, f_hit);
+      tp_hit = hn::IfThenElse(hit, t_prev, tp_hit);
+      fp_hit = hn::IfThenElse(hit, f_prev, fp_hit);
+      active = hn::AndNot(negative, active);  // a hit, or the back of a surface: done either way
+      have_prev = hn::AndNot(negative, observed);
+      t_prev = hn::IfThenElse(have_prev, t, t_prev);
+      f_prev = hn::IfThenElse(have_prev, f, f_prev);
+      const auto step = hn::IfThenElse(
+          has, hn::IfThenElse(observed, hn::Max(voxel, hn::Mul(f, step_unobserved)), step_unobserved), brick_m);
+      t = hn::Add(t, step);
+    }
+    auto crossing = minus1;
+    if (!hn::AllFalse(df, hit_any)) {
+      // The crossing, linear in the trilinear tsdf at the two samples (KinFu), or in the samples' own
+      // values where a neighbour of either is unobserved: raycaster.cpp's Marcher::refine.
+      const auto want = hn::RebindMask(di, hit_any);
+      hn::Mask<decltype(di)> ok_prev, ok_hit;
+      const auto fi_prev = vol.trilinear(hn::Mul(hn::MulAdd(vdx, tp_hit, ox), inv_voxel),
+                                         hn::Mul(hn::MulAdd(vdy, tp_hit, oy), inv_voxel),
+                                         hn::Mul(hn::MulAdd(vdz, tp_hit, oz), inv_voxel), want, &ok_prev);
+      const auto fi_hit = vol.trilinear(hn::Mul(hn::MulAdd(vdx, t_hit, ox), inv_voxel),
+                                        hn::Mul(hn::MulAdd(vdy, t_hit, oy), inv_voxel),
+                                        hn::Mul(hn::MulAdd(vdz, t_hit, oz), inv_voxel), hn::And(want, ok_prev), &ok_hit);
+      const auto use = hn::And(hn::RebindMask(df, ok_hit), hn::And(hn::Gt(fi_prev, zero), hn::Lt(fi_hit, zero)));
+      const auto fa = hn::IfThenElse(use, fi_prev, fp_hit), fb = hn::IfThenElse(use, fi_hit, f_hit);
+      // fa > 0 > fb on every hit lane; elsewhere the division's result is discarded.
+      const auto denom = hn::IfThenElse(hit_any, hn::Sub(fa, fb), one);
+      crossing = hn::IfThenElse(hit_any, hn::MulAdd(hn::Sub(t_hit, tp_hit), hn::Div(fa, denom), tp_hit), minus1);
+    }
+    hn::BlendedStore(crossing, lanes, df, t_out + i);
+  }
+}
+
 }  // namespace HWY_NAMESPACE
 }  // namespace fusion_kernels
 }  // namespace stm
@@ -154,8 +284,14 @@ namespace fusion_kernels {
 
 HWY_EXPORT(UpdateBrick);
 HWY_EXPORT(AccumulateIcpRow);
+HWY_EXPORT(MarchRays);
 
 int accumulateIcpRow(const IcpRow& row, float* sums) { return HWY_DYNAMIC_DISPATCH(AccumulateIcpRow)(row, sums); }
+
+void marchRays(const RayMarch& m, int count, const float* dx, const float* dy, const float* dz, const float* t0,
+               const float* t1, float* t) {
+  HWY_DYNAMIC_DISPATCH(MarchRays)(m, count, dx, dy, dz, t0, t1, t);
+}
 
 void updateBrick(const BrickUpdate& p, const float* wx, const float* wy, const float* wz, float* tsdf,
                  uint8_t* weight) {

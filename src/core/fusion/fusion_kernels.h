@@ -43,5 +43,26 @@ struct IcpRow {
 // Adds the row's sums to sums[28]; returns the number of pairs.
 int accumulateIcpRow(const IcpRow& row, float* sums);
 
+// The ray caster's march through the TSDF (raycaster.cpp), a vector of rays at a time: the scalar march is
+// a chain of dependent loads, one sample after another, so rays side by side in lanes overlap their
+// memory latency, and the step's case analysis becomes masks instead of mispredicted branches.
+struct RayMarch {
+  const float* tsdf_base;        // TsdfVolume::tsdfBase()
+  const int32_t* brick_offset;   // TsdfVolume::brickOffsets()
+  int32_t no_brick;              // TsdfVolume::kNoBrickOffset
+  int origin[3];                 // the window's minimum corner, global voxel index
+  int mask, bricks_per_side;     // resolution - 1, resolution / 8
+  float inv_voxel, voxel, trunc, brick_m;
+  float o[3];                    // the rays' common origin, world (m)
+};
+
+// For `count` rays o + t * d (d unit length, world) searched over [t0, t1] (t0 > t1: not searched), the
+// samples the scalar march takes (raycaster.cpp's Marcher::march: a brick's length across missing bricks,
+// 0.8 truncation across never-observed voxels, the distance the tsdf allows otherwise) up to the first
+// positive-to-negative crossing, refined as Marcher::refine does. Writes the crossing's t, or -1 where
+// there is none (the window ends first, or the ray meets a surface's back).
+void marchRays(const RayMarch& m, int count, const float* dx, const float* dy, const float* dz, const float* t0,
+               const float* t1, float* t);
+
 }  // namespace fusion_kernels
 }  // namespace stm

@@ -3,11 +3,13 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include <opencv2/core/utility.hpp>
 
 #include "stereo_terrain_mapping/core/common/fast_math.h"
 #include "stereo_terrain_mapping/core/fusion/depth_pyramid.h"
+#include "src/core/fusion/fusion_kernels.h"
 
 namespace stm {
 
@@ -27,6 +29,19 @@ struct Marcher {
     const int i = TsdfVolume::voxelInBrick(g);
     *f = b->tsdf[i];
     return TsdfVolume::observed(*f) ? Sample::kObserved : Sample::kUnobserved;
+  }
+
+  // The zero crossing between two samples that bracket it: linear in the trilinear tsdf there (KinFu), or
+  // in the samples' own values where a neighbour of either is unobserved.
+  float refine(const Eigen::Vector3f& o, const Eigen::Vector3f& dir, float t_prev, float f_prev, float t,
+               float f) const {
+    float fi_prev, fi;
+    if (volume.interpolate(o + dir * t_prev, &fi_prev) && volume.interpolate(o + dir * t, &fi) && fi_prev > 0.0f &&
+        fi < 0.0f) {
+      f_prev = fi_prev;
+      f = fi;
+    }
+    return t_prev + (t - t_prev) * f_prev / (f_prev - f);
   }
 
   // First positive-to-negative crossing in [t0, t1] along o + t * dir (dir unit length). Returns a negative
@@ -53,13 +68,7 @@ struct Marcher {
       }
       if (f < 0.0f) {
         if (!have_prev) return -1.0f;  // behind a surface, or entered through its back
-        float fi_prev, fi;
-        if (volume.interpolate(o + dir * t_prev, &fi_prev) && volume.interpolate(p, &fi) && fi_prev > 0.0f &&
-            fi < 0.0f) {
-          f_prev = fi_prev;
-          f = fi;
-        }
-        return t_prev + (t - t_prev) * f_prev / (f_prev - f);
+        return refine(o, dir, t_prev, f_prev, t, f);
       }
       have_prev = true;
       t_prev = t;
@@ -88,6 +97,7 @@ bool clipToBox(const Eigen::Vector3f& o, const Eigen::Vector3f& dir, const Eigen
 
 struct RayRows {
   const Marcher& m;
+  const fusion_kernels::RayMarch* vector_march;  // null: the scalar march for the hinted search as well
   Eigen::Matrix3f R;  // world <- camera
   Eigen::Vector3f o, lo, hi;
   float ifx, ify, cx, cy, min_z, max_z;
@@ -98,24 +108,32 @@ struct RayCounts {
   int hits = 0, hinted = 0, full = 0;
 };
 
-// One image row of rays. Compiled for AVX2 + FMA as well as the baseline and picked at load time
-// (target_clones): the march is scalar and latency-bound, and the wider target's FMA and three-operand
-// forms shorten its dependency chains.
+// A row's rays laid out for the vector march, one array per quantity.
+struct RowScratch {
+  explicit RowScratch(int width) : dx(width), dy(width), dz(width), t0(width), t1(width), t(width) {}
+  std::vector<float> dx, dy, dz, t0, t1, t;
+};
+
+// One image row of rays: each searched around its hint (its own measured depth, or the row's last one
+// within 8 pixels), all at once by fusion_kernels::marchRays; then, without skip_unhinted, a full march
+// for the rays that found none. Compiled for AVX2 + FMA as well as the
+// baseline and picked at load time (target_clones): the scalar parts' FMA and three-operand forms shorten
+// their dependency chains.
 __attribute__((target_clones("arch=x86-64-v3", "default"))) void castRow(const RayRows& rr, int v, int width,
                                                                          const float* hint, cv::Vec3f* out,
-                                                                         RayCounts* counts) {
+                                                                         RowScratch* s, RayCounts* counts) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const Marcher& m = rr.m;
   float last_hint = 0.0f;  // the row's last measured depth stands in for small holes
   int last_hint_u = -1000;
   const float ry = (v - rr.cy) * rr.ify;
   for (int u = 0; u < width; ++u) {
-    out[u] = cv::Vec3f(nan, nan, nan);
     const Eigen::Vector3f ray_c((u - rr.cx) * rr.ifx, ry, 1.0f);
     const float len = ray_c.norm();
     const Eigen::Vector3f dir = rr.R * ray_c * (1.0f / len);
-    float t0 = rr.min_z * len, t1 = rr.max_z * len;
-    float t = -1.0f;
+    s->dx[u] = dir.x();
+    s->dy[u] = dir.y();
+    s->dz[u] = dir.z();
     float h = 0.0f;
     if (hint && hint[u] > 0.0f) {
       h = last_hint = hint[u];
@@ -123,9 +141,24 @@ __attribute__((target_clones("arch=x86-64-v3", "default"))) void castRow(const R
     } else if (u - last_hint_u <= 8) {
       h = last_hint;
     }
+    s->t0[u] = 1.0f;  // an empty window unless hinted
+    s->t1[u] = 0.0f;
     if (h > 0.0f) {
       const float th = h * len;
-      t = m.march(rr.o, dir, std::max(t0, th - 2.0f * m.trunc), std::min(t1, th + 3.0f * m.trunc));
+      s->t0[u] = std::max(rr.min_z * len, th - 2.0f * m.trunc);
+      s->t1[u] = std::min(rr.max_z * len, th + 3.0f * m.trunc);
+    }
+  }
+  if (rr.vector_march) {
+    fusion_kernels::marchRays(*rr.vector_march, width, s->dx.data(), s->dy.data(), s->dz.data(), s->t0.data(),
+                              s->t1.data(), s->t.data());
+  }
+  for (int u = 0; u < width; ++u) {
+    out[u] = cv::Vec3f(nan, nan, nan);
+    const Eigen::Vector3f dir(s->dx[u], s->dy[u], s->dz[u]);
+    float t = -1.0f;
+    if (s->t0[u] <= s->t1[u]) {
+      t = rr.vector_march ? s->t[u] : m.march(rr.o, dir, s->t0[u], s->t1[u]);
       counts->hinted += t > 0.0f;
     }
     // With skip_unhinted, a ray is only searched around its hint: a full march costs the whole range,
@@ -133,9 +166,14 @@ __attribute__((target_clones("arch=x86-64-v3", "default"))) void castRow(const R
     // model with where the next frame measures, close to where this one did.
     // The window bounds a full march; a hinted one is short, and samples outside the window find no
     // brick anyway.
-    if (t < 0.0f && !rr.skip_unhinted && clipToBox(rr.o, dir, rr.lo, rr.hi, &t0, &t1)) {
-      t = m.march(rr.o, dir, t0, t1);
-      ++counts->full;
+    if (t < 0.0f && !rr.skip_unhinted) {
+      const Eigen::Vector3f ray_c((u - rr.cx) * rr.ifx, ry, 1.0f);
+      const float len = ray_c.norm();
+      float t0 = rr.min_z * len, t1 = rr.max_z * len;
+      if (clipToBox(rr.o, dir, rr.lo, rr.hi, &t0, &t1)) {
+        t = m.march(rr.o, dir, t0, t1);
+        ++counts->full;
+      }
     }
     if (t < 0.0f) continue;
     const Eigen::Vector3f p = rr.o + dir * t;
@@ -163,13 +201,28 @@ RaycastStats raycastVolume(const TsdfVolume& volume, const PinholeCamera& camera
   const float ifx = static_cast<float>(1.0 / camera.fx), ify = static_cast<float>(1.0 / camera.fy);
   const float cx = static_cast<float>(camera.cx), cy = static_cast<float>(camera.cy);
   const float min_z = static_cast<float>(min_depth_m), max_z = static_cast<float>(max_depth_m);
-  const RayRows rays{m, R, o, lo, hi, ifx, ify, cx, cy, min_z, max_z, skip_unhinted};
+  fusion_kernels::RayMarch vm;
+  vm.tsdf_base = volume.tsdfBase();
+  vm.brick_offset = volume.brickOffsets();
+  vm.no_brick = TsdfVolume::kNoBrickOffset;
+  for (int a = 0; a < 3; ++a) {
+    vm.origin[a] = volume.origin()[a];
+    vm.o[a] = o[a];
+  }
+  vm.mask = volume.resolution() - 1;
+  vm.bricks_per_side = volume.bricksPerSide();
+  vm.inv_voxel = m.inv_voxel;
+  vm.voxel = m.voxel;
+  vm.trunc = m.trunc;
+  vm.brick_m = m.brick_m;
+  const RayRows rays{m, vm.brick_offset ? &vm : nullptr, R, o, lo, hi, ifx, ify, cx, cy, min_z, max_z, skip_unhinted};
   std::atomic<int> hits{0}, hinted{0}, full{0};
   cv::parallel_for_(cv::Range(0, camera.height), [&](const cv::Range& band) {
     RayCounts counts;
+    RowScratch scratch(camera.width);
     for (int v = band.start; v < band.end; ++v)
       castRow(rays, v, camera.width, use_hint ? depth_hint_m.ptr<float>(v) : nullptr,
-              vertices_world->ptr<cv::Vec3f>(v), &counts);
+              vertices_world->ptr<cv::Vec3f>(v), &scratch, &counts);
     hits += counts.hits;
     hinted += counts.hinted;
     full += counts.full;

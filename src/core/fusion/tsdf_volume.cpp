@@ -23,6 +23,7 @@ TsdfVolume::TsdfVolume(int resolution, double size_m, double truncation_m, int m
     throw std::invalid_argument("TsdfVolume: resolution must be a power of two >= 8");
   if (!(size_m > 0.0) || !(truncation_m > 0.0)) throw std::invalid_argument("TsdfVolume: sizes must be > 0");
   table_.assign(static_cast<size_t>(nb_) * nb_ * nb_, nullptr);
+  brick_offset_.assign(table_.size(), kNoBrickOffset);
   touched_.assign(table_.size(), 0);
 }
 
@@ -34,6 +35,7 @@ Eigen::Vector3i TsdfVolume::originCentredAt(const Eigen::Vector3d& p_world) cons
 
 void TsdfVolume::reset(const Eigen::Vector3i& origin) {
   std::fill(table_.begin(), table_.end(), nullptr);
+  std::fill(brick_offset_.begin(), brick_offset_.end(), kNoBrickOffset);
   free_bricks_.clear();
   for (auto& chunk : chunks_)
     for (int i = (1 << kChunkBits) - 1; i >= 0; --i) free_bricks_.push_back(&chunk[i]);
@@ -54,9 +56,20 @@ TsdfVolume::Brick* TsdfVolume::allocateBrick() {
   return b;
 }
 
+void TsdfVolume::setBrick(int table_index, Brick* b) {
+  table_[table_index] = b;
+  // Addresses as integers: the chunks are separate allocations, so pointer subtraction would be undefined.
+  const intptr_t floats = (reinterpret_cast<intptr_t>(b->tsdf) - reinterpret_cast<intptr_t>(chunks_.front()[0].tsdf)) /
+                          static_cast<intptr_t>(sizeof(float));
+  // Leave room for the voxel index added to the offset.
+  if (floats <= INT32_MIN + kBrickVoxels || floats >= INT32_MAX - kBrickVoxels) offsets_usable_ = false;
+  brick_offset_[table_index] = static_cast<int32_t>(floats);
+}
+
 void TsdfVolume::freeBrick(int table_index) {
   free_bricks_.push_back(table_[table_index]);
   table_[table_index] = nullptr;
+  brick_offset_[table_index] = kNoBrickOffset;
   --allocated_;
 }
 
@@ -155,7 +168,7 @@ int TsdfVolume::integrate(const cv::Mat& depth_m, const PinholeCamera& camera,
   });
   for (const std::vector<int>& list : claimed)
     for (int ti : list) {
-      if (!table_[ti]) table_[ti] = allocateBrick();
+      if (!table_[ti]) setBrick(ti, allocateBrick());
       work_list_.push_back(ti);
     }
 

@@ -87,11 +87,22 @@ class TsdfVolume {
 
   size_t allocatedBricks() const { return allocated_; }
 
+  // For vector readers (the ray caster): each table entry's brick as the 32-bit offset, in floats, of its
+  // tsdf from one base (kNoBrickOffset where none), so that a vector of voxels is two 32-bit gathers, not a
+  // gather of 64-bit pointers and a load per lane. Entry ((bz * nb + by) * nb + bx) holds storage block
+  // (bx, by, bz) = (g mod N) / kBrickSide. Null when nothing
+  // was ever allocated, or when a chunk lies beyond 32-bit reach of the first (readers then go scalar).
+  static constexpr int32_t kNoBrickOffset = INT32_MIN;
+  const float* tsdfBase() const { return offsets_usable_ && !chunks_.empty() ? chunks_.front()[0].tsdf : nullptr; }
+  const int32_t* brickOffsets() const { return tsdfBase() ? brick_offset_.data() : nullptr; }
+  int bricksPerSide() const { return nb_; }
+
  private:
   int tableIndex(const Eigen::Vector3i& g) const {
     return (((g.z() & mask_) >> 3) * nb_ + ((g.y() & mask_) >> 3)) * nb_ + ((g.x() & mask_) >> 3);
   }
   Brick* allocateBrick();
+  void setBrick(int table_index, Brick* b);  // keeps brick_offset_ in step with table_
   void freeBrick(int table_index);
   // Global index of the voxel stored at storage index p (0 <= p < N) for the current origin.
   int globalFromStorage(int p, int axis) const { return origin_[axis] + ((p - origin_[axis]) & mask_); }
@@ -106,6 +117,8 @@ class TsdfVolume {
   int max_weight_;
   Eigen::Vector3i origin_ = Eigen::Vector3i::Zero();
   std::vector<Brick*> table_;          // brick per storage block, nullptr = none
+  std::vector<int32_t> brick_offset_;  // the same as offsets from tsdfBase(), kNoBrickOffset = none
+  bool offsets_usable_ = true;
   std::vector<uint32_t> touched_;      // frame stamp per storage block: collects this frame's bricks once
   uint32_t frame_stamp_ = 0;
   std::vector<std::unique_ptr<Brick[]>> chunks_;
