@@ -136,6 +136,52 @@ TEST(TsdfVolume, HintedVectorMarchIsAsAccurateAsTheScalarFullMarch) {
   EXPECT_LT(hinted_mean, full_mean + 0.05 * volume.voxelSizeM()) << "against " << full_mean << " m for the full march";
 }
 
+// Normals by the vector kernel over whole vectors and the scalar loop over the rest of each row: a width
+// that is no multiple of any vector, holes, and an edge too long to join.
+TEST(DepthPyramid, NormalsOfATiltedPlaneAreExactAndNaNWhereUndefined) {
+  PinholeCamera cam;
+  cam.width = 53;
+  cam.height = 7;
+  cam.fx = cam.fy = 60.0;
+  cam.cx = 26.0;
+  cam.cy = 3.0;
+  const Eigen::Vector3d n_true = Eigen::Vector3d(0.3, -0.2, -1.0).normalized();  // faces the camera
+  const double offset = 1.5;  // plane n . p = -offset
+  cv::Mat depth(cam.height, cam.width, CV_32FC1);
+  for (int v = 0; v < cam.height; ++v)
+    for (int u = 0; u < cam.width; ++u) {
+      const Eigen::Vector3d ray((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
+      depth.at<float>(v, u) = static_cast<float>(-offset / n_true.dot(ray));
+    }
+  depth.at<float>(2, 5) = 0.0f;   // a hole in the kernel's part of the row
+  depth.at<float>(3, 51) = 0.0f;  // and in the scalar tail
+  depth.at<float>(4, 20) += 0.5f; // a step: its edges are longer than the limit
+  cv::Mat vertices, normals;
+  computeVertexMap(depth, cam, &vertices);
+  computeNormalMap(vertices, Eigen::Vector3f::Zero(), 0.1f, &normals);
+  ASSERT_EQ(normals.size(), depth.size());
+  auto undefined = [&](int v, int u) {
+    if (u == cam.width - 1 || v == cam.height - 1) return true;
+    for (const cv::Point q : {cv::Point(u, v), cv::Point(u + 1, v), cv::Point(u, v + 1)})
+      if (q == cv::Point(5, 2) || q == cv::Point(51, 3) || q == cv::Point(20, 4)) return true;
+    return false;
+  };
+  int defined = 0;
+  double worst_deg = 0.0;
+  for (int v = 0; v < cam.height; ++v)
+    for (int u = 0; u < cam.width; ++u) {
+      const cv::Vec3f n = normals.at<cv::Vec3f>(v, u);
+      EXPECT_EQ(std::isnan(n[0]), undefined(v, u)) << "at (" << u << ", " << v << ")";
+      if (std::isnan(n[0])) continue;
+      const Eigen::Vector3d nd(n[0], n[1], n[2]);
+      EXPECT_NEAR(nd.norm(), 1.0, 1e-5);
+      worst_deg = std::max(worst_deg, std::acos(std::min(1.0, nd.normalized().dot(n_true))) * 180.0 / M_PI);
+      ++defined;
+    }
+  EXPECT_EQ(defined, (cam.width - 1) * (cam.height - 1) - 3 * 3);
+  EXPECT_LT(worst_deg, 0.05) << "largest angle from the plane's normal, degrees";
+}
+
 // A shift by k voxels along one axis, in either direction, keeps every voxel the two windows share,
 // hands the surface of the slab that leaves to the visitor, and leaves the entering slab empty.
 class TsdfShift : public ::testing::TestWithParam<std::tuple<int, int>> {};

@@ -1,5 +1,7 @@
 #include "stereo_terrain_mapping/core/fusion/depth_pyramid.h"
 
+#include "src/core/fusion/fusion_kernels.h"
+
 #include <cmath>
 #include <vector>
 
@@ -77,15 +79,20 @@ void computeVertexMap(const cv::Mat& depth_m, const PinholeCamera& camera, cv::M
 
 void computeNormalMap(const cv::Mat& vertices, const Eigen::Vector3f& viewpoint, float max_edge_m,
                       cv::Mat* normals) {
+  CV_Assert(vertices.type() == CV_32FC3);
   normals->create(vertices.size(), CV_32FC3);
   const float max_edge_sq = max_edge_m * max_edge_m;
+  const float view[3] = {viewpoint.x(), viewpoint.y(), viewpoint.z()};
   const int rows = vertices.rows, cols = vertices.cols;
   cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
     for (int y = band.start; y < band.end; ++y) {
       const cv::Vec3f* v = vertices.ptr<cv::Vec3f>(y);
       const cv::Vec3f* v_down = vertices.ptr<cv::Vec3f>(std::min(y + 1, rows - 1));
       cv::Vec3f* n = normals->ptr<cv::Vec3f>(y);
-      for (int x = 0; x < cols; ++x) {
+      // Whole vectors by the kernel (the same arithmetic), the row's last pixels here.
+      int x = 0;
+      if (y + 1 < rows) x = fusion_kernels::normalRow(v[0].val, v_down[0].val, cols, view, max_edge_sq, n[0].val);
+      for (; x < cols; ++x) {
         n[x] = cv::Vec3f(kNaN, kNaN, kNaN);
         if (x + 1 >= cols || y + 1 >= rows) continue;
         const cv::Vec3f& c = v[x];

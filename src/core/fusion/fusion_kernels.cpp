@@ -5,6 +5,8 @@
 
 #include <hwy/highway.h>
 
+#include <limits>
+
 #include "src/core/fusion/fusion_kernels.h"
 
 HWY_BEFORE_NAMESPACE();
@@ -273,6 +275,39 @@ void MarchRays(const RayMarch& m, int count, const float* dx, const float* dy, c
   }
 }
 
+int NormalRow(const float* row, const float* down, int cols, const float viewpoint[3], float max_edge_sq,
+              float* normals) {
+  const hn::ScalableTag<float> df;
+  const int n = static_cast<int>(hn::Lanes(df));
+  const auto zero = hn::Zero(df), nan = hn::Set(df, std::numeric_limits<float>::quiet_NaN());
+  const auto vx = hn::Set(df, viewpoint[0]), vy = hn::Set(df, viewpoint[1]), vz = hn::Set(df, viewpoint[2]);
+  const auto edge2 = hn::Set(df, max_edge_sq);
+  int x = 0;
+  for (; x + n < cols; x += n) {  // right neighbours up to x + n, the last one cols - 1
+    hn::Vec<decltype(df)> cx, cy, cz, rx, ry, rz, dx, dy, dz;
+    hn::LoadInterleaved3(df, row + 3 * x, cx, cy, cz);
+    hn::LoadInterleaved3(df, row + 3 * (x + 1), rx, ry, rz);
+    hn::LoadInterleaved3(df, down + 3 * x, dx, dy, dz);
+    const auto ax = hn::Sub(rx, cx), ay = hn::Sub(ry, cy), az = hn::Sub(rz, cz);
+    const auto bx = hn::Sub(dx, cx), by = hn::Sub(dy, cy), bz = hn::Sub(dz, cz);
+    // A NaN vertex makes its edge's length NaN, which fails the comparison.
+    auto ok = hn::And(hn::Le(hn::MulAdd(ax, ax, hn::MulAdd(ay, ay, hn::Mul(az, az))), edge2),
+                      hn::Le(hn::MulAdd(bx, bx, hn::MulAdd(by, by, hn::Mul(bz, bz))), edge2));
+    const auto nx = hn::NegMulAdd(az, by, hn::Mul(ay, bz));
+    const auto ny = hn::NegMulAdd(ax, bz, hn::Mul(az, bx));
+    const auto nz = hn::NegMulAdd(ay, bx, hn::Mul(ax, by));
+    const auto len2 = hn::MulAdd(nx, nx, hn::MulAdd(ny, ny, hn::Mul(nz, nz)));
+    ok = hn::And(ok, hn::Gt(len2, zero));
+    const auto toward = hn::MulAdd(nx, hn::Sub(vx, cx), hn::MulAdd(ny, hn::Sub(vy, cy), hn::Mul(nz, hn::Sub(vz, cz))));
+    // Unit length, with the sign that faces the viewpoint; a division, not the approximate rsqrt.
+    auto scale = hn::Div(hn::Set(df, 1.0f), hn::Sqrt(hn::IfThenElse(ok, len2, hn::Set(df, 1.0f))));
+    scale = hn::IfThenElse(hn::Lt(toward, zero), hn::Neg(scale), scale);
+    scale = hn::IfThenElse(ok, scale, nan);
+    hn::StoreInterleaved3(hn::Mul(nx, scale), hn::Mul(ny, scale), hn::Mul(nz, scale), df, normals + 3 * x);
+  }
+  return x;
+}
+
 }  // namespace HWY_NAMESPACE
 }  // namespace fusion_kernels
 }  // namespace stm
@@ -285,6 +320,7 @@ namespace fusion_kernels {
 HWY_EXPORT(UpdateBrick);
 HWY_EXPORT(AccumulateIcpRow);
 HWY_EXPORT(MarchRays);
+HWY_EXPORT(NormalRow);
 
 int accumulateIcpRow(const IcpRow& row, float* sums) { return HWY_DYNAMIC_DISPATCH(AccumulateIcpRow)(row, sums); }
 
@@ -296,6 +332,11 @@ void marchRays(const RayMarch& m, int count, const float* dx, const float* dy, c
 void updateBrick(const BrickUpdate& p, const float* wx, const float* wy, const float* wz, float* tsdf,
                  uint8_t* weight) {
   HWY_DYNAMIC_DISPATCH(UpdateBrick)(p, wx, wy, wz, tsdf, weight);
+}
+
+int normalRow(const float* row, const float* down, int cols, const float viewpoint[3], float max_edge_sq,
+              float* normals) {
+  return HWY_DYNAMIC_DISPATCH(NormalRow)(row, down, cols, viewpoint, max_edge_sq, normals);
 }
 
 }  // namespace fusion_kernels

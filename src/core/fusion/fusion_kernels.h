@@ -64,5 +64,13 @@ struct RayMarch {
 void marchRays(const RayMarch& m, int count, const float* dx, const float* dy, const float* dz, const float* t0,
                const float* t1, float* t);
 
+// Normals of one row of a vertex map (x y z per pixel, NaN x where missing), as depth_pyramid.cpp's
+// computeNormalMap: n = (right - centre) x (down - centre), unit, turned towards the viewpoint; NaN where a
+// vertex is missing, an edge is longer than sqrt(max_edge_sq), or the cross product vanishes. Does the
+// first pixels of the row in whole vectors (never the last pixel, which has no right neighbour) and
+// returns how many; the caller does the rest.
+int normalRow(const float* row, const float* down, int cols, const float viewpoint[3], float max_edge_sq,
+              float* normals);
+
 }  // namespace fusion_kernels
 }  // namespace stm
