@@ -190,13 +190,15 @@ struct VolumeLanes {
     const auto ax = hn::Sub(qx, fx0), ay = hn::Sub(qy, fy0), az = hn::Sub(qz, fz0);
     const auto gx = hn::ConvertTo(di, fx0), gy = hn::ConvertTo(di, fy0), gz = hn::ConvertTo(di, fz0);
     const auto i1 = hn::Set(di, 1);
+    // The eight lookups are independent (each asks for all wanted lanes), so their gathers overlap; the
+    // masks are combined after.
     VF c[8];
     MI all = want;
     for (int k = 0; k < 8; ++k) {
       MI has;
       c[k] = voxel((k & 1) ? hn::Add(gx, i1) : gx, (k & 2) ? hn::Add(gy, i1) : gy, (k & 4) ? hn::Add(gz, i1) : gz,
-                   all, &has);
-      all = hn::And(has, hn::RebindMask(di, hn::Le(c[k], one)));
+                   want, &has);
+      all = hn::And(all, hn::And(has, hn::RebindMask(di, hn::Le(c[k], one))));
     }
     *ok = all;
     const auto x00 = hn::MulAdd(hn::Sub(c[1], c[0]), ax, c[0]), x10 = hn::MulAdd(hn::Sub(c[3], c[2]), ax, c[2]);
@@ -264,8 +266,9 @@ void MarchRays(const RayMarch& m, int count, const float* dx, const float* dy, c
                                          hn::Mul(hn::MulAdd(vdz, tp_hit, oz), inv_voxel), want, &ok_prev);
       const auto fi_hit = vol.trilinear(hn::Mul(hn::MulAdd(vdx, t_hit, ox), inv_voxel),
                                         hn::Mul(hn::MulAdd(vdy, t_hit, oy), inv_voxel),
-                                        hn::Mul(hn::MulAdd(vdz, t_hit, oz), inv_voxel), hn::And(want, ok_prev), &ok_hit);
-      const auto use = hn::And(hn::RebindMask(df, ok_hit), hn::And(hn::Gt(fi_prev, zero), hn::Lt(fi_hit, zero)));
+                                        hn::Mul(hn::MulAdd(vdz, t_hit, oz), inv_voxel), want, &ok_hit);
+      const auto use = hn::And(hn::RebindMask(df, hn::And(ok_prev, ok_hit)),
+                               hn::And(hn::Gt(fi_prev, zero), hn::Lt(fi_hit, zero)));
       const auto fa = hn::IfThenElse(use, fi_prev, fp_hit), fb = hn::IfThenElse(use, fi_hit, f_hit);
       // fa > 0 > fb on every hit lane; elsewhere the division's result is discarded.
       const auto denom = hn::IfThenElse(hit_any, hn::Sub(fa, fb), one);
