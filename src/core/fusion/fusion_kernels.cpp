@@ -214,22 +214,36 @@ struct VolumeLanes {
   VI gx0, gy0, gz0, mask, outside, nb, no_brick;
 };
 
-void MarchRays(const RayMarch& m, int count, const float* dx, const float* dy, const float* dz, const float* t0,
-               const float* t1, float* t_out) {
+int MarchRow(const RayMarch& m, const RayRow& row, const float* hint, int width, float* t_out, float* xyz) {
   const VolumeLanes vol(m);
   const hn::ScalableTag<float> df;
   const hn::RebindToSigned<decltype(df)> di;
   const int n = static_cast<int>(hn::Lanes(df));
   const auto zero = hn::Zero(df), one = hn::Set(df, 1.0f), minus1 = hn::Set(df, -1.0f);
+  const auto nan = hn::Set(df, std::numeric_limits<float>::quiet_NaN());
   const auto ox = hn::Set(df, m.o[0]), oy = hn::Set(df, m.o[1]), oz = hn::Set(df, m.o[2]);
   const auto inv_voxel = hn::Set(df, m.inv_voxel), voxel = hn::Set(df, m.voxel);
   const auto step_unobserved = hn::Set(df, 0.8f * m.trunc), brick_m = hn::Set(df, m.brick_m);
-  for (int i = 0; i < count; i += n) {
-    const auto lanes = hn::FirstN(df, static_cast<size_t>(count - i));
-    const auto vdx = hn::MaskedLoad(lanes, df, dx + i), vdy = hn::MaskedLoad(lanes, df, dy + i);
-    const auto vdz = hn::MaskedLoad(lanes, df, dz + i), t_end = hn::MaskedLoad(lanes, df, t1 + i);
-    auto t = hn::MaskedLoad(lanes, df, t0 + i);
-    auto active = hn::And(lanes, hn::Le(t, t_end));
+  const auto before = hn::Set(df, 2.0f * m.trunc), after = hn::Set(df, 3.0f * m.trunc);
+  const auto min_z = hn::Set(df, row.min_z), max_z = hn::Set(df, row.max_z);
+  const auto ifx = hn::Set(df, row.ifx), cx = hn::Set(df, row.cx);
+  const auto ry2_1 = hn::Set(df, row.ry * row.ry + 1.0f);
+  const auto iota = hn::Iota(df, 0.0f);
+  int hits = 0;
+  for (int i = 0; i < width; i += n) {
+    const auto lanes = hn::FirstN(df, static_cast<size_t>(width - i));
+    // The rays: camera (x, ry, 1), its length, and the world direction R * (x, ry, 1) / length.
+    const auto rx = hn::Mul(hn::Sub(hn::Add(iota, hn::Set(df, static_cast<float>(i))), cx), ifx);
+    const auto len = hn::Sqrt(hn::MulAdd(rx, rx, ry2_1));
+    const auto inv_len = hn::Div(one, len);
+    const auto vdx = hn::Mul(hn::MulAdd(hn::Set(df, row.R[0]), rx, hn::Set(df, row.R[1] * row.ry + row.R[2])), inv_len);
+    const auto vdy = hn::Mul(hn::MulAdd(hn::Set(df, row.R[3]), rx, hn::Set(df, row.R[4] * row.ry + row.R[5])), inv_len);
+    const auto vdz = hn::Mul(hn::MulAdd(hn::Set(df, row.R[6]), rx, hn::Set(df, row.R[7] * row.ry + row.R[8])), inv_len);
+    const auto h = hn::MaskedLoad(lanes, df, hint + i);
+    const auto th = hn::Mul(h, len);
+    auto t = hn::Max(hn::Mul(min_z, len), hn::Sub(th, before));
+    const auto t_end = hn::Min(hn::Mul(max_z, len), hn::Add(th, after));
+    auto active = hn::And(hn::And(lanes, hn::Gt(h, zero)), hn::Le(t, t_end));
     auto t_prev = zero, f_prev = zero, t_hit = zero, f_hit = zero, tp_hit = zero, fp_hit = zero;
     auto have_prev = hn::Lt(one, zero), hit_any = have_prev;  // all false
     while (!hn::AllFalse(df, active = hn::And(active, hn::Le(t, t_end)))) {
@@ -273,9 +287,27 @@ void MarchRays(const RayMarch& m, int count, const float* dx, const float* dy, c
       // fa > 0 > fb on every hit lane; elsewhere the division's result is discarded.
       const auto denom = hn::IfThenElse(hit_any, hn::Sub(fa, fb), one);
       crossing = hn::IfThenElse(hit_any, hn::MulAdd(hn::Sub(t_hit, tp_hit), hn::Div(fa, denom), tp_hit), minus1);
+      hits += static_cast<int>(hn::CountTrue(df, hit_any));
     }
     hn::BlendedStore(crossing, lanes, df, t_out + i);
+    const auto px = hn::IfThenElse(hit_any, hn::MulAdd(vdx, crossing, ox), nan);
+    const auto py = hn::IfThenElse(hit_any, hn::MulAdd(vdy, crossing, oy), nan);
+    const auto pz = hn::IfThenElse(hit_any, hn::MulAdd(vdz, crossing, oz), nan);
+    if (i + n <= width) {
+      hn::StoreInterleaved3(px, py, pz, df, xyz + 3 * i);
+    } else {  // the row's last, partial vector
+      HWY_ALIGN float bx[HWY_MAX_BYTES / sizeof(float)], by[HWY_MAX_BYTES / sizeof(float)], bz[HWY_MAX_BYTES / sizeof(float)];
+      hn::Store(px, df, bx);
+      hn::Store(py, df, by);
+      hn::Store(pz, df, bz);
+      for (int k = 0; i + k < width; ++k) {
+        xyz[3 * (i + k)] = bx[k];
+        xyz[3 * (i + k) + 1] = by[k];
+        xyz[3 * (i + k) + 2] = bz[k];
+      }
+    }
   }
+  return hits;
 }
 
 int NormalRow(const float* row, const float* down, int cols, const float viewpoint[3], float max_edge_sq,
@@ -322,14 +354,13 @@ namespace fusion_kernels {
 
 HWY_EXPORT(UpdateBrick);
 HWY_EXPORT(AccumulateIcpRow);
-HWY_EXPORT(MarchRays);
+HWY_EXPORT(MarchRow);
 HWY_EXPORT(NormalRow);
 
 int accumulateIcpRow(const IcpRow& row, float* sums) { return HWY_DYNAMIC_DISPATCH(AccumulateIcpRow)(row, sums); }
 
-void marchRays(const RayMarch& m, int count, const float* dx, const float* dy, const float* dz, const float* t0,
-               const float* t1, float* t) {
-  HWY_DYNAMIC_DISPATCH(MarchRays)(m, count, dx, dy, dz, t0, t1, t);
+int marchRow(const RayMarch& m, const RayRow& row, const float* hint, int width, float* t, float* xyz) {
+  return HWY_DYNAMIC_DISPATCH(MarchRow)(m, row, hint, width, t, xyz);
 }
 
 void updateBrick(const BrickUpdate& p, const float* wx, const float* wy, const float* wz, float* tsdf,

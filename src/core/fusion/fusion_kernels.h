@@ -56,13 +56,18 @@ struct RayMarch {
   float o[3];                    // the rays' common origin, world (m)
 };
 
-// For `count` rays o + t * d (d unit length, world) searched over [t0, t1] (t0 > t1: not searched), the
-// samples the scalar march takes (raycaster.cpp's Marcher::march: a brick's length across missing bricks,
-// 0.8 truncation across never-observed voxels, the distance the tsdf allows otherwise) up to the first
-// positive-to-negative crossing, refined as Marcher::refine does. Writes the crossing's t, or -1 where
-// there is none (the window ends first, or the ray meets a surface's back).
-void marchRays(const RayMarch& m, int count, const float* dx, const float* dy, const float* dz, const float* t0,
-               const float* t1, float* t);
+// One image row of rays from o: pixel u's ray is R * ((u - cx) * ifx, ry, 1), normalised, searched over
+// [max(min_z, h - 2 trunc), min(max_z, h + 3 trunc)] times the ray's length for its hint h (a depth in m;
+// 0: not searched). The march takes the samples of raycaster.cpp's Marcher::march (a brick's length
+// across missing bricks, 0.8 truncation across never-observed voxels, the distance the tsdf allows
+// otherwise) up to the first positive-to-negative crossing, refined as Marcher::refine does. Writes each
+// ray's crossing t (-1 where none: the window ends first, or the ray meets a surface's back) and its
+// point (NaN where none), and returns the number of crossings.
+struct RayRow {
+  float R[9];  // world <- camera, row major
+  float ifx, cx, ry, min_z, max_z;
+};
+int marchRow(const RayMarch& m, const RayRow& row, const float* hint, int width, float* t, float* xyz);
 
 // Normals of one row of a vertex map (x y z per pixel, NaN x where missing), as depth_pyramid.cpp's
 // computeNormalMap: n = (right - centre) x (down - centre), unit, turned towards the viewpoint; NaN where a

@@ -108,32 +108,26 @@ struct RayCounts {
   int hits = 0, hinted = 0, full = 0;
 };
 
-// A row's rays laid out for the vector march, one array per quantity.
+// A row's hints and crossings.
 struct RowScratch {
-  explicit RowScratch(int width) : dx(width), dy(width), dz(width), t0(width), t1(width), t(width) {}
-  std::vector<float> dx, dy, dz, t0, t1, t;
+  explicit RowScratch(int width) : hint(width), t(width) {}
+  std::vector<float> hint, t;
 };
 
 // One image row of rays: each searched around its hint (its own measured depth, or the row's last one
-// within 8 pixels), all at once by fusion_kernels::marchRays; then, without skip_unhinted, a full march
-// for the rays that found none. Compiled for AVX2 + FMA as well as the
-// baseline and picked at load time (target_clones): the scalar parts' FMA and three-operand forms shorten
-// their dependency chains.
+// within 8 pixels), by fusion_kernels::marchRow a vector of rays at a time (or the scalar march where the
+// volume offers no vector view); then, without skip_unhinted, a full march for the rays that found none.
+// Compiled for AVX2 + FMA as well as the baseline and picked at load time (target_clones), for the scalar
+// marches' dependency chains.
 __attribute__((target_clones("arch=x86-64-v3", "default"))) void castRow(const RayRows& rr, int v, int width,
                                                                          const float* hint, cv::Vec3f* out,
                                                                          RowScratch* s, RayCounts* counts) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const Marcher& m = rr.m;
+  const float ry = (v - rr.cy) * rr.ify;
   float last_hint = 0.0f;  // the row's last measured depth stands in for small holes
   int last_hint_u = -1000;
-  const float ry = (v - rr.cy) * rr.ify;
   for (int u = 0; u < width; ++u) {
-    const Eigen::Vector3f ray_c((u - rr.cx) * rr.ifx, ry, 1.0f);
-    const float len = ray_c.norm();
-    const Eigen::Vector3f dir = rr.R * ray_c * (1.0f / len);
-    s->dx[u] = dir.x();
-    s->dy[u] = dir.y();
-    s->dz[u] = dir.z();
     float h = 0.0f;
     if (hint && hint[u] > 0.0f) {
       h = last_hint = hint[u];
@@ -141,40 +135,57 @@ __attribute__((target_clones("arch=x86-64-v3", "default"))) void castRow(const R
     } else if (u - last_hint_u <= 8) {
       h = last_hint;
     }
-    s->t0[u] = 1.0f;  // an empty window unless hinted
-    s->t1[u] = 0.0f;
-    if (h > 0.0f) {
-      const float th = h * len;
-      s->t0[u] = std::max(rr.min_z * len, th - 2.0f * m.trunc);
-      s->t1[u] = std::min(rr.max_z * len, th + 3.0f * m.trunc);
-    }
+    s->hint[u] = h;
   }
+  auto direction = [&](int u, float* len) {
+    const Eigen::Vector3f ray_c((u - rr.cx) * rr.ifx, ry, 1.0f);
+    *len = ray_c.norm();
+    return Eigen::Vector3f(rr.R * ray_c * (1.0f / *len));
+  };
   if (rr.vector_march) {
-    fusion_kernels::marchRays(*rr.vector_march, width, s->dx.data(), s->dy.data(), s->dz.data(), s->t0.data(),
-                              s->t1.data(), s->t.data());
-  }
-  for (int u = 0; u < width; ++u) {
-    out[u] = cv::Vec3f(nan, nan, nan);
-    const Eigen::Vector3f dir(s->dx[u], s->dy[u], s->dz[u]);
-    float t = -1.0f;
-    if (s->t0[u] <= s->t1[u]) {
-      t = rr.vector_march ? s->t[u] : m.march(rr.o, dir, s->t0[u], s->t1[u]);
-      counts->hinted += t > 0.0f;
+    fusion_kernels::RayRow row;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) row.R[3 * r + c] = rr.R(r, c);
+    row.ifx = rr.ifx;
+    row.cx = rr.cx;
+    row.ry = ry;
+    row.min_z = rr.min_z;
+    row.max_z = rr.max_z;
+    const int found = fusion_kernels::marchRow(*rr.vector_march, row, s->hint.data(), width, s->t.data(), out[0].val);
+    counts->hinted += found;
+    counts->hits += found;
+  } else {
+    for (int u = 0; u < width; ++u) {
+      out[u] = cv::Vec3f(nan, nan, nan);
+      s->t[u] = -1.0f;
+      if (!(s->hint[u] > 0.0f)) continue;
+      float len;
+      const Eigen::Vector3f dir = direction(u, &len);
+      const float th = s->hint[u] * len;
+      const float t = m.march(rr.o, dir, std::max(rr.min_z * len, th - 2.0f * m.trunc),
+                              std::min(rr.max_z * len, th + 3.0f * m.trunc));
+      if (t < 0.0f) continue;
+      s->t[u] = t;
+      const Eigen::Vector3f p = rr.o + dir * t;
+      out[u] = cv::Vec3f(p.x(), p.y(), p.z());
+      ++counts->hinted;
+      ++counts->hits;
     }
-    // With skip_unhinted, a ray is only searched around its hint: a full march costs the whole range,
-    // mostly to find nothing (beyond the depth limit, sky, a wall's shadow), and ICP can only pair the
-    // model with where the next frame measures, close to where this one did.
+  }
+  // With skip_unhinted, a ray is only searched around its hint: a full march costs the whole range,
+  // mostly to find nothing (beyond the depth limit, sky, a wall's shadow), and ICP can only pair the
+  // model with where the next frame measures, close to where this one did.
+  if (rr.skip_unhinted) return;
+  for (int u = 0; u < width; ++u) {
+    if (s->t[u] > 0.0f) continue;
+    float len;
+    const Eigen::Vector3f dir = direction(u, &len);
     // The window bounds a full march; a hinted one is short, and samples outside the window find no
     // brick anyway.
-    if (t < 0.0f && !rr.skip_unhinted) {
-      const Eigen::Vector3f ray_c((u - rr.cx) * rr.ifx, ry, 1.0f);
-      const float len = ray_c.norm();
-      float t0 = rr.min_z * len, t1 = rr.max_z * len;
-      if (clipToBox(rr.o, dir, rr.lo, rr.hi, &t0, &t1)) {
-        t = m.march(rr.o, dir, t0, t1);
-        ++counts->full;
-      }
-    }
+    float t0 = rr.min_z * len, t1 = rr.max_z * len;
+    if (!clipToBox(rr.o, dir, rr.lo, rr.hi, &t0, &t1)) continue;
+    ++counts->full;
+    const float t = m.march(rr.o, dir, t0, t1);
     if (t < 0.0f) continue;
     const Eigen::Vector3f p = rr.o + dir * t;
     out[u] = cv::Vec3f(p.x(), p.y(), p.z());
