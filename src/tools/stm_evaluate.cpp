@@ -255,8 +255,11 @@ class Evaluator {
        << " mm; " << 1000.0 * m.height_rmse_off_edges_m << " mm over " << m.observed_cells << " cells |\n";
     md << "| terrain: height bias (mean error; the mapping's drift shows here) | " << 1000.0 * m.height_bias_m
        << " mm |\n";
-    md << "| terrain: step edges placed (mean, max) | " << 1000.0 * m.edge_mean_error_m << " mm, "
-       << 1000.0 * m.edge_max_error_m << " mm over " << m.edge_samples << " crossings |\n";
+    if (m.edge_samples > 0)
+      md << "| terrain: step edges placed (mean, max) | " << 1000.0 * m.edge_mean_error_m << " mm, "
+         << 1000.0 * m.edge_max_error_m << " mm over " << m.edge_samples << " crossings |\n";
+    else  // zeros would read as perfect placement
+      md << "| terrain: step edges placed | not measured: no step edge with flat ground on both sides in the final map |\n";
     md << "| terrain: edge cells costed >= 80 | " << 100.0 * m.edge_cost_fraction_80 << " % of " << m.edge_cells
        << " (lowest " << m.edge_min_cost << ") |\n";
     md << "| terrain: tread cells costed < 20 | " << 100.0 * m.tread_cost_fraction_20 << " % of " << m.tread_cells
