@@ -2,15 +2,15 @@
 # Command 1 of README.md: installs the dependencies, builds, renders the synthetic terrain sequence,
 # replays it through every nodelet in one manager and scores the output against ground truth.
 #   scripts/run_demo.sh [--scene stairs|flat|stepping_stones|rocks] [--frames N] [--seed N] [--out DIR] [--rate R]
-# --rate (default 0.4) slows the replay so that the mapping, 50-60 ms a frame on two cores today (beside
-# stereo and terrain on the same cores), takes every frame on slower machines too; at 1.0 it took 289 of 300
-# frames here and kept track, but where it skips more the motion between the frames it takes can grow too
-# large to track.
+# --rate (default 1.0, the camera's 15 Hz) below 1 slows the replay for machines slower than this 2-core
+# VM, where the mapping (25-38 ms a frame here, beside stereo and terrain on the same cores) would skip
+# frames: the motion between the frames it takes could then grow too large to track. Here it takes all
+# 300 frames at 1.0.
 # STM_SKIP_DEPS=1 skips the apt step.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 source "$here/common.sh"
-scene=stairs frames=300 seed=1 rate=0.4 out="$STM_REPO/output"
+scene=stairs frames=300 seed=1 rate=1.0 out="$STM_REPO/output"
 while [ $# -gt 0 ]; do
   case "$1" in
     --scene) scene=$2; shift 2 ;;
