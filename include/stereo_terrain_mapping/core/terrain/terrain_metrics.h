@@ -14,8 +14,13 @@ struct TerrainMetricsConfig {
   double max_range_m = 2.0;          // only cells within this horizontal distance of the camera
   double edge_jump_m = 0.05;         // a true height change above this between neighbouring cells is an edge
   double edge_search_m = 0.03;       // the estimated edge is looked for within this of the true one
-  double tread_clearance_m = 0.07;   // a tread cell: the true height within this radius varies < tread_flatness,
-  double tread_flatness_m = 0.01;    // and every cell within it is known in the estimate (costs rise next to unknown ground)
+  // A tread cell: the true height within tread_clearance varies < tread_flatness, and every cell within
+  // it is known in the estimate (costs rise next to unknown ground). The clearance is the foot's radius
+  // (3 cm), two sigmas of the cost's fall-off (4 cm) and the 1 cm that the edge-placement target allows:
+  // with an edge estimated 1 cm nearer, a cell this far from the true edge costs about exp(-2) of the
+  // edge's cost. (At 7 cm, one cell of placement decided whether the worst tread cell cost 17 or 29.)
+  double tread_clearance_m = 0.08;
+  double tread_flatness_m = 0.01;
   double edge_band_m = 0.01;         // height_rmse_off_edges_m leaves out cells this close to a true edge
 };
 
