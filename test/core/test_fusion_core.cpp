@@ -1,9 +1,11 @@
 // The CPU KinFu LS core against exact geometry: TSDF values, the cyclic shift, ICP, failure detection,
 // the world model and the 7-Scenes trajectory.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -89,17 +91,22 @@ TEST(TsdfVolume, RaycastSurfaceLiesOnTheAnalyticSurface) {
   const cv::Mat hint = scene.render(cam, T);
   const RaycastStats stats = raycastVolume(volume, cam, T, hint, 0.3, 3.5, &vertices, &normals, false);
   EXPECT_GT(stats.hits, cam.width * cam.height * 9 / 10);
-  double sum = 0.0;
-  int n = 0;
+  std::vector<double> distances;
   for (int v = 0; v < vertices.rows; ++v)
     for (int u = 0; u < vertices.cols; ++u) {
       const cv::Vec3f p = vertices.at<cv::Vec3f>(v, u);
       if (std::isnan(p[0])) continue;
-      sum += std::fabs(scene.signedDistance(Eigen::Vector3d(p[0], p[1], p[2])));
-      ++n;
+      distances.push_back(std::fabs(scene.signedDistance(Eigen::Vector3d(p[0], p[1], p[2]))));
     }
-  ASSERT_GT(n, 0);
-  EXPECT_LT(sum / n, 0.25 * volume.voxelSizeM()) << "mean distance of ray-cast vertices from the surface, m";
+  ASSERT_GT(distances.size(), 0u);
+  double sum = 0.0;
+  for (double d : distances) sum += d;
+  EXPECT_LT(sum / distances.size(), 0.05 * volume.voxelSizeM()) << "mean distance of ray-cast vertices from the surface, m";
+  // The tail: a refinement that gives up on the interpolated field wherever it does not bracket zero
+  // between the samples put a third of the crossings up to half a voxel off (95th percentile 0.36 voxel).
+  std::nth_element(distances.begin(), distances.begin() + distances.size() * 95 / 100, distances.end());
+  EXPECT_LT(distances[distances.size() * 95 / 100], 0.15 * volume.voxelSizeM())
+      << "95th percentile of the ray-cast vertices' distance from the surface, m";
 }
 
 // The hinted search is the vector march (fusion_kernels::marchRays); without a hint every ray takes the

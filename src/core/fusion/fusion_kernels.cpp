@@ -16,6 +16,7 @@ namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
 constexpr int kSide = 8;  // TsdfVolume::kBrickSide
+constexpr float kMinDrop = 1e-3f;  // raycaster.cpp's Marcher::refine: the least fall of a usable line
 
 // Up to 8 lanes: one brick row a vector (SSE's 4 lanes take it in two halves).
 using DF = hn::CappedTag<float, kSide>;
@@ -281,12 +282,19 @@ int MarchRow(const RayMarch& m, const RayRow& row, const float* hint, int width,
       const auto fi_hit = vol.trilinear(hn::Mul(hn::MulAdd(vdx, t_hit, ox), inv_voxel),
                                         hn::Mul(hn::MulAdd(vdy, t_hit, oy), inv_voxel),
                                         hn::Mul(hn::MulAdd(vdz, t_hit, oz), inv_voxel), want, &ok_hit);
-      const auto use = hn::And(hn::RebindMask(df, hn::And(ok_prev, ok_hit)),
-                               hn::And(hn::Gt(fi_prev, zero), hn::Lt(fi_hit, zero)));
-      const auto fa = hn::IfThenElse(use, fi_prev, fp_hit), fb = hn::IfThenElse(use, fi_hit, f_hit);
-      // fa > 0 > fb on every hit lane; elsewhere the division's result is discarded.
-      const auto denom = hn::IfThenElse(hit_any, hn::Sub(fa, fb), one);
-      crossing = hn::IfThenElse(hit_any, hn::MulAdd(hn::Sub(t_hit, tp_hit), hn::Div(fa, denom), tp_hit), minus1);
+      // The interpolated values need not bracket zero themselves: the march's samples are the values of
+      // the voxels the points fall in, not the field's at the points. The line through them meets zero
+      // near the samples all the same, and is taken unless it falls by no more than kMinDrop or meets zero
+      // more than a step outside them; else the samples' own crossing (Marcher::refine is the same rule).
+      const auto drop = hn::Sub(fi_prev, fi_hit);
+      const auto tri_ok = hn::And(hn::RebindMask(df, hn::And(ok_prev, ok_hit)), hn::Gt(drop, hn::Set(df, kMinDrop)));
+      const auto share = hn::Div(fi_prev, hn::IfThenElse(tri_ok, drop, one));  // of the step from t_prev
+      const auto use = hn::And(tri_ok, hn::And(hn::Gt(share, minus1), hn::Lt(share, hn::Set(df, 2.0f))));
+      const auto t_line = hn::MulAdd(hn::Sub(t_hit, tp_hit), share, tp_hit);
+      const auto t_samples = hn::MulAdd(hn::Sub(t_hit, tp_hit),
+                                        hn::Div(fp_hit, hn::IfThenElse(hit_any, hn::Sub(fp_hit, f_hit), one)), tp_hit);
+      // fp_hit - f_hit > 0 on every hit lane (the samples bracket zero); elsewhere the result is discarded.
+      crossing = hn::IfThenElse(hit_any, hn::IfThenElse(use, t_line, t_samples), minus1);
       hits += static_cast<int>(hn::CountTrue(df, hit_any));
     }
     hn::BlendedStore(crossing, lanes, df, t_out + i);

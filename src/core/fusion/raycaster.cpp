@@ -31,15 +31,21 @@ struct Marcher {
     return TsdfVolume::observed(*f) ? Sample::kObserved : Sample::kUnobserved;
   }
 
-  // The zero crossing between two samples that bracket it: linear in the trilinear tsdf there (KinFu), or
-  // in the samples' own values where a neighbour of either is unobserved.
+  // The zero crossing near two samples that bracket it: on the line through the trilinear tsdf at the two
+  // points (KinFu), or through the samples' own values. The interpolated values need not bracket zero
+  // themselves, since each sample is the value of the voxel its point falls in, not the field's at the
+  // point. Requiring that they did (as this did before) sent a third of the crossings to the samples'
+  // values, up to half a voxel off, and that error pattern moved ICP by a millimetre on a frame matched
+  // against itself. The line is taken unless it falls by no more than kMinDrop or meets zero more than a
+  // step outside the samples. fusion_kernels::marchRow is the same rule.
+  static constexpr float kMinDrop = 1e-3f;
   float refine(const Eigen::Vector3f& o, const Eigen::Vector3f& dir, float t_prev, float f_prev, float t,
                float f) const {
     float fi_prev, fi;
-    if (volume.interpolate(o + dir * t_prev, &fi_prev) && volume.interpolate(o + dir * t, &fi) && fi_prev > 0.0f &&
-        fi < 0.0f) {
-      f_prev = fi_prev;
-      f = fi;
+    if (volume.interpolate(o + dir * t_prev, &fi_prev) && volume.interpolate(o + dir * t, &fi) &&
+        fi_prev - fi > kMinDrop) {
+      const float share = fi_prev / (fi_prev - fi);
+      if (share > -1.0f && share < 2.0f) return t_prev + (t - t_prev) * share;
     }
     return t_prev + (t - t_prev) * f_prev / (f_prev - f);
   }
