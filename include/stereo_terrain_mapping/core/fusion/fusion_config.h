@@ -43,7 +43,7 @@ struct FusionConfig {
   int max_weight = 128;                    // running-average weight cap: old surface can still be revised
 
   // Pyramid level the model is ray cast at: 0 full resolution (KinFu), 1 half: a quarter of the rays (ray
-  // cast 41 -> 14 ms here), 7-Scenes ATE unchanged (14.9 mm), synthetic stairs 300 frames 11.5 -> 24.8 mm.
+  // cast about 10 -> 3-5 ms here), 7-Scenes ATE 13.6 -> 14.2 mm, synthetic stairs 300 frames 2.3 -> 3.6 mm.
   int raycast_level = 0;
 
   // Large scale: the volume shifts when the point distance_camera_target_m ahead of the camera moves more
