@@ -146,7 +146,7 @@ int AccumulateIcpRow(const IcpRow& r, float* sums) {
   return count;
 }
 
-// The volume as MarchRays reads it: voxels by global index, a vector at a time.
+// The volume as MarchRow reads it: voxels by global index, a vector at a time.
 struct VolumeLanes {
   using DF = hn::ScalableTag<float>;
   using DI = hn::RebindToSigned<DF>;
@@ -225,7 +225,7 @@ int MarchRow(const RayMarch& m, const RayRow& row, const float* hint, int width,
   const auto ox = hn::Set(df, m.o[0]), oy = hn::Set(df, m.o[1]), oz = hn::Set(df, m.o[2]);
   const auto inv_voxel = hn::Set(df, m.inv_voxel), voxel = hn::Set(df, m.voxel);
   const auto step_unobserved = hn::Set(df, 0.8f * m.trunc), brick_m = hn::Set(df, m.brick_m);
-  const auto before = hn::Set(df, 2.0f * m.trunc), after = hn::Set(df, 3.0f * m.trunc);
+  const auto before = hn::Set(df, m.window_before), after = hn::Set(df, m.window_after);
   const auto min_z = hn::Set(df, row.min_z), max_z = hn::Set(df, row.max_z);
   const auto ifx = hn::Set(df, row.ifx), cx = hn::Set(df, row.cx);
   const auto ry2_1 = hn::Set(df, row.ry * row.ry + 1.0f);
@@ -272,8 +272,7 @@ int MarchRow(const RayMarch& m, const RayRow& row, const float* hint, int width,
     }
     auto crossing = minus1;
     if (!hn::AllFalse(df, hit_any)) {
-      // The crossing, linear in the trilinear tsdf at the two samples (KinFu), or in the samples' own
-      // values where a neighbour of either is unobserved: raycaster.cpp's Marcher::refine.
+      // The trilinear tsdf at the two samples around each crossing (KinFu's refinement).
       const auto want = hn::RebindMask(di, hit_any);
       hn::Mask<decltype(di)> ok_prev, ok_hit;
       const auto fi_prev = vol.trilinear(hn::Mul(hn::MulAdd(vdx, tp_hit, ox), inv_voxel),

@@ -54,11 +54,12 @@ struct RayMarch {
   int mask, bricks_per_side;     // resolution - 1, resolution / 8
   float inv_voxel, voxel, trunc, brick_m;
   float o[3];                    // the rays' common origin, world (m)
+  float window_before, window_after;  // the hinted search around the hint's range, m (raycaster.cpp's)
 };
 
 // One image row of rays from o: pixel u's ray is R * ((u - cx) * ifx, ry, 1), normalised, searched over
-// [max(min_z, h - 2 trunc), min(max_z, h + 3 trunc)] times the ray's length for its hint h (a depth in m;
-// 0: not searched). The march takes the samples of raycaster.cpp's Marcher::march (a brick's length
+// [max(min_z len, h len - window_before), min(max_z len, h len + window_after)], len the ray's length, for
+// its hint h (a depth in m; 0: not searched). The march takes the samples of raycaster.cpp's Marcher::march (a brick's length
 // across missing bricks, 0.8 truncation across never-observed voxels, the distance the tsdf allows
 // otherwise) up to the first positive-to-negative crossing, refined as Marcher::refine does. Writes each
 // ray's crossing t (-1 where none: the window ends first, or the ray meets a surface's back) and its

@@ -107,6 +107,9 @@ struct RayRows {
   Eigen::Matrix3f R;  // world <- camera
   Eigen::Vector3f o, lo, hi;
   float ifx, ify, cx, cy, min_z, max_z;
+  // The hinted search: from 2 truncations before the hint to 3 after (m along the ray). Starting nearer
+  // (1-1.5) lost track on the demo's plateau.
+  float window_before, window_after;
   bool skip_unhinted;
 };
 
@@ -168,8 +171,8 @@ __attribute__((target_clones("arch=x86-64-v3", "default"))) void castRow(const R
       float len;
       const Eigen::Vector3f dir = direction(u, &len);
       const float th = s->hint[u] * len;
-      const float t = m.march(rr.o, dir, std::max(rr.min_z * len, th - 2.0f * m.trunc),
-                              std::min(rr.max_z * len, th + 3.0f * m.trunc));
+      const float t = m.march(rr.o, dir, std::max(rr.min_z * len, th - rr.window_before),
+                              std::min(rr.max_z * len, th + rr.window_after));
       if (t < 0.0f) continue;
       s->t[u] = t;
       const Eigen::Vector3f p = rr.o + dir * t;
@@ -232,7 +235,10 @@ RaycastStats raycastVolume(const TsdfVolume& volume, const PinholeCamera& camera
   vm.voxel = m.voxel;
   vm.trunc = m.trunc;
   vm.brick_m = m.brick_m;
-  const RayRows rays{m, vm.brick_offset ? &vm : nullptr, R, o, lo, hi, ifx, ify, cx, cy, min_z, max_z, skip_unhinted};
+  vm.window_before = 2.0f * m.trunc;
+  vm.window_after = 3.0f * m.trunc;
+  const RayRows rays{m, vm.brick_offset ? &vm : nullptr, R, o, lo, hi, ifx, ify, cx, cy, min_z, max_z,
+                     vm.window_before, vm.window_after, skip_unhinted};
   std::atomic<int> hits{0}, hinted{0}, full{0};
   cv::parallel_for_(cv::Range(0, camera.height), [&](const cv::Range& band) {
     RayCounts counts;
