@@ -223,6 +223,27 @@ TEST(TerrainMapper, SkipsNonFinitePointsAndCopesWithAnEmptyCloud) {
   for (const Foothold& f : empty.footholds(0.1)) EXPECT_FALSE(f.found);
 }
 
+TEST(TerrainMapper, ANewGateAndNoiseModelReachTheMapWithoutClearingIt) {
+  TerrainMapper m;
+  feed(&m, patch(0.0, 0.5, -0.2, 0.2, 0.0f), standingAt(0.0, 0.0));
+  int ix, iy;
+  ASSERT_TRUE(m.map().cellOf(0.3, 0.0, &ix, &iy));
+  ASSERT_NEAR(m.map().height(ix, iy), 0.0f, 1e-6f);
+  // 3 cm above a cell seen once: beyond 4 sigmas of the default model (about 4 mm a point at this range),
+  // so it would restart the cell at 3 cm; within 20 sigmas of the wider gate, it is averaged in instead.
+  TerrainConfig c = m.config();
+  c.map.gate_sigmas = 20.0;
+  c.map.max_rejections = 7;
+  EXPECT_FALSE(m.setConfig(c)) << "same geometry: the map is kept";
+  EXPECT_EQ(m.map().config().gate_sigmas, 20.0);
+  EXPECT_EQ(m.map().config().max_rejections, 7);
+  ASSERT_NEAR(m.map().height(ix, iy), 0.0f, 1e-6f) << "the cells are kept";
+  feed(&m, patch(0.29, 0.31, -0.01, 0.01, 0.03f), standingAt(0.0, 0.0));
+  const float h = m.map().height(ix, iy);
+  EXPECT_GT(h, 0.003f);
+  EXPECT_LT(h, 0.027f) << "fused with the earlier height, not restarted at the new one";
+}
+
 TEST(TerrainMapper, DecimatesAHugeCloudToItsPointBudget) {
   TerrainConfig c;
   c.max_points = 200000;

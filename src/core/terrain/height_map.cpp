@@ -23,6 +23,14 @@ HeightMap::HeightMap(const HeightMapConfig& config) : config_(config) {
   inv_resolution_f_ = static_cast<float>(inv_resolution_);
 }
 
+void HeightMap::setFusionParameters(const HeightMapConfig& config) {
+  const HeightMapConfig geometry = config_;
+  config_ = config;
+  config_.resolution_m = geometry.resolution_m;
+  config_.cells_x = geometry.cells_x;
+  config_.cells_y = geometry.cells_y;
+}
+
 void HeightMap::setCorner(const Eigen::Vector2i& corner) {
   corner_ = corner;
   storage_x0_ = wrap(corner.x(), config_.cells_x);

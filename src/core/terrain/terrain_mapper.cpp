@@ -61,6 +61,8 @@ bool TerrainMapper::setConfig(const TerrainConfig& config) {
   if (rebuild) {
     map_ = HeightMap(config_.map);
     has_update_ = false;
+  } else {
+    map_.setFusionParameters(config_.map);  // the noise model and gate apply from the next cloud on
   }
   return rebuild;
 }

@@ -37,6 +37,9 @@ class HeightMap {
   explicit HeightMap(const HeightMapConfig& config = HeightMapConfig());
 
   const HeightMapConfig& config() const { return config_; }
+  // Takes the measurement model and gate of `config` (everything but the grid's geometry, which only a
+  // new map can change), keeping the cells.
+  void setFusionParameters(const HeightMapConfig& config);
   int cellsX() const { return config_.cells_x; }
   int cellsY() const { return config_.cells_y; }
   double resolutionM() const { return config_.resolution_m; }
