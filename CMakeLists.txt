@@ -146,6 +146,8 @@ target_link_libraries(stm_disparity stm_core)
 
 add_executable(stm_fusion src/tools/stm_fusion.cpp)
 target_link_libraries(stm_fusion stm_core)
+add_executable(stm_terrain_eval src/tools/stm_terrain_eval.cpp)
+target_link_libraries(stm_terrain_eval stm_core)
 
 add_executable(stm_stereo_benchmark bench/stereo_benchmark.cpp)
 target_link_libraries(stm_stereo_benchmark stm_core)
@@ -173,7 +175,7 @@ add_executable(stm_terrain_benchmark bench/terrain_benchmark.cpp)
 target_include_directories(stm_terrain_benchmark PRIVATE ${PCL_INCLUDE_DIRS})
 target_link_libraries(stm_terrain_benchmark stm_core ${PCL_LIBRARIES})
 
-install(TARGETS stm_core stm_capture stm_ros stm_nodelets stm_synth stm_evaluate stm_disparity stm_fusion stm_stereo_benchmark stm_fusion_benchmark stm_terrain_benchmark
+install(TARGETS stm_core stm_capture stm_ros stm_nodelets stm_synth stm_evaluate stm_disparity stm_fusion stm_terrain_eval stm_stereo_benchmark stm_fusion_benchmark stm_terrain_benchmark
   stm_ptu_benchmark stm_ptu_simulator stm_calibrate stm_capture_benchmark
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}

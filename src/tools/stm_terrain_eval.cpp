@@ -1,0 +1,128 @@
+// stm_terrain_eval: the whole pipeline on a synthetic scene without ROS (stereo, KinFu LS, terrain) and the
+// terrain targets against the scene's truth, in seconds: for trying an idea before the bag tests.
+//
+//   stm_terrain_eval [--scene stairs|stepping_stones] [--frames N] [--depth stereo|truth] [--dump PREFIX]
+//
+// Each frame is rendered, matched (or its true depth taken), fused and ray cast; the ray cast's every second
+// row and column, with normals (what the mapping nodelet publishes), goes into the terrain mapper, which
+// follows the true robot pose. The mapping starts at the true first camera pose, so its frame is the
+// scene's. The figures are evaluateTerrain's over the cells that received points (as the terrain core
+// tests count them; the bag checker counts every known cell of the published map). --dump writes the
+// filtered heights and their error at the cell centres as PREFIX_height.pfm and PREFIX_error.pfm.
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "command_line.h"
+#include "stereo_terrain_mapping/core/common/pfm_io.h"
+#include "stereo_terrain_mapping/core/fusion/kinfu_large_scale.h"
+#include "stereo_terrain_mapping/core/stereo/disparity_filters.h"
+#include "stereo_terrain_mapping/core/stereo/stereo_pipeline.h"
+#include "stereo_terrain_mapping/core/synthetic/synthetic_sequence.h"
+#include "stereo_terrain_mapping/core/terrain/terrain_mapper.h"
+#include "stereo_terrain_mapping/core/terrain/terrain_metrics.h"
+
+namespace {
+
+const char* kUsage =
+    "usage: stm_terrain_eval [--scene stairs|stepping_stones] [--frames N] [--depth stereo|truth] [--dump PREFIX]\n";
+
+// Every second row and column of the ray cast, as the mapping nodelet's surface_stride 2 publishes it.
+void surfacePoints(const stm::SurfaceLevel& model, std::vector<Eigen::Vector3f>* points,
+                   std::vector<Eigen::Vector3f>* normals) {
+  points->clear();
+  normals->clear();
+  for (int v = 0; v < model.vertices.rows; v += 2)
+    for (int u = 0; u < model.vertices.cols; u += 2) {
+      const cv::Vec3f p = model.vertices.at<cv::Vec3f>(v, u), n = model.normals.at<cv::Vec3f>(v, u);
+      if (std::isnan(p[0])) continue;
+      points->emplace_back(p[0], p[1], p[2]);
+      normals->emplace_back(n[0], n[1], n[2]);
+    }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string scene_name = "stepping_stones", depth_source = "stereo", dump;
+  int frames = 45;  // the terrain bag tests' length
+  try {
+    for (stm::CommandLine args(argc, argv); args.next();) {
+      const std::string& a = args.flag();
+      auto next = [&args]() { return args.value(); };
+      if (a == "--scene") scene_name = next();
+      else if (a == "--frames") frames = std::stoi(next());
+      else if (a == "--depth") depth_source = next();
+      else if (a == "--dump") dump = next();
+      else args.unknown();
+    }
+    if (depth_source != "stereo" && depth_source != "truth")
+      throw std::invalid_argument("--depth must be stereo or truth, not " + depth_source);
+    if (frames < 2) throw std::invalid_argument("--frames must be at least 2");
+    stm::sceneTypeFromString(scene_name);  // throws on an unknown scene
+  } catch (const std::exception& e) {
+    std::cerr << "stm_terrain_eval: " << e.what() << "\n" << kUsage;
+    return 2;
+  }
+  stm::SequenceConfig sc;
+  sc.scene.type = stm::sceneTypeFromString(scene_name);
+  sc.num_frames = frames;
+  const stm::SyntheticSequence seq(sc);
+  const stm::StereoCamera stereo_camera = seq.stereoCamera();
+  const stm::PinholeCamera& cam = stereo_camera.left;
+  stm::StereoPipeline stereo;
+  stm::FusionConfig fusion_config;
+  stm::repairFusionConfig(&fusion_config);
+  stm::KinfuLargeScale kinfu(fusion_config, cam, seq.T_map_left(seq.frameTime(0)));
+  stm::TerrainMapper mapper;
+  std::vector<Eigen::Vector3f> points, normals;
+  cv::Mat disparity, depth;
+  int tracked = 0;
+  for (int k = 0; k < frames; ++k) {
+    const double t = seq.frameTime(k);
+    const stm::StereoFrame frame = seq.renderFrame(k);
+    if (depth_source == "truth") {
+      depth = frame.depth;
+    } else {
+      stereo.process(frame.left, frame.right, disparity);
+      stm::disparityToDepth(disparity, cam.fx, stereo_camera.baseline_m, depth);
+    }
+    tracked += kinfu.processFrame(depth).tracked;
+    surfacePoints(kinfu.model().levels[0], &points, &normals);
+    mapper.update(reinterpret_cast<const uint8_t*>(points.data()), points.size(), sizeof(Eigen::Vector3f),
+                  Eigen::Isometry3d::Identity(), kinfu.pose().translation(), seq.T_map_base(t),
+                  reinterpret_cast<const uint8_t*>(normals.data()));
+  }
+  const stm::TerrainScene& scene = seq.scene();
+  auto truth = [&scene](double x, double y) { return scene.height(x, y); };
+  const stm::TerrainMetrics m =
+      stm::evaluateTerrain(truth, Eigen::Isometry3d::Identity(), mapper.rawHeights(), mapper.heights(), mapper.cost(),
+                           mapper.origin(), mapper.resolutionM(), kinfu.pose().translation().head<2>());
+  const Eigen::Isometry3d error = seq.T_map_left(seq.frameTime(frames - 1)).inverse() * kinfu.pose();
+  std::printf("stm_terrain_eval: %s, %d frames, %s depth; %d tracked, last pose off by %.2f mm and %.3f deg\n",
+              scene_name.c_str(), frames, depth_source.c_str(), tracked, 1000 * error.translation().norm(),
+              Eigen::AngleAxisd(error.rotation()).angle() * 180.0 / M_PI);
+  std::printf("  %d cells within 2 m: RMSE %.2f mm (%.2f at centres, %.2f over %d cells off the edges' band)\n",
+              m.observed_cells, 1000 * m.height_rmse_m, 1000 * m.height_rmse_centre_m,
+              1000 * m.height_rmse_off_edges_m, m.off_edge_cells);
+  std::printf("  edges %d, mean %.2f mm, max %.2f mm; edge cells %d, min cost %.0f; tread cells %d, max cost %.1f\n",
+              m.edge_samples, 1000 * m.edge_mean_error_m, 1000 * m.edge_max_error_m, m.edge_cells, m.edge_min_cost,
+              m.tread_cells, m.tread_max_cost);
+  if (!dump.empty()) {
+    const cv::Mat& h = mapper.heights();
+    cv::Mat err(h.size(), CV_32FC1, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+    const Eigen::Vector2d o = mapper.origin();
+    const double res = mapper.resolutionM();
+    for (int y = 0; y < h.rows; ++y)
+      for (int x = 0; x < h.cols; ++x)
+        if (!std::isnan(h.at<float>(y, x)))
+          err.at<float>(y, x) = h.at<float>(y, x) - static_cast<float>(scene.height(o.x() + (x + 0.5) * res,
+                                                                                    o.y() + (y + 0.5) * res));
+    stm::writePfm(dump + "_height.pfm", h);
+    stm::writePfm(dump + "_error.pfm", err);
+  }
+  return 0;
+}
