@@ -229,8 +229,9 @@ TEST(TerrainMapper, ANewGateAndNoiseModelReachTheMapWithoutClearingIt) {
   int ix, iy;
   ASSERT_TRUE(m.map().cellOf(0.3, 0.0, &ix, &iy));
   ASSERT_NEAR(m.map().height(ix, iy), 0.0f, 1e-6f);
-  // 3 cm above a cell seen once: beyond 4 sigmas of the default model (about 4 mm a point at this range),
-  // so it would restart the cell at 3 cm; within 20 sigmas of the wider gate, it is averaged in instead.
+  // 3 cm above a cell that fused four points (2.5 mm apart): the default model gives about 3 mm a point at
+  // this range, so the 4-sigma gate is about 13 mm and the cell would restart at 3 cm; the 20-sigma gate
+  // (about 65 mm) averages the new points in instead.
   TerrainConfig c = m.config();
   c.map.gate_sigmas = 20.0;
   c.map.max_rejections = 7;
