@@ -1,7 +1,7 @@
 // stm_terrain_eval: the whole pipeline on a synthetic scene without ROS (stereo, KinFu LS, terrain) and the
 // terrain targets against the scene's truth, in seconds: for trying an idea before the bag tests.
 //
-//   stm_terrain_eval [--scene stairs|stepping_stones] [--frames N] [--depth stereo|truth] [--dump PREFIX]
+//   stm_terrain_eval [--scene flat|stairs|stepping_stones|rocks] [--frames N] [--depth stereo|truth] [--dump PREFIX]
 //
 // Each frame is rendered, matched (or its true depth taken), fused and ray cast; the ray cast's every second
 // row and column, with normals (what the mapping nodelet publishes), goes into the terrain mapper, which
@@ -28,7 +28,7 @@
 namespace {
 
 const char* kUsage =
-    "usage: stm_terrain_eval [--scene stairs|stepping_stones] [--frames N] [--depth stereo|truth] [--dump PREFIX]\n";
+    "usage: stm_terrain_eval [--scene flat|stairs|stepping_stones|rocks] [--frames N] [--depth stereo|truth] [--dump PREFIX]\n";
 
 // Every second row and column of the ray cast, as the mapping nodelet's surface_stride 2 publishes it.
 void surfacePoints(const stm::SurfaceLevel& model, std::vector<Eigen::Vector3f>* points,
@@ -48,6 +48,7 @@ void surfacePoints(const stm::SurfaceLevel& model, std::vector<Eigen::Vector3f>*
 
 int main(int argc, char** argv) {
   std::string scene_name = "stepping_stones", depth_source = "stereo", dump;
+  stm::SceneType scene_type = stm::SceneType::kSteppingStones;
   int frames = 45;  // the terrain bag tests' length
   try {
     for (stm::CommandLine args(argc, argv); args.next();) {
@@ -62,13 +63,13 @@ int main(int argc, char** argv) {
     if (depth_source != "stereo" && depth_source != "truth")
       throw std::invalid_argument("--depth must be stereo or truth, not " + depth_source);
     if (frames < 2) throw std::invalid_argument("--frames must be at least 2");
-    stm::sceneTypeFromString(scene_name);  // throws on an unknown scene
+    scene_type = stm::sceneTypeFromString(scene_name);  // throws on an unknown scene
   } catch (const std::exception& e) {
     std::cerr << "stm_terrain_eval: " << e.what() << "\n" << kUsage;
     return 2;
   }
   stm::SequenceConfig sc;
-  sc.scene.type = stm::sceneTypeFromString(scene_name);
+  sc.scene.type = scene_type;
   sc.num_frames = frames;
   const stm::SyntheticSequence seq(sc);
   const stm::StereoCamera stereo_camera = seq.stereoCamera();
