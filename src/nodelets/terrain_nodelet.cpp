@@ -150,6 +150,10 @@ void TerrainNodelet::reconfigureCb(stereo_terrain_mapping::TerrainConfig& c, uin
   t.ahead_m = c.ahead;
   t.max_points = static_cast<size_t>(c.max_points);
   t.max_normal_tilt_deg = c.max_normal_tilt;
+  t.lip_margin_px = c.lip_margin;
+  t.step_gap_cells = c.step_gap;
+  t.step_gap_min_step_m = c.step_gap_min_step;
+  t.step_gap_split = c.step_gap_split;
   t.holes_from_previous = c.holes_from_previous;
   t.hole_min_neighbours = c.hole_min_neighbours;
   t.speckle_max_size = c.speckle_max_size;
@@ -294,7 +298,8 @@ void TerrainNodelet::cloudCb(const PointCloud2ConstPtr& cloud) {
   size_t normal_offset = 0;
   const bool normals = use_normals_ && normalLayout(*cloud, &normal_offset);
   last_ = mapper_.update(cloud->data.data() + offset, n, cloud->point_step, T_map_cloud, sensor, T_map_base,
-                         normals ? cloud->data.data() + normal_offset : nullptr);
+                         normals ? cloud->data.data() + normal_offset : nullptr,
+                         cloud->height > 1 ? static_cast<int>(cloud->width) : 0);
   last_total_ms_ = (ros::WallTime::now() - t0).toSec() * 1000.0;
   if (last_.decimation > 1) {
     ++decimated_;

@@ -1,5 +1,6 @@
 #include "stereo_terrain_mapping/ros/point_clouds.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -11,11 +12,7 @@ namespace stm {
 sensor_msgs::PointCloud2Ptr surfaceCloud(const cv::Mat& vertices, const cv::Mat& normals, int stride) {
   stride = std::max(1, stride);
   const bool with_normals = !normals.empty() && normals.size() == vertices.size();
-  size_t n = 0;
-  for (int v = 0; v < vertices.rows; v += stride) {
-    const cv::Vec3f* p = vertices.ptr<cv::Vec3f>(v);
-    for (int u = 0; u < vertices.cols; u += stride) n += !std::isnan(p[u][0]);
-  }
+  const int rows = (vertices.rows + stride - 1) / stride, cols = (vertices.cols + stride - 1) / stride;
   auto cloud = boost::make_shared<sensor_msgs::PointCloud2>();
   sensor_msgs::PointCloud2Modifier mod(*cloud);
   if (with_normals) {
@@ -26,26 +23,23 @@ sensor_msgs::PointCloud2Ptr surfaceCloud(const cv::Mat& vertices, const cv::Mat&
   } else {
     mod.setPointCloud2FieldsByString(1, "xyz");
   }
-  mod.resize(n);
-  cloud->height = 1;
-  cloud->width = static_cast<uint32_t>(n);
-  cloud->is_dense = true;
+  // Organised (one point per sampled pixel, NaN where the ray missed): the terrain stage reads which
+  // points neighbour which in the image.
+  mod.resize(static_cast<size_t>(rows) * cols);
+  cloud->height = static_cast<uint32_t>(rows);
+  cloud->width = static_cast<uint32_t>(cols);
+  cloud->row_step = cloud->width * cloud->point_step;
+  cloud->is_dense = false;
   float* out = reinterpret_cast<float*>(cloud->data.data());
   const int floats = static_cast<int>(cloud->point_step / sizeof(float));
   for (int v = 0; v < vertices.rows; v += stride) {
     const cv::Vec3f* p = vertices.ptr<cv::Vec3f>(v);
     const cv::Vec3f* nn = with_normals ? normals.ptr<cv::Vec3f>(v) : nullptr;
     for (int u = 0; u < vertices.cols; u += stride) {
-      if (std::isnan(p[u][0])) continue;
-      out[0] = p[u][0];
-      out[1] = p[u][1];
-      out[2] = p[u][2];
-      if (nn) {
-        // A vertex without a normal (at a depth edge) gets NaN normals: still a valid point.
-        out[3] = nn[u][0];
-        out[4] = nn[u][1];
-        out[5] = nn[u][2];
-      }
+      // A vertex without a normal (at a depth edge) gets NaN normals: still a valid point.
+      for (int k = 0; k < 3; ++k) out[k] = p[u][k];
+      if (nn)
+        for (int k = 0; k < 3; ++k) out[3 + k] = nn[u][k];
       out += floats;
     }
   }

@@ -6,9 +6,10 @@
 // Each frame is rendered, matched (or its true depth taken), fused and ray cast; the ray cast's every second
 // row and column, with normals (what the mapping nodelet publishes), goes into the terrain mapper, which
 // follows the true robot pose. The mapping starts at the true first camera pose, so its frame is the
-// scene's. The figures are evaluateTerrain's over the cells that received points (as the terrain core
-// tests count them; the bag checker counts every known cell of the published map). --dump writes the
-// filtered heights and their error at the cell centres as PREFIX_height.pfm and PREFIX_error.pfm.
+// scene's. The figures are evaluateTerrain's, twice: over the cells that received points (as the terrain
+// core tests count them) and over every known cell of the filtered map (as the bag checker does). --dump writes the
+// filtered heights and the known cells' errors (against the highest point in each, as scored) as PREFIX_height.pfm and
+// PREFIX_error.pfm, and the fused heights before filtering as PREFIX_fused.pfm.
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -30,18 +31,19 @@ namespace {
 const char* kUsage =
     "usage: stm_terrain_eval [--scene flat|stairs|stepping_stones|rocks] [--frames N] [--depth stereo|truth] [--dump PREFIX]\n";
 
-// Every second row and column of the ray cast, as the mapping nodelet's surface_stride 2 publishes it.
-void surfacePoints(const stm::SurfaceLevel& model, std::vector<Eigen::Vector3f>* points,
-                   std::vector<Eigen::Vector3f>* normals) {
+// Every second row and column of the ray cast, organised (NaN where the ray missed), as the mapping
+// nodelet's surface_stride 2 publishes it. Returns the cloud's width.
+int surfacePoints(const stm::SurfaceLevel& model, std::vector<Eigen::Vector3f>* points,
+                  std::vector<Eigen::Vector3f>* normals) {
   points->clear();
   normals->clear();
   for (int v = 0; v < model.vertices.rows; v += 2)
     for (int u = 0; u < model.vertices.cols; u += 2) {
       const cv::Vec3f p = model.vertices.at<cv::Vec3f>(v, u), n = model.normals.at<cv::Vec3f>(v, u);
-      if (std::isnan(p[0])) continue;
       points->emplace_back(p[0], p[1], p[2]);
       normals->emplace_back(n[0], n[1], n[2]);
     }
+  return (model.vertices.cols + 1) / 2;
 }
 
 }  // namespace
@@ -92,38 +94,36 @@ int main(int argc, char** argv) {
       stm::disparityToDepth(disparity, cam.fx, stereo_camera.baseline_m, depth);
     }
     tracked += kinfu.processFrame(depth).tracked;
-    surfacePoints(kinfu.model().levels[0], &points, &normals);
+    const int width = surfacePoints(kinfu.model().levels[0], &points, &normals);
     mapper.update(reinterpret_cast<const uint8_t*>(points.data()), points.size(), sizeof(Eigen::Vector3f),
                   Eigen::Isometry3d::Identity(), kinfu.pose().translation(), seq.T_map_base(t),
-                  reinterpret_cast<const uint8_t*>(normals.data()));
+                  reinterpret_cast<const uint8_t*>(normals.data()), width);
   }
   const stm::TerrainScene& scene = seq.scene();
   auto truth = [&scene](double x, double y) { return scene.height(x, y); };
-  const stm::TerrainMetrics m =
-      stm::evaluateTerrain(truth, Eigen::Isometry3d::Identity(), mapper.rawHeights(), mapper.heights(), mapper.cost(),
-                           mapper.origin(), mapper.resolutionM(), kinfu.pose().translation().head<2>());
   const Eigen::Isometry3d error = seq.T_map_left(seq.frameTime(frames - 1)).inverse() * kinfu.pose();
   std::printf("stm_terrain_eval: %s, %d frames, %s depth; %d tracked, last pose off by %.2f mm and %.3f deg\n",
               scene_name.c_str(), frames, depth_source.c_str(), tracked, 1000 * error.translation().norm(),
               Eigen::AngleAxisd(error.rotation()).angle() * 180.0 / M_PI);
-  std::printf("  %d cells within 2 m: RMSE %.2f mm (%.2f at centres, %.2f over %d cells off the edges' band)\n",
-              m.observed_cells, 1000 * m.height_rmse_m, 1000 * m.height_rmse_centre_m,
-              1000 * m.height_rmse_off_edges_m, m.off_edge_cells);
-  std::printf("  edges %d, mean %.2f mm, max %.2f mm; edge cells %d, min cost %.0f; tread cells %d, max cost %.1f\n",
-              m.edge_samples, 1000 * m.edge_mean_error_m, 1000 * m.edge_max_error_m, m.edge_cells, m.edge_min_cost,
-              m.tread_cells, m.tread_max_cost);
+  // Over the cells that received points (the core tests' rule), then over every known cell of the
+  // filtered map, filled ones included (the bag checker's rule).
+  cv::Mat errors;  // of the known cells, against the metric's truth
+  for (const bool fused_only : {true, false}) {
+    const stm::TerrainMetrics m = stm::evaluateTerrain(
+        truth, Eigen::Isometry3d::Identity(), fused_only ? mapper.rawHeights() : mapper.heights(), mapper.heights(),
+        mapper.cost(), mapper.origin(), mapper.resolutionM(), kinfu.pose().translation().head<2>(),
+        stm::TerrainMetricsConfig(), &errors);
+    std::printf("  %s: %d cells within 2 m: RMSE %.2f mm (%.2f at centres, %.2f over %d cells off the edges' band)\n",
+                fused_only ? "fused" : "known", m.observed_cells, 1000 * m.height_rmse_m,
+                1000 * m.height_rmse_centre_m, 1000 * m.height_rmse_off_edges_m, m.off_edge_cells);
+    std::printf("    edges %d, mean %.2f mm, max %.2f mm; edge cells %d, min cost %.0f; tread cells %d, max cost %.1f\n",
+                m.edge_samples, 1000 * m.edge_mean_error_m, 1000 * m.edge_max_error_m, m.edge_cells,
+                m.edge_min_cost, m.tread_cells, m.tread_max_cost);
+  }
   if (!dump.empty()) {
-    const cv::Mat& h = mapper.heights();
-    cv::Mat err(h.size(), CV_32FC1, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
-    const Eigen::Vector2d o = mapper.origin();
-    const double res = mapper.resolutionM();
-    for (int y = 0; y < h.rows; ++y)
-      for (int x = 0; x < h.cols; ++x)
-        if (!std::isnan(h.at<float>(y, x)))
-          err.at<float>(y, x) = h.at<float>(y, x) - static_cast<float>(scene.height(o.x() + (x + 0.5) * res,
-                                                                                    o.y() + (y + 0.5) * res));
-    stm::writePfm(dump + "_height.pfm", h);
-    stm::writePfm(dump + "_error.pfm", err);
+    stm::writePfm(dump + "_height.pfm", mapper.heights());
+    stm::writePfm(dump + "_fused.pfm", mapper.rawHeights());
+    stm::writePfm(dump + "_error.pfm", errors);
   }
   return 0;
 }

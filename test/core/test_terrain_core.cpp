@@ -186,6 +186,47 @@ TEST(HeightFilters, SmallIsolatedRegionsAreRemovedAsSpecklesLargeOnesStay) {
   EXPECT_FLOAT_EQ(h.at<float>(0, 0), 0.0f);
 }
 
+TEST(HeightFilters, StepGapsAreSplitWhereTheRisersPointsClimbPastHalfTheStep) {
+  // Rows 0-9: ground (0) up to column 9, a gap 10-15 (the riser, its foot and lip left out), a 10 cm
+  // landing from 16. The riser's points: in column 11 low (the foot, 2 cm), in 12 and 13 up the face,
+  // in 14 high (the lip, 9 cm): the split falls between 12 (4 cm) and 13 (7 cm).
+  cv::Mat h(10, 30, CV_32FC1, cv::Scalar(0.0f));
+  h(cv::Rect(10, 0, 6, 10)).setTo(kNaN);
+  h(cv::Rect(16, 0, 14, 10)).setTo(0.10f);
+  cv::Mat riser(h.size(), CV_32FC2, cv::Scalar::all(0));
+  const float heights[] = {0.02f, 0.04f, 0.07f, 0.09f};
+  for (int y = 0; y < 10; ++y)
+    for (int k = 0; k < 4; ++k) riser.at<cv::Vec2f>(y, 11 + k) = cv::Vec2f(3 * heights[k], 3.0f);  // 3 points each
+  // Row 5 has no riser points: an ordinary hole, left to the hole filler. So does every column of the
+  // gap (its runs along y are not between two known cells).
+  for (int x = 10; x < 16; ++x) riser.at<cv::Vec2f>(5, x) = cv::Vec2f(0, 0);
+  cv::Mat gap = h.clone(), scratch;
+  EXPECT_EQ(fillStepGaps(&gap, riser, 8, 0.03f, 0.5f, &scratch), 9 * 6);
+  const float expected[] = {0.0f, 0.0f, 0.025f, 0.075f, 0.1f, 0.1f};  // columns 10-15: a quarter and three
+  for (int y = 0; y < 10; ++y)                                        // quarters either side of the split
+    for (int x = 10; x < 16; ++x) {
+      if (y == 5) {
+        EXPECT_TRUE(std::isnan(gap.at<float>(y, x))) << "no riser seen: not a step gap";
+      } else {
+        EXPECT_NEAR(gap.at<float>(y, x), expected[x - 10], 1e-6) << "row " << y << ", column " << x;
+      }
+    }
+  // The points' heights decide, not where they are: a riser whose points all lie low (a foot that
+  // reaches to column 14) puts the split after them, next to the landing.
+  for (int y = 0; y < 10; ++y)
+    for (int k = 0; k < 4; ++k) riser.at<cv::Vec2f>(y, 11 + k) = cv::Vec2f(3 * 0.02f, 3.0f);
+  gap = h.clone();
+  fillStepGaps(&gap, riser, 8, 0.03f, 0.5f, &scratch);
+  EXPECT_FLOAT_EQ(gap.at<float>(0, 14), 0.025f);
+  EXPECT_FLOAT_EQ(gap.at<float>(0, 15), 0.075f);
+  // Not a step gap: wider than max_gap, or two levels closer than min_step.
+  gap = h.clone();
+  EXPECT_EQ(fillStepGaps(&gap, riser, 5, 0.03f, 0.5f, &scratch), 0);
+  cv::Mat low = h.clone();
+  low(cv::Rect(16, 0, 14, 10)).setTo(0.02f);
+  EXPECT_EQ(fillStepGaps(&low, riser, 8, 0.03f, 0.5f, &scratch), 0);
+}
+
 TEST(HeightFilters, OcclusionRimsGoButTheFootOfAStepUpStays) {
   // Seen from x < 0 (the sensor left of the grid, row 20): ground up to column 19, a gap (the riser's foot,
   // hidden under its lip) at 20-21, a 12 cm landing 22-39, then the ground behind it, unseen, 40-49.

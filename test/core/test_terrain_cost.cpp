@@ -317,6 +317,79 @@ TEST(TerrainMapper, StridedPointsWithNormalsInARotatedFrameLandWhereTheyShould) 
   EXPECT_EQ(cv::countNonZero(m.rawHeights() == m.rawHeights()), static_cast<int>(expected.size()));
 }
 
+// A 10 cm step up at x = 0.6025 m (the middle of a cell) as a ray cast of the fused model shows it: an
+// organised cloud, one row per 2.5 mm in y, each row the profile sampled every 2.5 mm along its length:
+// ground, a concave fillet (1 cm radius) into the riser, the riser, a convex lip (1 cm radius), the top.
+struct ProfileSample {
+  Eigen::Vector3f p, n;
+};
+std::vector<ProfileSample> roundedStepProfile(double x0, double rise, double r) {
+  std::vector<ProfileSample> out;
+  const double ds = 0.0025;
+  auto add = [&](double x, double z, double nx, double nz) {
+    out.push_back({Eigen::Vector3f(x, 0, z), Eigen::Vector3f(nx, 0, nz).normalized()});
+  };
+  for (double x = 0.45; x < x0 - r; x += ds) add(x, 0, 0, 1);
+  for (double t = -M_PI / 2; t < 0; t += ds / r) add(x0 - r + r * std::cos(t), r + r * std::sin(t), -std::cos(t), -std::sin(t));
+  for (double z = r; z < rise - r; z += ds) add(x0, z, -1, 0);
+  for (double t = M_PI; t > M_PI / 2; t -= ds / r) add(x0 + r + r * std::cos(t), rise - r + r * std::sin(t), std::cos(t), std::sin(t));
+  for (double x = x0 + r; x < 0.75; x += ds) add(x, rise, 0, 1);
+  return out;
+}
+
+TEST(TerrainMapper, AnOrganisedCloudLeavesOutARisersLipAndFootAndTheStepGoesBackWhereTheRiserStands) {
+  const double x0 = 0.6025, rise = 0.10;
+  const std::vector<ProfileSample> profile = roundedStepProfile(x0, rise, 0.01);
+  const int width = static_cast<int>(profile.size()), rows = 81;
+  std::vector<Eigen::Vector3f> xyz, normals;
+  for (int v = 0; v < rows; ++v)
+    for (const ProfileSample& s : profile) {
+      xyz.emplace_back(s.p.x(), -0.1f + 0.0025f * v, s.p.z());
+      normals.push_back(s.n);
+    }
+  // One stray steep normal on the landing (noise in the model's normals): a lone pixel, not a riser.
+  const int stray = 40 * width + width - 8;
+  normals[stray] = Eigen::Vector3f(1, 0, 0);
+  size_t steep_per_row = 0;  // samples steeper than max_normal_tilt (35 deg)
+  for (const ProfileSample& s : profile) steep_per_row += std::fabs(s.n.z()) < std::cos(35.0 * M_PI / 180.0);
+  auto run = [&](int lip_margin, TerrainUpdateStats* stats) {
+    TerrainConfig config;
+    config.lip_margin_px = lip_margin;
+    config.rim_erosion_cells = 0;  // the cloud's far end is not what this test is about
+    TerrainMapper m(config);
+    *stats = m.update(reinterpret_cast<const uint8_t*>(xyz.data()), xyz.size(), sizeof(Eigen::Vector3f),
+                      Eigen::Isometry3d::Identity(), Eigen::Vector3d(0.0, 0.0, 1.0), standingAt(0.0, 0.0),
+                      reinterpret_cast<const uint8_t*>(normals.data()), width);
+    return m;
+  };
+  TerrainUpdateStats with, without;
+  const TerrainMapper m = run(3, &with);
+  run(0, &without);
+  // Left out: the steep samples and three more on either side of each row's riser, and the stray
+  // sample alone (by its normal; the opening does not take it for a riser, so its neighbours stay).
+  EXPECT_EQ(without.steep, rows * steep_per_row + 1);
+  EXPECT_EQ(with.steep, rows * (steep_per_row + 6) + 1);
+  // The step in the map: every cell more than a cell from the riser at its level within a millimetre,
+  // the gap filled, and the height crossing half the step within 5 mm of the riser, on every row.
+  int ix, iy;
+  const double res = m.resolutionM();
+  for (int v = 4; v < rows - 4; v += 4) {
+    ASSERT_TRUE(m.map().cellOf(0.5, -0.1 + 0.0025 * v, &ix, &iy));
+    const float* row = m.heights().ptr<float>(iy);
+    double crossing = -1.0;
+    for (int x = ix; x < ix + 40; ++x) {
+      const double cx = m.origin().x() + (x + 0.5) * res;
+      ASSERT_FALSE(std::isnan(row[x])) << "row " << v << ", x " << cx;
+      if (std::fabs(cx - x0) > 1.5 * res) {
+        EXPECT_NEAR(row[x], cx < x0 ? 0.0 : rise, 1e-3) << "row " << v << ", x " << cx;
+      }
+      if (crossing < 0 && row[x + 1] >= rise / 2 && row[x] < rise / 2)
+        crossing = cx + res * (rise / 2 - row[x]) / (row[x + 1] - row[x]);
+    }
+    EXPECT_NEAR(crossing, x0, 0.005) << "row " << v;
+  }
+}
+
 TEST(TerrainMapper, FilledCellsRollWithTheMapAndKeepTheirWorldPlace) {
   TerrainMapper m;
   std::vector<Eigen::Vector3f> p = patch(0.2, 0.6, -0.2, 0.2, 0.10f);

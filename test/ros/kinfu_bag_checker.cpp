@@ -100,6 +100,7 @@ TEST(KinfuBag, TrajectorySurfaceTfAndZeroCopy) {
   std::vector<double> err;
   for (sensor_msgs::PointCloud2ConstIterator<float> x(*surface, "x"), y(*surface, "y"), z(*surface, "z"); x != x.end();
        ++x, ++y, ++z) {
+    if (!std::isfinite(*x)) continue;  // the surface is organised: pixels where the ray missed are NaN
     const Eigen::Vector3d p = T_world_map * Eigen::Vector3d(*x, *y, *z);
     err.push_back(std::fabs(p.z() - scene.height(p.x(), p.y())));
   }

@@ -10,8 +10,8 @@
 
 namespace stm {
 
-// The valid entries of a vertex map (CV_32FC3, NaN = none) with their normals (same size, or empty), as an
-// unorganised cloud with fields x y z [normal_x normal_y normal_z]; every stride-th row and column.
+// A vertex map (CV_32FC3, NaN = none) with its normals (same size, or empty) as an organised cloud of
+// every stride-th row and column (NaN points kept, is_dense false), fields x y z [normal_x normal_y normal_z].
 sensor_msgs::PointCloud2Ptr surfaceCloud(const cv::Mat& vertices, const cv::Mat& normals, int stride);
 
 // An unorganised xyz cloud of the points a visitor produces: for_each calls add(point) for each point.

@@ -75,6 +75,113 @@ int fillHeightHoles(cv::Mat* heights, const cv::Mat& previous, int min_neighbour
   return filled;
 }
 
+int fillStepGaps(cv::Mat* heights, const cv::Mat& riser, int max_gap, float min_step_m, float split_fraction,
+                 cv::Mat* scratch) {
+  CV_Assert(riser.type() == CV_32FC2 && riser.size() == heights->size());
+  CV_Assert(heights->type() == CV_32FC1);
+  if (max_gap <= 0) return 0;
+  max_gap = std::min(max_gap, kMaxStepGap);
+  const int rows = heights->rows, cols = heights->cols;
+  // Per cell, the narrowest gap found so far (in scratch as the span, a float, beside a value plane):
+  // runs of unknown cells between two known ones, first along the rows, then along the columns. One
+  // pass over the cells each way, whatever the gaps.
+  scratch->create(2 * rows, cols, CV_32FC1);
+  cv::Mat span = scratch->rowRange(0, rows), value = scratch->rowRange(rows, 2 * rows);
+  span.setTo(static_cast<float>(max_gap + 1));
+  // A run of unknown cells from index first to last (inclusive) on a line, with known a before and b after.
+  auto run = [&](int line, bool along_x, int first, int last, float a, float b) {
+    const int n = last - first + 1;
+    if (n > max_gap || !(std::fabs(a - b) > min_step_m)) return;
+    auto cell = [&](int i) { return along_x ? cv::Point(i, line) : cv::Point(line, i); };
+    // Where the riser stands: its points climb from a to b across the run (the fused model's foot of the
+    // riser lies towards the lower level, its rounded lip towards the higher one), so a cell whose riser
+    // points' mean height is on b's side of the threshold votes for b, with its point count. The split k
+    // (cells before it take a, from it on b) is the one that disagrees with the fewest riser points;
+    // among equals, the middle of the first and the last.
+    const float t = std::min(a, b) + split_fraction * std::fabs(b - a);
+    float seen = 0.0f, towards_b_before = 0.0f;  // riser points in the run; of them, on b's side before k
+    float towards_a_total = 0.0f;
+    float side[kMaxStepGap], weight[kMaxStepGap];
+    for (int i = 0; i < n; ++i) {
+      const cv::Vec2f r = riser.at<cv::Vec2f>(cell(first + i));
+      weight[i] = r[1];
+      side[i] = 0.0f;
+      if (r[1] <= 0.0f) continue;
+      const float mean_z = r[0] / r[1];
+      const bool high = mean_z > t;
+      side[i] = (high == (b > a)) ? 1.0f : -1.0f;  // +1: b's side
+      seen += r[1];
+      if (side[i] < 0) towards_a_total += r[1];
+    }
+    if (seen <= 0.0f) return;  // no riser seen in it: an ordinary hole
+    // err(k) = b-side points before k + a-side points from k on.
+    float best = std::numeric_limits<float>::max();
+    int best_lo = 0, best_hi = 0;
+    float a_from_k = towards_a_total;
+    for (int k = 0; k <= n; ++k) {
+      const float err = towards_b_before + a_from_k;
+      if (err < best - 1e-6f) {
+        best = err;
+        best_lo = best_hi = k;
+      } else if (err <= best + 1e-6f) {
+        best_hi = k;
+      }
+      if (k < n) {
+        if (side[k] > 0) towards_b_before += weight[k];
+        if (side[k] < 0) a_from_k -= weight[k];
+      }
+    }
+    int split = (best_lo + best_hi + 1) / 2;
+    if (n >= 2) split = std::min(n - 1, std::max(1, split));  // the ramp below stays inside the gap
+    for (int i = 0; i < n; ++i) {
+      float& s = span.at<float>(cell(first + i));
+      if (n < s) {
+        s = static_cast<float>(n);
+        // The split is good to about a cell: the cells either side of it take a quarter and three quarters
+        // of the step, what a split as likely one cell either way gives on average.
+        float v = i < split ? a : b;
+        if (i == split - 1) v = a + 0.25f * (b - a);
+        if (i == split) v = a + 0.75f * (b - a);
+        value.at<float>(cell(first + i)) = v;
+      }
+    }
+  };
+  auto scan = [&](int line, bool along_x) {
+    const int n = along_x ? cols : rows;
+    auto at = [&](int i) { return along_x ? heights->at<float>(line, i) : heights->at<float>(i, line); };
+    int last_known = -1;
+    for (int i = 0; i < n; ++i) {
+      const float h = at(i);
+      if (std::isnan(h)) continue;
+      if (last_known >= 0 && i - last_known > 1) run(line, along_x, last_known + 1, i - 1, at(last_known), h);
+      last_known = i;
+    }
+  };
+  // Rows in parallel, then columns in parallel (a cell's entries are written by one line of each).
+  cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& r) {
+    for (int y = r.start; y < r.end; ++y) scan(y, true);
+  });
+  cv::parallel_for_(cv::Range(0, cols), [&](const cv::Range& r) {
+    for (int x = r.start; x < r.end; ++x) scan(x, false);
+  });
+  std::vector<int> filled_in(rows, 0);
+  cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& r) {
+    for (int y = r.start; y < r.end; ++y) {
+      const float* s = span.ptr<float>(y);
+      const float* v = value.ptr<float>(y);
+      float* out = heights->ptr<float>(y);
+      for (int x = 0; x < cols; ++x)
+        if (s[x] <= max_gap) {
+          out[x] = v[x];
+          ++filled_in[y];
+        }
+    }
+  });
+  int filled = 0;
+  for (int f : filled_in) filled += f;
+  return filled;
+}
+
 int erodeOcclusionRims(cv::Mat* heights, const Eigen::Vector2f& sensor_cell, int cells, int lookahead,
                        float step_up_m, cv::Mat* mask) {
   CV_Assert(heights->type() == CV_32FC1);

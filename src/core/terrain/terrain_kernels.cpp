@@ -27,8 +27,8 @@ HWY_INLINE void LoadPoints(DF df, const uint8_t* base, VI offsets, hn::Vec<DF>* 
   *z = hn::GatherOffset(df, f + 2, offsets);
 }
 
-size_t BucketBlock(const uint8_t* xyz, const uint8_t* normals, size_t step, const PointTransform& p,
-                   BandBucket* buckets) {
+size_t BucketBlock(const uint8_t* xyz, const uint8_t* normals, const uint8_t* drop, size_t drop_step, size_t step,
+                   const PointTransform& p, BandBucket* buckets) {
   const hn::ScalableTag<float> df;
   const hn::RebindToSigned<decltype(df)> di;
   const auto offsets = hn::Mul(hn::Iota(di, 0), hn::Set(di, static_cast<int32_t>(step)));
@@ -59,8 +59,14 @@ size_t BucketBlock(const uint8_t* xyz, const uint8_t* normals, size_t step, cons
     // |n_z| in the grid: the model's normals face the camera, up or down does not matter here.
     const auto up = hn::Abs(hn::MulAdd(hn::Set(df, p.up[0]), nx, hn::MulAdd(hn::Set(df, p.up[1]), ny, hn::Mul(hn::Set(df, p.up[2]), nz))));
     const auto flat = hn::RebindMask(di, hn::Ge(up, hn::Set(df, p.min_normal_z)));
-    steep = hn::CountTrue(di, hn::AndNot(flat, valid));
-    valid = hn::And(valid, flat);
+    auto keep = flat;
+    if (drop) {  // one byte a point, drop_step apart: no gather for bytes, so through a lane buffer
+      HWY_ALIGN int32_t marks[hn::MaxLanes(di)];
+      for (size_t k = 0; k < hn::Lanes(di); ++k) marks[k] = drop[k * drop_step];
+      keep = hn::And(keep, hn::Eq(hn::Load(di, marks), hn::Zero(di)));
+    }
+    steep = hn::CountTrue(di, hn::AndNot(keep, valid));
+    valid = hn::And(valid, keep);
   }
   // Range-dependent variance: (k * range)^2 grows with range squared, as stereo depth error does with depth.
   const auto dx = hn::Sub(qx, hn::Set(df, p.sensor[0])), dy = hn::Sub(qy, hn::Set(df, p.sensor[1])),
@@ -81,26 +87,30 @@ size_t BucketBlock(const uint8_t* xyz, const uint8_t* normals, size_t step, cons
   return steep;
 }
 
-size_t BucketPoints(const uint8_t* xyz, const uint8_t* normals, size_t i0, size_t i1, size_t step,
-                    const PointTransform& p, BandBucket* buckets) {
+size_t BucketPoints(const uint8_t* xyz, const uint8_t* normals, const uint8_t* drop, size_t drop_step, size_t i0,
+                    size_t i1, size_t step, const PointTransform& p, BandBucket* buckets) {
   const hn::ScalableTag<float> df;
   const size_t n = hn::Lanes(df);
   size_t steep = 0, i = i0;
   for (; i + n <= i1; i += n)
-    steep += BucketBlock(xyz + i * step, normals ? normals + i * step : nullptr, step, p, buckets);
+    steep += BucketBlock(xyz + i * step, normals ? normals + i * step : nullptr, drop ? drop + i * drop_step : nullptr,
+                         drop_step, step, p, buckets);
   if (i < i1) {
     // The last partial vector, from a padded copy: NaN points fill the lanes past the cloud's end.
     constexpr size_t kMax = HWY_MAX_BYTES / sizeof(float);
     float tail_xyz[3 * kMax], tail_normals[3 * kMax];
+    uint8_t tail_drop[kMax];
     std::fill(tail_xyz, tail_xyz + 3 * kMax, std::numeric_limits<float>::quiet_NaN());
     std::fill(tail_normals, tail_normals + 3 * kMax, 0.0f);
-    for (size_t k = 0; i + k < i1; ++k) {
+    std::fill(tail_drop, tail_drop + kMax, 0);
+    for (size_t k = 0; k < kMax && i + k < i1; ++k) {  // i1 - i < a vector: the bound only tells the compiler
       std::memcpy(tail_xyz + 3 * k, xyz + (i + k) * step, 3 * sizeof(float));
       if (normals) std::memcpy(tail_normals + 3 * k, normals + (i + k) * step, 3 * sizeof(float));
+      if (drop) tail_drop[k] = drop[(i + k) * drop_step];
     }
     steep += BucketBlock(reinterpret_cast<const uint8_t*>(tail_xyz),
-                         normals ? reinterpret_cast<const uint8_t*>(tail_normals) : nullptr, 3 * sizeof(float), p,
-                         buckets);
+                         normals ? reinterpret_cast<const uint8_t*>(tail_normals) : nullptr, drop ? tail_drop : nullptr,
+                         1, 3 * sizeof(float), p, buckets);
   }
   return steep;
 }
@@ -116,9 +126,9 @@ namespace terrain_kernels {
 
 HWY_EXPORT(BucketPoints);
 
-size_t bucketPoints(const uint8_t* xyz, const uint8_t* normals, size_t i0, size_t i1, size_t step,
-                    const PointTransform& p, BandBucket* buckets) {
-  return HWY_DYNAMIC_DISPATCH(BucketPoints)(xyz, normals, i0, i1, step, p, buckets);
+size_t bucketPoints(const uint8_t* xyz, const uint8_t* normals, const uint8_t* drop, size_t drop_step, size_t i0,
+                    size_t i1, size_t step, const PointTransform& p, BandBucket* buckets) {
+  return HWY_DYNAMIC_DISPATCH(BucketPoints)(xyz, normals, drop, drop_step, i0, i1, step, p, buckets);
 }
 
 }  // namespace terrain_kernels

@@ -33,10 +33,10 @@ struct BandBucket {
 };
 
 // Points i0..i1-1 of the cloud (xyz: three floats at each point's start, step bytes apart; normals the
-// same or null). Points that are not finite, off the grid or too steep are dropped; returns how many were
-// too steep.
-size_t bucketPoints(const uint8_t* xyz, const uint8_t* normals, size_t i0, size_t i1, size_t step,
-                    const PointTransform& p, BandBucket* buckets);
+// same or null; drop: one byte per point, drop_step bytes apart, or null). Points that are not finite, off
+// the grid, too steep or marked in drop are left out; returns how many were too steep or marked.
+size_t bucketPoints(const uint8_t* xyz, const uint8_t* normals, const uint8_t* drop, size_t drop_step, size_t i0,
+                    size_t i1, size_t step, const PointTransform& p, BandBucket* buckets);
 
 }  // namespace terrain_kernels
 }  // namespace stm

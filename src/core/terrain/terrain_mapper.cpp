@@ -7,6 +7,7 @@
 #include <vector>
 
 #include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "src/core/terrain/terrain_kernels.h"
 #include "stereo_terrain_mapping/core/terrain/height_filters.h"
@@ -38,6 +39,10 @@ TerrainConfig repairTerrainConfig(TerrainConfig c) {
   c.hole_min_neighbours = std::min(8, std::max(1, c.hole_min_neighbours));
   c.speckle_max_size = std::max(0, c.speckle_max_size);
   c.speckle_max_diff_m = std::max(0.001, c.speckle_max_diff_m);
+  c.lip_margin_px = std::min(10, std::max(0, c.lip_margin_px));
+  c.step_gap_cells = std::min(20, std::max(0, c.step_gap_cells));
+  c.step_gap_min_step_m = std::max(0.001, c.step_gap_min_step_m);
+  c.step_gap_split = std::min(0.9, std::max(0.1, c.step_gap_split));
   c.rim_erosion_cells = std::min(10, std::max(0, c.rim_erosion_cells));
   c.rim_lookahead_cells = std::min(50, std::max(1, c.rim_lookahead_cells));
   c.smooth_radius_cells = std::min(10, std::max(0, c.smooth_radius_cells));
@@ -83,7 +88,8 @@ int TerrainMapper::centreOn(const Eigen::Isometry3d& T_grid_base) {
 
 TerrainUpdateStats TerrainMapper::update(const uint8_t* xyz, size_t n, size_t step_bytes,
                                          const Eigen::Isometry3d& T_grid_points, const Eigen::Vector3d& sensor_in_grid,
-                                         const Eigen::Isometry3d& T_grid_base, const uint8_t* normals) {
+                                         const Eigen::Isometry3d& T_grid_base, const uint8_t* normals,
+                                         int organised_width) {
   TerrainUpdateStats stats;
   const auto t0 = std::chrono::steady_clock::now();
   stats.cells_cleared = centreOn(T_grid_base);
@@ -113,6 +119,13 @@ TerrainUpdateStats TerrainMapper::update(const uint8_t* xyz, size_t n, size_t st
   // n_grid.z = row 2 of R times n: one dot product per point.
   const Eigen::Vector3f up_in_points = R.row(2).transpose();
   const float min_normal_z = static_cast<float>(std::cos(config_.max_normal_tilt_deg * M_PI / 180.0));
+  const uint8_t* lip = nullptr;
+  if (normals) {
+    lip = lipMask(xyz, normals, n, step_bytes, organised_width, T_grid_points, up_in_points);
+  } else {  // no risers known in this cloud: no step gaps
+    riser_.create(map_.cellsY(), map_.cellsX(), CV_32FC2);
+    riser_.setTo(cv::Scalar::all(0));
+  }
   const float var0 = s0 * s0, k2 = k * k;
   std::vector<size_t> steep(chunks, 0);
   terrain_kernels::PointTransform pt;
@@ -143,7 +156,8 @@ TerrainUpdateStats TerrainMapper::update(const uint8_t* xyz, size_t n, size_t st
         }
         out[b] = {bucket.cell.data(), bucket.z.data(), bucket.var.data(), 0};
       }
-      steep[c] = terrain_kernels::bucketPoints(xyz, normals, i0, i1, step, pt, out);
+      steep[c] = terrain_kernels::bucketPoints(xyz, normals, lip, static_cast<size_t>(stats.decimation), i0, i1, step,
+                                               pt, out);
       for (int b = 0; b < bands; ++b) bucket_fill_[static_cast<size_t>(c) * bands + b] = out[b].count;
     }
   });
@@ -167,6 +181,48 @@ TerrainUpdateStats TerrainMapper::update(const uint8_t* xyz, size_t n, size_t st
   return stats;
 }
 
+const uint8_t* TerrainMapper::lipMask(const uint8_t* xyz, const uint8_t* normals, size_t n, size_t step_bytes,
+                                      int width, const Eigen::Isometry3d& T_grid_points, const Eigen::Vector3f& up) {
+  riser_.create(map_.cellsY(), map_.cellsX(), CV_32FC2);
+  riser_.setTo(cv::Scalar::all(0));
+  if (config_.lip_margin_px <= 0 || width <= 0 || n == 0 || n % static_cast<size_t>(width) != 0) return nullptr;
+  const int rows = static_cast<int>(n / width);
+  const float min_normal_z = static_cast<float>(std::cos(config_.max_normal_tilt_deg * M_PI / 180.0));
+  lip_mask_.create(rows, width, CV_8UC1);
+  cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
+    for (int v = band.start; v < band.end; ++v) {
+      uint8_t* m = lip_mask_.ptr<uint8_t>(v);
+      for (int u = 0; u < width; ++u) {
+        float nv[3];
+        std::memcpy(nv, normals + (static_cast<size_t>(v) * width + u) * step_bytes, sizeof(nv));
+        const float z = std::fabs(up.x() * nv[0] + up.y() * nv[1] + up.z() * nv[2]);
+        m[u] = z < min_normal_z ? 255 : 0;  // NaN normals (no neighbours) are not steep
+      }
+    }
+  });
+  // A riser's face is a steep region pixels wide; a lone steep pixel is noise in the model's normals
+  // (on stereo depth, a few in a hundred on level ground). The opening keeps the regions, then the
+  // dilation reaches the lip and the foot on either side.
+  static const cv::Mat k3 = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3));
+  cv::morphologyEx(lip_mask_, lip_mask_, cv::MORPH_OPEN, k3);
+  // Where the risers stand: the cells under their points (one thread; a few thousand points).
+  const Eigen::Isometry3f T = T_grid_points.cast<float>();
+  for (int v = 0; v < rows; ++v) {
+    const uint8_t* m = lip_mask_.ptr<uint8_t>(v);
+    for (int u = 0; u < width; ++u) {
+      if (!m[u]) continue;
+      float p[3];
+      std::memcpy(p, xyz + (static_cast<size_t>(v) * width + u) * step_bytes, sizeof(p));
+      const Eigen::Vector3f q = T * Eigen::Vector3f(p[0], p[1], p[2]);
+      int ix, iy;
+      if (q.allFinite() && map_.cellOf(q.x(), q.y(), &ix, &iy)) riser_.at<cv::Vec2f>(iy, ix) += cv::Vec2f(q.z(), 1.0f);
+    }
+  }
+  const int m = config_.lip_margin_px;
+  cv::dilate(lip_mask_, lip_mask_, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * m + 1, 2 * m + 1)));
+  return lip_mask_.data;
+}
+
 void TerrainMapper::recompute(const Eigen::Isometry3d& T_grid_base) {
   centreOn(T_grid_base);
   TerrainUpdateStats stats;
@@ -176,11 +232,18 @@ void TerrainMapper::recompute(const Eigen::Isometry3d& T_grid_base) {
 void TerrainMapper::filterAndCost(TerrainUpdateStats* stats) {
   auto t0 = std::chrono::steady_clock::now();
   // All on member buffers, allocated once: the fused heights are copied out of the rolling storage into
-  // filled_ (logical order) and filled in place; the filler's scratch, raw_, keeps the unfilled input.
-  map_.copyHeights(&filled_);
+  // raw_ (logical order), which keeps them, and filled_, filled in place.
+  map_.copyHeights(&raw_);
+  raw_.copyTo(filled_);
+  // The step gaps first, on this cloud's risers: the hole filler's previous values would otherwise hold
+  // the first fill of a gap for good.
+  if (riser_.size() != filled_.size()) riser_ = cv::Mat::zeros(filled_.size(), CV_32FC2);
+  stats->step_gaps_filled = fillStepGaps(&filled_, riser_, config_.step_gap_cells,
+                                         static_cast<float>(config_.step_gap_min_step_m),
+                                         static_cast<float>(config_.step_gap_split), &gap_scratch_);
   if (config_.holes_from_previous) map_.copyFiltered(&previous_);
   stats->holes_filled = fillHeightHoles(&filled_, config_.holes_from_previous ? previous_ : cv::Mat(),
-                                        config_.hole_min_neighbours, &raw_);
+                                        config_.hole_min_neighbours, &hole_scratch_);
   // speckle_max_size counts as "fewer than": regions of at most max_size - 1 cells go.
   stats->speckles_removed = removeSpeckles(&filled_, config_.speckle_max_size - 1,
                                            static_cast<float>(config_.speckle_max_diff_m), &speckle_scratch_);

@@ -66,9 +66,13 @@ double trueHeightRange(const std::function<double(double, double)>& truth, const
 TerrainMetrics evaluateTerrain(const std::function<double(double, double)>& truth, const Eigen::Isometry3d& T_scene_grid,
                                const cv::Mat& observed, const cv::Mat& heights, const cv::Mat& cost,
                                const Eigen::Vector2d& origin, double res, const Eigen::Vector2d& camera_xy,
-                               const TerrainMetricsConfig& config) {
+                               const TerrainMetricsConfig& config, cv::Mat* errors) {
   CV_Assert(observed.size() == heights.size() && cost.size() == heights.size());
   TerrainMetrics m;
+  if (errors) {
+    errors->create(heights.size(), CV_32FC1);
+    errors->setTo(std::numeric_limits<float>::quiet_NaN());
+  }
   cv::Mat gt, gt_highest;
   truthAtCells(truth, T_scene_grid, heights.size(), origin, res, &gt, &gt_highest);
   cv::Mat unseen_near;  // 1 where some cell within the tread clearance is unknown in the estimate
@@ -107,6 +111,7 @@ TerrainMetrics evaluateTerrain(const std::function<double(double, double)>& trut
       const float h = heights.at<float>(iy, ix), c = cost.at<float>(iy, ix);
       if (seen && !std::isnan(h)) {
         sum2 += (h - gt_highest.at<float>(iy, ix)) * (h - gt_highest.at<float>(iy, ix));
+        if (errors) errors->at<float>(iy, ix) = h - gt_highest.at<float>(iy, ix);
         sum_signed += h - gt_highest.at<float>(iy, ix);
         sum2_centre += (h - gt.at<float>(iy, ix)) * (h - gt.at<float>(iy, ix));
         if (!near_edge.at<uint8_t>(iy, ix)) {

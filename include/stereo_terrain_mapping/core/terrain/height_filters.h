@@ -13,6 +13,20 @@ namespace stm {
 // input copy between calls. Returns the number of cells filled.
 int fillHeightHoles(cv::Mat* heights, const cv::Mat& previous, int min_neighbours, cv::Mat* scratch);
 
+// Step gaps: a run of at most max_gap unknown cells along a row or a column, between two known cells that
+// differ by more than min_step_m and with a riser's points in it, is filled with the two levels, split
+// where the riser stands. riser (CV_32FC2): per cell, the sum of the heights of the steep points that fell
+// in it and their count. Such a run is a riser with its lip and foot, whose points were left out as steep
+// or next to steep. The fused model's riser climbs from one level to the other across the run, so a
+// cell whose riser points lie mostly above min + split_fraction * step goes to the higher level. The two
+// cells either side of the split take a quarter and three quarters of the step (the split is good to
+// about a cell).
+// Where both directions have a run, the narrower one decides. Judged on the input as it was (no
+// cascade); in place, `scratch` reused between calls. Returns the number of cells filled.
+constexpr int kMaxStepGap = 20;
+int fillStepGaps(cv::Mat* heights, const cv::Mat& riser, int max_gap, float min_step_m, float split_fraction,
+                 cv::Mat* scratch);
+
 // The speckle part of the paper's filter is core/common/speckle_filter.h, shared with the disparities.
 
 // Occlusion rims: a known cell with unknown ground within `cells` behind it (away from the sensor at

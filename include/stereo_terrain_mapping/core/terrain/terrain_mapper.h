@@ -35,11 +35,18 @@ struct TerrainConfig {
   double ahead_m = 0.5;            // grid centre ahead of base_link along its heading, metres
   size_t max_points = 400000;      // larger clouds are decimated to about this many points (bounded time)
   double max_normal_tilt_deg = 35.0;  // with normals: points on steeper surfaces are left out
+  // With normals in an organised cloud (a ray cast): points this close, in the cloud's pixels, to a steep
+  // region of at least 3x3 pixels are left out too (0 = off). Next to a riser's face, the fused model rounds
+  // the step's lip and its foot over about a voxel: heights there are a ramp that is neither level.
+  int lip_margin_px = 2;
   bool holes_from_previous = true; // the paper's temporal part: a hole takes the last filtered value
   int hole_min_neighbours = 5;     // else the median of at least this many known 3x3 neighbours (a majority:
                                    // interior holes are filled, the map's borders do not grow)
   int speckle_max_size = 50;       // after filling: connected regions smaller than this (cells) are removed
   double speckle_max_diff_m = 0.03;  // neighbours closer than this in height are connected
+  int step_gap_cells = 8;          // then an unknown gap up to this wide between two known levels more than
+  double step_gap_min_step_m = 0.03;  // this apart (along x or y), with a riser in it, is filled with the two
+  double step_gap_split = 0.5;     // levels, split where the riser's points climb past this fraction of the step
   int rim_erosion_cells = 4;       // then cells this close to unseen ground behind them (occlusion rims)
   int rim_lookahead_cells = 10;    // are left unknown, unless a step up follows within this many cells
   int smooth_radius_cells = 2;     // bilateral window half side, cells (0 = no smoothing)
@@ -56,10 +63,11 @@ struct TerrainUpdateStats {
   size_t points_in = 0;    // points offered
   size_t points_used = 0;  // after decimation
   size_t fused = 0;        // landed in the grid and passed the gate
-  size_t steep = 0;        // left out for their normal
+  size_t steep = 0;        // left out for their normal (or a steep neighbour's, lip_margin_px)
   int decimation = 1;      // every decimation-th point used
   int cells_cleared = 0;   // by the roll
   int holes_filled = 0;
+  int step_gaps_filled = 0;
   int speckles_removed = 0;
   int rim_cells_removed = 0;
   double fuse_ms = 0.0, filter_ms = 0.0, cost_ms = 0.0;
@@ -79,10 +87,11 @@ class TerrainMapper {
   // now (centres the grid, sets the ground level and the heading for the cost map). Then filters and costs.
   // normals (optional, same layout and step, unit vectors): points whose surface is steeper than
   // max_normal_tilt_deg (a riser's face, the rounded lip of a step in the fused model) are not heights a
-  // foot stands on and are left out.
+  // foot stands on and are left out. organised_width (> 0: the cloud is an image this many points wide,
+  // row after row): with normals, points near a steep region are left out as well (lip_margin_px).
   TerrainUpdateStats update(const uint8_t* xyz, size_t n, size_t step_bytes, const Eigen::Isometry3d& T_grid_points,
                             const Eigen::Vector3d& sensor_in_grid, const Eigen::Isometry3d& T_grid_base,
-                            const uint8_t* normals = nullptr);
+                            const uint8_t* normals = nullptr, int organised_width = 0);
   // Re-filters and re-costs without new points (after setConfig, or a new robot pose).
   void recompute(const Eigen::Isometry3d& T_grid_base);
 
@@ -102,10 +111,15 @@ class TerrainMapper {
  private:
   int centreOn(const Eigen::Isometry3d& T_grid_base);
   void filterAndCost(TerrainUpdateStats* stats);
+  // The lip mask of an organised cloud with normals (lip_margin_px), null when it does not apply; marks
+  // the steep regions' points, per cell, in riser_.
+  const uint8_t* lipMask(const uint8_t* xyz, const uint8_t* normals, size_t n, size_t step_bytes, int width,
+                         const Eigen::Isometry3d& T_grid_points, const Eigen::Vector3f& up);
 
   TerrainConfig config_;
   HeightMap map_;
-  cv::Mat raw_, filled_, previous_, filtered_, cost_, rim_mask_;
+  cv::Mat raw_, filled_, previous_, filtered_, cost_, rim_mask_, lip_mask_, gap_scratch_, hole_scratch_;
+  cv::Mat riser_;  // logical cells: the last cloud's steep regions' (risers') heights summed, and their count
   SpeckleScratch speckle_scratch_;
   CostMapBuffers cost_buffers_;
   struct Bucket {  // one chunk's points that land in one band of storage rows

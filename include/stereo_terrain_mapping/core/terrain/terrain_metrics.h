@@ -48,10 +48,11 @@ struct TerrainMetrics {
 
 // truth(x, y): the true height at a point of the scene's frame. T_scene_grid: the grid's frame in the
 // scene's. observed: CV_32FC1 raw fused heights (NaN = never observed); heights: filtered; cost: [0, 100].
+// errors (optional): each scored cell's error against its truth (the highest point), NaN elsewhere.
 TerrainMetrics evaluateTerrain(const std::function<double(double, double)>& truth, const Eigen::Isometry3d& T_scene_grid,
                                const cv::Mat& observed, const cv::Mat& heights, const cv::Mat& cost,
                                const Eigen::Vector2d& origin, double resolution_m, const Eigen::Vector2d& camera_xy_grid,
-                               const TerrainMetricsConfig& config = TerrainMetricsConfig());
+                               const TerrainMetricsConfig& config = TerrainMetricsConfig(), cv::Mat* errors = nullptr);
 
 // The true height's range (max - min) over a disc of radius_m around a grid point: a foothold is on an
 // edge when this exceeds a few centimetres.
