@@ -154,6 +154,7 @@ void TerrainNodelet::reconfigureCb(stereo_terrain_mapping::TerrainConfig& c, uin
   t.step_gap_cells = c.step_gap;
   t.step_gap_min_step_m = c.step_gap_min_step;
   t.step_gap_split = c.step_gap_split;
+  t.edge_raise = c.edge_raise;
   t.holes_from_previous = c.holes_from_previous;
   t.hole_min_neighbours = c.hole_min_neighbours;
   t.speckle_max_size = c.speckle_max_size;
@@ -511,11 +512,13 @@ void TerrainNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
   stat.add("last cost ms", last_.cost_ms);
   stat.add("last points", last_.points_in);
   stat.add("last points fused", last_.fused);
-  stat.add("last points too steep", last_.steep);
+  stat.add("last points too steep or next to a riser", last_.steep);
   stat.add("last decimation", last_.decimation);
+  stat.add("last step gap cells filled", last_.step_gaps_filled);
   stat.add("last holes filled", last_.holes_filled);
   stat.add("last speckle cells removed", last_.speckles_removed);
   stat.add("last rim cells removed", last_.rim_cells_removed);
+  stat.add("last cells raised below steps", last_.cells_raised);
   stat.add("decimated clouds", decimated_);
   stat.add("dropped: empty", empty_);
   stat.add("dropped: layout", bad_layout_);

@@ -227,6 +227,35 @@ TEST(HeightFilters, StepGapsAreSplitWhereTheRisersPointsClimbPastHalfTheStep) {
   EXPECT_EQ(fillStepGaps(&low, riser, 8, 0.03f, 0.5f, &scratch), 0);
 }
 
+TEST(HeightFilters, TheCellBelowAStepIsRaisedPartOfTheWayUpAndNothingElse) {
+  // Ground (0) up to column 9, a 10 cm landing from 10, a 2 cm seam from 20 (below min_step), and a
+  // hole at (5, 8) beside a raised cell.
+  cv::Mat h(10, 30, CV_32FC1, cv::Scalar(0.0f));
+  h(cv::Rect(10, 0, 10, 10)).setTo(0.10f);
+  h(cv::Rect(20, 0, 10, 10)).setTo(0.12f);
+  h.at<float>(5, 8) = kNaN;
+  h.at<float>(0, 0) = kNaN;
+  // Row 7 was held from an earlier update (not observed in this one): it is not raised again.
+  cv::Mat observed = h.clone();
+  observed.row(7).setTo(kNaN);
+  cv::Mat scratch;
+  EXPECT_EQ(raiseCellsBelowSteps(&h, observed, 0.4f, 0.03f, &scratch), 9);
+  EXPECT_FLOAT_EQ(h.at<float>(7, 9), 0.0f) << "held, not observed: not raised";
+  for (int y = 0; y < 10; ++y) {
+    if (y != 7) {
+      EXPECT_NEAR(h.at<float>(y, 9), 0.04f, 1e-6) << "the cell below the step, 40 % of the way up";
+    }
+    EXPECT_FLOAT_EQ(h.at<float>(y, 10), 0.10f) << "the landing stays";
+    EXPECT_FLOAT_EQ(h.at<float>(y, 19), 0.10f) << "a seam below min_step is not a step";
+    if (y != 5) {
+      EXPECT_FLOAT_EQ(h.at<float>(y, 8), 0.0f) << "no cascade from the raised cell";
+    }
+  }
+  EXPECT_TRUE(std::isnan(h.at<float>(5, 8)) && std::isnan(h.at<float>(0, 0))) << "unknown cells stay unknown";
+  cv::Mat off = h.clone();
+  EXPECT_EQ(raiseCellsBelowSteps(&off, observed, 0.0f, 0.03f, &scratch), 0);
+}
+
 TEST(HeightFilters, OcclusionRimsGoButTheFootOfAStepUpStays) {
   // Seen from x < 0 (the sensor left of the grid, row 20): ground up to column 19, a gap (the riser's foot,
   // hidden under its lip) at 20-21, a 12 cm landing 22-39, then the ground behind it, unseen, 40-49.

@@ -182,6 +182,41 @@ int fillStepGaps(cv::Mat* heights, const cv::Mat& riser, int max_gap, float min_
   return filled;
 }
 
+int raiseCellsBelowSteps(cv::Mat* heights, const cv::Mat& observed, float fraction, float min_step_m,
+                         cv::Mat* scratch) {
+  CV_Assert(heights->type() == CV_32FC1);
+  CV_Assert(observed.type() == CV_32FC1 && observed.size() == heights->size());
+  if (!(fraction > 0.0f)) return 0;
+  heights->copyTo(*scratch);  // the input as it was: a raised cell does not raise the next
+  const int rows = heights->rows, cols = heights->cols;
+  std::vector<int> raised_in(rows, 0);
+  cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& r) {
+    for (int y = r.start; y < r.end; ++y) {
+      const float* in = scratch->ptr<float>(y);
+      const float* up = y > 0 ? scratch->ptr<float>(y - 1) : nullptr;
+      const float* down = y + 1 < rows ? scratch->ptr<float>(y + 1) : nullptr;
+      const float* seen = observed.ptr<float>(y);
+      float* out = heights->ptr<float>(y);
+      for (int x = 0; x < cols; ++x) {
+        const float h = in[x];
+        if (std::isnan(h) || std::isnan(seen[x])) continue;
+        float highest = h;  // NaN neighbours compare false and are passed over
+        if (x > 0 && in[x - 1] > highest) highest = in[x - 1];
+        if (x + 1 < cols && in[x + 1] > highest) highest = in[x + 1];
+        if (up && up[x] > highest) highest = up[x];
+        if (down && down[x] > highest) highest = down[x];
+        if (highest - h > min_step_m) {
+          out[x] = h + fraction * (highest - h);
+          ++raised_in[y];
+        }
+      }
+    }
+  });
+  int raised = 0;
+  for (int n : raised_in) raised += n;
+  return raised;
+}
+
 int erodeOcclusionRims(cv::Mat* heights, const Eigen::Vector2f& sensor_cell, int cells, int lookahead,
                        float step_up_m, cv::Mat* mask) {
   CV_Assert(heights->type() == CV_32FC1);

@@ -43,6 +43,7 @@ TerrainConfig repairTerrainConfig(TerrainConfig c) {
   c.step_gap_cells = std::min(20, std::max(0, c.step_gap_cells));
   c.step_gap_min_step_m = std::max(0.001, c.step_gap_min_step_m);
   c.step_gap_split = std::min(0.9, std::max(0.1, c.step_gap_split));
+  c.edge_raise = std::min(1.0, std::max(0.0, c.edge_raise));
   c.rim_erosion_cells = std::min(10, std::max(0, c.rim_erosion_cells));
   c.rim_lookahead_cells = std::min(50, std::max(1, c.rim_lookahead_cells));
   c.smooth_radius_cells = std::min(10, std::max(0, c.smooth_radius_cells));
@@ -250,6 +251,10 @@ void TerrainMapper::filterAndCost(TerrainUpdateStats* stats) {
   const Eigen::Vector2f sensor_cell = ((sensor_in_grid_.head<2>() - map_.origin()) / map_.resolutionM()).cast<float>();
   stats->rim_cells_removed = erodeOcclusionRims(&filled_, sensor_cell, config_.rim_erosion_cells,
                                                 config_.rim_lookahead_cells, 0.02f, &rim_mask_);
+  // Raised: this update's own cells (fused, or filled from this cloud's risers: the hole filler's input,
+  // which it keeps in hole_scratch_), not those held from the last filtered map, which were raised then.
+  stats->cells_raised = raiseCellsBelowSteps(&filled_, hole_scratch_, static_cast<float>(config_.edge_raise),
+                                             static_cast<float>(config_.step_gap_min_step_m), &raise_scratch_);
   if (config_.smooth_radius_cells > 0)
     smoothHeights(filled_, config_.smooth_radius_cells, config_.smooth_sigma_space_cells, config_.smooth_sigma_height_m,
                   &filtered_);

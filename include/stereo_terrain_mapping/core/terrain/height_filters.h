@@ -27,6 +27,18 @@ constexpr int kMaxStepGap = 20;
 int fillStepGaps(cv::Mat* heights, const cv::Mat& riser, int max_gap, float min_step_m, float split_fraction,
                  cv::Mat* scratch);
 
+// Cells below a step: a known cell whose neighbour along x or y is higher by more than min_step_m is
+// raised by `fraction` of the difference to its highest such neighbour. A cell's height is the highest
+// point in it (what a foot placed there stands on). In a surface fused from stereo, a step's place is
+// good to about a cell (the SAD window, the TSDF's voxels, the lip left out and put back): the cell
+// below the step may hold its edge, and part of the way up is its expected height. With sharp input
+// (points fused straight into the cells: the highest wins) fraction 0 is right. Only cells known in
+// `observed` (CV_32FC1, NaN elsewhere: this update's own heights) are raised, so that a cell held from
+// an earlier update is not raised again and again. Judged on the input as it was (no cascade);
+// `scratch` reused between calls. Returns the cells raised.
+int raiseCellsBelowSteps(cv::Mat* heights, const cv::Mat& observed, float fraction, float min_step_m,
+                         cv::Mat* scratch);
+
 // The speckle part of the paper's filter is core/common/speckle_filter.h, shared with the disparities.
 
 // Occlusion rims: a known cell with unknown ground within `cells` behind it (away from the sensor at

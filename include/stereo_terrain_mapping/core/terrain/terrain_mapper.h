@@ -44,9 +44,13 @@ struct TerrainConfig {
                                    // interior holes are filled, the map's borders do not grow)
   int speckle_max_size = 50;       // after filling: connected regions smaller than this (cells) are removed
   double speckle_max_diff_m = 0.03;  // neighbours closer than this in height are connected
-  int step_gap_cells = 8;          // then an unknown gap up to this wide between two known levels more than
+  int step_gap_cells = 6;          // then an unknown gap up to this wide between two known levels more than
   double step_gap_min_step_m = 0.03;  // this apart (along x or y), with a riser in it, is filled with the two
   double step_gap_split = 0.5;     // levels, split where the riser's points climb past this fraction of the step
+  // Then a cell next to (along x or y) one higher by more than step_gap_min_step_m is raised by this
+  // fraction of the difference: in a surface fused from stereo a step's place is good to about a cell,
+  // so the cell below it may hold its edge (a cell's height is its highest point). 0 for sharp input.
+  double edge_raise = 0.4;
   int rim_erosion_cells = 4;       // then cells this close to unseen ground behind them (occlusion rims)
   int rim_lookahead_cells = 10;    // are left unknown, unless a step up follows within this many cells
   int smooth_radius_cells = 2;     // bilateral window half side, cells (0 = no smoothing)
@@ -68,6 +72,7 @@ struct TerrainUpdateStats {
   int cells_cleared = 0;   // by the roll
   int holes_filled = 0;
   int step_gaps_filled = 0;
+  int cells_raised = 0;
   int speckles_removed = 0;
   int rim_cells_removed = 0;
   double fuse_ms = 0.0, filter_ms = 0.0, cost_ms = 0.0;
@@ -118,7 +123,7 @@ class TerrainMapper {
 
   TerrainConfig config_;
   HeightMap map_;
-  cv::Mat raw_, filled_, previous_, filtered_, cost_, rim_mask_, lip_mask_, gap_scratch_, hole_scratch_;
+  cv::Mat raw_, filled_, previous_, filtered_, cost_, rim_mask_, lip_mask_, gap_scratch_, hole_scratch_, raise_scratch_;
   cv::Mat riser_;  // logical cells: the last cloud's steep regions' (risers') heights summed, and their count
   SpeckleScratch speckle_scratch_;
   CostMapBuffers cost_buffers_;
