@@ -84,6 +84,7 @@ int main(int argc, char** argv) {
   std::vector<Eigen::Vector3f> points, normals;
   cv::Mat disparity, depth;
   int tracked = 0;
+  double fuse_ms = 0.0, filter_ms = 0.0, cost_ms = 0.0;  // the terrain update's, mean over the frames
   for (int k = 0; k < frames; ++k) {
     const double t = seq.frameTime(k);
     const stm::StereoFrame frame = seq.renderFrame(k);
@@ -95,9 +96,13 @@ int main(int argc, char** argv) {
     }
     tracked += kinfu.processFrame(depth).tracked;
     const int width = surfacePoints(kinfu.model().levels[0], &points, &normals);
-    mapper.update(reinterpret_cast<const uint8_t*>(points.data()), points.size(), sizeof(Eigen::Vector3f),
-                  Eigen::Isometry3d::Identity(), kinfu.pose().translation(), seq.T_map_base(t),
-                  reinterpret_cast<const uint8_t*>(normals.data()), width);
+    const stm::TerrainUpdateStats u =
+        mapper.update(reinterpret_cast<const uint8_t*>(points.data()), points.size(), sizeof(Eigen::Vector3f),
+                      Eigen::Isometry3d::Identity(), kinfu.pose().translation(), seq.T_map_base(t),
+                      reinterpret_cast<const uint8_t*>(normals.data()), width);
+    fuse_ms += u.fuse_ms / frames;
+    filter_ms += u.filter_ms / frames;
+    cost_ms += u.cost_ms / frames;
   }
   const stm::TerrainScene& scene = seq.scene();
   auto truth = [&scene](double x, double y) { return scene.height(x, y); };
@@ -105,6 +110,8 @@ int main(int argc, char** argv) {
   std::printf("stm_terrain_eval: %s, %d frames, %s depth; %d tracked, last pose off by %.2f mm and %.3f deg\n",
               scene_name.c_str(), frames, depth_source.c_str(), tracked, 1000 * error.translation().norm(),
               Eigen::AngleAxisd(error.rotation()).angle() * 180.0 / M_PI);
+  std::printf("  terrain update, mean: fuse %.2f ms (with the lip mask), filter %.2f ms, cost %.2f ms\n", fuse_ms,
+              filter_ms, cost_ms);
   // Over the cells that received points (the core tests' rule), then over every known cell of the
   // filtered map, filled ones included (the bag checker's rule).
   cv::Mat errors;  // of the known cells, against the metric's truth

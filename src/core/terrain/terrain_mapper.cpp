@@ -124,8 +124,7 @@ TerrainUpdateStats TerrainMapper::update(const uint8_t* xyz, size_t n, size_t st
   if (normals) {
     lip = lipMask(xyz, normals, n, step_bytes, organised_width, T_grid_points, up_in_points);
   } else {  // no risers known in this cloud: no step gaps
-    riser_.create(map_.cellsY(), map_.cellsX(), CV_32FC2);
-    riser_.setTo(cv::Scalar::all(0));
+    clearRisers();
   }
   const float var0 = s0 * s0, k2 = k * k;
   std::vector<size_t> steep(chunks, 0);
@@ -182,10 +181,21 @@ TerrainUpdateStats TerrainMapper::update(const uint8_t* xyz, size_t n, size_t st
   return stats;
 }
 
+void TerrainMapper::clearRisers() {
+  const cv::Size grid(map_.cellsX(), map_.cellsY());
+  if (riser_.size() != grid || riser_.type() != CV_32FC2) {
+    riser_ = cv::Mat::zeros(grid, CV_32FC2);
+  } else {  // only the cells the last cloud's risers touched (a few thousand), not the whole 1.3 MB
+    cv::Vec2f* cells = riser_.ptr<cv::Vec2f>(0);
+    for (int i : riser_cells_) cells[i] = cv::Vec2f(0.0f, 0.0f);
+  }
+  riser_cells_.clear();
+  riser_points_ = 0;
+}
+
 const uint8_t* TerrainMapper::lipMask(const uint8_t* xyz, const uint8_t* normals, size_t n, size_t step_bytes,
                                       int width, const Eigen::Isometry3d& T_grid_points, const Eigen::Vector3f& up) {
-  riser_.create(map_.cellsY(), map_.cellsX(), CV_32FC2);
-  riser_.setTo(cv::Scalar::all(0));
+  clearRisers();
   if (config_.lip_margin_px <= 0 || width <= 0 || n == 0 || n % static_cast<size_t>(width) != 0) return nullptr;
   const int rows = static_cast<int>(n / width);
   const float min_normal_z = static_cast<float>(std::cos(config_.max_normal_tilt_deg * M_PI / 180.0));
@@ -216,7 +226,12 @@ const uint8_t* TerrainMapper::lipMask(const uint8_t* xyz, const uint8_t* normals
       std::memcpy(p, xyz + (static_cast<size_t>(v) * width + u) * step_bytes, sizeof(p));
       const Eigen::Vector3f q = T * Eigen::Vector3f(p[0], p[1], p[2]);
       int ix, iy;
-      if (q.allFinite() && map_.cellOf(q.x(), q.y(), &ix, &iy)) riser_.at<cv::Vec2f>(iy, ix) += cv::Vec2f(q.z(), 1.0f);
+      if (q.allFinite() && map_.cellOf(q.x(), q.y(), &ix, &iy)) {
+        cv::Vec2f& cell = riser_.at<cv::Vec2f>(iy, ix);
+        if (cell[1] == 0.0f) riser_cells_.push_back(iy * riser_.cols + ix);
+        cell += cv::Vec2f(q.z(), 1.0f);
+        ++riser_points_;
+      }
     }
   }
   const int m = config_.lip_margin_px;
@@ -238,10 +253,11 @@ void TerrainMapper::filterAndCost(TerrainUpdateStats* stats) {
   raw_.copyTo(filled_);
   // The step gaps first, on this cloud's risers: the hole filler's previous values would otherwise hold
   // the first fill of a gap for good.
-  if (riser_.size() != filled_.size()) riser_ = cv::Mat::zeros(filled_.size(), CV_32FC2);
-  stats->step_gaps_filled = fillStepGaps(&filled_, riser_, config_.step_gap_cells,
-                                         static_cast<float>(config_.step_gap_min_step_m),
-                                         static_cast<float>(config_.step_gap_split), &gap_scratch_);
+  // (None without risers: a cloud without normals, or none steep; nor after the grid was rebuilt.)
+  if (riser_points_ > 0 && riser_.size() == filled_.size())
+    stats->step_gaps_filled = fillStepGaps(&filled_, riser_, config_.step_gap_cells,
+                                           static_cast<float>(config_.step_gap_min_step_m),
+                                           static_cast<float>(config_.step_gap_split), &gap_scratch_);
   if (config_.holes_from_previous) map_.copyFiltered(&previous_);
   stats->holes_filled = fillHeightHoles(&filled_, config_.holes_from_previous ? previous_ : cv::Mat(),
                                         config_.hole_min_neighbours, &hole_scratch_);
