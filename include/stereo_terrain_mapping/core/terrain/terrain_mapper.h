@@ -44,15 +44,18 @@ struct TerrainConfig {
                                    // interior holes are filled, the map's borders do not grow)
   int speckle_max_size = 50;       // after filling: connected regions smaller than this (cells) are removed
   double speckle_max_diff_m = 0.03;  // neighbours closer than this in height are connected
-  int step_gap_cells = 6;          // then an unknown gap up to this wide between two known levels more than
-  double step_gap_min_step_m = 0.03;  // this apart (along x or y), with a riser in it, is filled with the two
-  double step_gap_split = 0.5;     // levels, split where the riser's points climb past this fraction of the step
+  // First of the filters, before the holes: an unknown gap up to step_gap_cells wide between two known
+  // levels more than step_gap_min_step_m apart (along x or y), with a riser's points in it, is filled with
+  // the two levels, split where the riser's points climb past step_gap_split of the step.
+  int step_gap_cells = 6;
+  double step_gap_min_step_m = 0.03;
+  double step_gap_split = 0.5;
+  int rim_erosion_cells = 4;       // then cells this close to unseen ground behind them (occlusion rims)
+  int rim_lookahead_cells = 10;    // are left unknown, unless a step up follows within this many cells
   // Then a cell next to (along x or y) one higher by more than step_gap_min_step_m is raised by this
   // fraction of the difference: in a surface fused from stereo a step's place is good to about a cell,
   // so the cell below it may hold its edge (a cell's height is its highest point). 0 for sharp input.
   double edge_raise = 0.4;
-  int rim_erosion_cells = 4;       // then cells this close to unseen ground behind them (occlusion rims)
-  int rim_lookahead_cells = 10;    // are left unknown, unless a step up follows within this many cells
   int smooth_radius_cells = 2;     // bilateral window half side, cells (0 = no smoothing)
   double smooth_sigma_space_cells = 1.5;
   double smooth_sigma_height_m = 0.01;  // steps well above this stay sharp
