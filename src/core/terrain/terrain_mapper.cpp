@@ -122,7 +122,7 @@ TerrainUpdateStats TerrainMapper::update(const uint8_t* xyz, size_t n, size_t st
   const float min_normal_z = static_cast<float>(std::cos(config_.max_normal_tilt_deg * M_PI / 180.0));
   const uint8_t* lip = nullptr;
   if (normals) {
-    lip = lipMask(xyz, normals, n, step_bytes, organised_width, T_grid_points, up_in_points);
+    lip = lipMask(xyz, normals, n, step_bytes, organised_width, T_grid_points, up_in_points, min_normal_z);
   } else {  // no risers known in this cloud: no step gaps
     clearRisers();
   }
@@ -194,11 +194,11 @@ void TerrainMapper::clearRisers() {
 }
 
 const uint8_t* TerrainMapper::lipMask(const uint8_t* xyz, const uint8_t* normals, size_t n, size_t step_bytes,
-                                      int width, const Eigen::Isometry3d& T_grid_points, const Eigen::Vector3f& up) {
+                                      int width, const Eigen::Isometry3d& T_grid_points, const Eigen::Vector3f& up,
+                                      float min_normal_z) {
   clearRisers();
   if (config_.lip_margin_px <= 0 || width <= 0 || n == 0 || n % static_cast<size_t>(width) != 0) return nullptr;
   const int rows = static_cast<int>(n / width);
-  const float min_normal_z = static_cast<float>(std::cos(config_.max_normal_tilt_deg * M_PI / 180.0));
   lip_mask_.create(rows, width, CV_8UC1);
   cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
     for (int v = band.start; v < band.end; ++v) {

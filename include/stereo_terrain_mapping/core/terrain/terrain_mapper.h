@@ -120,9 +120,10 @@ class TerrainMapper {
   int centreOn(const Eigen::Isometry3d& T_grid_base);
   void filterAndCost(TerrainUpdateStats* stats);
   // The lip mask of an organised cloud with normals (lip_margin_px), null when it does not apply; marks
-  // the steep regions' points, per cell, in riser_.
+  // the steep regions' points (|n . up| below min_normal_z), per cell, in riser_.
   const uint8_t* lipMask(const uint8_t* xyz, const uint8_t* normals, size_t n, size_t step_bytes, int width,
-                         const Eigen::Isometry3d& T_grid_points, const Eigen::Vector3f& up);
+                         const Eigen::Isometry3d& T_grid_points, const Eigen::Vector3f& up, float min_normal_z);
+  void clearRisers();  // riser_ back to zeros for the grid's size
 
   TerrainConfig config_;
   HeightMap map_;
@@ -130,7 +131,6 @@ class TerrainMapper {
   cv::Mat riser_;  // logical cells: the last cloud's steep regions' (risers') heights summed, and their count
   size_t riser_points_ = 0;      // the points summed in riser_
   std::vector<int> riser_cells_;  // the cells they fell in (row-major index), to clear only those
-  void clearRisers();
   SpeckleScratch speckle_scratch_;
   CostMapBuffers cost_buffers_;
   struct Bucket {  // one chunk's points that land in one band of storage rows
