@@ -9,3 +9,5 @@ level_map: true         # level map with the IMU attitude at the first frame (z 
 publish_tf: true
 surface_stride: 2       # mapping/surface keeps every 2nd row and column of the ray cast (77k points at VGA)
 tf_timeout: 0.05        # wall-clock seconds to wait for a transform at a frame's stamp (sim time may stop)
+skip_model_updates_when_behind: true   # a newer frame waiting: the tracked one may skip integration and ray cast
+                                       # (max_skipped_model_updates in a row, cfg/Kinfu.cfg); tracking keeps every frame

@@ -7,6 +7,7 @@
 // With base_frame empty (a bare depth camera) map is the first camera frame and map->camera is published.
 #include <cmath>
 #include <deque>
+#include <map>
 #include <memory>
 #include <mutex>
 
@@ -34,6 +35,7 @@
 
 #include "stereo_terrain_mapping/KinfuConfig.h"
 #include "stereo_terrain_mapping/SaveWorld.h"
+#include "stereo_terrain_mapping/core/common/latest_worker.h"
 #include "stereo_terrain_mapping/core/common/output_path.h"
 #include "stereo_terrain_mapping/core/fusion/gyro_integrator.h"
 #include "stereo_terrain_mapping/core/fusion/kinfu_large_scale.h"
@@ -54,8 +56,22 @@ class KinfuNodelet : public nodelet::Nodelet {
  private:
   using Policy = message_filters::sync_policies::ExactTime<Image, CameraInfo>;
 
+  // A depth frame with its camera_info, as the synchroniser pairs them.
+  struct Frame {
+    ImageConstPtr depth;
+    CameraInfoConstPtr info;
+  };
+
+ public:
+  ~KinfuNodelet() override { worker_.stop(); }
+
+ private:
   void onInit() override;
+  // Hands the frame to the worker (latest wins: a frame still waiting when a newer one comes is dropped).
   void frameCb(const ImageConstPtr& depth_msg, const CameraInfoConstPtr& info);
+  void processFrame(const ImageConstPtr& depth_msg, const CameraInfoConstPtr& info);
+  // What tf and the IMU say of the camera's motion since the previous frame processed.
+  MotionPrior motionPrior(const ros::Time& stamp);
   void imuCb(const sensor_msgs::ImuConstPtr& imu);
   void reconfigureCb(stereo_terrain_mapping::KinfuConfig& config, uint32_t level);
   bool resetSrv(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
@@ -107,12 +123,18 @@ class KinfuNodelet : public nodelet::Nodelet {
   ros::WallTimer diagnostics_timer_;
 
   // Counters for diagnostics.
-  uint64_t imu_prior_frames_ = 0;
+  uint64_t imu_prior_frames_ = 0, odom_prior_frames_ = 0, model_updates_skipped_ = 0;
+  std::map<std::string, uint64_t> accepted_guesses_;  // tracked frames per source of ICP's initial guess
   size_t world_cells_ = 0;
   uint64_t frames_ = 0, tracked_ = 0, lost_ = 0, resets_ = 0, shifts_ = 0, zero_copy_frames_ = 0;
   uint64_t bad_encoding_ = 0, bad_size_ = 0, bad_info_ = 0, time_jumps_ = 0, missing_tf_ = 0, reinit_ = 0;
   FusionFrameResult last_;
   std::string last_failure_;
+  bool skip_updates_when_behind_ = true;
+  double last_frame_age_ms_ = 0.0;  // wall-clock from the depth's stamp to its pose, at the last frame
+
+  // Last member: stopped (joined) first, before anything its work uses is destroyed.
+  LatestWorker<Frame> worker_;
 };
 
 void KinfuNodelet::onInit() {
@@ -127,6 +149,9 @@ void KinfuNodelet::onInit() {
   pnh.param("surface_stride", surface_stride_, 2);
   pnh.param("tf_timeout", tf_timeout_, 0.05);
   pnh.param("level_map", level_map_, true);
+  // Under overload a tracked frame may skip integration and the ray cast (FusionConfig::
+  // max_skipped_model_updates in a row) when a newer frame already waits: tracking keeps every frame it can.
+  pnh.param("skip_model_updates_when_behind", skip_updates_when_behind_, true);
 
   tf_buffer_ = std::make_unique<tf2_ros::Buffer>(ros::Duration(30.0));
   tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh);
@@ -156,6 +181,10 @@ void KinfuNodelet::onInit() {
   sub_info_.subscribe(nh, "stereo/left/camera_info", 5);
   sync_ = std::make_shared<message_filters::Synchronizer<Policy>>(Policy(5), sub_depth_, sub_info_);
   sync_->registerCallback(&KinfuNodelet::frameCb, this);
+  worker_.start([this](Frame& f) { processFrame(f.depth, f.info); },
+                [this](const std::string& what) {
+                  NODELET_ERROR_THROTTLE(5.0, "kinfu: frame processing failed: %s; the frame is dropped", what.c_str());
+                });
   sub_imu_ = nh.subscribe<sensor_msgs::Imu>("imu/data", 400, &KinfuNodelet::imuCb, this);
 }
 
@@ -173,6 +202,10 @@ void KinfuNodelet::reconfigureCb(stereo_terrain_mapping::KinfuConfig& c, uint32_
   f.icp_angle_gate_deg = c.icp_angle_gate;
   f.icp_degenerate_ratio = c.icp_degenerate_ratio;
   f.use_imu_prior = c.use_imu_prior;
+  f.use_odom_prior = c.use_odom_prior;
+  f.use_constant_velocity = c.use_constant_velocity;
+  f.constant_velocity_max_gap_s = c.constant_velocity_max_gap;
+  f.max_skipped_model_updates = c.max_skipped_model_updates;
   f.min_valid_fraction = c.min_valid_fraction;
   f.min_inlier_fraction = c.min_inlier_fraction;
   f.max_degenerate_directions = c.max_degenerate_directions;
@@ -308,6 +341,43 @@ bool KinfuNodelet::start(const PinholeCamera& camera, const std::string& camera_
 }
 
 void KinfuNodelet::frameCb(const ImageConstPtr& depth_msg, const CameraInfoConstPtr& info) {
+  if (worker_.put(Frame{depth_msg, info}))
+    NODELET_DEBUG_THROTTLE(5.0, "kinfu: behind: a waiting depth frame was replaced by a newer one");
+}
+
+MotionPrior KinfuNodelet::motionPrior(const ros::Time& stamp) {
+  MotionPrior prior;
+  prior.stamp_s = stamp.toSec();
+  if (prev_stamp_.isZero()) return prior;
+  // The gyro's rotation since the previous frame, in the camera frame: R_ic(prev)^T dR_imu R_ic(now), with
+  // the IMU-to-camera rotation from tf at both stamps (it changes as the PTU moves).
+  if (config_.use_imu_prior && !imu_frame_.empty()) {
+    Eigen::Quaterniond dR_imu;
+    Eigen::Isometry3d T_ic_prev, T_ic_now;
+    if (gyro_.rotationBetween(prev_stamp_.toSec(), stamp.toSec(), &dR_imu) &&
+        lookup(imu_frame_, camera_frame_, prev_stamp_, &T_ic_prev) && lookup(imu_frame_, camera_frame_, stamp, &T_ic_now)) {
+      prior.rotation = Eigen::Quaterniond(T_ic_prev.linear().transpose() * dR_imu.toRotationMatrix() * T_ic_now.linear());
+      prior.has_rotation = true;
+      ++imu_prior_frames_;
+    } else {
+      NODELET_DEBUG_THROTTLE(5.0, "kinfu: no IMU rotation between %.3f and %.3f s; ICP starts from the last pose",
+                             prev_stamp_.toSec(), stamp.toSec());
+    }
+  }
+  // The robot's own odometry (leg odometry, a state estimator) when map is anchored on odom: the camera's
+  // motion in odom between the two stamps, T_odom_cam(prev)^-1 T_odom_cam(now).
+  if (config_.use_odom_prior && anchor_frame_ == odom_frame_ && !odom_frame_.empty()) {
+    Eigen::Isometry3d T_oc_prev, T_oc_now;
+    if (lookup(odom_frame_, camera_frame_, prev_stamp_, &T_oc_prev) && lookup(odom_frame_, camera_frame_, stamp, &T_oc_now)) {
+      prior.motion = T_oc_prev.inverse() * T_oc_now;
+      prior.has_motion = true;
+      ++odom_prior_frames_;
+    }
+  }
+  return prior;
+}
+
+void KinfuNodelet::processFrame(const ImageConstPtr& depth_msg, const CameraInfoConstPtr& info) {
   std::lock_guard<std::mutex> lock(mutex_);
   ++frames_;
   if (wasPublishedInThisProcess(depth_msg.get(), depth_msg->header.stamp)) ++zero_copy_frames_;
@@ -355,29 +425,21 @@ void KinfuNodelet::frameCb(const ImageConstPtr& depth_msg, const CameraInfoConst
   const bool starting = !kinfu_;
   if (starting && !start(camera, depth_msg->header.frame_id, stamp)) return;
 
-  // The gyro's rotation since the previous frame, in the camera frame: R_ic(prev)^T dR_imu R_ic(now), with
-  // the IMU-to-camera rotation from tf at both stamps (it changes as the PTU moves).
-  Eigen::Quaterniond prior;
-  bool have_prior = false;
-  if (config_.use_imu_prior && !starting && !prev_stamp_.isZero() && !imu_frame_.empty()) {
-    Eigen::Quaterniond dR_imu;
-    Eigen::Isometry3d T_ic_prev, T_ic_now;
-    if (gyro_.rotationBetween(prev_stamp_.toSec(), stamp.toSec(), &dR_imu) &&
-        lookup(imu_frame_, camera_frame_, prev_stamp_, &T_ic_prev) && lookup(imu_frame_, camera_frame_, stamp, &T_ic_now)) {
-      prior = Eigen::Quaterniond(T_ic_prev.linear().transpose() * dR_imu.toRotationMatrix() * T_ic_now.linear());
-      have_prior = true;
-      ++imu_prior_frames_;
-    } else {
-      NODELET_DEBUG_THROTTLE(5.0, "kinfu: no IMU rotation between %.3f and %.3f s; ICP starts from the last pose",
-                             prev_stamp_.toSec(), stamp.toSec());
-    }
-  }
   kinfu_->setConfig(config_);
-  last_ = kinfu_->processFrame(depth, have_prior ? &prior : nullptr);
+  const MotionPrior prior = motionPrior(stamp);  // just the stamp at a start (prev_stamp_ is cleared)
+  last_ = kinfu_->track(depth, prior);
+  // What must run every frame has run; the model update may wait while a newer frame is already there.
+  if (skip_updates_when_behind_ && worker_.behind() && kinfu_->modelUpdateMaySkip()) {
+    kinfu_->skipModelUpdate();
+    ++model_updates_skipped_;
+  } else {
+    kinfu_->updateModel(&last_);
+  }
   prev_stamp_ = stamp;
   tracked_ += last_.tracked;
   resets_ += last_.volume_reset;
   shifts_ += last_.shifted;
+  if (last_.tracked) ++accepted_guesses_[last_.guess];
   if (!last_.tracked) {
     ++lost_;
     last_failure_ = last_.failure;
@@ -389,7 +451,8 @@ void KinfuNodelet::frameCb(const ImageConstPtr& depth_msg, const CameraInfoConst
                  config_.lost_frames_before_reset);
 
   publishPose(last_.T_world_camera, depth_msg->header);
-  if (last_.tracked) publishSurface(depth_msg->header);
+  if (last_.model_updated) publishSurface(depth_msg->header);  // a skipped update has no new surface
+  last_frame_age_ms_ = (ros::Time::now() - stamp).toSec() * 1000.0;
   if (last_.shifted || last_.volume_reset) {
     world_cells_ = kinfu_->world().occupiedCells();  // the world changes only here: count it once, not per update
     publishWorld(stamp);
@@ -550,6 +613,16 @@ void KinfuNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   stat.add("missing tf", missing_tf_);
   stat.add("zero-copy depth frames", zero_copy_frames_);
   stat.add("frames with an IMU prior", imu_prior_frames_);
+  stat.add("frames with an odom prior", odom_prior_frames_);
+  for (const auto& g : accepted_guesses_) stat.add("tracked from guess: " + g.first, g.second);
+  const LatestSlotStats hand_over = worker_.stats();
+  stat.add("stale frames dropped (a newer one came first)", hand_over.dropped);
+  stat.add("stale frame age, last / max (ms)",
+           std::to_string(hand_over.last_dropped_wait_ms) + " / " + std::to_string(hand_over.max_dropped_wait_ms));
+  stat.add("hand-over wait, last frame (ms)", hand_over.last_taken_wait_ms);
+  stat.add("frame age at its pose (ms, ROS time)", last_frame_age_ms_);
+  stat.add("model updates skipped (behind)", model_updates_skipped_);
+  stat.add("processing errors", worker_.errors());
   stat.add("last failure", last_failure_);
   stat.add("icp inliers", last_.icp.inliers);
   stat.add("icp iterations", last_.icp.iterations);

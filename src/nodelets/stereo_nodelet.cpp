@@ -27,6 +27,7 @@
 #include <stereo_msgs/DisparityImage.h>
 
 #include "stereo_terrain_mapping/StereoConfig.h"
+#include "stereo_terrain_mapping/core/common/latest_worker.h"
 #include "stereo_terrain_mapping/core/stereo/disparity_filters.h"
 #include "stereo_terrain_mapping/core/stereo/stereo_pipeline.h"
 #include "stereo_terrain_mapping/core/stereo/stereo_rectifier.h"
@@ -43,14 +44,26 @@ using sensor_msgs::Image;
 using sensor_msgs::ImageConstPtr;
 
 class StereoNodelet : public nodelet::Nodelet {
+ public:
+  ~StereoNodelet() override { worker_.stop(); }
+
  private:
+  // A synchronised pair with its camera_info, as the synchroniser hands it over.
+  struct Pair {
+    ImageConstPtr l_img, r_img;
+    CameraInfoConstPtr l_info, r_info;
+  };
+
   using ExactPolicy = message_filters::sync_policies::ExactTime<Image, CameraInfo, Image, CameraInfo>;
   using ApproxPolicy = message_filters::sync_policies::ApproximateTime<Image, CameraInfo, Image, CameraInfo>;
 
   void onInit() override;
   void connectCb();
+  // Hands the pair to the worker (latest wins: a pair still waiting when a newer one comes is dropped).
   void pairCb(const ImageConstPtr& l_img, const CameraInfoConstPtr& l_info, const ImageConstPtr& r_img,
               const CameraInfoConstPtr& r_info);
+  void processPair(const ImageConstPtr& l_img, const CameraInfoConstPtr& l_info, const ImageConstPtr& r_img,
+                   const CameraInfoConstPtr& r_info);
   void reconfigureCb(stereo_terrain_mapping::StereoConfig& config, uint32_t level);
   bool viewMono8(const ImageConstPtr& msg, const char* side, cv_bridge::CvImageConstPtr* out);
   void checkSync(const ros::TimerEvent&);
@@ -81,6 +94,9 @@ class StereoNodelet : public nodelet::Nodelet {
   std::atomic<uint64_t> bad_encoding_{0}, bad_size_{0}, bad_info_{0}, time_jumps_{0}, unsynced_{0};
   uint64_t pairs_at_last_check_ = 0, left_at_last_check_ = 0;
   double last_ms_ = 0.0;
+
+  // Last member: stopped (joined) first, before anything its work uses is destroyed.
+  LatestWorker<Pair> worker_;
 };
 
 void StereoNodelet::onInit() {
@@ -97,6 +113,10 @@ void StereoNodelet::onInit() {
   diagnostics_->add("stereo", this, &StereoNodelet::diagnose);
   sync_timer_ = nh.createTimer(ros::Duration(2.0), &StereoNodelet::checkSync, this);
 
+  worker_.start([this](Pair& p) { processPair(p.l_img, p.l_info, p.r_img, p.r_info); },
+                [this](const std::string& what) {
+                  NODELET_ERROR_THROTTLE(5.0, "stereo: pair processing failed: %s; the pair is dropped", what.c_str());
+                });
   auto connect = [this](const ros::SingleSubscriberPublisher&) { connectCb(); };
   std::lock_guard<std::mutex> lock(connect_mutex_);
   pub_disparity_ = nh.advertise<stereo_msgs::DisparityImage>("stereo/disparity", 2, connect, connect);
@@ -188,8 +208,13 @@ bool StereoNodelet::viewMono8(const ImageConstPtr& msg, const char* side, cv_bri
 
 void StereoNodelet::pairCb(const ImageConstPtr& l_img, const CameraInfoConstPtr& l_info, const ImageConstPtr& r_img,
                            const CameraInfoConstPtr& r_info) {
+  ++frames_;  // pairs formed (the sync check counts these); the worker may drop stale ones
+  worker_.put(Pair{l_img, r_img, l_info, r_info});
+}
+
+void StereoNodelet::processPair(const ImageConstPtr& l_img, const CameraInfoConstPtr& l_info,
+                                const ImageConstPtr& r_img, const CameraInfoConstPtr& r_info) {
   const ros::WallTime t0 = ros::WallTime::now();
-  ++frames_;
   if (l_img->width != r_img->width || l_img->height != r_img->height) {
     NODELET_ERROR_THROTTLE(5.0, "stereo: left image is %ux%u but right is %ux%u; dropping the pair", l_img->width,
                            l_img->height, r_img->width, r_img->height);
@@ -300,6 +325,7 @@ void StereoNodelet::checkSync(const ros::TimerEvent&) {
   }
   left_at_last_check_ = left;
   pairs_at_last_check_ = pairs;
+  std::lock_guard<std::mutex> lock(config_mutex_);  // as in processPair: diagnose() reads the rectifier
   diagnostics_->update();
 }
 
@@ -309,6 +335,7 @@ void StereoNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) 
   else if (errors > 0) stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "frames dropped on bad input");
   else stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "ok");
   stat.add("pairs", frames_.load());
+  stat.add("pairs processed", worker_.stats().taken);
   stat.add("dropped: encoding", bad_encoding_.load());
   stat.add("dropped: size mismatch", bad_size_.load());
   stat.add("dropped: camera_info", bad_info_.load());
@@ -316,6 +343,12 @@ void StereoNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) 
   stat.add("time jumps", time_jumps_.load());
   stat.add("last frame ms", last_ms_);
   stat.add("rectification", rectifier_.passthrough() ? "passthrough (input rectified)" : "remap");
+  const LatestSlotStats hand_over = worker_.stats();
+  stat.add("stale pairs dropped (a newer one came first)", hand_over.dropped);
+  stat.add("stale pair age, last / max (ms)",
+           std::to_string(hand_over.last_dropped_wait_ms) + " / " + std::to_string(hand_over.max_dropped_wait_ms));
+  stat.add("hand-over wait, last pair (ms)", hand_over.last_taken_wait_ms);
+  stat.add("processing errors", worker_.errors());
 }
 
 }  // namespace stm

@@ -27,6 +27,7 @@
 #include "stereo_terrain_mapping/SaveTerrain.h"
 #include "stereo_terrain_mapping/SelectFootholds.h"
 #include "stereo_terrain_mapping/TerrainConfig.h"
+#include "stereo_terrain_mapping/core/common/latest_worker.h"
 #include "stereo_terrain_mapping/core/common/output_path.h"
 #include "stereo_terrain_mapping/core/terrain/terrain_files.h"
 #include "stereo_terrain_mapping/core/terrain/terrain_mapper.h"
@@ -41,9 +42,14 @@ using sensor_msgs::PointCloud2;
 using sensor_msgs::PointCloud2ConstPtr;
 
 class TerrainNodelet : public nodelet::Nodelet {
+ public:
+  ~TerrainNodelet() override { worker_.stop(); }
+
  private:
   void onInit() override;
+  // Hands the cloud to the worker (latest wins: a cloud still waiting when a newer one comes is dropped).
   void cloudCb(const PointCloud2ConstPtr& cloud);
+  void processCloud(const PointCloud2ConstPtr& cloud);
   void reconfigureCb(stereo_terrain_mapping::TerrainConfig& config, uint32_t level);
   bool selectSrv(stereo_terrain_mapping::SelectFootholds::Request& req,
                  stereo_terrain_mapping::SelectFootholds::Response& res);
@@ -86,6 +92,9 @@ class TerrainNodelet : public nodelet::Nodelet {
   TerrainUpdateStats last_;
   double last_total_ms_ = 0.0, latency_ms_ = 0.0;
   std::string last_problem_;
+
+  // Last member: stopped (joined) first, before anything its work uses is destroyed.
+  LatestWorker<PointCloud2ConstPtr> worker_;
 };
 
 void TerrainNodelet::onInit() {
@@ -132,6 +141,10 @@ void TerrainNodelet::onInit() {
   srv_save_ = pnh.advertiseService("save", &TerrainNodelet::saveSrv, this);
   srv_reset_ = pnh.advertiseService("reset", &TerrainNodelet::resetSrv, this);
   // The input: the mapping's surface by default; remap `input` to any cloud tf can place.
+  worker_.start([this](PointCloud2ConstPtr& cloud) { processCloud(cloud); },
+                [this](const std::string& what) {
+                  NODELET_ERROR_THROTTLE(5.0, "terrain: cloud processing failed: %s; the cloud is dropped", what.c_str());
+                });
   sub_cloud_ = nh.subscribe<PointCloud2>("input", 2, &TerrainNodelet::cloudCb, this);
   NODELET_INFO("terrain: %s -> %dx%d cells of %.1f mm in %s around %s", sub_cloud_.getTopic().c_str(),
                config_.map.cells_x, config_.map.cells_y, 1000 * config_.map.resolution_m, map_frame_.c_str(),
@@ -215,10 +228,12 @@ bool TerrainNodelet::xyzLayout(const PointCloud2& cloud, size_t* offset, std::st
     *why = "big-endian data";
     return false;
   }
-  const size_t n = static_cast<size_t>(cloud.width) * cloud.height;
-  if (cloud.point_step < x->offset + 12 || cloud.row_step < cloud.width * cloud.point_step ||
-      cloud.data.size() < (cloud.height ? (cloud.height - 1) * cloud.row_step : 0) + cloud.width * cloud.point_step ||
-      (cloud.height > 1 && cloud.row_step != cloud.width * cloud.point_step && n > 0)) {
+  // 64-bit arithmetic: width * point_step and (height - 1) * row_step wrap in 32 bits for crafted clouds.
+  const uint64_t n = static_cast<uint64_t>(cloud.width) * cloud.height;
+  const uint64_t row_bytes = static_cast<uint64_t>(cloud.width) * cloud.point_step;
+  const uint64_t needed = (cloud.height ? static_cast<uint64_t>(cloud.height - 1) * cloud.row_step : 0) + row_bytes;
+  if (static_cast<uint64_t>(cloud.point_step) < static_cast<uint64_t>(x->offset) + 12 || cloud.row_step < row_bytes ||
+      cloud.data.size() < needed || (cloud.height > 1 && cloud.row_step != row_bytes && n > 0)) {
     *why = "point_step, row_step and the data size disagree (or rows are padded)";
     return false;
   }
@@ -235,7 +250,7 @@ bool TerrainNodelet::normalLayout(const PointCloud2& cloud, size_t* offset) {
   }
   if (!x || !y || !z || x->datatype != sensor_msgs::PointField::FLOAT32 || y->datatype != sensor_msgs::PointField::FLOAT32 ||
       z->datatype != sensor_msgs::PointField::FLOAT32 || y->offset != x->offset + 4 || z->offset != x->offset + 8 ||
-      cloud.point_step < x->offset + 12)
+      static_cast<uint64_t>(cloud.point_step) < static_cast<uint64_t>(x->offset) + 12)
     return false;
   *offset = x->offset;
   return true;
@@ -246,7 +261,9 @@ bool TerrainNodelet::lookup(const std::string& target, const std::string& source
   return lookupTransformWall(*tf_buffer_, target, source, stamp, tf_timeout_, T, why);
 }
 
-void TerrainNodelet::cloudCb(const PointCloud2ConstPtr& cloud) {
+void TerrainNodelet::cloudCb(const PointCloud2ConstPtr& cloud) { worker_.put(cloud); }
+
+void TerrainNodelet::processCloud(const PointCloud2ConstPtr& cloud) {
   std::lock_guard<std::mutex> lock(mutex_);
   ++clouds_;
   if (wasPublishedInThisProcess(cloud.get(), cloud->header.stamp)) ++zero_copy_clouds_;
@@ -525,6 +542,12 @@ void TerrainNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
   stat.add("dropped: no transform", missing_tf_);
   stat.add("no sensor transform", no_sensor_tf_);
   stat.add("time jumps", time_jumps_);
+  const LatestSlotStats hand_over = worker_.stats();
+  stat.add("stale clouds dropped (a newer one came first)", hand_over.dropped);
+  stat.add("stale cloud age, last / max (ms)",
+           std::to_string(hand_over.last_dropped_wait_ms) + " / " + std::to_string(hand_over.max_dropped_wait_ms));
+  stat.add("hand-over wait, last cloud (ms)", hand_over.last_taken_wait_ms);
+  stat.add("processing errors", worker_.errors());
 }
 
 }  // namespace stm

@@ -48,6 +48,11 @@ std::string repairFusionConfig(FusionConfig* c) {
   }
   if (!(c->world_resolution_m > 0.0)) { c->world_resolution_m = 0.02; note("world_resolution_m: 0.02 m"); }
   c->lost_frames_before_reset = std::max(1, c->lost_frames_before_reset);
+  if (!(c->constant_velocity_max_gap_s > 0.0)) {
+    c->constant_velocity_max_gap_s = 0.5;
+    note("constant_velocity_max_gap_s must be > 0: 0.5 s");
+  }
+  if (c->max_skipped_model_updates < 0) { c->max_skipped_model_updates = 0; note("max_skipped_model_updates >= 0"); }
   return log.str();
 }
 

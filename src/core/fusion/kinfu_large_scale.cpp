@@ -65,6 +65,9 @@ void KinfuLargeScale::reset(const Eigen::Isometry3d& T_world_camera) {
   model_ = ModelPyramid();
   state_ = TrackingState::kEmpty;
   lost_frames_ = 0;
+  velocity_.clear();
+  update_pending_ = false;
+  skipped_updates_in_row_ = 0;
 }
 
 std::string KinfuLargeScale::plainFrame() const {
@@ -120,15 +123,38 @@ void KinfuLargeScale::integrateAndPredict(FusionFrameResult* result) {
 }
 
 FusionFrameResult KinfuLargeScale::processFrame(const cv::Mat& depth_m, const Eigen::Quaterniond* rotation_prior) {
+  MotionPrior prior;
+  if (rotation_prior) {
+    prior.has_rotation = true;
+    prior.rotation = *rotation_prior;
+  }
+  return processFrame(depth_m, prior);
+}
+
+FusionFrameResult KinfuLargeScale::processFrame(const cv::Mat& depth_m, const MotionPrior& prior) {
+  const auto start = std::chrono::steady_clock::now();
+  FusionFrameResult result = track(depth_m, prior);
+  updateModel(&result);
+  result.timings.total_ms = msSince(start);
+  return result;
+}
+
+FusionFrameResult KinfuLargeScale::track(const cv::Mat& depth_m, const MotionPrior& prior_in) {
   const auto start = std::chrono::steady_clock::now();
   FusionFrameResult result;
   CV_Assert(depth_m.type() == CV_32FC1 && depth_m.cols == camera_.width && depth_m.rows == camera_.height);
   pyramid_.build(depth_m, camera_, config_);
   result.timings.preprocess_ms = msSince(start);
+  update_pending_ = false;
 
-  const bool use_prior = rotation_prior && config_.use_imu_prior;
-  Eigen::Isometry3d held = T_world_camera_;
-  if (use_prior) held.linear() = (T_world_camera_.linear() * rotation_prior->toRotationMatrix());
+  MotionPrior prior = prior_in;
+  prior.has_rotation = prior.has_rotation && config_.use_imu_prior;
+  prior.has_motion = prior.has_motion && config_.use_odom_prior;
+  velocity_.setMaxGap(config_.constant_velocity_max_gap_s);
+  const std::vector<PoseGuess> guesses =
+      poseGuesses(T_world_camera_, prior, config_.use_constant_velocity ? &velocity_ : nullptr);
+  // A lost frame holds the best-informed guess, so the next one starts closer.
+  const Eigen::Isometry3d held = guesses.front().T_world_camera;
 
   const int pixels = camera_.width * camera_.height;
   if (pyramid_.validCount() < config_.min_valid_fraction * pixels) {
@@ -140,17 +166,17 @@ FusionFrameResult KinfuLargeScale::processFrame(const cv::Mat& depth_m, const Ei
     result.failure = why;
   } else if (state_ == TrackingState::kEmpty) {
     T_world_camera_ = held;
+    result.guess = guesses.front().source;
     result.tracked = true;
   } else {
-    // Guesses in order: the IMU-rotated pose (when there is one), then the pose held as it was.
     const auto t0 = std::chrono::steady_clock::now();
-    std::vector<Eigen::Isometry3d> guesses;
-    if (use_prior) guesses.push_back(held);
-    guesses.push_back(T_world_camera_);
-    for (size_t g = 0; g < guesses.size(); ++g) {
-      result.icp = icp_.align(pyramid_, model_, guesses[g]);
-      result.used_imu_prior = use_prior && g == 0;
-      result.failure = judge(result.icp, guesses[g]);
+    for (const PoseGuess& g : guesses) {
+      result.icp = icp_.align(pyramid_, model_, g.T_world_camera);
+      ++result.guesses_tried;
+      result.guess = g.source;
+      result.used_imu_prior = g.source == std::string("gyro") ||
+                              (prior.has_rotation && g.source == std::string("constant velocity"));
+      result.failure = judge(result.icp, g.T_world_camera);
       if (result.failure.empty()) break;
     }
     result.timings.icp_ms = msSince(t0);
@@ -159,25 +185,52 @@ FusionFrameResult KinfuLargeScale::processFrame(const cv::Mat& depth_m, const Ei
   }
 
   if (result.tracked) {
-    integrateAndPredict(&result);
-    state_ = TrackingState::kTracking;
-    lost_frames_ = 0;
+    velocity_.addPose(prior.stamp_s, T_world_camera_);
+    update_pending_ = true;
   } else {
-    // Hold the position; follow the IMU's rotation so the next guess starts closer.
-    T_world_camera_ = held;
-    if (state_ != TrackingState::kEmpty) {
-      state_ = TrackingState::kLost;
-      if (++lost_frames_ >= config_.lost_frames_before_reset) {
-        reset(T_world_camera_);
-        result.volume_reset = true;
-      }
-    }
+    markLost(&result, held);
   }
   result.state = state_;
   result.lost_frames = lost_frames_;
   result.T_world_camera = T_world_camera_;
   result.timings.total_ms = msSince(start);
   return result;
+}
+
+void KinfuLargeScale::markLost(FusionFrameResult* result, const Eigen::Isometry3d& held) {
+  T_world_camera_ = held;
+  if (state_ == TrackingState::kEmpty) return;
+  state_ = TrackingState::kLost;
+  if (++lost_frames_ >= config_.lost_frames_before_reset) {
+    reset(T_world_camera_);
+    result->volume_reset = true;
+  }
+}
+
+bool KinfuLargeScale::modelUpdateMaySkip() const {
+  return update_pending_ && !model_.empty() && state_ == TrackingState::kTracking &&
+         skipped_updates_in_row_ < config_.max_skipped_model_updates;
+}
+
+void KinfuLargeScale::skipModelUpdate() {
+  if (!update_pending_) return;
+  update_pending_ = false;
+  ++skipped_updates_in_row_;
+  lost_frames_ = 0;
+}
+
+void KinfuLargeScale::updateModel(FusionFrameResult* result) {
+  if (!update_pending_) return;
+  update_pending_ = false;
+  const auto start = std::chrono::steady_clock::now();
+  integrateAndPredict(result);
+  result->model_updated = true;
+  state_ = TrackingState::kTracking;
+  lost_frames_ = 0;
+  skipped_updates_in_row_ = 0;
+  result->state = state_;
+  result->lost_frames = 0;
+  result->timings.total_ms += msSince(start);
 }
 
 }  // namespace stm

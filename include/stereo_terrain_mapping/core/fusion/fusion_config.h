@@ -23,6 +23,16 @@ struct FusionConfig {
   // costs 0.1 mm ATE on 7-Scenes and saves three quarters of the finest iterations.
   int icp_fine_stride = 2;
   bool use_imu_prior = true;           // rotate the initial guess by the IMU's rotation since the last frame
+  // Further initial guesses (see motion_prior.h), tried in turn until one passes the tracking tests: the
+  // odom frame's motion from tf (leg odometry, a state estimator) and the constant-velocity prediction
+  // from the last two accepted poses, no further apart or ahead than constant_velocity_max_gap_s.
+  bool use_odom_prior = true;
+  bool use_constant_velocity = true;
+  double constant_velocity_max_gap_s = 0.5;
+  // When the caller is behind (a newer frame already waits), a tracked frame may skip integration and the
+  // ray cast, at most this many in a row: the next frame is then tracked against the last model. 0: every
+  // tracked frame updates the model.
+  int max_skipped_model_updates = 2;
 
   // Tracking failure: any of these marks a frame lost.
   double min_valid_fraction = 0.05;        // of the finest level's pixels with a vertex and a normal

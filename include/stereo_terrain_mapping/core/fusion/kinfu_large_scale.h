@@ -12,6 +12,7 @@
 #include "stereo_terrain_mapping/core/common/pinhole_camera.h"
 #include "stereo_terrain_mapping/core/fusion/depth_pyramid.h"
 #include "stereo_terrain_mapping/core/fusion/fusion_config.h"
+#include "stereo_terrain_mapping/core/fusion/motion_prior.h"
 #include "stereo_terrain_mapping/core/fusion/projective_icp.h"
 #include "stereo_terrain_mapping/core/fusion/raycaster.h"
 #include "stereo_terrain_mapping/core/fusion/tsdf_volume.h"
@@ -40,6 +41,9 @@ struct FusionFrameResult {
   bool volume_reset = false;                     // the volume was cleared after too many lost frames
   bool shifted = false;                          // the volume moved
   bool used_imu_prior = false;                   // the accepted (or last tried) guess used the IMU rotation
+  std::string guess;                             // where the accepted (or last tried) guess came from
+  int guesses_tried = 0;                         // ICP runs this frame (one per guess until one passes)
+  bool model_updated = false;                    // integrated and ray cast (false: tracked only, or lost)
   std::string failure;                           // why the frame was not tracked, empty when it was
   int lost_frames = 0;
   IcpResult icp;
@@ -57,9 +61,23 @@ class KinfuLargeScale {
   KinfuLargeScale(const FusionConfig& config, const PinholeCamera& camera,
                   const Eigen::Isometry3d& T_world_camera0 = Eigen::Isometry3d::Identity());
 
-  // depth_m: CV_32FC1 metres (0, NaN or out of range = missing) of the camera's size.
+  // depth_m: CV_32FC1 metres (0, NaN or out of range = missing) of the camera's size. processFrame() is
+  // track() and then updateModel().
+  FusionFrameResult processFrame(const cv::Mat& depth_m, const MotionPrior& prior);
   // rotation_prior: the camera's rotation since the previous frame (R_prev^T R_now), from the IMU.
   FusionFrameResult processFrame(const cv::Mat& depth_m, const Eigen::Quaterniond* rotation_prior = nullptr);
+
+  // The part that must run every frame: the depth pyramid and ICP against the last ray-cast model, from
+  // the prior's guesses (poseGuesses()) in turn until one passes the tracking tests.
+  FusionFrameResult track(const cv::Mat& depth_m, const MotionPrior& prior);
+  // The part that may wait when the mapping is behind: integrating the frame track() just tracked,
+  // shifting the volume, ray casting the model from its pose. Does nothing after an untracked frame.
+  void updateModel(FusionFrameResult* result);
+  // Whether the frame just tracked may skip updateModel() (skipModelUpdate()): there is a model to track
+  // the next frame against, and fewer than config().max_skipped_model_updates updates were skipped in a
+  // row. The policy that decides when to ask (a newer frame waiting, say) is the caller's.
+  bool modelUpdateMaySkip() const;
+  void skipModelUpdate();
 
   // Parameters that do not change the volume's geometry take effect from the next frame; volume size,
   // resolution, truncation and world resolution are kept (a new KinfuLargeScale changes those).
@@ -88,6 +106,7 @@ class KinfuLargeScale {
   // Empty when the ICP result is acceptable, else why not.
   std::string judge(const IcpResult& icp, const Eigen::Isometry3d& guess) const;
   void integrateAndPredict(FusionFrameResult* result);
+  void markLost(FusionFrameResult* result, const Eigen::Isometry3d& held);
 
   FusionConfig config_;
   PinholeCamera camera_;
@@ -100,6 +119,9 @@ class KinfuLargeScale {
   Eigen::Isometry3d T_world_camera_;
   TrackingState state_ = TrackingState::kEmpty;
   int lost_frames_ = 0;
+  ConstantVelocityModel velocity_;
+  bool update_pending_ = false;  // track() tracked a frame that updateModel() has not integrated yet
+  int skipped_updates_in_row_ = 0;
 };
 
 }  // namespace stm

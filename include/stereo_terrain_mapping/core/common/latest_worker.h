@@ -1,0 +1,69 @@
+// A stage's own worker thread behind a LatestSlot: subscriber callbacks only put() (microseconds, so the
+// middleware's queues never fill), and the worker processes the newest item whenever it is free. An
+// exception from the work is caught, counted and handed to on_error; the worker goes on with the next item.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <exception>
+#include <functional>
+#include <string>
+#include <thread>
+#include <utility>
+
+#include "stereo_terrain_mapping/core/common/latest_slot.h"
+
+namespace stm {
+
+template <typename T>
+class LatestWorker {
+ public:
+  using Work = std::function<void(T&)>;
+  using OnError = std::function<void(const std::string&)>;
+
+  LatestWorker() = default;
+  LatestWorker(const LatestWorker&) = delete;
+  LatestWorker& operator=(const LatestWorker&) = delete;
+  ~LatestWorker() { stop(); }
+
+  // Starts the thread. Call once, after everything `work` touches is ready.
+  void start(Work work, OnError on_error) {
+    work_ = std::move(work);
+    on_error_ = std::move(on_error);
+    thread_ = std::thread([this] { run(); });
+  }
+  // Closes the slot and joins the thread (the item in progress finishes first). Idempotent.
+  void stop() {
+    slot_.close();
+    if (thread_.joinable()) thread_.join();
+  }
+
+  bool put(T item) { return slot_.put(std::move(item)); }
+  // True when a newer item waits: the stage is behind. For the work itself to decide what may skip.
+  bool behind() const { return slot_.pending(); }
+  LatestSlotStats stats() const { return slot_.stats(); }
+  uint64_t errors() const { return errors_; }
+
+ private:
+  void run() {
+    while (std::optional<T> item = slot_.take()) {
+      try {
+        work_(*item);
+      } catch (const std::exception& e) {
+        ++errors_;
+        if (on_error_) on_error_(e.what());
+      } catch (...) {
+        ++errors_;
+        if (on_error_) on_error_("unknown exception");
+      }
+    }
+  }
+
+  LatestSlot<T> slot_;
+  Work work_;
+  OnError on_error_;
+  std::atomic<uint64_t> errors_{0};
+  std::thread thread_;
+};
+
+}  // namespace stm
