@@ -11,3 +11,9 @@ median_fill: true
 speckle_window_size: 100
 speckle_range: 1.0
 approximate_sync: false
+# Niceness of the stereo worker thread relative to the manager (Linux). Downstream stages first: when the
+# cores are short, stereo at the camera's rate would take the CPU the mapping needs for frames it cannot
+# use. Measured on a 2-core VM (scripts/sustainable_rate.sh, stairs, 150 frames): at 4x the mapping took
+# 30 -> 44 frames, ATE 76 -> 13 mm, latency median 159 -> 125 ms; at 2x 100 -> 109 frames; at 1x no change.
+# 0 gives stereo an equal share (for a machine where other processes at nice 0 would starve it).
+worker_nice: 10

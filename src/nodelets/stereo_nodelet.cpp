@@ -113,10 +113,13 @@ void StereoNodelet::onInit() {
   diagnostics_->add("stereo", this, &StereoNodelet::diagnose);
   sync_timer_ = nh.createTimer(ros::Duration(2.0), &StereoNodelet::checkSync, this);
 
+  int worker_nice = 0;
+  pnh.param("worker_nice", worker_nice, 0);
   worker_.start([this](Pair& p) { processPair(p.l_img, p.l_info, p.r_img, p.r_info); },
                 [this](const std::string& what) {
                   NODELET_ERROR_THROTTLE(5.0, "stereo: pair processing failed: %s; the pair is dropped", what.c_str());
-                });
+                },
+                worker_nice);
   auto connect = [this](const ros::SingleSubscriberPublisher&) { connectCb(); };
   std::lock_guard<std::mutex> lock(connect_mutex_);
   pub_disparity_ = nh.advertise<stereo_msgs::DisparityImage>("stereo/disparity", 2, connect, connect);

@@ -1,5 +1,10 @@
 // Latest-wins hand-over: the worker always gets the newest item, stale ones are counted with their wait,
 // close() ends a blocked worker, and an exception in the work is counted and does not end the worker.
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <mutex>
@@ -99,6 +104,30 @@ TEST(LatestWorker, ProcessesTheNewestAndSurvivesExceptions) {
   EXPECT_EQ(errors, (std::vector<std::string>{"bad frame 4"}));
   EXPECT_EQ(worker.errors(), 1u);
   EXPECT_EQ(worker.stats().dropped, 2u);
+}
+
+TEST(LatestWorker, RunsAtTheNicenessAskedFor) {
+  // Raising a thread's niceness needs no privilege; the worker's own thread has it, the caller keeps its own.
+  const int base = getpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)));
+  LatestWorker<int> worker;
+  std::mutex m;
+  std::condition_variable cv;
+  int seen = -100;
+  std::string error;
+  worker.start(
+      [&](int&) {
+        std::lock_guard<std::mutex> lock(m);
+        seen = getpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)));
+        cv.notify_all();
+      },
+      [&](const std::string& what) { error = what; }, 5);
+  worker.put(1);
+  std::unique_lock<std::mutex> lock(m);
+  cv.wait(lock, [&] { return seen != -100; });
+  lock.unlock();
+  worker.stop();
+  EXPECT_EQ(seen, std::min(19, base + 5)) << error;
+  EXPECT_EQ(getpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid))), base);
 }
 
 }  // namespace

@@ -3,7 +3,13 @@
 // exception from the work is caught, counted and handed to on_error; the worker goes on with the next item.
 #pragma once
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <atomic>
+#include <cerrno>
+#include <cstring>
 #include <cstdint>
 #include <exception>
 #include <functional>
@@ -26,11 +32,21 @@ class LatestWorker {
   LatestWorker& operator=(const LatestWorker&) = delete;
   ~LatestWorker() { stop(); }
 
-  // Starts the thread. Call once, after everything `work` touches is ready.
-  void start(Work work, OnError on_error) {
+  // Starts the thread. Call once, after everything `work` touches is ready. nice: the thread's niceness
+  // relative to the process (Linux: per thread; 0 leaves it), for giving upstream stages less CPU than
+  // downstream ones when the cores are short; on_error gets a message if it cannot be set.
+  void start(Work work, OnError on_error, int nice = 0) {
     work_ = std::move(work);
     on_error_ = std::move(on_error);
-    thread_ = std::thread([this] { run(); });
+    thread_ = std::thread([this, nice] {
+      if (nice != 0) {
+        errno = 0;
+        const int base = getpriority(PRIO_PROCESS, 0);
+        if (setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), base + nice) != 0 && on_error_)
+          on_error_(std::string("cannot set the worker's niceness: ") + std::strerror(errno));
+      }
+      run();
+    });
   }
   // Closes the slot and joins the thread (the item in progress finishes first). Idempotent.
   void stop() {
