@@ -41,6 +41,7 @@ add_library(stm_core
   src/core/common/output_path.cpp
   src/core/common/bilateral_filter.cpp
   src/core/common/speckle_filter.cpp
+  src/core/common/gravity_levelling.cpp
   src/core/synthetic/value_noise.cpp
   src/core/synthetic/terrain_scene.cpp
   src/core/synthetic/camera_head.cpp
@@ -57,6 +58,7 @@ add_library(stm_core
   src/core/stereo/stereo_pipeline.cpp
   src/core/stereo/disparity_metrics.cpp
   src/core/stereo/stereo_datasets.cpp
+  src/core/stereo/euroc_dataset.cpp
   src/core/stereo/opencv_matchers.cpp
   src/core/fusion/fusion_config.cpp
   src/core/fusion/depth_pyramid.cpp
@@ -147,6 +149,8 @@ target_link_libraries(stm_disparity stm_core)
 
 add_executable(stm_fusion src/tools/stm_fusion.cpp)
 target_link_libraries(stm_fusion stm_core)
+add_executable(stm_dataset_to_bag src/tools/stm_dataset_to_bag.cpp)
+target_link_libraries(stm_dataset_to_bag stm_ros)
 add_executable(stm_terrain_eval src/tools/stm_terrain_eval.cpp)
 target_link_libraries(stm_terrain_eval stm_core)
 
@@ -176,7 +180,7 @@ add_executable(stm_terrain_benchmark bench/terrain_benchmark.cpp)
 target_include_directories(stm_terrain_benchmark PRIVATE ${PCL_INCLUDE_DIRS})
 target_link_libraries(stm_terrain_benchmark stm_core ${PCL_LIBRARIES})
 
-install(TARGETS stm_core stm_capture stm_ros stm_nodelets stm_synth stm_evaluate stm_disparity stm_fusion stm_terrain_eval stm_stereo_benchmark stm_fusion_benchmark stm_terrain_benchmark
+install(TARGETS stm_core stm_capture stm_ros stm_nodelets stm_synth stm_dataset_to_bag stm_evaluate stm_disparity stm_fusion stm_terrain_eval stm_stereo_benchmark stm_fusion_benchmark stm_terrain_benchmark
   stm_ptu_benchmark stm_ptu_simulator stm_calibrate stm_capture_benchmark
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}

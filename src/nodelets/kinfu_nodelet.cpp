@@ -10,6 +10,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <sstream>
 
 #include <boost/make_shared.hpp>
 #include <cv_bridge/cv_bridge.h>
@@ -35,6 +36,7 @@
 
 #include "stereo_terrain_mapping/KinfuConfig.h"
 #include "stereo_terrain_mapping/SaveWorld.h"
+#include "stereo_terrain_mapping/core/common/gravity_levelling.h"
 #include "stereo_terrain_mapping/core/common/latest_worker.h"
 #include "stereo_terrain_mapping/core/common/output_path.h"
 #include "stereo_terrain_mapping/core/fusion/gyro_integrator.h"
@@ -82,7 +84,10 @@ class KinfuNodelet : public nodelet::Nodelet {
   bool depthView(const ImageConstPtr& msg, cv::Mat* depth_m);
   bool lookup(const std::string& target, const std::string& source, const ros::Time& stamp, Eigen::Isometry3d* T);
   // The rotation that levels anchor_frame_ at `stamp` (roll and pitch from the IMU, heading kept).
-  bool levelling(const ros::Time& stamp, Eigen::Matrix3d* L);
+  // From the IMU's orientation near `stamp`, else from the accelerometer's mean over the 0.5 s before it
+  // (IMUs without an orientation, REP-145 covariance[0] = -1). False with *wait set while the
+  // accelerometer's window is still filling.
+  bool levelling(const ros::Time& stamp, Eigen::Matrix3d* L, bool* wait);
   // Starts mapping at this frame: decides the map frame's anchor and builds the core.
   bool start(const PinholeCamera& camera, const std::string& camera_frame, const ros::Time& stamp);
   void publishPose(const Eigen::Isometry3d& T_map_camera, const std_msgs::Header& header);
@@ -111,9 +116,20 @@ class KinfuNodelet : public nodelet::Nodelet {
   message_filters::Subscriber<Image> sub_depth_;
   message_filters::Subscriber<CameraInfo> sub_info_;
   std::shared_ptr<message_filters::Synchronizer<Policy>> sync_;
-  ros::Subscriber sub_imu_;
+  ros::Subscriber sub_imu_, sub_right_info_;
+  // f * baseline of the stereo pair (px m) from the right camera_info (under imu_mutex_), 0 until one came:
+  // with the matcher's disparity noise it gives the depth noise model ICP weights its pairs by.
+  double stereo_fb_ = 0.0, disparity_noise_px_ = 0.25;
+  // The IMU's data, under imu_mutex_ alone (not mutex_, which a frame holds for its whole processing), so
+  // that IMU callbacks never wait for a frame.
+  std::mutex imu_mutex_;
   GyroIntegrator gyro_;
   std::deque<std::pair<double, Eigen::Quaterniond>> attitudes_;  // the IMU's orientation, last 2 s
+  std::deque<std::pair<double, Eigen::Vector3d>> accelerations_;  // without an orientation: last 2 s
+  bool imu_seen_ = false;
+  std::string level_source_ = "none";
+  double level_wait_s_ = 1.0;       // longest wait at the start for the accelerometer's window
+  ros::Time first_frame_stamp_;
   bool level_map_ = true, map_levelled_ = false;
   double level_roll_deg_ = 0.0, level_pitch_deg_ = 0.0;
   ros::Publisher pub_pose_, pub_odom_, pub_surface_, pub_world_markers_, pub_world_points_;
@@ -123,6 +139,7 @@ class KinfuNodelet : public nodelet::Nodelet {
   ros::WallTimer diagnostics_timer_;
 
   // Counters for diagnostics.
+  uint64_t frames_waiting_for_level_ = 0;
   uint64_t imu_prior_frames_ = 0, odom_prior_frames_ = 0, model_updates_skipped_ = 0;
   std::map<std::string, uint64_t> accepted_guesses_;  // tracked frames per source of ICP's initial guess
   size_t world_cells_ = 0;
@@ -149,6 +166,7 @@ void KinfuNodelet::onInit() {
   pnh.param("surface_stride", surface_stride_, 2);
   pnh.param("tf_timeout", tf_timeout_, 0.05);
   pnh.param("level_map", level_map_, true);
+  pnh.param("level_wait", level_wait_s_, 1.0);
   // Under overload a tracked frame may skip integration and the ray cast (FusionConfig::
   // max_skipped_model_updates in a row) when a newer frame already waits: tracking keeps every frame it can.
   pnh.param("skip_model_updates_when_behind", skip_updates_when_behind_, true);
@@ -186,6 +204,12 @@ void KinfuNodelet::onInit() {
                   NODELET_ERROR_THROTTLE(5.0, "kinfu: frame processing failed: %s; the frame is dropped", what.c_str());
                 });
   sub_imu_ = nh.subscribe<sensor_msgs::Imu>("imu/data", 400, &KinfuNodelet::imuCb, this);
+  sub_right_info_ = nh.subscribe<CameraInfo>("stereo/right/camera_info", 1, [this](const CameraInfoConstPtr& info) {
+    // A rectified pair's right projection holds -fx * baseline in P[3] (REP-104 / image_geometry).
+    const double fb = -info->P[3];
+    std::lock_guard<std::mutex> lock(imu_mutex_);
+    stereo_fb_ = std::isfinite(fb) && fb > 0.0 ? fb : 0.0;
+  });
 }
 
 void KinfuNodelet::reconfigureCb(stereo_terrain_mapping::KinfuConfig& c, uint32_t level) {
@@ -208,6 +232,10 @@ void KinfuNodelet::reconfigureCb(stereo_terrain_mapping::KinfuConfig& c, uint32_
   f.max_skipped_model_updates = c.max_skipped_model_updates;
   f.min_valid_fraction = c.min_valid_fraction;
   f.min_inlier_fraction = c.min_inlier_fraction;
+  f.min_overlap_fraction = c.min_overlap_fraction;
+  f.depth_noise_k = c.depth_noise;
+  f.icp_noise_floor_m = c.icp_noise_floor;
+  disparity_noise_px_ = c.disparity_noise;
   f.max_degenerate_directions = c.max_degenerate_directions;
   f.max_translation_per_frame_m = c.max_translation_per_frame;
   f.max_rotation_per_frame_deg = c.max_rotation_per_frame;
@@ -233,7 +261,8 @@ void KinfuNodelet::reconfigureCb(stereo_terrain_mapping::KinfuConfig& c, uint32_
 }
 
 void KinfuNodelet::imuCb(const sensor_msgs::ImuConstPtr& imu) {
-  std::lock_guard<std::mutex> lock(mutex_);
+  std::lock_guard<std::mutex> lock(imu_mutex_);
+  imu_seen_ = true;
   if (!gyro_.add(imu->header.stamp.toSec(), Eigen::Vector3d(imu->angular_velocity.x, imu->angular_velocity.y,
                                                             imu->angular_velocity.z)))
     NODELET_WARN_THROTTLE(5.0, "kinfu: IMU sample out of order or not finite at %.3f s; skipped",
@@ -245,23 +274,56 @@ void KinfuNodelet::imuCb(const sensor_msgs::ImuConstPtr& imu) {
   if (imu->orientation_covariance[0] != -1.0 && std::isfinite(norm) && std::fabs(norm - 1.0) < 0.01) {
     attitudes_.emplace_back(imu->header.stamp.toSec(), Eigen::Quaterniond(q.w, q.x, q.y, q.z).normalized());
     while (attitudes_.size() > 1 && attitudes_.back().first - attitudes_.front().first > 2.0) attitudes_.pop_front();
+  } else {
+    const Eigen::Vector3d a(imu->linear_acceleration.x, imu->linear_acceleration.y, imu->linear_acceleration.z);
+    if (a.allFinite()) accelerations_.emplace_back(imu->header.stamp.toSec(), a);
+    while (accelerations_.size() > 1 && accelerations_.back().first - accelerations_.front().first > 2.0)
+      accelerations_.pop_front();
   }
 }
 
-bool KinfuNodelet::levelling(const ros::Time& stamp, Eigen::Matrix3d* L) {
-  // The IMU attitude nearest the frame, within 0.1 s.
-  const std::pair<double, Eigen::Quaterniond>* best = nullptr;
-  for (const auto& a : attitudes_)
-    if (std::fabs(a.first - stamp.toSec()) < 0.1 && (!best || std::fabs(a.first - stamp.toSec()) < std::fabs(best->first - stamp.toSec())))
-      best = &a;
-  if (!best) return false;
+bool KinfuNodelet::levelling(const ros::Time& stamp, Eigen::Matrix3d* L, bool* wait) {
+  *wait = false;
+  Eigen::Matrix3d R_world_imu;
+  std::string imu_frame, source;
+  {
+    std::lock_guard<std::mutex> lock(imu_mutex_);
+    imu_frame = imu_frame_;
+    // The IMU attitude nearest the frame, within 0.1 s.
+    const std::pair<double, Eigen::Quaterniond>* best = nullptr;
+    for (const auto& a : attitudes_)
+      if (std::fabs(a.first - stamp.toSec()) < 0.1 &&
+          (!best || std::fabs(a.first - stamp.toSec()) < std::fabs(best->first - stamp.toSec())))
+        best = &a;
+    if (best) {
+      R_world_imu = best->second.toRotationMatrix();
+      source = "IMU orientation";
+    } else if (!accelerations_.empty()) {
+      std::vector<Eigen::Vector3d> window;
+      for (const auto& a : accelerations_)
+        if (a.first > stamp.toSec() - 0.5 && a.first <= stamp.toSec() + 0.005) window.push_back(a.second);
+      const GravityEstimate g = estimateGravity(window);
+      if (!g.ok) {
+        *wait = accelerations_.back().first < stamp.toSec() + 0.5;  // more samples may settle it
+        return false;
+      }
+      R_world_imu = levelRotation(g);
+      std::ostringstream what;
+      what << "accelerometer (" << g.samples << " samples, spread " << g.spread_m_s2 << " m/s^2)";
+      source = what.str();
+    } else {
+      *wait = imu_seen_;
+      return false;
+    }
+  }
   Eigen::Isometry3d T_imu_anchor = Eigen::Isometry3d::Identity();
-  if (!imu_frame_.empty() && imu_frame_ != anchor_frame_ && !lookup(imu_frame_, anchor_frame_, stamp, &T_imu_anchor))
+  if (!imu_frame.empty() && imu_frame != anchor_frame_ && !lookup(imu_frame, anchor_frame_, stamp, &T_imu_anchor))
     return false;
-  const Eigen::Matrix3d R_world_anchor = best->second.toRotationMatrix() * T_imu_anchor.linear();
+  const Eigen::Matrix3d R_world_anchor = R_world_imu * T_imu_anchor.linear();
   // Keep the anchor's heading (map's x stays the robot's forward at the start); remove roll and pitch.
   const double yaw = std::atan2(R_world_anchor(1, 0), R_world_anchor(0, 0));
   *L = Eigen::AngleAxisd(-yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * R_world_anchor;
+  level_source_ = source;
   return true;
 }
 
@@ -316,23 +378,36 @@ bool KinfuNodelet::start(const PinholeCamera& camera, const std::string& camera_
   level_roll_deg_ = level_pitch_deg_ = 0.0;
   if (level_map_ && anchor_frame_ != camera_frame) {
     Eigen::Matrix3d L;
-    if (levelling(stamp, &L)) {
+    bool wait = false;
+    if (first_frame_stamp_.isZero() || stamp < first_frame_stamp_) first_frame_stamp_ = stamp;
+    if (levelling(stamp, &L, &wait)) {
       T_map_camera0 = Eigen::Isometry3d(L) * T_anchor_camera;
       map_levelled_ = true;
       level_roll_deg_ = std::atan2(L(2, 1), L(2, 2)) * 180.0 / M_PI;
       level_pitch_deg_ = -std::asin(std::max(-1.0, std::min(1.0, L(2, 0)))) * 180.0 / M_PI;
-      NODELET_INFO("kinfu: map levelled by the IMU's attitude (%s at the start: roll %.2f deg, pitch %.2f deg)",
-                   anchor_frame_.c_str(), level_roll_deg_, level_pitch_deg_);
+      NODELET_INFO("kinfu: map levelled by the %s (%s at the start: roll %.2f deg, pitch %.2f deg)",
+                   level_source_.c_str(), anchor_frame_.c_str(), level_roll_deg_, level_pitch_deg_);
+    } else if (wait && (stamp - first_frame_stamp_).toSec() < level_wait_s_) {
+      // An IMU without an orientation: wait (at most level_wait_s_) for half a second of its accelerometer.
+      ++frames_waiting_for_level_;
+      NODELET_INFO_THROTTLE(1.0, "kinfu: waiting for the accelerometer to level the map (no IMU orientation)");
+      return false;
     } else {
-      NODELET_WARN("kinfu: no IMU attitude within 0.1 s of the first frame (topic imu/data): map is %s at the "
-                   "start, not levelled; heights in map follow its tilt", anchor_frame_.c_str());
+      level_source_ = "none";
+      NODELET_WARN("kinfu: no IMU attitude within 0.1 s of the first frame and no usable accelerometer window "
+                   "(topic imu/data): map is %s at the start, not levelled; heights in map follow its tilt",
+                   anchor_frame_.c_str());
     }
   }
   camera_ = camera;
   camera_frame_ = camera_frame;
   kinfu_ = std::make_unique<KinfuLargeScale>(config_, camera, T_map_camera0);
   world_cells_ = 0;
-  gyro_.clearBefore(stamp.toSec());
+  {
+    std::lock_guard<std::mutex> lock(imu_mutex_);
+    gyro_.clearBefore(stamp.toSec());
+  }
+  first_frame_stamp_ = ros::Time();  // a later restart waits for its own levelling window
   prev_stamp_ = ros::Time();
   NODELET_INFO("kinfu: mapping starts at %.3f s: %dx%d, f %.1f px, volume %.2f m at %d^3, map = %s at start",
                stamp.toSec(), camera.width, camera.height, camera.fx, config_.volume_size_m,
@@ -351,11 +426,18 @@ MotionPrior KinfuNodelet::motionPrior(const ros::Time& stamp) {
   if (prev_stamp_.isZero()) return prior;
   // The gyro's rotation since the previous frame, in the camera frame: R_ic(prev)^T dR_imu R_ic(now), with
   // the IMU-to-camera rotation from tf at both stamps (it changes as the PTU moves).
-  if (config_.use_imu_prior && !imu_frame_.empty()) {
-    Eigen::Quaterniond dR_imu;
+  std::string imu_frame;
+  Eigen::Quaterniond dR_imu;
+  bool have_rotation = false;
+  {
+    std::lock_guard<std::mutex> lock(imu_mutex_);
+    imu_frame = imu_frame_;
+    have_rotation = gyro_.rotationBetween(prev_stamp_.toSec(), stamp.toSec(), &dR_imu);
+  }
+  if (config_.use_imu_prior && !imu_frame.empty()) {
     Eigen::Isometry3d T_ic_prev, T_ic_now;
-    if (gyro_.rotationBetween(prev_stamp_.toSec(), stamp.toSec(), &dR_imu) &&
-        lookup(imu_frame_, camera_frame_, prev_stamp_, &T_ic_prev) && lookup(imu_frame_, camera_frame_, stamp, &T_ic_now)) {
+    if (have_rotation && lookup(imu_frame, camera_frame_, prev_stamp_, &T_ic_prev) &&
+        lookup(imu_frame, camera_frame_, stamp, &T_ic_now)) {
       prior.rotation = Eigen::Quaterniond(T_ic_prev.linear().transpose() * dR_imu.toRotationMatrix() * T_ic_now.linear());
       prior.has_rotation = true;
       ++imu_prior_frames_;
@@ -404,6 +486,7 @@ void KinfuNodelet::processFrame(const ImageConstPtr& depth_msg, const CameraInfo
                  stamp.toSec(), last_stamp_.toSec());
     ++time_jumps_;
     kinfu_.reset();
+    std::lock_guard<std::mutex> imu_lock(imu_mutex_);
     gyro_.clear();
   }
   if (kinfu_ && (camera.width != camera_.width || camera.height != camera_.height ||
@@ -425,7 +508,14 @@ void KinfuNodelet::processFrame(const ImageConstPtr& depth_msg, const CameraInfo
   const bool starting = !kinfu_;
   if (starting && !start(camera, depth_msg->header.frame_id, stamp)) return;
 
-  kinfu_->setConfig(config_);
+  FusionConfig frame_config = config_;
+  double fb = 0.0;
+  {
+    std::lock_guard<std::mutex> lock(imu_mutex_);
+    fb = stereo_fb_;
+  }
+  if (fb > 0.0) frame_config.depth_noise_k = disparity_noise_px_ / fb;  // sigma_z = z^2 sigma_d / (f b)
+  kinfu_->setConfig(frame_config);
   const MotionPrior prior = motionPrior(stamp);  // just the stamp at a start (prev_stamp_ is cleared)
   last_ = kinfu_->track(depth, prior);
   // What must run every frame has run; the model update may wait while a newer frame is already there.
@@ -605,6 +695,8 @@ void KinfuNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   stat.add("volume shifts", shifts_);
   stat.add("reinitialised (camera_info changed)", reinit_);
   stat.add("map levelled by the IMU", map_levelled_ ? "yes" : "no");
+  stat.add("levelled from", level_source_);
+  stat.add("frames waiting for the levelling", frames_waiting_for_level_);
   stat.add("levelling roll, pitch (deg)", std::to_string(level_roll_deg_) + ", " + std::to_string(level_pitch_deg_));
   stat.add("time jumps", time_jumps_);
   stat.add("dropped: encoding", bad_encoding_);
@@ -614,6 +706,8 @@ void KinfuNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   stat.add("zero-copy depth frames", zero_copy_frames_);
   stat.add("frames with an IMU prior", imu_prior_frames_);
   stat.add("frames with an odom prior", odom_prior_frames_);
+  stat.add("depth noise k (sigma_z = k z^2, 1/m)", kinfu_ ? kinfu_->config().depth_noise_k : config_.depth_noise_k);
+  stat.add("icp pixels on the model", last_.icp.overlap);
   for (const auto& g : accepted_guesses_) stat.add("tracked from guess: " + g.first, g.second);
   const LatestSlotStats hand_over = worker_.stats();
   stat.add("stale frames dropped (a newer one came first)", hand_over.dropped);

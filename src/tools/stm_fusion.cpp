@@ -51,6 +51,7 @@ int main(int argc, char** argv) {
       else if (a == "--size-m") config.volume_size_m = std::stod(next());
       else if (a == "--icp-stride") config.icp_fine_stride = std::stoi(next());
       else if (a == "--raycast-level") config.raycast_level = std::stoi(next());
+      else if (a == "--depth-noise") config.depth_noise_k = std::stod(next());
       else if (a == "--intrinsics") {
         if (std::sscanf(next().c_str(), "%lf,%lf,%lf,%lf", &tum_camera.fx, &tum_camera.fy, &tum_camera.cx,
                         &tum_camera.cy) != 4)

@@ -74,7 +74,7 @@ void UpdateBrick(const BrickUpdate& p, const float* wx, const float* wy, const f
     }
 }
 
-int AccumulateIcpRow(const IcpRow& r, float* sums) {
+int AccumulateIcpRow(const IcpRow& r, float* sums, int* overlap) {
   const hn::ScalableTag<float> df;
   const hn::RebindToSigned<decltype(df)> di;
   using V = hn::Vec<decltype(df)>;
@@ -118,6 +118,7 @@ int AccumulateIcpRow(const IcpRow& r, float* sums) {
     const V nx = hn::GatherIndex(df, r.model_normals, mbase);
     m = hn::And(hn::RebindMask(df, mi), hn::Eq(nx, nx));
     if (hn::AllFalse(df, m)) continue;
+    *overlap += static_cast<int>(hn::CountTrue(df, m));  // a model surface to pair with, before the gates
     const V ny = hn::GatherIndex(df, r.model_normals, mbase1), nz = hn::GatherIndex(df, r.model_normals, mbase2);
     const V dx = hn::Sub(px, hn::GatherIndex(df, r.model_vertices, mbase));
     const V dy = hn::Sub(py, hn::GatherIndex(df, r.model_vertices, mbase1));
@@ -131,11 +132,21 @@ int AccumulateIcpRow(const IcpRow& r, float* sums) {
     // Linearised about the camera centre: p' = c + R(w) (p - c) + t.
     const V ax = hn::Sub(px, hn::Set(df, r.t_wc[0])), ay = hn::Sub(py, hn::Set(df, r.t_wc[1])),
             az = hn::Sub(pz, hn::Set(df, r.t_wc[2]));
-    const V j[6] = {hn::IfThenElseZero(m, hn::NegMulAdd(az, ny, hn::Mul(ay, nz))),
-                    hn::IfThenElseZero(m, hn::NegMulAdd(ax, nz, hn::Mul(az, nx))),
-                    hn::IfThenElseZero(m, hn::NegMulAdd(ay, nx, hn::Mul(ax, ny))),
-                    hn::IfThenElseZero(m, nx), hn::IfThenElseZero(m, ny), hn::IfThenElseZero(m, nz)};
-    const V res = hn::IfThenElseZero(m, hn::MulAdd(nx, dx, hn::MulAdd(ny, dy, hn::Mul(nz, dz))));
+    // Each pair weighted by the inverse variance of its point-to-plane residual, sigma^2 = floor^2 +
+    // (k z^2)^2 (the model's and the depth's noise; sigma_z = k z^2 for stereo and structured light
+    // alike), normalised to 1 at z = 0: rows scaled by sqrt(w) = floor / sigma.
+    V sw = one;
+    if (r.noise_k2 > 0.0f) {
+      const V z2 = hn::Mul(vz, vz);
+      const V var = hn::MulAdd(hn::Mul(hn::Set(df, r.noise_k2), z2), z2, hn::Set(df, r.noise_floor2));
+      sw = hn::Mul(hn::Set(df, std::sqrt(r.noise_floor2)), hn::Sqrt(hn::Div(one, var)));
+    }
+    const V swx = hn::Mul(sw, nx), swy = hn::Mul(sw, ny), swz = hn::Mul(sw, nz);
+    const V j[6] = {hn::IfThenElseZero(m, hn::NegMulAdd(az, swy, hn::Mul(ay, swz))),
+                    hn::IfThenElseZero(m, hn::NegMulAdd(ax, swz, hn::Mul(az, swx))),
+                    hn::IfThenElseZero(m, hn::NegMulAdd(ay, swx, hn::Mul(ax, swy))),
+                    hn::IfThenElseZero(m, swx), hn::IfThenElseZero(m, swy), hn::IfThenElseZero(m, swz)};
+    const V res = hn::IfThenElseZero(m, hn::MulAdd(swx, dx, hn::MulAdd(swy, dy, hn::Mul(swz, dz))));
     int k = 0;
     for (int a = 0; a < 6; ++a)
       for (int b = a; b < 6; ++b, ++k) acc[k] = hn::MulAdd(j[a], j[b], acc[k]);
@@ -364,7 +375,9 @@ HWY_EXPORT(AccumulateIcpRow);
 HWY_EXPORT(MarchRow);
 HWY_EXPORT(NormalRow);
 
-int accumulateIcpRow(const IcpRow& row, float* sums) { return HWY_DYNAMIC_DISPATCH(AccumulateIcpRow)(row, sums); }
+int accumulateIcpRow(const IcpRow& row, float* sums, int* overlap) {
+  return HWY_DYNAMIC_DISPATCH(AccumulateIcpRow)(row, sums, overlap);
+}
 
 int marchRow(const RayMarch& m, const RayRow& row, const float* hint, int width, float* t, float* xyz) {
   return HWY_DYNAMIC_DISPATCH(MarchRow)(m, row, hint, width, t, xyz);

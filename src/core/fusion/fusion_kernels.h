@@ -38,10 +38,12 @@ struct IcpRow {
   const float* model_normals;
   int model_cols, model_rows, model_step;
   float gate2, cos_gate;  // squared distance gate (m^2), cosine of the angle gate
+  float noise_floor2, noise_k2;  // residual variance floor^2 + k^2 z^4 (m^2, 1/m^2); k2 = 0: unweighted
 };
 
-// Adds the row's sums to sums[28]; returns the number of pairs.
-int accumulateIcpRow(const IcpRow& row, float* sums);
+// Adds the row's sums to sums[28] and the pixels that found a model surface where they project (before
+// the gates) to *overlap; returns the number of pairs.
+int accumulateIcpRow(const IcpRow& row, float* sums, int* overlap);
 
 // The ray caster's march through the TSDF (raycaster.cpp), a vector of rays at a time: the scalar march is
 // a chain of dependent loads, one sample after another, so rays side by side in lanes overlap their

@@ -85,9 +85,14 @@ std::string KinfuLargeScale::judge(const IcpResult& icp, const Eigen::Isometry3d
   std::ostringstream why;
   if (!icp.solved) {
     why << "ICP had no usable system (too few correspondences)";
-  } else if (icp.inliers < config_.min_inlier_fraction * icp.valid) {
-    why << "ICP inliers " << icp.inliers << " of " << icp.valid << " valid pixels, below "
-        << config_.min_inlier_fraction * 100.0 << " %";
+  } else if (icp.overlap < config_.min_overlap_fraction * icp.valid) {
+    why << "only " << icp.overlap << " of " << icp.valid << " valid pixels project onto the model, below "
+        << config_.min_overlap_fraction * 100.0 << " %";
+  } else if (icp.inliers < config_.min_inlier_fraction * icp.overlap) {
+    // Pixels beyond the volume or the ray-cast model have nothing to pair with: they do not count against
+    // the frame, only the pixels that do have a model surface to agree with.
+    why << "ICP inliers " << icp.inliers << " of the " << icp.overlap << " pixels on the model (" << icp.valid
+        << " valid), below " << config_.min_inlier_fraction * 100.0 << " %";
   } else if (icp.degenerate_directions > config_.max_degenerate_directions) {
     why << "ICP ill-conditioned: " << icp.degenerate_directions << " of 6 directions unconstrained by the depth "
         << "(smallest eigenvalue ratio " << icp.condition << "), a textureless or planar view";

@@ -23,12 +23,14 @@ struct Accumulator {
   double atb[6] = {0};
   double r2 = 0.0;
   int count = 0;
+  int overlap = 0;  // pixels with a model surface where they project, paired or not
 
   void merge(const Accumulator& o) {
     for (int k = 0; k < 21; ++k) ata[k] += o.ata[k];
     for (int a = 0; a < 6; ++a) atb[a] += o.atb[a];
     r2 += o.r2;
     count += o.count;
+    overlap += o.overlap;
   }
 };
 
@@ -42,7 +44,7 @@ void addRowSums(const float s[28], int count, Accumulator* acc) {
 }
 
 Accumulator accumulate(const SurfaceLevel& cur, const SurfaceLevel& mod, const Eigen::Isometry3f& T_wc,
-                       const Eigen::Isometry3f& T_mw, float dist_gate, float cos_gate, int stride) {
+                       const Eigen::Isometry3f& T_mw, float dist_gate, float cos_gate, int stride, double noise_floor_m, double noise_k) {
   const int rows = cur.vertices.rows, cols = cur.vertices.cols;
   const int stripes = std::max(1, std::min(rows, 16));
   std::vector<Accumulator> parts(stripes);
@@ -69,6 +71,8 @@ Accumulator accumulate(const SurfaceLevel& cur, const SurfaceLevel& mod, const E
   row.model_rows = mod.vertices.rows;
   row.model_step = static_cast<int>(mod.vertices.step / sizeof(float));
   row.gate2 = dist_gate * dist_gate;
+  row.noise_floor2 = static_cast<float>(noise_floor_m * noise_floor_m);
+  row.noise_k2 = static_cast<float>(noise_k * noise_k);
   row.cos_gate = cos_gate;
   cv::parallel_for_(cv::Range(0, stripes), [&](const cv::Range& range) {
     fusion_kernels::IcpRow r = row;
@@ -78,7 +82,7 @@ Accumulator accumulate(const SurfaceLevel& cur, const SurfaceLevel& mod, const E
         r.vertices = cur.vertices.ptr<float>(y);
         r.normals = cur.normals.ptr<float>(y);
         float sums[28] = {0.0f};
-        const int count = fusion_kernels::accumulateIcpRow(r, sums);
+        const int count = fusion_kernels::accumulateIcpRow(r, sums, &parts[s].overlap);
         addRowSums(sums, count, &parts[s]);
       }
     }
@@ -151,7 +155,8 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
   for (int level = kPyramidLevels - 1; level >= 0; --level) {
     for (int it = 0; it < config_.icp_iterations[level]; ++it) {
       const Accumulator acc = accumulate(current.level(level), model.levels[level], T.cast<float>(), T_mw, dist_gate,
-                                         cos_gate, level == 0 ? config_.icp_fine_stride : 1);
+                                         cos_gate, level == 0 ? config_.icp_fine_stride : 1, config_.icp_noise_floor_m,
+                                         config_.depth_noise_k);
       Eigen::Matrix<double, 6, 6> A;
       Eigen::Matrix<double, 6, 1> b;
       int k = 0;
@@ -202,8 +207,9 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
   // The finest level's statistics describe the pose returned: recompute them there.
   if (result.solved) {
     const Accumulator acc = accumulate(current.level(0), model.levels[0], T.cast<float>(), T_mw, dist_gate, cos_gate,
-                                       config_.icp_fine_stride);
+                                       config_.icp_fine_stride, 0.0, 0.0);  // unweighted: inliers and rms in metres
     result.inliers = acc.count;
+    result.overlap = acc.overlap;
     result.rms_m = acc.count ? std::sqrt(acc.r2 / acc.count) : 0.0;
   }
   result.T_world_camera = T;

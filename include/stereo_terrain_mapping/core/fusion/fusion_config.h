@@ -19,6 +19,12 @@ struct FusionConfig {
   std::array<int, 3> icp_iterations{{10, 5, 4}};
   double icp_distance_gate_m = 0.10;   // a correspondence farther apart is rejected
   double icp_angle_gate_deg = 20.0;    // normals differing by more are rejected
+  // The depth's noise model, sigma_z = depth_noise_k * z^2 (1/m): stereo's z^2 sigma_d / (f b), 0.0052 for
+  // 1/4 px on the synthetic head (f 400 px, b 0.12 m) and 0.0045 on EuRoC's VI-Sensor; a Kinect's is about
+  // 0.0015. ICP weights each pair by its inverse variance, floor^2 + sigma_z^2, so that far, noisy pixels
+  // do not outvote near ones (0 = unweighted, KinFu's). The ROS layer sets it from camera_info's baseline.
+  double depth_noise_k = 0.0052;
+  double icp_noise_floor_m = 0.005;   // the model's part of a residual's noise: about a voxel
   // Pixel step at the finest level: 2 uses a quarter of the pixels (still ~70k pairs at 640x480), which
   // costs 0.1 mm ATE on 7-Scenes and saves three quarters of the finest iterations.
   int icp_fine_stride = 2;
@@ -36,7 +42,11 @@ struct FusionConfig {
 
   // Tracking failure: any of these marks a frame lost.
   double min_valid_fraction = 0.05;        // of the finest level's pixels with a vertex and a normal
-  double min_inlier_fraction = 0.25;       // of those valid pixels that found a gated correspondence
+  // Of the valid pixels that project onto the ray-cast model (pixels beyond the volume or the model's
+  // extent have nothing to pair with and do not count against the frame), the fraction that found a gated
+  // correspondence.
+  double min_inlier_fraction = 0.25;
+  double min_overlap_fraction = 0.10;      // of the valid pixels, those that project onto the model
   // ICP's 6x6 normal matrix: eigen-directions weaker than icp_degenerate_ratio times the strongest get no
   // update (they keep the initial guess); more than max_degenerate_directions of them is a failure (a
   // plane leaves three: two translations and the rotation about its normal).

@@ -27,6 +27,7 @@ struct IcpResult {
   Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();
   int valid = 0;            // finest-level pixels of the current frame with a vertex and a normal
   int inliers = 0;          // of those, with a gated correspondence in the last iteration
+  int overlap = 0;          // of those, with a model surface where they project (gated or not)
   double condition = 0.0;   // smallest / largest eigenvalue of the last 6x6 normal matrix
   int degenerate_directions = 0;  // eigen-directions below icp_degenerate_ratio, left at the initial guess
   double rms_m = 0.0;       // point-to-plane residual of the inliers

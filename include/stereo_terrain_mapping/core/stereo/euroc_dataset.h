@@ -1,0 +1,54 @@
+// The EuRoC / ASL dataset layout (mav0/cam0, cam1, imu0 with sensor.yaml and data.csv), as the ETH ASL
+// publishes its MAV sequences: the raw, distorted stereo pair with its calibration (pinhole intrinsics,
+// radial-tangential distortion, T_BS body-to-sensor), and the IMU's rates and accelerations (no
+// orientation). The pair's rectification comes from cv::stereoRectify of the two T_BS.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <opencv2/core.hpp>
+
+#include "stereo_terrain_mapping/core/stereo/stereo_rectifier.h"
+
+namespace stm {
+
+struct AslCamera {
+  cv::Size size;
+  cv::Matx33d K = cv::Matx33d::eye();
+  std::vector<double> distortion;  // k1 k2 p1 p2 (radial-tangential, OpenCV's plumb_bob order)
+  Eigen::Isometry3d T_body_sensor = Eigen::Isometry3d::Identity();
+  double rate_hz = 0.0;
+};
+
+struct AslImu {
+  int64_t t_ns = 0;
+  Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();     // rad/s, sensor frame
+  Eigen::Vector3d linear_acceleration = Eigen::Vector3d::Zero();  // m/s^2, sensor frame, gravity included
+};
+
+struct AslStereoSequence {
+  std::string mav0_dir;
+  AslCamera left, right;                     // cam0, cam1
+  Eigen::Isometry3d T_body_imu = Eigen::Isometry3d::Identity();
+  std::vector<int64_t> stamps_ns;            // frames that both cameras have, in time order
+  std::vector<std::string> left_files, right_files;  // absolute paths, one per stamp
+  std::vector<AslImu> imu;
+};
+
+// Reads MAV0_DIR/cam0, cam1 (sensor.yaml, data.csv, data/) and imu0 (sensor.yaml, data.csv, optional).
+// Throws std::runtime_error naming the file and key on anything missing or malformed.
+AslStereoSequence loadAslStereo(const std::string& mav0_dir);
+
+// The pair rectified with cv::stereoRectify (alpha 0: only valid pixels, the same size): left and right
+// calibrations for StereoRectifier (K, D, R, P as camera_info holds them) and the baseline.
+struct RectifiedPair {
+  CameraCalibration left, right;
+  double baseline_m = 0.0;
+  Eigen::Isometry3d T_body_rectleft = Eigen::Isometry3d::Identity();  // the rectified left camera in the body
+};
+RectifiedPair rectifyAslPair(const AslCamera& left, const AslCamera& right);
+
+}  // namespace stm

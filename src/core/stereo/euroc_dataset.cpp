@@ -1,0 +1,190 @@
+#include "stereo_terrain_mapping/core/stereo/euroc_dataset.h"
+
+#include <algorithm>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+#include <opencv2/calib3d.hpp>
+
+namespace stm {
+
+namespace {
+
+std::runtime_error fail(const std::string& file, const std::string& what) {
+  return std::runtime_error(file + ": " + what);
+}
+
+std::vector<double> numbers(const cv::FileNode& node, const std::string& file, const std::string& key) {
+  if (node.empty() || !node.isSeq()) throw fail(file, "'" + key + "' missing or not a list");
+  std::vector<double> out;
+  for (const cv::FileNode& n : node) {
+    if (!n.isReal() && !n.isInt()) throw fail(file, "'" + key + "' holds a non-number");
+    out.push_back(static_cast<double>(n));
+  }
+  return out;
+}
+
+Eigen::Isometry3d readTBS(const cv::FileStorage& fs, const std::string& file) {
+  const std::vector<double> d = numbers(fs["T_BS"]["data"], file, "T_BS.data");
+  if (d.size() != 16) throw fail(file, "'T_BS.data' needs 16 numbers, has " + std::to_string(d.size()));
+  Eigen::Matrix4d M;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) M(r, c) = d[4 * r + c];
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  // Re-orthonormalise: the files give 12 digits, enough for a rotation only to about 1e-12.
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(M.topLeftCorner<3, 3>(), Eigen::ComputeFullU | Eigen::ComputeFullV);
+  T.linear() = svd.matrixU() * svd.matrixV().transpose();
+  T.translation() = M.topRightCorner<3, 1>();
+  return T;
+}
+
+cv::FileStorage openYaml(const std::string& file) {
+  cv::FileStorage fs;
+  try {
+    fs.open(file, cv::FileStorage::READ);
+  } catch (const cv::Exception& e) {
+    throw fail(file, std::string("not readable as YAML: ") + e.what());
+  }
+  if (!fs.isOpened()) throw fail(file, "cannot open");
+  return fs;
+}
+
+AslCamera readCamera(const std::string& dir) {
+  const std::string file = dir + "/sensor.yaml";
+  cv::FileStorage fs = openYaml(file);
+  AslCamera cam;
+  const std::vector<double> res = numbers(fs["resolution"], file, "resolution");
+  const std::vector<double> in = numbers(fs["intrinsics"], file, "intrinsics");
+  const std::vector<double> dist = numbers(fs["distortion_coefficients"], file, "distortion_coefficients");
+  if (res.size() != 2 || res[0] < 1 || res[1] < 1) throw fail(file, "'resolution' needs [width, height]");
+  if (in.size() != 4 || !(in[0] > 0) || !(in[1] > 0)) throw fail(file, "'intrinsics' needs [fu, fv, cu, cv], fu, fv > 0");
+  const std::string model = static_cast<std::string>(fs["distortion_model"]);
+  if (model != "radial-tangential" && model != "radtan")
+    throw fail(file, "'distortion_model' is '" + model + "'; only radial-tangential is read");
+  if (dist.size() != 4 && dist.size() != 5) throw fail(file, "'distortion_coefficients' needs k1 k2 p1 p2 [k3]");
+  cam.size = cv::Size(static_cast<int>(res[0]), static_cast<int>(res[1]));
+  cam.K = cv::Matx33d(in[0], 0, in[2], 0, in[1], in[3], 0, 0, 1);
+  cam.distortion = dist;
+  cam.T_body_sensor = readTBS(fs, file);
+  if (!fs["rate_hz"].empty()) cam.rate_hz = static_cast<double>(fs["rate_hz"]);
+  return cam;
+}
+
+// data.csv: "timestamp [ns],filename" after a '#' header line.
+std::map<int64_t, std::string> readImageList(const std::string& dir) {
+  const std::string file = dir + "/data.csv";
+  std::ifstream in(file);
+  if (!in) throw fail(file, "cannot open");
+  std::map<int64_t, std::string> out;
+  std::string line;
+  int line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    const size_t comma = line.find(',');
+    if (comma == std::string::npos) throw fail(file, "line " + std::to_string(line_no) + ": no comma");
+    try {
+      out[std::stoll(line.substr(0, comma))] = dir + "/data/" + line.substr(comma + 1);
+    } catch (const std::exception&) {
+      throw fail(file, "line " + std::to_string(line_no) + ": timestamp is not an integer");
+    }
+  }
+  return out;
+}
+
+std::vector<AslImu> readImu(const std::string& dir) {
+  const std::string file = dir + "/data.csv";
+  std::ifstream in(file);
+  if (!in) return {};
+  std::vector<AslImu> out;
+  std::string line;
+  int line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.empty() || line[0] == '#') continue;
+    std::stringstream ss(line);
+    std::string cell;
+    std::vector<double> v;
+    int64_t t = 0;
+    for (int k = 0; std::getline(ss, cell, ','); ++k) {
+      try {
+        if (k == 0) t = std::stoll(cell);
+        else v.push_back(std::stod(cell));
+      } catch (const std::exception&) {
+        throw fail(file, "line " + std::to_string(line_no) + ", column " + std::to_string(k + 1) + ": not a number");
+      }
+    }
+    if (v.size() != 6) throw fail(file, "line " + std::to_string(line_no) + ": needs 7 columns");
+    AslImu s;
+    s.t_ns = t;
+    s.angular_velocity = Eigen::Vector3d(v[0], v[1], v[2]);
+    s.linear_acceleration = Eigen::Vector3d(v[3], v[4], v[5]);
+    out.push_back(s);
+  }
+  return out;
+}
+
+}  // namespace
+
+AslStereoSequence loadAslStereo(const std::string& mav0_dir) {
+  AslStereoSequence seq;
+  seq.mav0_dir = mav0_dir;
+  seq.left = readCamera(mav0_dir + "/cam0");
+  seq.right = readCamera(mav0_dir + "/cam1");
+  const std::map<int64_t, std::string> left = readImageList(mav0_dir + "/cam0");
+  const std::map<int64_t, std::string> right = readImageList(mav0_dir + "/cam1");
+  for (const auto& l : left) {
+    const auto r = right.find(l.first);
+    if (r == right.end()) continue;  // EuRoC's cameras are triggered together: same stamp or no pair
+    seq.stamps_ns.push_back(l.first);
+    seq.left_files.push_back(l.second);
+    seq.right_files.push_back(r->second);
+  }
+  if (seq.stamps_ns.empty()) throw fail(mav0_dir, "cam0 and cam1 share no timestamp");
+  std::ifstream imu_yaml(mav0_dir + "/imu0/sensor.yaml");
+  if (imu_yaml) {
+    imu_yaml.close();
+    cv::FileStorage fs = openYaml(mav0_dir + "/imu0/sensor.yaml");
+    seq.T_body_imu = readTBS(fs, mav0_dir + "/imu0/sensor.yaml");
+    seq.imu = readImu(mav0_dir + "/imu0");
+  }
+  return seq;
+}
+
+RectifiedPair rectifyAslPair(const AslCamera& left, const AslCamera& right) {
+  // x_right = R x_left + T: the left camera's frame seen from the right one's.
+  const Eigen::Isometry3d T_right_left = right.T_body_sensor.inverse() * left.T_body_sensor;
+  cv::Matx33d R;
+  cv::Vec3d T;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) R(r, c) = T_right_left.linear()(r, c);
+    T[r] = T_right_left.translation()[r];
+  }
+  cv::Mat R1, R2, P1, P2, Q;
+  cv::stereoRectify(left.K, left.distortion, right.K, right.distortion, left.size, R, T, R1, R2, P1, P2, Q,
+                    cv::CALIB_ZERO_DISPARITY, 0.0, left.size);
+  RectifiedPair out;
+  out.left.size = left.size;
+  out.right.size = right.size;
+  out.left.K = left.K;
+  out.right.K = right.K;
+  out.left.D = cv::Mat(left.distortion, true).reshape(1, 1);
+  out.right.D = cv::Mat(right.distortion, true).reshape(1, 1);
+  out.left.R = cv::Matx33d(R1);
+  out.right.R = cv::Matx33d(R2);
+  out.left.P = cv::Matx34d(P1);
+  out.right.P = cv::Matx34d(P2);
+  out.baseline_m = -P2.at<double>(0, 3) / P2.at<double>(0, 0);
+  // The rectified left camera: the raw left camera rotated by R1 (x_rect = R1 x_raw).
+  Eigen::Matrix3d R1e;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) R1e(r, c) = R1.at<double>(r, c);
+  out.T_body_rectleft = left.T_body_sensor;
+  out.T_body_rectleft.linear() = left.T_body_sensor.linear() * R1e.transpose();
+  return out;
+}
+
+}  // namespace stm

@@ -1,0 +1,146 @@
+// stm_dataset_to_bag: a public stereo dataset in the EuRoC / ASL layout as a bag on the package's topics,
+// to replay through the pipeline (launch/replay.launch):
+//
+//   stm_dataset_to_bag --euroc MAV0_DIR --out FILE.bag [--max-frames N] [--start S]
+//
+// Written: the raw (distorted) mono8 pair on stereo/{left,right}/image_raw with camera_info from the
+// calibration (plumb_bob distortion, the pair's rectification from cv::stereoRectify of the two T_BS:
+// R and P as stereo_image_proc reads them), imu/data (rates and accelerations; no orientation:
+// orientation_covariance[0] = -1, REP-145) and /tf_static base_link -> imu_link and base_link -> the two
+// optical frames. The optical frames are the rectified cameras (the raw ones rotated by R), which is the
+// frame the stereo nodelet's depth and points are in. base_link is the dataset's body frame.
+#include <cstdio>
+#include <iostream>
+#include <string>
+
+#include <opencv2/imgcodecs.hpp>
+#include <rosbag/bag.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Imu.h>
+#include <tf2_msgs/TFMessage.h>
+
+#include "command_line.h"
+#include "stereo_terrain_mapping/core/stereo/euroc_dataset.h"
+#include "stereo_terrain_mapping/ros/conversions.h"
+
+namespace {
+
+const char* kUsage = "usage: stm_dataset_to_bag --euroc MAV0_DIR --out FILE.bag [--max-frames N] [--start S]\n";
+
+sensor_msgs::CameraInfo cameraInfo(const stm::CameraCalibration& c, const std::string& frame, const ros::Time& t) {
+  sensor_msgs::CameraInfo info;
+  info.header.stamp = t;
+  info.header.frame_id = frame;
+  info.width = static_cast<uint32_t>(c.size.width);
+  info.height = static_cast<uint32_t>(c.size.height);
+  info.distortion_model = "plumb_bob";
+  for (int i = 0; i < c.D.cols; ++i) info.D.push_back(c.D.at<double>(0, i));
+  while (info.D.size() < 5) info.D.push_back(0.0);  // plumb_bob: k1 k2 t1 t2 k3
+  for (int i = 0; i < 9; ++i) {
+    info.K[i] = c.K.val[i];
+    info.R[i] = c.R.val[i];
+  }
+  for (int i = 0; i < 12; ++i) info.P[i] = c.P.val[i];
+  return info;
+}
+
+geometry_msgs::TransformStamped stamped(const Eigen::Isometry3d& T, const std::string& parent, const std::string& child,
+                                        const ros::Time& t) {
+  geometry_msgs::TransformStamped m;
+  m.header.stamp = t;
+  m.header.frame_id = parent;
+  m.child_frame_id = child;
+  m.transform = stm::toTransformMsg(T);
+  return m;
+}
+
+ros::Time fromNs(int64_t ns) {
+  ros::Time t;
+  t.fromNSec(static_cast<uint64_t>(ns));
+  return t;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string euroc, out;
+  int max_frames = -1, start = 0;
+  try {
+    for (stm::CommandLine args(argc, argv); args.next();) {
+      const std::string& a = args.flag();
+      if (a == "--euroc") euroc = args.value();
+      else if (a == "--out") out = args.value();
+      else if (a == "--max-frames") max_frames = std::stoi(args.value());
+      else if (a == "--start") start = std::stoi(args.value());
+      else args.unknown();
+    }
+    if (euroc.empty() || out.empty()) throw std::invalid_argument("--euroc and --out are required");
+    if (start < 0) throw std::invalid_argument("--start must be >= 0");
+  } catch (const std::exception& e) {
+    std::cerr << "stm_dataset_to_bag: " << e.what() << "\n" << kUsage;
+    return 2;
+  }
+  try {
+    const stm::AslStereoSequence seq = stm::loadAslStereo(euroc);
+    const stm::RectifiedPair pair = stm::rectifyAslPair(seq.left, seq.right);
+    const int n = static_cast<int>(seq.stamps_ns.size());
+    const int end = max_frames < 0 ? n : std::min(n, start + max_frames);
+    if (start >= end) throw std::runtime_error("no frame in --start/--max-frames range");
+    rosbag::Bag bag(out, rosbag::bagmode::Write);
+    const ros::Time t0 = fromNs(seq.stamps_ns[start]), t_end = fromNs(seq.stamps_ns[end - 1]);
+
+    // The right rectified camera sits one baseline along the left one's x.
+    Eigen::Isometry3d T_left_right = Eigen::Isometry3d::Identity();
+    T_left_right.translation().x() = pair.baseline_m;
+    tf2_msgs::TFMessage statics;
+    statics.transforms.push_back(stamped(seq.T_body_imu, "base_link", "imu_link", t0));
+    statics.transforms.push_back(stamped(pair.T_body_rectleft, "base_link", "camera_left_optical_frame", t0));
+    statics.transforms.push_back(
+        stamped(pair.T_body_rectleft * T_left_right, "base_link", "camera_right_optical_frame", t0));
+    auto header = boost::make_shared<ros::M_string>();
+    (*header)["callerid"] = "/stm_dataset_to_bag";
+    (*header)["latching"] = "1";
+    (*header)["type"] = ros::message_traits::datatype<tf2_msgs::TFMessage>();
+    (*header)["md5sum"] = ros::message_traits::md5sum<tf2_msgs::TFMessage>();
+    (*header)["message_definition"] = ros::message_traits::definition<tf2_msgs::TFMessage>();
+    bag.write("/tf_static", t0, statics, header);
+
+    int imu_written = 0;
+    for (const stm::AslImu& s : seq.imu) {
+      const ros::Time t = fromNs(s.t_ns);
+      if (t < t0 - ros::Duration(0.5) || t > t_end) continue;  // half a second before the first frame, for levelling
+      sensor_msgs::Imu m;
+      m.header.stamp = t;
+      m.header.frame_id = "imu_link";
+      m.orientation.w = 1.0;
+      m.orientation_covariance[0] = -1.0;  // REP-145: no orientation
+      m.angular_velocity.x = s.angular_velocity.x();
+      m.angular_velocity.y = s.angular_velocity.y();
+      m.angular_velocity.z = s.angular_velocity.z();
+      m.linear_acceleration.x = s.linear_acceleration.x();
+      m.linear_acceleration.y = s.linear_acceleration.y();
+      m.linear_acceleration.z = s.linear_acceleration.z();
+      bag.write("/imu/data", t, m);
+      ++imu_written;
+    }
+    for (int k = start; k < end; ++k) {
+      const ros::Time t = fromNs(seq.stamps_ns[k]);
+      const cv::Mat left = cv::imread(seq.left_files[k], cv::IMREAD_GRAYSCALE);
+      const cv::Mat right = cv::imread(seq.right_files[k], cv::IMREAD_GRAYSCALE);
+      if (left.empty() || right.empty()) throw std::runtime_error("cannot read " + seq.left_files[k] + " or its pair");
+      bag.write("/stereo/left/image_raw", t, *stm::toImageMsg(left, "mono8", "camera_left_optical_frame", t));
+      bag.write("/stereo/right/image_raw", t, *stm::toImageMsg(right, "mono8", "camera_right_optical_frame", t));
+      bag.write("/stereo/left/camera_info", t, cameraInfo(pair.left, "camera_left_optical_frame", t));
+      bag.write("/stereo/right/camera_info", t, cameraInfo(pair.right, "camera_right_optical_frame", t));
+    }
+    bag.close();
+    std::printf("stm_dataset_to_bag: %s: %d stereo frames (%dx%d, baseline %.4f m, f %.1f px after rectification), "
+                "%d IMU samples -> %s\n",
+                euroc.c_str(), end - start, seq.left.size.width, seq.left.size.height, pair.baseline_m,
+                pair.left.P(0, 0), imu_written, out.c_str());
+  } catch (const std::exception& e) {
+    std::cerr << "stm_dataset_to_bag: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
