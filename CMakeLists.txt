@@ -54,6 +54,7 @@ add_library(stm_core
   src/core/stereo/sad_matcher.cpp
   src/core/stereo/sad_kernels.cpp
   src/core/stereo/disparity_filters.cpp
+  src/core/stereo/window_masks.cpp
   src/core/stereo/stereo_rectifier.cpp
   src/core/stereo/stereo_pipeline.cpp
   src/core/stereo/disparity_metrics.cpp

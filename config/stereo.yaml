@@ -8,6 +8,9 @@ uniqueness_ratio: 0
 left_right_check: false
 temporal_fill: true
 median_fill: true
+saturation_level: 250         # grey levels; flat windows more than max_saturated_fraction saturated give no depth
+max_saturated_fraction: 0.5
+texture_threshold: 0.0        # mean |edge| in the window, grey levels; 0 = off (see README for the measurements)
 speckle_window_size: 100
 speckle_range: 1.0
 approximate_sync: false

@@ -8,6 +8,7 @@
   <arg name="enable_kinfu" default="true" doc="run the mapping nodelet"/>
   <arg name="enable_terrain" default="true" doc="run the terrain nodelet"/>
   <arg name="output_dir" default="/tmp/stereo_terrain_mapping" doc="the only folder services may write into"/>
+  <arg name="enable_static_tf" default="true" doc="the head's static transforms (false for a bag with its own /tf_static, as stm_dataset_to_bag writes)"/>
 
   <include file="$(find stereo_terrain_mapping)/launch/pipeline.launch">
     <arg name="ns" value="$(arg ns)"/>
@@ -16,6 +17,7 @@
     <arg name="enable_kinfu" value="$(arg enable_kinfu)"/>
     <arg name="enable_terrain" value="$(arg enable_terrain)"/>
     <arg name="output_dir" value="$(arg output_dir)"/>
+    <arg name="enable_static_tf" value="$(arg enable_static_tf)"/>
   </include>
   <node pkg="rosbag" type="play" name="player" required="true" output="screen"
         args="--clock --delay=$(arg delay) --rate=$(arg rate) $(arg bag)"/>

@@ -174,6 +174,9 @@ void StereoNodelet::reconfigureCb(stereo_terrain_mapping::StereoConfig& c, uint3
   core.temporal_fill = c.temporal_fill;
   core.median_fill = c.median_fill;
   core.speckle_window_size = c.speckle_window_size;
+  core.saturation_level = c.saturation_level;
+  core.max_saturated_fraction = c.max_saturated_fraction;
+  core.texture_threshold = c.texture_threshold;
   core.speckle_range = c.speckle_range;
   core.repair();
   // Repair rather than fail: report the values actually used back to the client.
@@ -345,6 +348,7 @@ void StereoNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) 
   stat.add("sync failures", unsynced_.load());
   stat.add("time jumps", time_jumps_.load());
   stat.add("last frame ms", last_ms_);
+  stat.add("last pixels masked (saturated or textureless)", pipeline_.lastTimings().masked_pixels);
   stat.add("rectification", rectifier_.passthrough() ? "passthrough (input rectified)" : "remap");
   const LatestSlotStats hand_over = worker_.stats();
   stat.add("stale pairs dropped (a newer one came first)", hand_over.dropped);

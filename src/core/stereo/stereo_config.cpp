@@ -14,6 +14,9 @@ void StereoConfig::repair() {
   left_right_max_diff = std::max(0, left_right_max_diff);
   speckle_window_size = std::max(0, speckle_window_size);
   speckle_range = std::max(0.0, speckle_range);
+  saturation_level = std::clamp(saturation_level, 0, 255);
+  max_saturated_fraction = std::clamp(max_saturated_fraction, 0.0, 1.0);
+  texture_threshold = std::max(0.0, texture_threshold);
 }
 
 }  // namespace stm

@@ -5,6 +5,7 @@
 #include "stereo_terrain_mapping/core/common/speckle_filter.h"
 #include "stereo_terrain_mapping/core/stereo/disparity_filters.h"
 #include "stereo_terrain_mapping/core/stereo/edge_prefilter.h"
+#include "stereo_terrain_mapping/core/stereo/window_masks.h"
 
 namespace stm {
 namespace {
@@ -32,6 +33,14 @@ void StereoPipeline::process(const cv::Mat& left, const cv::Mat& right, cv::Mat&
   if (previous_.size() != disparity.size()) previous_.release();
   fillDisparityHoles(disparity, previous_, c.temporal_fill, c.median_fill);
   removeSpeckles(&disparity, c.speckle_window_size, static_cast<float>(c.speckle_range), &speckle_scratch_);
+  // After the fillers, so that nothing fills these windows back from their neighbours or the last frame.
+  WindowMaskConfig masks;
+  masks.window_size = c.window_size;
+  masks.saturation_level = c.saturation_level;
+  masks.max_saturated_fraction = c.max_saturated_fraction;
+  masks.texture_threshold = c.texture_threshold;
+  masks.prefilter_cap = c.prefilter_cap;
+  timings_.masked_pixels = maskUnreliableWindows(left, left_edges_, masks, &disparity, &mask_a_, &mask_b_);
   if (c.temporal_fill) disparity.copyTo(previous_);
   timings_.filter_ms = msSince(t0);
 }

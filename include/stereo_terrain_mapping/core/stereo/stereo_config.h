@@ -20,6 +20,12 @@ struct StereoConfig {
   bool median_fill = true;
   int speckle_window_size = 100;  // px, largest region removed as a speckle; 0 disables the filter
   double speckle_range = 1.0;     // px, disparity step that separates speckle regions
+  // Real images (window_masks.h): no depth from flat windows more than max_saturated_fraction saturated (at or
+  // above saturation_level; 0 = off) or, with a texture_threshold (mean |edge| in grey levels, 0 = off),
+  // from textureless ones.
+  int saturation_level = 250;
+  double max_saturated_fraction = 0.5;
+  double texture_threshold = 0.0;
 
   // Repairs values instead of failing: window forced odd and into [5, 21], disparities to a multiple of 16
   // and at least 16, min disparity non-negative, cap into [1, 63].

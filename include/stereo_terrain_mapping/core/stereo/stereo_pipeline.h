@@ -1,5 +1,5 @@
 // The whole depth step for one rectified pair: edge prefilter, SAD matching with sub-pixel refinement, the
-// paper's temporal/median hole filler and the speckle filter. Holds the previous frame for the temporal
+// paper's temporal/median hole filler, the speckle filter and the real images' window masks. Holds the previous frame for the temporal
 // fill and every buffer, so a frame allocates nothing once sizes settle.
 #pragma once
 
@@ -13,6 +13,7 @@ namespace stm {
 
 struct StereoTimings {
   double prefilter_ms = 0.0, match_ms = 0.0, filter_ms = 0.0;
+  int masked_pixels = 0;  // disparities cleared by the saturation and texture masks (window_masks.h)
   double total() const { return prefilter_ms + match_ms + filter_ms; }
 };
 
@@ -30,7 +31,7 @@ class StereoPipeline {
 
  private:
   SadMatcher matcher_;
-  cv::Mat left_edges_, right_edges_, previous_;
+  cv::Mat left_edges_, right_edges_, previous_, mask_a_, mask_b_;
   SpeckleScratch speckle_scratch_;
   StereoTimings timings_;
 };
