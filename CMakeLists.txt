@@ -118,6 +118,7 @@ add_library(stm_ros
   src/ros/image_views.cpp
   src/ros/zero_copy_audit.cpp
   src/ros/point_clouds.cpp
+  src/ros/cloud_layout.cpp
   src/ros/tf_lookup.cpp
   src/ros/calibration_output.cpp
 )

@@ -31,6 +31,7 @@
 #include "stereo_terrain_mapping/core/common/output_path.h"
 #include "stereo_terrain_mapping/core/terrain/terrain_files.h"
 #include "stereo_terrain_mapping/core/terrain/terrain_mapper.h"
+#include "stereo_terrain_mapping/ros/cloud_layout.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
 #include "stereo_terrain_mapping/ros/point_clouds.h"
 #include "stereo_terrain_mapping/ros/tf_lookup.h"
@@ -57,10 +58,6 @@ class TerrainNodelet : public nodelet::Nodelet {
   bool resetSrv(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat);
 
-  // Byte offset of x with y and z following as float32, or false (with why) for any other layout.
-  static bool xyzLayout(const PointCloud2& cloud, size_t* offset, std::string* why);
-  // The same for normal_x, normal_y, normal_z; false when the cloud has none (or in another layout).
-  static bool normalLayout(const PointCloud2& cloud, size_t* offset);
   bool lookup(const std::string& target, const std::string& source, const ros::Time& stamp, Eigen::Isometry3d* T,
               std::string* why);
   void publish(const ros::Time& stamp);
@@ -208,54 +205,6 @@ void TerrainNodelet::reconfigureCb(stereo_terrain_mapping::TerrainConfig& c, uin
   else if (!mapper_.empty()) mapper_.recompute(mapper_.T_grid_base());
 }
 
-bool TerrainNodelet::xyzLayout(const PointCloud2& cloud, size_t* offset, std::string* why) {
-  const sensor_msgs::PointField *x = nullptr, *y = nullptr, *z = nullptr;
-  for (const sensor_msgs::PointField& f : cloud.fields) {
-    if (f.name == "x") x = &f;
-    if (f.name == "y") y = &f;
-    if (f.name == "z") z = &f;
-  }
-  if (!x || !y || !z) {
-    *why = "no x, y and z fields";
-    return false;
-  }
-  if (x->datatype != sensor_msgs::PointField::FLOAT32 || y->datatype != sensor_msgs::PointField::FLOAT32 ||
-      z->datatype != sensor_msgs::PointField::FLOAT32 || y->offset != x->offset + 4 || z->offset != x->offset + 8) {
-    *why = "x, y, z are not consecutive float32 fields";
-    return false;
-  }
-  if (cloud.is_bigendian) {
-    *why = "big-endian data";
-    return false;
-  }
-  // 64-bit arithmetic: width * point_step and (height - 1) * row_step wrap in 32 bits for crafted clouds.
-  const uint64_t n = static_cast<uint64_t>(cloud.width) * cloud.height;
-  const uint64_t row_bytes = static_cast<uint64_t>(cloud.width) * cloud.point_step;
-  const uint64_t needed = (cloud.height ? static_cast<uint64_t>(cloud.height - 1) * cloud.row_step : 0) + row_bytes;
-  if (static_cast<uint64_t>(cloud.point_step) < static_cast<uint64_t>(x->offset) + 12 || cloud.row_step < row_bytes ||
-      cloud.data.size() < needed || (cloud.height > 1 && cloud.row_step != row_bytes && n > 0)) {
-    *why = "point_step, row_step and the data size disagree (or rows are padded)";
-    return false;
-  }
-  *offset = x->offset;
-  return true;
-}
-
-bool TerrainNodelet::normalLayout(const PointCloud2& cloud, size_t* offset) {
-  const sensor_msgs::PointField *x = nullptr, *y = nullptr, *z = nullptr;
-  for (const sensor_msgs::PointField& f : cloud.fields) {
-    if (f.name == "normal_x") x = &f;
-    if (f.name == "normal_y") y = &f;
-    if (f.name == "normal_z") z = &f;
-  }
-  if (!x || !y || !z || x->datatype != sensor_msgs::PointField::FLOAT32 || y->datatype != sensor_msgs::PointField::FLOAT32 ||
-      z->datatype != sensor_msgs::PointField::FLOAT32 || y->offset != x->offset + 4 || z->offset != x->offset + 8 ||
-      static_cast<uint64_t>(cloud.point_step) < static_cast<uint64_t>(x->offset) + 12)
-    return false;
-  *offset = x->offset;
-  return true;
-}
-
 bool TerrainNodelet::lookup(const std::string& target, const std::string& source, const ros::Time& stamp,
                             Eigen::Isometry3d* T, std::string* why) {
   return lookupTransformWall(*tf_buffer_, target, source, stamp, tf_timeout_, T, why);
@@ -268,15 +217,15 @@ void TerrainNodelet::processCloud(const PointCloud2ConstPtr& cloud) {
   ++clouds_;
   if (wasPublishedInThisProcess(cloud.get(), cloud->header.stamp)) ++zero_copy_clouds_;
   const ros::Time stamp = cloud->header.stamp;
-  size_t offset = 0;
+  CloudLayout layout;
   std::string why;
-  if (!xyzLayout(*cloud, &offset, &why)) {
+  if (!parseCloudLayout(*cloud, &layout, &why)) {
     ++bad_layout_;
     last_problem_ = "cloud dropped: " + why;
     NODELET_ERROR_THROTTLE(5.0, "terrain: cloud on %s dropped: %s", sub_cloud_.getTopic().c_str(), why.c_str());
     return;
   }
-  const size_t n = static_cast<size_t>(cloud->width) * cloud->height;
+  const size_t n = layout.points;
   if (n == 0) {
     ++empty_;
     last_problem_ = "empty cloud";
@@ -313,10 +262,9 @@ void TerrainNodelet::processCloud(const PointCloud2ConstPtr& cloud) {
     }
   }
   const ros::WallTime t0 = ros::WallTime::now();
-  size_t normal_offset = 0;
-  const bool normals = use_normals_ && normalLayout(*cloud, &normal_offset);
-  last_ = mapper_.update(cloud->data.data() + offset, n, cloud->point_step, T_map_cloud, sensor, T_map_base,
-                         normals ? cloud->data.data() + normal_offset : nullptr,
+  const bool normals = use_normals_ && layout.has_normals;
+  last_ = mapper_.update(cloud->data.data() + layout.xyz_offset, n, cloud->point_step, T_map_cloud, sensor, T_map_base,
+                         normals ? cloud->data.data() + layout.normal_offset : nullptr,
                          cloud->height > 1 ? static_cast<int>(cloud->width) : 0);
   last_total_ms_ = (ros::WallTime::now() - t0).toSec() * 1000.0;
   if (last_.decimation > 1) {
