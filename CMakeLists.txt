@@ -151,7 +151,7 @@ target_link_libraries(stm_disparity stm_core)
 
 add_executable(stm_fusion src/tools/stm_fusion.cpp)
 target_link_libraries(stm_fusion stm_core)
-add_executable(stm_dataset_to_bag src/tools/stm_dataset_to_bag.cpp)
+add_executable(stm_dataset_to_bag src/tools/stm_dataset_to_bag.cpp src/tools/bag_writer.cpp)
 target_link_libraries(stm_dataset_to_bag stm_ros)
 add_executable(stm_terrain_eval src/tools/stm_terrain_eval.cpp)
 target_link_libraries(stm_terrain_eval stm_core)

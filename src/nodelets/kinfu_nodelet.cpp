@@ -42,6 +42,7 @@
 #include "stereo_terrain_mapping/core/fusion/gyro_integrator.h"
 #include "stereo_terrain_mapping/core/fusion/kinfu_large_scale.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
+#include "stereo_terrain_mapping/ros/hand_over_diagnostics.h"
 #include "stereo_terrain_mapping/ros/point_clouds.h"
 #include "stereo_terrain_mapping/ros/tf_lookup.h"
 #include "stereo_terrain_mapping/ros/zero_copy_audit.h"
@@ -709,14 +710,9 @@ void KinfuNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   stat.add("depth noise k (sigma_z = k z^2, 1/m)", kinfu_ ? kinfu_->config().depth_noise_k : config_.depth_noise_k);
   stat.add("icp pixels on the model", last_.icp.overlap);
   for (const auto& g : accepted_guesses_) stat.add("tracked from guess: " + g.first, g.second);
-  const LatestSlotStats hand_over = worker_.stats();
-  stat.add("stale frames dropped (a newer one came first)", hand_over.dropped);
-  stat.add("stale frame age, last / max (ms)",
-           std::to_string(hand_over.last_dropped_wait_ms) + " / " + std::to_string(hand_over.max_dropped_wait_ms));
-  stat.add("hand-over wait, last frame (ms)", hand_over.last_taken_wait_ms);
+  addHandOverDiagnostics(worker_.stats(), worker_.errors(), stat);
   stat.add("frame age at its pose (ms, ROS time)", last_frame_age_ms_);
   stat.add("model updates skipped (behind)", model_updates_skipped_);
-  stat.add("processing errors", worker_.errors());
   stat.add("last failure", last_failure_);
   stat.add("icp inliers", last_.icp.inliers);
   stat.add("icp iterations", last_.icp.iterations);

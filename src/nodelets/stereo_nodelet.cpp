@@ -32,6 +32,7 @@
 #include "stereo_terrain_mapping/core/stereo/stereo_pipeline.h"
 #include "stereo_terrain_mapping/core/stereo/stereo_rectifier.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
+#include "stereo_terrain_mapping/ros/hand_over_diagnostics.h"
 #include "stereo_terrain_mapping/ros/image_views.h"
 #include "stereo_terrain_mapping/ros/zero_copy_audit.h"
 
@@ -350,12 +351,7 @@ void StereoNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) 
   stat.add("last frame ms", last_ms_);
   stat.add("last pixels masked (saturated or textureless)", pipeline_.lastTimings().masked_pixels);
   stat.add("rectification", rectifier_.passthrough() ? "passthrough (input rectified)" : "remap");
-  const LatestSlotStats hand_over = worker_.stats();
-  stat.add("stale pairs dropped (a newer one came first)", hand_over.dropped);
-  stat.add("stale pair age, last / max (ms)",
-           std::to_string(hand_over.last_dropped_wait_ms) + " / " + std::to_string(hand_over.max_dropped_wait_ms));
-  stat.add("hand-over wait, last pair (ms)", hand_over.last_taken_wait_ms);
-  stat.add("processing errors", worker_.errors());
+  addHandOverDiagnostics(worker_.stats(), worker_.errors(), stat);
 }
 
 }  // namespace stm

@@ -33,6 +33,7 @@
 #include "stereo_terrain_mapping/core/terrain/terrain_mapper.h"
 #include "stereo_terrain_mapping/ros/cloud_layout.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
+#include "stereo_terrain_mapping/ros/hand_over_diagnostics.h"
 #include "stereo_terrain_mapping/ros/point_clouds.h"
 #include "stereo_terrain_mapping/ros/tf_lookup.h"
 #include "stereo_terrain_mapping/ros/zero_copy_audit.h"
@@ -490,12 +491,7 @@ void TerrainNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
   stat.add("dropped: no transform", missing_tf_);
   stat.add("no sensor transform", no_sensor_tf_);
   stat.add("time jumps", time_jumps_);
-  const LatestSlotStats hand_over = worker_.stats();
-  stat.add("stale clouds dropped (a newer one came first)", hand_over.dropped);
-  stat.add("stale cloud age, last / max (ms)",
-           std::to_string(hand_over.last_dropped_wait_ms) + " / " + std::to_string(hand_over.max_dropped_wait_ms));
-  stat.add("hand-over wait, last cloud (ms)", hand_over.last_taken_wait_ms);
-  stat.add("processing errors", worker_.errors());
+  addHandOverDiagnostics(worker_.stats(), worker_.errors(), stat);
 }
 
 }  // namespace stm

@@ -7,6 +7,16 @@
 
 namespace stm {
 
+geometry_msgs::TransformStamped toTransformStamped(const Eigen::Isometry3d& T_parent_child, const std::string& parent,
+                                                   const std::string& child, const ros::Time& stamp) {
+  geometry_msgs::TransformStamped m;
+  m.header.stamp = stamp;
+  m.header.frame_id = parent;
+  m.child_frame_id = child;
+  m.transform = toTransformMsg(T_parent_child);
+  return m;
+}
+
 geometry_msgs::Transform toTransformMsg(const Eigen::Isometry3d& T) {
   geometry_msgs::Transform m;
   const Eigen::Quaterniond q(T.linear());

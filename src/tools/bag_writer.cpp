@@ -8,19 +8,33 @@
 #include "stereo_terrain_mapping/ros/conversions.h"
 
 namespace stm {
-namespace {
-
-geometry_msgs::TransformStamped stamped(const Eigen::Isometry3d& T, const std::string& parent,
-                                        const std::string& child, const ros::Time& t) {
-  geometry_msgs::TransformStamped m;
-  m.header.stamp = t;
-  m.header.frame_id = parent;
-  m.child_frame_id = child;
-  m.transform = toTransformMsg(T);
-  return m;
+void writeLatchedTfStatic(rosbag::Bag* bag, const tf2_msgs::TFMessage& statics, const ros::Time& t,
+                          const std::string& callerid) {
+  auto header = boost::make_shared<ros::M_string>();
+  // A custom connection header replaces rosbag's own, so it must carry the type, md5sum and definition.
+  (*header)["callerid"] = callerid;
+  (*header)["latching"] = "1";
+  (*header)["type"] = ros::message_traits::datatype<tf2_msgs::TFMessage>();
+  (*header)["md5sum"] = ros::message_traits::md5sum<tf2_msgs::TFMessage>();
+  (*header)["message_definition"] = ros::message_traits::definition<tf2_msgs::TFMessage>();
+  bag->write("/tf_static", t, statics, header);
 }
 
-}  // namespace
+sensor_msgs::Imu imuMessage(const ros::Time& t, const std::string& frame, const Eigen::Vector3d& w,
+                            const Eigen::Vector3d& a) {
+  sensor_msgs::Imu m;
+  m.header.stamp = t;
+  m.header.frame_id = frame;
+  m.orientation.w = 1.0;
+  m.orientation_covariance[0] = -1.0;
+  m.angular_velocity.x = w.x();
+  m.angular_velocity.y = w.y();
+  m.angular_velocity.z = w.z();
+  m.linear_acceleration.x = a.x();
+  m.linear_acceleration.y = a.y();
+  m.linear_acceleration.z = a.z();
+  return m;
+}
 
 SequenceBagWriter::SequenceBagWriter(const std::string& path, const SyntheticSequence& sequence,
                                      const std::vector<StaticTransform>& statics)
@@ -30,32 +44,17 @@ SequenceBagWriter::SequenceBagWriter(const std::string& path, const SyntheticSeq
 
 void SequenceBagWriter::writeMotionStreams() {
   const ros::Time t0(sequence_.frameTime(0));
-  // /tf_static, latched like tf2_ros' static broadcaster, so rosbag play re-latches it for late joiners.
   tf2_msgs::TFMessage statics;
-  for (const StaticTransform& s : statics_) statics.transforms.push_back(stamped(s.T_parent_child, s.parent, s.child, t0));
-  auto header = boost::make_shared<ros::M_string>();
-  // A custom connection header replaces rosbag's own, so it must carry the type, md5sum and definition.
-  (*header)["callerid"] = "/stm_synth";
-  (*header)["latching"] = "1";
-  (*header)["type"] = ros::message_traits::datatype<tf2_msgs::TFMessage>();
-  (*header)["md5sum"] = ros::message_traits::md5sum<tf2_msgs::TFMessage>();
-  (*header)["message_definition"] = ros::message_traits::definition<tf2_msgs::TFMessage>();
-  bag_.write("/tf_static", t0, statics, header);
+  for (const StaticTransform& s : statics_)
+    statics.transforms.push_back(toTransformStamped(s.T_parent_child, s.parent, s.child, t0));
+  writeLatchedTfStatic(&bag_, statics, t0, "/stm_synth");
 
   for (const ImuSample& s : sequence_.imuSamples()) {
-    sensor_msgs::Imu m;
-    m.header.stamp = ros::Time(s.t);
-    m.header.frame_id = "base_link";
+    sensor_msgs::Imu m = imuMessage(ros::Time(s.t), "base_link", s.angular_velocity, s.linear_acceleration);
     m.orientation.x = s.orientation_map_base.x();
     m.orientation.y = s.orientation_map_base.y();
     m.orientation.z = s.orientation_map_base.z();
     m.orientation.w = s.orientation_map_base.w();
-    m.angular_velocity.x = s.angular_velocity.x();
-    m.angular_velocity.y = s.angular_velocity.y();
-    m.angular_velocity.z = s.angular_velocity.z();
-    m.linear_acceleration.x = s.linear_acceleration.x();
-    m.linear_acceleration.y = s.linear_acceleration.y();
-    m.linear_acceleration.z = s.linear_acceleration.z();
     const double gv = sequence_.config().gyro_noise_rad_s * sequence_.config().gyro_noise_rad_s;
     const double av = sequence_.config().accel_noise_m_s2 * sequence_.config().accel_noise_m_s2;
     m.orientation_covariance = {1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-6};
@@ -74,8 +73,8 @@ void SequenceBagWriter::writeMotionStreams() {
     bag_.write("/ptu/joint_states", t, js);
     // What the PTU nodelet broadcasts on the robot: the two joints as tf.
     tf2_msgs::TFMessage tf;
-    tf.transforms.push_back(stamped(head.T_ptubase_pan(j.pan_rad), "ptu_base_link", "ptu_pan_link", t));
-    tf.transforms.push_back(stamped(head.T_pan_tilt(j.tilt_rad), "ptu_pan_link", "ptu_tilt_link", t));
+    tf.transforms.push_back(toTransformStamped(head.T_ptubase_pan(j.pan_rad), "ptu_base_link", "ptu_pan_link", t));
+    tf.transforms.push_back(toTransformStamped(head.T_pan_tilt(j.tilt_rad), "ptu_pan_link", "ptu_tilt_link", t));
     bag_.write("/tf", t, tf);
   }
 }

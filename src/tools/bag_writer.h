@@ -10,7 +10,20 @@
 #include "stereo_terrain_mapping/core/synthetic/synthetic_sequence.h"
 #include "stereo_terrain_mapping/ros/calibration_yaml.h"
 
+#include <sensor_msgs/Imu.h>
+#include <tf2_msgs/TFMessage.h>
+
 namespace stm {
+
+// Writes /tf_static latched, as tf2_ros' static broadcaster publishes it, so that rosbag play re-latches it
+// for subscribers that join late. callerid: the writing tool, for the connection header.
+void writeLatchedTfStatic(rosbag::Bag* bag, const tf2_msgs::TFMessage& statics, const ros::Time& t,
+                          const std::string& callerid);
+
+// An imu/data message with the rates and accelerations; the orientation is left to the caller (identity with
+// orientation_covariance[0] = -1, REP-145's "none", until it sets one).
+sensor_msgs::Imu imuMessage(const ros::Time& t, const std::string& frame, const Eigen::Vector3d& angular_velocity,
+                            const Eigen::Vector3d& linear_acceleration);
 
 class SequenceBagWriter {
  public:

@@ -19,6 +19,7 @@
 #include <sensor_msgs/Imu.h>
 #include <tf2_msgs/TFMessage.h>
 
+#include "bag_writer.h"
 #include "command_line.h"
 #include "stereo_terrain_mapping/core/stereo/euroc_dataset.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
@@ -42,16 +43,6 @@ sensor_msgs::CameraInfo cameraInfo(const stm::CameraCalibration& c, const std::s
   }
   for (int i = 0; i < 12; ++i) info.P[i] = c.P.val[i];
   return info;
-}
-
-geometry_msgs::TransformStamped stamped(const Eigen::Isometry3d& T, const std::string& parent, const std::string& child,
-                                        const ros::Time& t) {
-  geometry_msgs::TransformStamped m;
-  m.header.stamp = t;
-  m.header.frame_id = parent;
-  m.child_frame_id = child;
-  m.transform = stm::toTransformMsg(T);
-  return m;
 }
 
 ros::Time fromNs(int64_t ns) {
@@ -93,33 +84,18 @@ int main(int argc, char** argv) {
     Eigen::Isometry3d T_left_right = Eigen::Isometry3d::Identity();
     T_left_right.translation().x() = pair.baseline_m;
     tf2_msgs::TFMessage statics;
-    statics.transforms.push_back(stamped(seq.T_body_imu, "base_link", "imu_link", t0));
-    statics.transforms.push_back(stamped(pair.T_body_rectleft, "base_link", "camera_left_optical_frame", t0));
+    statics.transforms.push_back(stm::toTransformStamped(seq.T_body_imu, "base_link", "imu_link", t0));
+    statics.transforms.push_back(stm::toTransformStamped(pair.T_body_rectleft, "base_link", "camera_left_optical_frame", t0));
     statics.transforms.push_back(
-        stamped(pair.T_body_rectleft * T_left_right, "base_link", "camera_right_optical_frame", t0));
-    auto header = boost::make_shared<ros::M_string>();
-    (*header)["callerid"] = "/stm_dataset_to_bag";
-    (*header)["latching"] = "1";
-    (*header)["type"] = ros::message_traits::datatype<tf2_msgs::TFMessage>();
-    (*header)["md5sum"] = ros::message_traits::md5sum<tf2_msgs::TFMessage>();
-    (*header)["message_definition"] = ros::message_traits::definition<tf2_msgs::TFMessage>();
-    bag.write("/tf_static", t0, statics, header);
+        stm::toTransformStamped(pair.T_body_rectleft * T_left_right, "base_link", "camera_right_optical_frame", t0));
+    stm::writeLatchedTfStatic(&bag, statics, t0, "/stm_dataset_to_bag");
 
     int imu_written = 0;
     for (const stm::AslImu& s : seq.imu) {
       const ros::Time t = fromNs(s.t_ns);
       if (t < t0 - ros::Duration(0.5) || t > t_end) continue;  // half a second before the first frame, for levelling
-      sensor_msgs::Imu m;
-      m.header.stamp = t;
-      m.header.frame_id = "imu_link";
-      m.orientation.w = 1.0;
-      m.orientation_covariance[0] = -1.0;  // REP-145: no orientation
-      m.angular_velocity.x = s.angular_velocity.x();
-      m.angular_velocity.y = s.angular_velocity.y();
-      m.angular_velocity.z = s.angular_velocity.z();
-      m.linear_acceleration.x = s.linear_acceleration.x();
-      m.linear_acceleration.y = s.linear_acceleration.y();
-      m.linear_acceleration.z = s.linear_acceleration.z();
+      // No orientation (REP-145: covariance[0] = -1): EuRoC's ADIS16448 gives rates and accelerations only.
+      const sensor_msgs::Imu m = stm::imuMessage(t, "imu_link", s.angular_velocity, s.linear_acceleration);
       bag.write("/imu/data", t, m);
       ++imu_written;
     }

@@ -22,29 +22,13 @@
 #include "stereo_terrain_mapping/core/calibration/calibration_scene.h"
 #include "stereo_terrain_mapping/core/synthetic/camera_head.h"
 #include "stereo_terrain_mapping/ros/calibration_yaml.h"
+#include "stereo_terrain_mapping/ros/conversions.h"
 #include "wait_for.h"
 
 namespace {
 
 using stm::test::waitFor;
 constexpr double kDeg = M_PI / 180.0;
-
-geometry_msgs::TransformStamped stamped(const Eigen::Isometry3d& T, const std::string& parent, const std::string& child,
-                                        const ros::Time& t) {
-  geometry_msgs::TransformStamped m;
-  m.header.stamp = t;
-  m.header.frame_id = parent;
-  m.child_frame_id = child;
-  m.transform.translation.x = T.translation().x();
-  m.transform.translation.y = T.translation().y();
-  m.transform.translation.z = T.translation().z();
-  const Eigen::Quaterniond q(T.linear());
-  m.transform.rotation.x = q.x();
-  m.transform.rotation.y = q.y();
-  m.transform.rotation.z = q.z();
-  m.transform.rotation.w = q.w();
-  return m;
-}
 
 class CalibrationFootMarker : public ::testing::Test {
  protected:
@@ -63,8 +47,8 @@ class CalibrationFootMarker : public ::testing::Test {
     // The PTU at its nominal joints (the scene's), as the PTU nodelet would publish them.
     const stm::CameraHead head;
     const ros::Time t0 = ros::Time::now();
-    static_tf_.sendTransform({stamped(head.T_ptubase_pan(0.0), "ptu_base_link", "ptu_pan_link", t0),
-                              stamped(head.T_pan_tilt(25.0 * kDeg), "ptu_pan_link", "ptu_tilt_link", t0)});
+    static_tf_.sendTransform({stm::toTransformStamped(head.T_ptubase_pan(0.0), "ptu_base_link", "ptu_pan_link", t0),
+                              stm::toTransformStamped(head.T_pan_tilt(25.0 * kDeg), "ptu_pan_link", "ptu_tilt_link", t0)});
     ASSERT_TRUE(ros::service::waitForService("calibration/solve", 20000));
   }
   double diagNumber(const std::string& key) {
@@ -82,7 +66,7 @@ class CalibrationFootMarker : public ::testing::Test {
     if (marker_base) {
       Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
       T.translation() = *marker_base;
-      tf_.sendTransform(stamped(T, "base_link", "foot_marker", t));
+      tf_.sendTransform(stm::toTransformStamped(T, "base_link", "foot_marker", t));
     }
     cv::Mat l, r;
     stm::renderMarker(left_px, 8.0, 640, 480, 11, &l);

@@ -98,7 +98,7 @@ TEST(Overload, EveryTakenFrameTrackedAndLatencyBoundedByWork) {
               "stale frames dropped by the mapping %s\n",
               rate, est_m.size(), bag_frames, tracked, 1000.0 * ate,
               mapping_diag["model updates skipped (behind)"].c_str(),
-              mapping_diag["stale frames dropped (a newer one came first)"].c_str());
+              mapping_diag["stale inputs dropped (a newer one came first)"].c_str());
   std::printf("stage medians: stereo %.1f, mapping %.1f, terrain %.1f ms; latency image -> cost map median %.1f ms over "
               "%zu maps, bound %.1f ms\n",
               median(stage_ms["stereo"]), median(stage_ms["mapping"]), median(stage_ms["terrain"]),

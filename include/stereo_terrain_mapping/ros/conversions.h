@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 #include <geometry_msgs/Pose.h>
 #include <geometry_msgs/Transform.h>
+#include <geometry_msgs/TransformStamped.h>
 #include <opencv2/core.hpp>
 #include <ros/time.h>
 #include <sensor_msgs/CameraInfo.h>
@@ -16,6 +17,9 @@
 namespace stm {
 
 geometry_msgs::Transform toTransformMsg(const Eigen::Isometry3d& T);
+// T_parent_child as tf's message: child's coordinates into parent's, at stamp.
+geometry_msgs::TransformStamped toTransformStamped(const Eigen::Isometry3d& T_parent_child, const std::string& parent,
+                                                   const std::string& child, const ros::Time& stamp);
 geometry_msgs::Pose toPoseMsg(const Eigen::Isometry3d& T);
 Eigen::Isometry3d fromPoseMsg(const geometry_msgs::Pose& p);
 Eigen::Isometry3d fromTransformMsg(const geometry_msgs::Transform& t);
