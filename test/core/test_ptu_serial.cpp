@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <memory>
 #include <string>
@@ -119,6 +120,28 @@ TEST_F(PtuSerial, NothingOutOfRangeIsEverSent) {
   // Position commands beyond the range land at its edge.
   ASSERT_TRUE(d.moveTo(-10.0, 10.0, 2.0));
   EXPECT_EQ(d.errorReplies(), 0u) << d.error();  // the unit never had to refuse a command
+}
+
+TEST_F(PtuSerial, SpeedsBelowTheUnitsLowerLimitAreNeverSentYetTheirMeanIsKept) {
+  // The unit refuses 0 < |speed| < PL (it keeps its previous speed): a slow compensation command, a third
+  // of PL, must come out as 0 or PL with the right mean, and no command refused.
+  config_.unit.limits.pan.min_speed = config_.unit.limits.tilt.min_speed = 31;
+  startServer();
+  PtuDriver d(driverConfig(), steadySeconds);
+  ASSERT_TRUE(d.connect()) << d.error();
+  EXPECT_EQ(d.unitLimits().pan.min_speed, 31);  // read with PL at connect
+  EXPECT_EQ(d.unitLimits().tilt.min_speed, 31);
+  const double slow = 10.0 * d.unitLimits().pan.radPerPosition();  // 10 positions/s
+  PtuJointReading first, last;
+  ASSERT_TRUE(cycleUntil(&d, 0.0, 0.0, [](const PtuJointReading&) { return true; }, 1.0, &first));
+  const double t0 = steadySeconds();
+  cycleUntil(&d, slow, -slow, [](const PtuJointReading&) { return false; }, 2.0, &last);
+  const double moved = (last.pan_rad - first.pan_rad) / d.unitLimits().pan.radPerPosition();
+  const double expected = 10.0 * (steadySeconds() - t0);
+  std::printf("pan moved %.1f positions at a wanted 10 positions/s (%.1f expected)\n", moved, expected);
+  EXPECT_EQ(d.errorReplies(), 0u) << d.error();
+  EXPECT_NEAR(moved, expected, 0.3 * expected + 5.0);
+  EXPECT_NEAR((first.tilt_rad - last.tilt_rad) / d.unitLimits().tilt.radPerPosition(), moved, 0.3 * expected + 5.0);
 }
 
 TEST_F(PtuSerial, SilentUnitTimesOutAndTheLinkRecovers) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "stereo_terrain_mapping/core/ptu/ptu_protocol.h"
@@ -41,6 +42,7 @@ GazeErrors simulateGazeCompensation(const TerrainScene& scene, const Compensatio
   PtuJointReading reading{nominal.pan, nominal.tilt, 0.0};
   // An exchange in flight: its commands reach the unit at exec_time, its reply arrives at reply_time.
   bool exec_pending = false, reply_pending = false;
+  double carry_pan = 0.0, carry_tilt = 0.0;  // positions/s owed by the lower-speed-limit rounding
   double exec_time = 0.0, reply_time = 0.0, sent_time = 0.0;
   std::string out_batch;
   long pending_pan = 0, pending_tilt = 0;
@@ -65,8 +67,11 @@ GazeErrors simulateGazeCompensation(const TerrainScene& scene, const Compensatio
         next_control += control_dt;  // the last exchange is still on the line: this tick is skipped, as the driver's
       } else if (kind == 1) {  // a control cycle: command from the last reading, then one exchange
         const PanTilt u = controller.command(controller.setpoint(q_imu, omega_imu), reading, next);
-        out_batch = ptu_cmd::speed(PtuAxis::kPan, lim.pan.clampedSpeed(u.pan)) +
-                    ptu_cmd::speed(PtuAxis::kTilt, lim.tilt.clampedSpeed(-u.tilt)) + ptu_cmd::queryBothPositions();
+        // As the driver sends them: never a speed under the unit's lower limit (PtuAxisLimits::acceptedSpeed).
+        const long big = std::numeric_limits<long>::max(), small = std::numeric_limits<long>::min();
+        out_batch = ptu_cmd::speed(PtuAxis::kPan, lim.pan.acceptedSpeed(lim.pan.clampedSpeed(u.pan), &carry_pan, big, small)) +
+                    ptu_cmd::speed(PtuAxis::kTilt, lim.tilt.acceptedSpeed(lim.tilt.clampedSpeed(-u.tilt), &carry_tilt, big, small)) +
+                    ptu_cmd::queryBothPositions();
         sent_time = next;
         exec_time = next + config.reply_latency_s + out_batch.size() * byte_time;
         exec_pending = true;

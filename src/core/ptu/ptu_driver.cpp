@@ -118,7 +118,17 @@ bool PtuDriver::connect() {
     disconnect();
     return false;
   }
+  // The lower speed limit: a speed below it is refused and the unit keeps its previous one. Units that do
+  // not answer PL/TL take any speed.
+  const std::vector<std::string> lower_queries = {queryLowerSpeed(PtuAxis::kPan), queryLowerSpeed(PtuAxis::kTilt)};
+  double lower[2] = {0.0, 0.0};
+  if (transact(lower_queries, &r))
+    for (int i = 0; i < 2; ++i)
+      if (!queryNumber(r, i, &lower[i]) || !(lower[i] >= 0.0)) lower[i] = 0.0;
+  l.pan.min_speed = std::min(l.pan.max_speed, std::lround(lower[0]));
+  l.tilt.min_speed = std::min(l.tilt.max_speed, std::lround(lower[1]));
   limits_ = l;
+  carry_pan_ = carry_tilt_ = 0.0;
   if (config_.acceleration > 0) {
     transact({acceleration(PtuAxis::kPan, config_.acceleration), acceleration(PtuAxis::kTilt, config_.acceleration)}, &r);
   }
@@ -155,13 +165,14 @@ bool PtuDriver::connect() {
   return true;
 }
 
-long PtuDriver::velocityCommand(const PtuAxisLimits& axis, double unit_rad_s, long unit_position) const {
+long PtuDriver::velocityCommand(const PtuAxisLimits& axis, double unit_rad_s, long unit_position, double* carry) const {
   long v = axis.clampedSpeed(unit_rad_s);
   // Never drive into a limit: allow only what reaches it within the stop horizon.
   const double h = std::max(1e-3, config_.stop_horizon_s);
   const long up = static_cast<long>(std::floor((axis.max_position - unit_position) / h));
   const long down = static_cast<long>(std::ceil((axis.min_position - unit_position) / h));
-  return std::clamp(v, std::min(0L, down), std::max(0L, up));
+  v = std::clamp(v, std::min(0L, down), std::max(0L, up));
+  return axis.acceptedSpeed(v, carry, std::max(0L, up), std::min(0L, down));
 }
 
 bool PtuDriver::exchange(double pan_rad_s, double tilt_rad_s, PtuJointReading* reading) {
@@ -172,8 +183,8 @@ bool PtuDriver::exchange(double pan_rad_s, double tilt_rad_s, PtuJointReading* r
   using namespace ptu_cmd;
   std::vector<std::string> cmds;
   if (!velocity_mode_) cmds.push_back(velocityControl());
-  cmds.push_back(speed(PtuAxis::kPan, velocityCommand(limits_.pan, pan_rad_s, last_pan_)));
-  cmds.push_back(speed(PtuAxis::kTilt, velocityCommand(limits_.tilt, -tilt_rad_s, last_tilt_)));
+  cmds.push_back(speed(PtuAxis::kPan, velocityCommand(limits_.pan, pan_rad_s, last_pan_, &carry_pan_)));
+  cmds.push_back(speed(PtuAxis::kTilt, velocityCommand(limits_.tilt, -tilt_rad_s, last_tilt_, &carry_tilt_)));
   const std::size_t first_query = cmds.size();
   if (combined_query_) {
     cmds.push_back(queryBothPositions());
@@ -227,8 +238,11 @@ bool PtuDriver::exchange(double pan_rad_s, double tilt_rad_s, PtuJointReading* r
 bool PtuDriver::moveTo(double pan_rad, double tilt_rad, double speed_rad_s) {
   if (!connected()) return false;
   using namespace ptu_cmd;
-  const long sp = std::max(1L, std::min(limits_.pan.max_speed, limits_.pan.clampedSpeed(std::abs(speed_rad_s))));
-  const long st = std::max(1L, std::min(limits_.tilt.max_speed, limits_.tilt.clampedSpeed(std::abs(speed_rad_s))));
+  // Slew speeds within [lower limit, upper limit]: the unit refuses a slower one.
+  const long sp = std::max(std::max(1L, limits_.pan.min_speed),
+                           std::min(limits_.pan.max_speed, limits_.pan.clampedSpeed(std::abs(speed_rad_s))));
+  const long st = std::max(std::max(1L, limits_.tilt.min_speed),
+                           std::min(limits_.tilt.max_speed, limits_.tilt.clampedSpeed(std::abs(speed_rad_s))));
   std::vector<PtuReply> r;
   const bool ok = transact({independentControl(), speed(PtuAxis::kPan, sp), speed(PtuAxis::kTilt, st),
                             position(PtuAxis::kPan, limits_.pan.clampedPosition(pan_rad)),

@@ -17,6 +17,18 @@ long PtuAxisLimits::clampedSpeed(double rad_per_s) const {
   return static_cast<long>(std::clamp(s, -m, m));
 }
 
+long PtuAxisLimits::acceptedSpeed(long v, double* carry, long max_up, long max_down) const {
+  if (min_speed <= 0 || std::abs(v) >= min_speed || v == 0) {
+    *carry = 0.0;
+    return v;
+  }
+  const double want = v + *carry;
+  long out = std::fabs(want) >= 0.5 * min_speed ? (want > 0 ? min_speed : -min_speed) : 0;
+  if (out > max_up || out < max_down) out = 0;  // the limit itself would overrun the range
+  *carry = std::clamp(want - out, -static_cast<double>(min_speed), static_cast<double>(min_speed));
+  return out;
+}
+
 PtuLimits paperPtuLimits() {
   PtuLimits l;
   const double per_deg = 3600.0 / l.pan.resolution_arcsec;
@@ -26,6 +38,7 @@ PtuLimits paperPtuLimits() {
   l.tilt.max_position = static_cast<long>(std::floor(31.0 * per_deg));
   l.pan.max_speed = l.tilt.max_speed = static_cast<long>(std::floor(145.0 * per_deg));
   l.pan.acceleration = l.tilt.acceleration = 8000;
+  l.pan.min_speed = l.tilt.min_speed = 31;  // positions/s (about 1.6 deg/s): the D46's lower speed limit
   return l;
 }
 

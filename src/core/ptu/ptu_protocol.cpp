@@ -27,6 +27,7 @@ std::string queryResolution(PtuAxis axis) { return query(axis, 'R'); }
 std::string queryMinPosition(PtuAxis axis) { return query(axis, 'N'); }
 std::string queryMaxPosition(PtuAxis axis) { return query(axis, 'X'); }
 std::string queryUpperSpeed(PtuAxis axis) { return query(axis, 'U'); }
+std::string queryLowerSpeed(PtuAxis axis) { return query(axis, 'L'); }
 std::string queryBothPositions() { return "B "; }
 }  // namespace ptu_cmd
 

@@ -134,6 +134,8 @@ std::string PtuSimulator::execute(const std::string& raw, double t) {
     case 'S':
       if (query) return value(std::to_string(a.speed), "Target speed is " + std::to_string(a.speed));
       if (std::abs(*v) > a.limits.max_speed) return error(std::string("Maximum allowable ") + name + " speed exceeded");
+      if (*v != 0 && std::abs(*v) < a.limits.min_speed)
+        return error(std::string("Minimum allowable ") + name + " speed exceeded");  // the speed stays as it was
       if (!velocity_mode_ && *v < 0) return error("Illegal argument");
       a.speed = *v;
       return ok();
@@ -157,6 +159,9 @@ std::string PtuSimulator::execute(const std::string& raw, double t) {
     case 'U':
       if (!query) return error("Illegal argument");
       return value(std::to_string(a.limits.max_speed), "Upper speed limit is " + std::to_string(a.limits.max_speed));
+    case 'L':
+      if (!query) return error("Illegal argument");
+      return value(std::to_string(a.limits.min_speed), "Lower speed limit is " + std::to_string(a.limits.min_speed));
     default:
       return error("Illegal command");
   }

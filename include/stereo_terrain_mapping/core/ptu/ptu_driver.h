@@ -68,7 +68,9 @@ class PtuDriver {
   bool transact(const std::vector<std::string>& commands, std::vector<PtuReply>* replies,
                 std::vector<double>* arrival = nullptr);
   bool queryNumber(const std::vector<PtuReply>& replies, std::size_t i, double* value);
-  long velocityCommand(const PtuAxisLimits& axis, double unit_rad_s, long unit_position) const;
+  // The speed to send, positions/s: clamped to the limits, kept off the range limits, and never in the
+  // band the unit refuses (0 < |v| < min_speed): there 0 or min_speed, the difference carried in *carry.
+  long velocityCommand(const PtuAxisLimits& axis, double unit_rad_s, long unit_position, double* carry) const;
 
   PtuDriverConfig config_;
   std::function<double()> clock_;
@@ -79,6 +81,7 @@ class PtuDriver {
   bool combined_query_ = false;
   bool velocity_mode_ = false;
   long last_pan_ = 0, last_tilt_ = 0;  // unit positions from the last reading
+  double carry_pan_ = 0.0, carry_tilt_ = 0.0;  // positions/s owed by the lower-speed-limit rounding
   std::string error_;
   std::size_t error_replies_ = 0, timeouts_ = 0;
 };

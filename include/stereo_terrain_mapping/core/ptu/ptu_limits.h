@@ -10,6 +10,7 @@ struct PtuAxisLimits {
   long min_position = 0;
   long max_position = 0;
   long max_speed = 0;  // positions/s
+  long min_speed = 0;  // positions/s: the lower speed limit (PL/TL); the unit refuses 0 < |speed| < min_speed
   long acceleration = 0;  // positions/s^2, the unit's ramp (0: not known)
 
   double radPerPosition() const { return resolution_arcsec * M_PI / (180.0 * 3600.0); }
@@ -20,6 +21,11 @@ struct PtuAxisLimits {
   // The nearest position to an angle, clamped into [min_position, max_position].
   long clampedPosition(double rad) const;
   long clampedSpeed(double rad_per_s) const;
+  // A speed the unit accepts (positions/s): v itself unless 0 < |v| < min_speed, which it refuses (keeping its
+  // previous speed); there 0 or +-min_speed, whichever is nearer v plus what earlier cycles still owe, with
+  // the difference carried in *carry to the next cycle, so that over a few cycles the mean is v (error
+  // diffusion). max_up, max_down: the speeds the caller allows (a range limit ahead), 0 included.
+  long acceptedSpeed(long v, double* carry, long max_up, long max_down) const;
 };
 
 struct PtuLimits {

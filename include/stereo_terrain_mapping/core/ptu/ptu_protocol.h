@@ -32,6 +32,7 @@ std::string queryResolution(PtuAxis axis);  // PR / TR: arc-seconds per position
 std::string queryMinPosition(PtuAxis axis);  // PN / TN
 std::string queryMaxPosition(PtuAxis axis);  // PX / TX
 std::string queryUpperSpeed(PtuAxis axis);   // PU / TU: the speed limit, positions/s
+std::string queryLowerSpeed(PtuAxis axis);   // PL / TL: the lowest non-zero speed the unit accepts, positions/s
 std::string queryBothPositions();  // B: pan and tilt in one reply, on units that have it
 }  // namespace ptu_cmd
 
