@@ -2,7 +2,7 @@
 // (paper section IV-C). Thin: reads parameters and messages, runs the ROS-free driver and gaze controller in
 // a control thread at the unit's rate, and publishes what the unit reports.
 //
-// In: imu/data (the body attitude and rate; orientation required), ptu/cmd (JointState, manual positioning:
+// In: imu/data (the attitude and rate, orientation required, moved into ~base_frame through tf), ptu/cmd (JointState, manual positioning:
 // suspends compensation for ~manual_timeout). Out: ptu/joint_states stamped when the unit read its encoders,
 // tf ptu_base_link -> ptu_pan_link -> ptu_tilt_link, diagnostics. The serial link is reopened, with
 // back-off, whenever it fails; resolution and limits are read again each time.
@@ -21,13 +21,17 @@
 #include <pluginlib/class_list_macros.hpp>
 #include <sensor_msgs/Imu.h>
 #include <sensor_msgs/JointState.h>
+#include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_broadcaster.h>
+#include <tf2_ros/transform_listener.h>
 
 #include "stereo_terrain_mapping/PtuConfig.h"
 #include "stereo_terrain_mapping/core/common/steady_clock.h"
 #include "stereo_terrain_mapping/core/ptu/gaze_controller.h"
+#include "stereo_terrain_mapping/core/ptu/imu_mounting.h"
 #include "stereo_terrain_mapping/core/ptu/ptu_driver.h"
 #include "stereo_terrain_mapping/ros/calibration_yaml.h"
+#include "stereo_terrain_mapping/ros/conversions.h"
 
 namespace stm {
 
@@ -90,6 +94,13 @@ class PtuNodelet : public nodelet::Nodelet {
   ros::Subscriber sub_imu_, sub_cmd_;
   ros::Publisher pub_joints_;
   std::unique_ptr<tf2_ros::TransformBroadcaster> tf_broadcaster_;
+  // The IMU's mounting in base_frame_ (static: looked up once per IMU frame), so that an IMU not at identity
+  // in base_link gives the body's attitude and rates, not its own.
+  std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
+  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  std::string base_frame_, imu_mount_frame_;
+  Eigen::Matrix3d R_base_imu_ = Eigen::Matrix3d::Identity();
+  uint64_t imu_without_tf_ = 0;
   std::unique_ptr<dynamic_reconfigure::Server<stereo_terrain_mapping::PtuConfig>> reconfigure_;
   std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
   ros::WallTimer diagnostics_timer_;
@@ -134,6 +145,7 @@ void PtuNodelet::onInit() {
   pnh.param("reconnect_min", reconnect_min_, 0.5);
   pnh.param("reconnect_max", reconnect_max_, 5.0);
   pnh.param("park_on_shutdown", park_on_shutdown_, true);
+  pnh.param<std::string>("base_frame", base_frame_, "base_link");
   pnh.param<std::string>("ptu_base_frame", ptu_base_frame_, "ptu_base_link");
   pnh.param<std::string>("pan_frame", pan_frame_, "ptu_pan_link");
   pnh.param<std::string>("tilt_frame", tilt_frame_, "ptu_tilt_link");
@@ -144,6 +156,8 @@ void PtuNodelet::onInit() {
   controller_ = std::make_unique<GazeController>(GazeConfig(), PdGains(), head_);
   driver_ = std::make_unique<PtuDriver>(driver_config_, steadySeconds);
   tf_broadcaster_ = std::make_unique<tf2_ros::TransformBroadcaster>();
+  tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
+  tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, getNodeHandle());
   pub_joints_ = nh.advertise<sensor_msgs::JointState>("ptu/joint_states", 10);
 
   reconfigure_ = std::make_unique<dynamic_reconfigure::Server<stereo_terrain_mapping::PtuConfig>>(pnh);
@@ -201,9 +215,27 @@ void PtuNodelet::imuCb(const sensor_msgs::ImuConstPtr& imu) {
     NODELET_WARN("ptu: imu/data went back in time by %.3f s (a bag looped?): the gaze heading restarts",
                  (last_imu_stamp_ - imu->header.stamp).toSec());
   }
+  // Into base_frame_ (imuInBase).
+  const std::string& imu_frame = imu->header.frame_id;
+  if (!imu_frame.empty() && imu_frame != base_frame_ && imu_frame != imu_mount_frame_) {
+    try {
+      const geometry_msgs::TransformStamped t = tf_buffer_->lookupTransform(base_frame_, imu_frame, ros::Time(0));
+      R_base_imu_ = fromTransformMsg(t.transform).linear();
+      imu_mount_frame_ = imu_frame;
+      NODELET_INFO("ptu: imu/data is in %s, mounted in %s as tf says", imu_frame.c_str(), base_frame_.c_str());
+    } catch (const tf2::TransformException& e) {
+      ++imu_without_tf_;
+      NODELET_WARN_THROTTLE(5.0, "ptu: no tf %s -> %s yet (%s): imu/data dropped, a wrong mounting would "
+                                 "misdirect the gaze", base_frame_.c_str(), imu_frame.c_str(), e.what());
+      return;
+    }
+  }
+  const Eigen::Matrix3d R_base_imu =
+      imu_frame.empty() || imu_frame == base_frame_ ? Eigen::Matrix3d::Identity() : R_base_imu_;
   last_imu_stamp_ = imu->header.stamp;
-  q_imu_ = q.normalized();
-  omega_imu_ = Eigen::Vector3d(w.x, w.y, w.z);
+  const BodyImu body = imuInBase(R_base_imu, q, Eigen::Vector3d(w.x, w.y, w.z));
+  q_imu_ = body.q_world_base;
+  omega_imu_ = body.omega_base;
   imu_received_ = steadySeconds();
   have_imu_ = true;
 }
@@ -415,6 +447,7 @@ void PtuNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   stat.add("error replies", error_replies_);
   stat.add("noise bytes dropped", dropped_bytes_);
   stat.add("bad imu messages", bad_imu_);
+  stat.add("imu messages without a mounting tf", imu_without_tf_);
   stat.add("imu time jumps", imu_time_jumps_);
   stat.add("bad ptu/cmd messages", bad_cmd_);
   if (!link_error_.empty()) stat.add("last link error", link_error_);

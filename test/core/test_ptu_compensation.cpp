@@ -1,12 +1,15 @@
 // Pointing kinematics and the compensation bound: on the synthetic trot, with the simulated unit's speed and
 // acceleration limits and the serial line's latency, the camera's gaze error under compensation is at most
-// 30% of the error with the head held still (the target), on flat ground and on the stairs.
+// 30% of the error with the head held still (the target), on flat ground and on the stairs; and an
+// IMU mounted rotated in base_link, moved to the body.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
+#include "stereo_terrain_mapping/core/common/rotation.h"
 #include "stereo_terrain_mapping/core/ptu/compensation_simulation.h"
+#include "stereo_terrain_mapping/core/ptu/imu_mounting.h"
 
 namespace stm {
 namespace {
@@ -98,6 +101,28 @@ TEST(CompensationBoundSlowLink, NineteenTwoHundredBaud) {
   const GazeErrors fixed = simulateGazeCompensation(scene, config, false);
   const GazeErrors comp = simulateGazeCompensation(scene, config, true);
   EXPECT_LE(comp.rms_angle_rad, 0.30 * fixed.rms_angle_rad);
+}
+
+}  // namespace
+}  // namespace stm
+
+namespace stm {
+namespace {
+
+TEST(ImuMounting, AMountedImuGivesTheBodysAttitudeAndRates) {
+  // The body pitched 10 deg and yawed 30 deg, turning at 0.5 rad/s about its own z; the IMU mounted rolled
+  // 90 deg and yawed 180 deg in base_link.
+  const Eigen::Matrix3d R_world_base = rotationFromRpy(0.0, 10.0 * M_PI / 180.0, 30.0 * M_PI / 180.0);
+  const Eigen::Matrix3d R_base_imu = rotationFromRpy(M_PI / 2.0, 0.0, M_PI);
+  const Eigen::Vector3d omega_base(0.0, 0.0, 0.5);
+  const Eigen::Quaterniond q_world_imu(R_world_base * R_base_imu);
+  const Eigen::Vector3d omega_imu = R_base_imu.transpose() * omega_base;
+  const BodyImu body = imuInBase(R_base_imu, q_world_imu, omega_imu);
+  EXPECT_LT((body.q_world_base.toRotationMatrix() - R_world_base).norm(), 1e-12);
+  EXPECT_LT((body.omega_base - omega_base).norm(), 1e-12);
+  // Mounted at identity: unchanged.
+  const BodyImu same = imuInBase(Eigen::Matrix3d::Identity(), q_world_imu, omega_imu);
+  EXPECT_LT((same.q_world_base.toRotationMatrix() - q_world_imu.toRotationMatrix()).norm(), 1e-12);
 }
 
 }  // namespace
