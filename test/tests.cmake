@@ -50,6 +50,8 @@ target_compile_definitions(test_calibration_output PRIVATE STM_CALIBRATE="$<TARG
 add_dependencies(test_calibration_output stm_calibrate)
 stm_add_gtest(test_capture_core test/core/test_capture_core.cpp)
 target_link_libraries(test_capture_core stm_capture)
+stm_add_gtest(test_stereo_conversions test/ros/test_stereo_conversions.cpp)
+target_link_libraries(test_stereo_conversions stm_ros)
 stm_add_gtest(test_cloud_layout test/ros/test_cloud_layout.cpp)
 target_link_libraries(test_cloud_layout stm_ros)
 stm_add_gtest(test_calibration_yaml test/ros/test_calibration_yaml.cpp)

@@ -278,10 +278,20 @@ void StereoNodelet::processPair(const ImageConstPtr& l_img, const CameraInfoCons
   disparity_msg->min_disparity = static_cast<float>(cfg.min_disparity);
   disparity_msg->max_disparity = static_cast<float>(cfg.min_disparity + cfg.num_disparities - 1);
   disparity_msg->delta_d = 0.0625f;  // sub-pixel output is continuous; 1/16 px is what downstream may assume
-  disparity_msg->valid_window.x_offset = 0;
+  // The leftmost min + num - 1 columns have no disparity (the search leaves the right image there).
+  const uint32_t invalid_left =
+      std::min<uint32_t>(l_img->width, static_cast<uint32_t>(std::max(0, cfg.min_disparity + cfg.num_disparities - 1)));
+  disparity_msg->valid_window.x_offset = invalid_left;
   disparity_msg->valid_window.y_offset = 0;
-  disparity_msg->valid_window.width = l_img->width;
+  disparity_msg->valid_window.width = l_img->width - invalid_left;
   disparity_msg->valid_window.height = l_img->height;
+  // stereo_msgs/DisparityImage (as stereo_image_proc publishes it): d minus the principal points'
+  // difference, so that Z = f T / d holds for it too.
+  if (camera.doffs_px != 0.0) {
+    disparity -= camera.doffs_px;  // NaN stays NaN
+    disparity_msg->min_disparity -= static_cast<float>(camera.doffs_px);
+    disparity_msg->max_disparity -= static_cast<float>(camera.doffs_px);
+  }
   if (pub_disparity_.getNumSubscribers() > 0) {
     noteZeroCopyPublished(disparity_msg.get(), disparity_msg->header.stamp);
     pub_disparity_.publish(disparity_msg);
@@ -292,7 +302,7 @@ void StereoNodelet::processPair(const ImageConstPtr& l_img, const CameraInfoCons
     auto depth_msg = boost::make_shared<Image>();
     depth_msg->header = l_img->header;
     cv::Mat depth = allocateImageMessage(*depth_msg, l_img->height, l_img->width, CV_32FC1, enc::TYPE_32FC1);
-    disparityToDepth(disparity, camera.left.fx, camera.baseline_m, depth);
+    disparityToDepth(disparity, camera.left.fx, camera.baseline_m, depth);  // already offset by doffs above
     if (want_depth) {
       noteZeroCopyPublished(depth_msg.get(), depth_msg->header.stamp);
       pub_depth_.publish(depth_msg);

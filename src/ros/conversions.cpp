@@ -135,6 +135,7 @@ bool stereoCameraFromInfo(const sensor_msgs::CameraInfo& l, const sensor_msgs::C
     return false;
   }
   out->baseline_m = baseline;
+  out->doffs_px = l.P[2] - r.P[2];  // cx_left - cx_right of the rectified projections
   return true;
 }
 

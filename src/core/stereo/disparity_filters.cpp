@@ -70,15 +70,20 @@ void fillDisparityHoles(cv::Mat& disparity, const cv::Mat& previous, bool use_pr
   });
 }
 
-void disparityToDepth(const cv::Mat& disparity, double focal_px, double baseline_m, cv::Mat& depth) {
+void disparityToDepth(const cv::Mat& disparity, double focal_px, double baseline_m, cv::Mat& depth,
+                      double doffs_px) {
   CV_Assert(disparity.type() == CV_32FC1);
   depth.create(disparity.size(), CV_32FC1);
   const float fb = static_cast<float>(focal_px * baseline_m);
+  const float doffs = static_cast<float>(doffs_px);
   const float nan = std::numeric_limits<float>::quiet_NaN();
   for (int y = 0; y < disparity.rows; ++y) {
     const float* d = disparity.ptr<float>(y);
     float* z = depth.ptr<float>(y);
-    for (int x = 0; x < disparity.cols; ++x) z[x] = d[x] > 0.0f ? fb / d[x] : nan;  // NaN > 0 is false
+    for (int x = 0; x < disparity.cols; ++x) {
+      const float dd = d[x] - doffs;
+      z[x] = dd > 0.0f ? fb / dd : nan;  // NaN > 0 is false
+    }
   }
 }
 

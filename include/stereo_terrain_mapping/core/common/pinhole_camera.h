@@ -44,9 +44,12 @@ struct PinholeCamera {
 struct StereoCamera {
   PinholeCamera left;
   double baseline_m = 0.12;
+  // The rectified projections' principal-point difference, cx_left - cx_right, px: 0 when the pair is
+  // rectified to zero disparity at infinity (cv::CALIB_ZERO_DISPARITY); else Z = f b / (d - doffs).
+  double doffs_px = 0.0;
 
-  double disparityFromDepth(double z_m) const { return left.fx * baseline_m / z_m; }
-  double depthFromDisparity(double d_px) const { return left.fx * baseline_m / d_px; }
+  double disparityFromDepth(double z_m) const { return left.fx * baseline_m / z_m + doffs_px; }
+  double depthFromDisparity(double d_px) const { return left.fx * baseline_m / (d_px - doffs_px); }
 };
 
 }  // namespace stm

@@ -11,7 +11,10 @@ namespace stm {
 // Reads from `disparity` as it was on entry (one pass, no cascade); writes in place.
 void fillDisparityHoles(cv::Mat& disparity, const cv::Mat& previous, bool use_previous, bool use_median);
 
-// Z = f * b / d, NaN where d is invalid or not positive. depth: CV_32FC1.
-void disparityToDepth(const cv::Mat& disparity, double focal_px, double baseline_m, cv::Mat& depth);
+// Z = f * b / (d - doffs), NaN where d is invalid or d - doffs not positive. doffs: the rectified pair's
+// principal-point difference cx_left - cx_right (0 for a pair rectified to zero disparity at infinity;
+// image_geometry's StereoCameraModel::getZ has the same rule). depth: CV_32FC1.
+void disparityToDepth(const cv::Mat& disparity, double focal_px, double baseline_m, cv::Mat& depth,
+                      double doffs_px = 0.0);
 
 }  // namespace stm
