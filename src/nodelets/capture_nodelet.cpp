@@ -255,6 +255,15 @@ ImagePtr CaptureNodelet::lend(Side& s, const Frame& f, const ros::Time& stamp) {
     return nullptr;
   }
   ImagePtr storage = *holder;
+  // data of exactly height * step (cv_bridge and every consumer check it): the payload may be longer (chunk
+  // data, padding). Shrinking a vector keeps its buffer, so the message still holds the driver's memory
+  // (zero copy); the size is the same for every complete frame of one open stream, so it never grows back.
+  const std::size_t image_bytes = static_cast<std::size_t>(f.height) * static_cast<std::size_t>(f.stride);
+  if (f.width <= 0 || f.height <= 0 || image_bytes > storage->data.size()) {
+    releaseFrame(f);
+    return nullptr;  // a frame larger than its buffer: nothing safe to publish
+  }
+  if (storage->data.size() > image_bytes) storage->data.resize(image_bytes);
   // Only this thread touches the message while its buffer is in the stream or here.
   storage->header.stamp = stamp;
   storage->header.frame_id = s.frame_id;
@@ -263,7 +272,6 @@ ImagePtr CaptureNodelet::lend(Side& s, const Frame& f, const ros::Time& stamp) {
   storage->step = static_cast<uint32_t>(f.stride);
   storage->encoding = rosEncoding(f.pixel_format);
   storage->is_bigendian = 0;
-  // data keeps its size (the payload); a shorter image uses the first height * step bytes of it.
   return ImagePtr(storage.get(), [storage, f](sensor_msgs::Image*) { releaseFrame(f); });
 }
 
@@ -376,9 +384,10 @@ void CaptureNodelet::loop() {
         }
         noteZeroCopyPublished(image.get(), image->header.stamp);
         side->pub.publish(image, info);
-        ++side->published;
       }
-      std::lock_guard<std::mutex> lock(mutex_);
+      std::lock_guard<std::mutex> lock(mutex_);  // diagnose() reads these under it
+      ++left_.published;
+      ++right_.published;
       ++pairs_published_;
       pairing_ = pairer_->stats();
       for (Side* x : {&left_, &right_}) {

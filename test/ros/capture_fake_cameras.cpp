@@ -34,9 +34,11 @@ class CaptureFakeCameras : public ::testing::Test {
     sub_left_ = nh_.subscribe<sensor_msgs::Image>("stereo/left/image_raw", 20, [this](const sensor_msgs::ImageConstPtr& m) {
       left_stamps_.push_back(m->header.stamp);
       left_wall_.push_back(ros::WallTime::now());
+      wrong_data_size_ += m->data.size() != static_cast<size_t>(m->step) * m->height;
     });
     sub_right_ = nh_.subscribe<sensor_msgs::Image>("stereo/right/image_raw", 20, [this](const sensor_msgs::ImageConstPtr& m) {
       right_stamps_.push_back(m->header.stamp);
+      wrong_data_size_ += m->data.size() != static_cast<size_t>(m->step) * m->height;
     });
     for (const char* side : {"left", "right"}) {
       const std::string s = side;
@@ -82,6 +84,7 @@ class CaptureFakeCameras : public ::testing::Test {
   ros::Subscriber sub_left_, sub_right_, sub_diag_;
   std::vector<ros::Subscriber> sub_reports_;
   std::vector<ros::Time> left_stamps_, right_stamps_;
+  int wrong_data_size_ = 0;  // images whose data is not exactly step * height bytes
   std::vector<ros::WallTime> left_wall_;
   std::map<std::string, std::vector<int>> reports_;
   std::map<std::string, std::map<std::string, std::string>> diag_;
@@ -103,6 +106,7 @@ TEST_F(CaptureFakeCameras, PairedZeroCopyFramesAndAReconnect) {
   const std::size_t n = left_stamps_.size();
   const double span = (left_stamps_[n - 1] - left_stamps_[n - 51]).toSec();
   EXPECT_NEAR(50.0 / span, 20.0, 3.0) << "span " << span << " s";
+  EXPECT_EQ(wrong_data_size_, 0) << "data must be step * height bytes, not the whole payload";
   // Paired: every left stamp has a right frame with the same stamp.
   ASSERT_TRUE(waitFor([this] { return right_stamps_.size() >= left_stamps_.size() - 2; }, 5.0));
   int matched = 0;

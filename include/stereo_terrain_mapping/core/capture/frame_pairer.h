@@ -3,6 +3,7 @@
 // older frame is superseded) is dropped and counted.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <cstdlib>
 #include <deque>
@@ -21,6 +22,7 @@ class FramePairer {
   explicit FramePairer(int64_t tolerance_ns, std::size_t max_pending = 3)
       : tolerance_ns_(tolerance_ns), max_pending_(max_pending) {}
 
+  // May be called from another thread (dynamic_reconfigure) while push() runs.
   void setTolerance(int64_t tolerance_ns) { tolerance_ns_ = tolerance_ns; }
   // Adds a frame; returns (left, right) when it completes a pair.
   std::optional<std::pair<Frame, Frame>> push(bool left, int64_t stamp_ns, Frame frame) {
@@ -29,9 +31,10 @@ class FramePairer {
     // The partner: the other side's frame closest in time, within the tolerance.
     auto best = other.end();
     int64_t best_dt = 0;
+    const int64_t tolerance_ns = tolerance_ns_;
     for (auto it = other.begin(); it != other.end(); ++it) {
       const int64_t dt = std::llabs(it->first - stamp_ns);
-      if (dt <= tolerance_ns_ && (best == other.end() || dt < best_dt)) {
+      if (dt <= tolerance_ns && (best == other.end() || dt < best_dt)) {
         best = it;
         best_dt = dt;
       }
@@ -64,7 +67,7 @@ class FramePairer {
   std::size_t pending() const { return left_.size() + right_.size(); }
 
  private:
-  int64_t tolerance_ns_;
+  std::atomic<int64_t> tolerance_ns_;
   std::size_t max_pending_;
   std::deque<std::pair<int64_t, Frame>> left_, right_;
   PairingStats stats_;
