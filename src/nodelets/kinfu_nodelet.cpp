@@ -38,6 +38,8 @@
 #include "stereo_terrain_mapping/SaveWorld.h"
 #include "stereo_terrain_mapping/core/common/gravity_levelling.h"
 #include "stereo_terrain_mapping/core/common/latest_worker.h"
+#include "stereo_terrain_mapping/core/common/recent_change.h"
+#include "stereo_terrain_mapping/core/common/steady_clock.h"
 #include "stereo_terrain_mapping/core/common/output_path.h"
 #include "stereo_terrain_mapping/core/fusion/gyro_integrator.h"
 #include "stereo_terrain_mapping/core/fusion/kinfu_large_scale.h"
@@ -150,6 +152,8 @@ class KinfuNodelet : public nodelet::Nodelet {
   std::string last_failure_;
   bool skip_updates_when_behind_ = true;
   double last_frame_age_ms_ = 0.0;  // wall-clock from the depth's stamp to its pose, at the last frame
+
+  RecentChange recent_drops_;  // WARN while bad input came within the last 10 s, not for the node's life
 
   // Last member: stopped (joined) first, before anything its work uses is destroyed.
   LatestWorker<Frame> worker_;
@@ -685,7 +689,8 @@ void KinfuNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   const uint64_t dropped = bad_encoding_ + bad_size_ + bad_info_;
   if (!kinfu_) stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, frames_ ? "not started (see dropped frames and tf)" : "no depth yet");
   else if (last_.state == TrackingState::kLost) stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "tracking lost: " + last_failure_);
-  else if (dropped > 0) stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "frames dropped on bad input");
+  else if (recent_drops_.grewWithin(dropped, steadySeconds()))
+    stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "frames dropped on bad input in the last 10 s");
   else stat.summary(diagnostic_msgs::DiagnosticStatus::OK, toString(last_.state));
   stat.add("state", kinfu_ ? toString(last_.state) : "not started");
   stat.add("frames", frames_);

@@ -28,6 +28,8 @@
 
 #include "stereo_terrain_mapping/StereoConfig.h"
 #include "stereo_terrain_mapping/core/common/latest_worker.h"
+#include "stereo_terrain_mapping/core/common/recent_change.h"
+#include "stereo_terrain_mapping/core/common/steady_clock.h"
 #include "stereo_terrain_mapping/core/stereo/disparity_filters.h"
 #include "stereo_terrain_mapping/core/stereo/stereo_pipeline.h"
 #include "stereo_terrain_mapping/core/stereo/stereo_rectifier.h"
@@ -95,6 +97,8 @@ class StereoNodelet : public nodelet::Nodelet {
   std::atomic<uint64_t> bad_encoding_{0}, bad_size_{0}, bad_info_{0}, time_jumps_{0}, unsynced_{0};
   uint64_t pairs_at_last_check_ = 0, left_at_last_check_ = 0;
   double last_ms_ = 0.0;
+
+  RecentChange recent_errors_;  // WARN while bad input came within the last 10 s, not for the node's life
 
   // Last member: stopped (joined) first, before anything its work uses is destroyed.
   LatestWorker<Pair> worker_;
@@ -349,7 +353,8 @@ void StereoNodelet::checkSync(const ros::TimerEvent&) {
 void StereoNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   const uint64_t errors = bad_encoding_ + bad_size_ + bad_info_;
   if (unsynced_ > 0 && frames_ == 0) stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "images never synchronise");
-  else if (errors > 0) stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "frames dropped on bad input");
+  else if (recent_errors_.grewWithin(errors, steadySeconds()))
+    stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "frames dropped on bad input in the last 10 s");
   else stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "ok");
   stat.add("pairs", frames_.load());
   stat.add("pairs processed", worker_.stats().taken);
