@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include <xmlrpcpp/XmlRpcException.h>
 #include <yaml-cpp/yaml.h>
 
 #include "stereo_terrain_mapping/core/common/rotation.h"
@@ -14,16 +15,16 @@ Eigen::Vector3d vec3(const YAML::Node& n, const std::string& what) {
   return {n[0].as<double>(), n[1].as<double>(), n[2].as<double>()};
 }
 
-double xmlDouble(XmlRpc::XmlRpcValue& v) {
+double xmlDouble(XmlRpc::XmlRpcValue& v, const std::string& what) {
   if (v.getType() == XmlRpc::XmlRpcValue::TypeInt) return static_cast<int>(v);
   if (v.getType() == XmlRpc::XmlRpcValue::TypeDouble) return static_cast<double>(v);
-  throw std::runtime_error("expected a number");
+  throw std::runtime_error(what + ": expected a number");
 }
 
 Eigen::Vector3d xmlVec3(XmlRpc::XmlRpcValue& v, const std::string& what) {
   if (v.getType() != XmlRpc::XmlRpcValue::TypeArray || v.size() != 3)
     throw std::runtime_error(what + ": expected a list of 3 numbers");
-  return {xmlDouble(v[0]), xmlDouble(v[1]), xmlDouble(v[2])};
+  return {xmlDouble(v[0], what + "[0]"), xmlDouble(v[1], what + "[1]"), xmlDouble(v[2], what + "[2]")};
 }
 
 const StaticTransform& find(const HeadCalibration& c, const std::string& parent, const std::string& child) {
@@ -66,6 +67,11 @@ std::vector<StaticTransform> staticTransformsFromXmlRpc(XmlRpc::XmlRpcValue& lis
     if (e.getType() != XmlRpc::XmlRpcValue::TypeStruct || !e.hasMember("parent") || !e.hasMember("child") ||
         !e.hasMember("xyz") || !e.hasMember("rpy"))
       throw std::runtime_error(what + ": needs parent, child, xyz and rpy");
+    // XmlRpcValue's casts throw XmlRpcException, no std::exception, on a wrong type: check each key's type
+    // first and name it (a numeric `parent: 1` took the manager down).
+    for (const char* key : {"parent", "child"})
+      if (e[key].getType() != XmlRpc::XmlRpcValue::TypeString)
+        throw std::runtime_error(what + "." + key + ": expected a frame name (a string)");
     StaticTransform t;
     t.parent = static_cast<std::string>(e["parent"]);
     t.child = static_cast<std::string>(e["child"]);
@@ -90,6 +96,9 @@ bool headCalibrationFromParams(const ros::NodeHandle& pnh, HeadCalibration* cali
     return true;
   } catch (const std::exception& e) {
     *why = std::string("calibration unusable: ") + e.what();
+    return false;
+  } catch (const XmlRpc::XmlRpcException& e) {
+    *why = "calibration unusable: " + e.getMessage();
     return false;
   }
 }

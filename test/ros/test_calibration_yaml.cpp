@@ -33,5 +33,32 @@ TEST(CalibrationYaml, MissingFileAndMissingTransformGiveClearErrors) {
   }
 }
 
+TEST(CalibrationYaml, WrongTypesInParametersNameTheKeyInsteadOfThrowingXmlRpc) {
+  // static_transforms as the parameter server holds it, with a numeric parent: XmlRpcValue's string cast
+  // would throw XmlRpcException (not a std::exception) out of every catch.
+  XmlRpc::XmlRpcValue list;
+  list.setSize(1);
+  list[0]["parent"] = 1;
+  list[0]["child"] = std::string("ptu_base_link");
+  for (const char* key : {"xyz", "rpy"}) {
+    list[0][key].setSize(3);
+    for (int i = 0; i < 3; ++i) list[0][key][i] = 0.0;
+  }
+  try {
+    staticTransformsFromXmlRpc(list);
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("static_transforms[0].parent"), std::string::npos) << e.what();
+  }
+  list[0]["parent"] = std::string("base_link");
+  list[0]["xyz"][1] = std::string("north");
+  try {
+    staticTransformsFromXmlRpc(list);
+    FAIL() << "expected an error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("static_transforms[0].xyz"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace stm
