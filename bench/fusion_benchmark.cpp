@@ -55,7 +55,9 @@ int main(int argc, char** argv) {
 
   for (int r = 0; r < repeat; ++r) {
     // Ours: the whole KinFu LS frame (pyramid, ICP, integration, ray cast), 512^3 over 3 m.
-    stm::KinfuLargeScale kinfu(stm::FusionConfig(), cam);
+    stm::FusionConfig config;
+    config.depth_noise_k = stm::kStructuredLightDepthNoise;  // 7-Scenes: Kinect depth
+    stm::KinfuLargeScale kinfu(config, cam);
     std::vector<stm::StampedPose> ours;
     std::vector<double> ours_ms, icp_ms, integ_ms, ray_ms, pre_ms;
     for (int i = 0; i < frames; ++i) {

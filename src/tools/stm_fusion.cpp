@@ -26,7 +26,8 @@ double percentile(std::vector<double> v, double q) {
 
 const char* kUsage =
     "usage: stm_fusion --sequence DIR --format 7scenes|tum|stm --out trajectory.txt [--max-frames N] "
-    "[--save-world world.bt] [--intrinsics fx,fy,cx,cy] [--resolution N] [--size-m S] [--icp-stride N]\n";
+    "[--save-world world.bt] [--intrinsics fx,fy,cx,cy] [--resolution N] [--size-m S] [--icp-stride N] "
+    "[--raycast-level L] [--depth-noise K]\n";
 
 }  // namespace
 
@@ -34,6 +35,7 @@ int main(int argc, char** argv) {
   std::string dir, format_name, out_path, world_path;
   int max_frames = -1;
   stm::FusionConfig config;
+  bool depth_noise_given = false;
   stm::PinholeCamera tum_camera;  // TUM's default ROS intrinsics
   tum_camera.fx = tum_camera.fy = 525.0;
   tum_camera.cx = 319.5;
@@ -51,7 +53,7 @@ int main(int argc, char** argv) {
       else if (a == "--size-m") config.volume_size_m = std::stod(next());
       else if (a == "--icp-stride") config.icp_fine_stride = std::stoi(next());
       else if (a == "--raycast-level") config.raycast_level = std::stoi(next());
-      else if (a == "--depth-noise") config.depth_noise_k = std::stod(next());
+      else if (a == "--depth-noise") config.depth_noise_k = std::stod(next()), depth_noise_given = true;
       else if (a == "--intrinsics") {
         if (std::sscanf(next().c_str(), "%lf,%lf,%lf,%lf", &tum_camera.fx, &tum_camera.fy, &tum_camera.cx,
                         &tum_camera.cy) != 4)
@@ -65,7 +67,10 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    const stm::DepthSequence sequence(dir, stm::depthSequenceFormatFromString(format_name), tum_camera);
+    const stm::DepthSequenceFormat format = stm::depthSequenceFormatFromString(format_name);
+    // Kinect depth (7-Scenes, TUM RGB-D) has its own noise model; stm_synth's is the stereo head's default.
+    if (!depth_noise_given && format != stm::DepthSequenceFormat::kStm) config.depth_noise_k = stm::kStructuredLightDepthNoise;
+    const stm::DepthSequence sequence(dir, format, tum_camera);
     const std::string repairs = stm::repairFusionConfig(&config);
     if (!repairs.empty()) std::fprintf(stderr, "stm_fusion: %s\n", repairs.c_str());
     const int n = max_frames > 0 ? std::min(max_frames, sequence.size()) : sequence.size();

@@ -423,7 +423,9 @@ TEST(KinfuLargeScale, SevenScenesRedkitchenAteWithinTwoCentimetres) {
   ASSERT_EQ(seq.size(), 100);
   ASSERT_EQ(seq.truth().size(), 100u);
   EXPECT_DOUBLE_EQ(seq.camera().fx, 585.0);
-  KinfuLargeScale kinfu(FusionConfig(), seq.camera());
+  FusionConfig config;
+  config.depth_noise_k = kStructuredLightDepthNoise;  // Kinect depth
+  KinfuLargeScale kinfu(config, seq.camera());
   std::vector<StampedPose> estimate;
   int untracked = 0;
   for (int i = 0; i < seq.size(); ++i) {
