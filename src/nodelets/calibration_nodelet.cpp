@@ -8,6 +8,7 @@
 // Subscribed only while collecting.
 #include <sys/stat.h>
 
+#include <atomic>
 #include <cmath>
 #include <memory>
 #include <mutex>
@@ -31,6 +32,7 @@
 #include "stereo_terrain_mapping/core/calibration/calibration_solver.h"
 #include "stereo_terrain_mapping/core/calibration/marker_tracker.h"
 #include "stereo_terrain_mapping/ros/calibration_output.h"
+#include "stereo_terrain_mapping/ros/guarded_callback.h"
 #include "stereo_terrain_mapping/ros/tf_lookup.h"
 
 namespace stm {
@@ -42,7 +44,8 @@ class CalibrationNodelet : public nodelet::Nodelet {
   using SyncPolicy = message_filters::sync_policies::ExactTime<sensor_msgs::Image, sensor_msgs::Image>;
 
   void onInit() override;
-  void pairCb(const ImageConstPtr& left, const ImageConstPtr& right);
+  void pairCb(const ImageConstPtr& left, const ImageConstPtr& right);  // guarded: pairCbUnguarded's exceptions are counted
+  void pairCbUnguarded(const ImageConstPtr& left, const ImageConstPtr& right);
   bool startSrv(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
   bool stopSrv(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
   bool solveSrv(stereo_terrain_mapping::SolveCalibration::Request& req,
@@ -76,6 +79,7 @@ class CalibrationNodelet : public nodelet::Nodelet {
   std::unique_ptr<dynamic_reconfigure::Server<stereo_terrain_mapping::CalibrationConfig>> reconfigure_;
   std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
   ros::WallTimer diagnostics_timer_;
+  std::atomic<uint64_t> callback_errors_{0};  // exceptions caught in guarded subscriber callbacks
 };
 
 void CalibrationNodelet::onInit() {
@@ -175,6 +179,10 @@ cv_bridge::CvImageConstPtr CalibrationNodelet::colourView(const ImageConstPtr& m
 }
 
 void CalibrationNodelet::pairCb(const ImageConstPtr& left, const ImageConstPtr& right) {
+  runGuarded("calibration: image pair", &callback_errors_, [&] { pairCbUnguarded(left, right); });
+}
+
+void CalibrationNodelet::pairCbUnguarded(const ImageConstPtr& left, const ImageConstPtr& right) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (!collecting_) return;
   ++pairs_;
@@ -301,6 +309,7 @@ void CalibrationNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& s
   stat.add("collecting", collecting_);
   stat.add("samples", samples_.size());
   stat.add("pairs", pairs_);
+  stat.add("callback errors", callback_errors_.load());
   stat.add("marker lost left", lost_left_);
   stat.add("marker lost right", lost_right_);
   stat.add("missing tf", missing_tf_);

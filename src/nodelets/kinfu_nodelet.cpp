@@ -5,6 +5,7 @@
 // base_link (Eq. 3 of the paper: the camera's initial pose in the robot frame starts the chain). The
 // estimate goes out as map->odom (or map->base_link), so that tf's chain to the camera agrees with it.
 // With base_frame empty (a bare depth camera) map is the first camera frame and map->camera is published.
+#include <atomic>
 #include <cmath>
 #include <deque>
 #include <map>
@@ -44,6 +45,7 @@
 #include "stereo_terrain_mapping/core/fusion/gyro_integrator.h"
 #include "stereo_terrain_mapping/core/fusion/kinfu_large_scale.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
+#include "stereo_terrain_mapping/ros/guarded_callback.h"
 #include "stereo_terrain_mapping/ros/hand_over_diagnostics.h"
 #include "stereo_terrain_mapping/ros/point_clouds.h"
 #include "stereo_terrain_mapping/ros/tf_lookup.h"
@@ -77,7 +79,8 @@ class KinfuNodelet : public nodelet::Nodelet {
   void processFrame(const ImageConstPtr& depth_msg, const CameraInfoConstPtr& info);
   // What tf and the IMU say of the camera's motion since the previous frame processed.
   MotionPrior motionPrior(const ros::Time& stamp);
-  void imuCb(const sensor_msgs::ImuConstPtr& imu);
+  void imuCb(const sensor_msgs::ImuConstPtr& imu);  // guarded: imuCbUnguarded's exceptions are counted
+  void imuCbUnguarded(const sensor_msgs::ImuConstPtr& imu);
   void reconfigureCb(stereo_terrain_mapping::KinfuConfig& config, uint32_t level);
   bool resetSrv(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
   bool saveWorldSrv(stereo_terrain_mapping::SaveWorld::Request& req, stereo_terrain_mapping::SaveWorld::Response& res);
@@ -154,6 +157,7 @@ class KinfuNodelet : public nodelet::Nodelet {
   double last_frame_age_ms_ = 0.0;  // wall-clock from the depth's stamp to its pose, at the last frame
 
   RecentChange recent_drops_;  // WARN while bad input came within the last 10 s, not for the node's life
+  std::atomic<uint64_t> callback_errors_{0};  // exceptions caught in guarded subscriber callbacks
 
   // Last member: stopped (joined) first, before anything its work uses is destroyed.
   LatestWorker<Frame> worker_;
@@ -266,6 +270,10 @@ void KinfuNodelet::reconfigureCb(stereo_terrain_mapping::KinfuConfig& c, uint32_
 }
 
 void KinfuNodelet::imuCb(const sensor_msgs::ImuConstPtr& imu) {
+  runGuarded("kinfu: imu/data", &callback_errors_, [&] { imuCbUnguarded(imu); });
+}
+
+void KinfuNodelet::imuCbUnguarded(const sensor_msgs::ImuConstPtr& imu) {
   std::lock_guard<std::mutex> lock(imu_mutex_);
   imu_seen_ = true;
   if (!gyro_.add(imu->header.stamp.toSec(), Eigen::Vector3d(imu->angular_velocity.x, imu->angular_velocity.y,
@@ -716,6 +724,7 @@ void KinfuNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   stat.add("icp pixels on the model", last_.icp.overlap);
   for (const auto& g : accepted_guesses_) stat.add("tracked from guess: " + g.first, g.second);
   addHandOverDiagnostics(worker_.stats(), worker_.errors(), stat);
+  stat.add("callback errors", callback_errors_.load());
   stat.add("frame age at its pose (ms, ROS time)", last_frame_age_ms_);
   stat.add("model updates skipped (behind)", model_updates_skipped_);
   stat.add("last failure", last_failure_);

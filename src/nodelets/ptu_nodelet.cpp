@@ -32,6 +32,7 @@
 #include "stereo_terrain_mapping/core/ptu/ptu_driver.h"
 #include "stereo_terrain_mapping/ros/calibration_yaml.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
+#include "stereo_terrain_mapping/ros/guarded_callback.h"
 
 namespace stm {
 
@@ -47,8 +48,10 @@ class PtuNodelet : public nodelet::Nodelet {
   enum class Mode { kCompensating, kManual, kHolding };
 
   void onInit() override;
-  void imuCb(const sensor_msgs::ImuConstPtr& imu);
-  void cmdCb(const sensor_msgs::JointStateConstPtr& cmd);
+  void imuCb(const sensor_msgs::ImuConstPtr& imu);  // guarded: imuCbUnguarded's exceptions are counted
+  void imuCbUnguarded(const sensor_msgs::ImuConstPtr& imu);
+  void cmdCb(const sensor_msgs::JointStateConstPtr& cmd);  // guarded: cmdCbUnguarded's exceptions are counted
+  void cmdCbUnguarded(const sensor_msgs::JointStateConstPtr& cmd);
   void reconfigureCb(stereo_terrain_mapping::PtuConfig& config, uint32_t level);
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat);
   void controlLoop();
@@ -104,6 +107,7 @@ class PtuNodelet : public nodelet::Nodelet {
   std::unique_ptr<dynamic_reconfigure::Server<stereo_terrain_mapping::PtuConfig>> reconfigure_;
   std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
   ros::WallTimer diagnostics_timer_;
+  std::atomic<uint64_t> callback_errors_{0};  // exceptions caught in guarded subscriber callbacks
 };
 
 PtuNodelet::~PtuNodelet() {
@@ -196,6 +200,10 @@ void PtuNodelet::reconfigureCb(stereo_terrain_mapping::PtuConfig& c, uint32_t /*
 }
 
 void PtuNodelet::imuCb(const sensor_msgs::ImuConstPtr& imu) {
+  runGuarded("ptu: imu/data", &callback_errors_, [&] { imuCbUnguarded(imu); });
+}
+
+void PtuNodelet::imuCbUnguarded(const sensor_msgs::ImuConstPtr& imu) {
   const auto& o = imu->orientation;
   const auto& w = imu->angular_velocity;
   const Eigen::Quaterniond q(o.w, o.x, o.y, o.z);
@@ -241,6 +249,10 @@ void PtuNodelet::imuCb(const sensor_msgs::ImuConstPtr& imu) {
 }
 
 void PtuNodelet::cmdCb(const sensor_msgs::JointStateConstPtr& cmd) {
+  runGuarded("ptu: ptu/cmd", &callback_errors_, [&] { cmdCbUnguarded(cmd); });
+}
+
+void PtuNodelet::cmdCbUnguarded(const sensor_msgs::JointStateConstPtr& cmd) {
   double pan = NAN, tilt = NAN;
   if (cmd->name.empty() && cmd->position.size() == 2) {
     pan = cmd->position[0];
@@ -447,6 +459,7 @@ void PtuNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   stat.add("error replies", error_replies_);
   stat.add("noise bytes dropped", dropped_bytes_);
   stat.add("bad imu messages", bad_imu_);
+  stat.add("callback errors", callback_errors_.load());
   stat.add("imu messages without a mounting tf", imu_without_tf_);
   stat.add("imu time jumps", imu_time_jumps_);
   stat.add("bad ptu/cmd messages", bad_cmd_);
