@@ -47,6 +47,6 @@ if [ "$mode" = asan ] || [ "$mode" = both ]; then
 fi
 if [ "$mode" = tsan ] || [ "$mode" = both ]; then
   # shellcheck disable=SC2086
-  run tsan "-fsanitize=thread -fno-omit-frame-pointer" $tsan_tests || status=1
+  run tsan "-fsanitize=thread -fno-omit-frame-pointer -DSTM_NO_TARGET_CLONES" $tsan_tests || status=1
 fi
 exit $status

@@ -6,6 +6,8 @@
 
 #include <opencv2/core/utility.hpp>
 
+#include "stereo_terrain_mapping/core/common/target_clones.h"
+
 namespace stm {
 
 namespace {
@@ -18,9 +20,8 @@ constexpr float kFar = 1e18f;
 // Sums and weights of row y over [xa, xb). Taps in the outer loops, pixels of the row innermost:
 // contiguous loads, one vector lane a pixel. Compiled twice, for AVX2 + FMA and for the baseline, and
 // picked at load time: 8 lanes instead of SSE2's 4 where the CPU has them, with a portable binary.
-__attribute__((target_clones("arch=x86-64-v3", "default"))) void filterRow(const cv::Mat& clean, int y, int xa,
-                                                                           int xb, int r, const float* space_weights,
-                                                                           float inv_c2, float* sum, float* weight) {
+STM_CLONES_X86_64_V3 void filterRow(const cv::Mat& clean, int y, int xa, int xb, int r, const float* space_weights,
+                                    float inv_c2, float* sum, float* weight) {
   const int rows = clean.rows, cols = clean.cols;
   const float* c = clean.ptr<float>(y);
   std::fill(sum + xa, sum + xb, 0.0f);

@@ -8,6 +8,7 @@
 #include <opencv2/core/utility.hpp>
 
 #include "stereo_terrain_mapping/core/common/fast_math.h"
+#include "stereo_terrain_mapping/core/common/target_clones.h"
 #include "stereo_terrain_mapping/core/fusion/depth_pyramid.h"
 #include "src/core/fusion/fusion_kernels.h"
 
@@ -128,9 +129,8 @@ struct RowScratch {
 // volume offers no vector view); then, without skip_unhinted, a full march for the rays that found none.
 // Compiled for AVX2 + FMA as well as the baseline and picked at load time (target_clones), for the scalar
 // marches' dependency chains.
-__attribute__((target_clones("arch=x86-64-v3", "default"))) void castRow(const RayRows& rr, int v, int width,
-                                                                         const float* hint, cv::Vec3f* out,
-                                                                         RowScratch* s, RayCounts* counts) {
+STM_CLONES_X86_64_V3 void castRow(const RayRows& rr, int v, int width, const float* hint, cv::Vec3f* out,
+                                  RowScratch* s, RayCounts* counts) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const Marcher& m = rr.m;
   const float ry = (v - rr.cy) * rr.ify;
