@@ -40,7 +40,7 @@ run() {  # run KIND FLAGS TESTS...
 }
 
 status=0
-export ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1 TSAN_OPTIONS=second_deadlock_stack=1
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1 TSAN_OPTIONS="second_deadlock_stack=1 suppressions=$STM_REPO/test/tsan.supp"
 if [ "$mode" = asan ] || [ "$mode" = both ]; then
   # shellcheck disable=SC2086
   run asan "-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined" $asan_tests || status=1
