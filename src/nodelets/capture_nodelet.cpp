@@ -358,7 +358,7 @@ void CaptureNodelet::loop() {
         bgr->width = msg->width;
         bgr->encoding = enc::BGR8;
         bgr->step = msg->width * 3;
-        bgr->data.resize(bgr->step * bgr->height);
+        bgr->data.resize(static_cast<size_t>(bgr->step) * bgr->height);
         cv::Mat out(bgr->height, bgr->width, CV_8UC3, bgr->data.data(), bgr->step);
         cv::cvtColor(raw, out, debayerCode(msg->encoding));
         copied = bgr->data.size();

@@ -28,7 +28,7 @@ sensor_msgs::PointCloud2Ptr surfaceCloud(const cv::Mat& vertices, const cv::Mat&
   mod.resize(static_cast<size_t>(rows) * cols);
   cloud->height = static_cast<uint32_t>(rows);
   cloud->width = static_cast<uint32_t>(cols);
-  cloud->row_step = cloud->width * cloud->point_step;
+  cloud->row_step = static_cast<uint32_t>(static_cast<uint64_t>(cloud->width) * cloud->point_step);  // our own sizes: fits
   cloud->is_dense = false;
   float* out = reinterpret_cast<float*>(cloud->data.data());
   const int floats = static_cast<int>(cloud->point_step / sizeof(float));

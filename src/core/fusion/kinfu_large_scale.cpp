@@ -161,7 +161,7 @@ FusionFrameResult KinfuLargeScale::track(const cv::Mat& depth_m, const MotionPri
   // A lost frame holds the best-informed guess, so the next one starts closer.
   const Eigen::Isometry3d held = guesses.front().T_world_camera;
 
-  const int pixels = camera_.width * camera_.height;
+  const int64_t pixels = static_cast<int64_t>(camera_.width) * camera_.height;
   if (pyramid_.validCount() < config_.min_valid_fraction * pixels) {
     std::ostringstream why;
     why << "too few valid depth pixels: " << pyramid_.validCount() << " of " << pixels;
