@@ -317,12 +317,7 @@ void TerrainNodelet::publish(const ros::Time& stamp) {
     grid->info = info;
     // Planar: the grid at the ground level, so rviz draws it under the robot's feet.
     grid->info.origin.position.z = mapper_.groundLevelM();
-    grid->data.resize(static_cast<size_t>(cost.rows) * cost.cols);
-    for (int y = 0; y < cost.rows; ++y) {
-      const float* c = cost.ptr<float>(y);
-      int8_t* out = grid->data.data() + static_cast<size_t>(y) * cost.cols;
-      for (int x = 0; x < cost.cols; ++x) out[x] = static_cast<int8_t>(std::lround(std::min(100.0f, std::max(0.0f, c[x]))));
-    }
+    occupancyFromCost(cost, heights, &grid->data);
     pub_cost_grid_.publish(grid);
   }
   if (pub_footholds_.getNumSubscribers() > 0) {

@@ -100,6 +100,19 @@ TEST(CostMap, HeightAboveTheGroundIsCostedLinearlyAndUnknownCellsAndTheirFrontie
   EXPECT_NEAR(cost.at<float>(5, 5), 0.0, 1e-4) << "standing on that level: no height cost";
 }
 
+TEST(CostMap, TheOccupancyGridMarksUnknownCellsMinusOneAndRoundsAndClampsTheRest) {
+  cv::Mat h(2, 3, CV_32FC1, cv::Scalar(0.0f)), cost(2, 3, CV_32FC1, cv::Scalar(0.0f));
+  h.at<float>(0, 1) = kNaN;
+  cost.at<float>(0, 1) = 100.0f;  // the planner's unknown cost: still -1 in the grid
+  cost.at<float>(0, 2) = 42.4f;
+  cost.at<float>(1, 0) = 250.0f;
+  cost.at<float>(1, 1) = -3.0f;
+  cost.at<float>(1, 2) = 99.6f;
+  std::vector<int8_t> grid;
+  occupancyFromCost(cost, h, &grid);
+  EXPECT_EQ(grid, (std::vector<int8_t>{0, -1, 42, 100, 0, 100}));
+}
+
 // A flat, known map 2 m x 2 m around a robot standing at the origin, 0.55 m above the ground at 0.
 struct FlatWorld {
   cv::Mat heights = cv::Mat(400, 400, CV_32FC1, cv::Scalar(0.0f));

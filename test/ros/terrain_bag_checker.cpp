@@ -136,9 +136,26 @@ TEST(TerrainBag, HeightsCostsAndFootholdsAgainstTheScene) {
   EXPECT_GE(m.edge_min_cost, 80.0) << "every edge cell costs at least 80";
   EXPECT_GT(m.tread_cells, 10000);
   EXPECT_LT(m.tread_max_cost, 20.0) << "treads away from edges cost below 20";
-  // The OccupancyGrid carries the same costs, 0-100, unknown 100.
-  ASSERT_EQ(grid->data.size(), static_cast<size_t>(costs.rows * costs.cols));
+  // The OccupancyGrid carries the same costs, 0-100, and -1 on unknown cells (nav_msgs' convention).
+  ASSERT_EQ(grid->data.size(), static_cast<size_t>(costs.rows) * static_cast<size_t>(costs.cols));
   EXPECT_EQ(grid->info.width, in.width);
+  size_t unknown = 0, mismatched = 0;
+  for (int8_t v : grid->data) {
+    EXPECT_GE(v, -1);
+    EXPECT_LE(v, 100);
+    unknown += v == -1;
+  }
+  EXPECT_GT(unknown, 0u) << "the grid reaches beyond what the camera saw";
+  if (grid->header.stamp == h->header.stamp && grid->header.stamp == c->header.stamp) {
+    for (int iy = 0; iy < heights.rows; ++iy)
+      for (int ix = 0; ix < heights.cols; ++ix) {
+        const int8_t v = grid->data[static_cast<size_t>(iy) * heights.cols + ix];
+        const bool known = std::isfinite(heights.at<float>(iy, ix));
+        const float cost = costs.at<float>(iy, ix);
+        mismatched += known ? std::fabs(v - cost) > 0.51f : v != -1;
+      }
+    EXPECT_EQ(mismatched, 0u) << "grid cells that are neither the cost image's cost nor -1 where unknown";
+  }
 
   // Footholds from the nodelet's current map: never on an edge (the true height under the foot varies by
   // less than 2 cm) or an unknown cell.

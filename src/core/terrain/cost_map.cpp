@@ -151,4 +151,16 @@ void computeCostMap(const cv::Mat& heights, double resolution_m, double heading_
   });
 }
 
+void occupancyFromCost(const cv::Mat& cost, const cv::Mat& heights, std::vector<int8_t>* out) {
+  CV_Assert(cost.type() == CV_32FC1 && heights.type() == CV_32FC1 && cost.size() == heights.size());
+  out->resize(static_cast<size_t>(cost.rows) * static_cast<size_t>(cost.cols));
+  for (int y = 0; y < cost.rows; ++y) {
+    const float* c = cost.ptr<float>(y);
+    const float* h = heights.ptr<float>(y);
+    int8_t* o = out->data() + static_cast<size_t>(y) * static_cast<size_t>(cost.cols);
+    for (int x = 0; x < cost.cols; ++x)
+      o[x] = std::isfinite(h[x]) ? static_cast<int8_t>(std::lround(std::min(100.0f, std::max(0.0f, c[x])))) : int8_t{-1};
+  }
+}
+
 }  // namespace stm

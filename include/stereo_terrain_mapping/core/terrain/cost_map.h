@@ -8,6 +8,8 @@
 // Costs are floats in [0, 100]; the buffers are the caller's and are reused from frame to frame.
 #pragma once
 
+#include <vector>
+
 #include <opencv2/core.hpp>
 
 namespace stm {
@@ -53,5 +55,10 @@ void computeCostMap(const cv::Mat& heights, double resolution_m, double heading_
 // The edge term alone (step 1), for tests: CV_32FC1 in [0, 100], 0 where the gradient is unknown.
 void edgeCost(const cv::Mat& heights, double resolution_m, double heading_rad, const CostMapConfig& config,
               cv::Mat* edge);
+
+// nav_msgs/OccupancyGrid's convention, as costmap_2d and rviz read it: 0-100 (rounded, clamped) on cells
+// with a height, -1 on unknown ones (NaN height). The float cost image keeps the planner's view instead:
+// an unknown cell costs unknown_cost there. out: row-major, heights' size.
+void occupancyFromCost(const cv::Mat& cost, const cv::Mat& heights, std::vector<int8_t>* out);
 
 }  // namespace stm
