@@ -72,6 +72,7 @@ add_library(stm_core
   src/core/fusion/depth_sequence.cpp
   src/core/fusion/gyro_integrator.cpp
   src/core/fusion/motion_prior.cpp
+  src/core/fusion/odometry_estimate.cpp
   src/core/terrain/height_map.cpp
   src/core/terrain/height_filters.cpp
   src/core/terrain/cost_map.cpp

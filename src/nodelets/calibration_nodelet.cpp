@@ -16,6 +16,8 @@
 #include <cv_bridge/cv_bridge.h>
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <dynamic_reconfigure/server.h>
+#include <image_transport/image_transport.h>
+#include <image_transport/subscriber_filter.h>
 #include <message_filters/subscriber.h>
 #include <message_filters/sync_policies/exact_time.h>
 #include <message_filters/synchronizer.h>
@@ -73,7 +75,8 @@ class CalibrationNodelet : public nodelet::Nodelet {
 
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
-  std::unique_ptr<message_filters::Subscriber<sensor_msgs::Image>> sub_left_, sub_right_;
+  std::unique_ptr<image_transport::ImageTransport> it_;
+  std::unique_ptr<image_transport::SubscriberFilter> sub_left_, sub_right_;  // ~image_transport: raw by default
   std::unique_ptr<message_filters::Synchronizer<SyncPolicy>> sync_;
   ros::ServiceServer srv_start_, srv_stop_, srv_solve_;
   std::unique_ptr<dynamic_reconfigure::Server<stereo_terrain_mapping::CalibrationConfig>> reconfigure_;
@@ -97,8 +100,9 @@ void CalibrationNodelet::onInit() {
 
   tf_buffer_ = std::make_unique<tf2_ros::Buffer>(ros::Duration(30.0));
   tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh);
-  sub_left_ = std::make_unique<message_filters::Subscriber<sensor_msgs::Image>>();
-  sub_right_ = std::make_unique<message_filters::Subscriber<sensor_msgs::Image>>();
+  it_ = std::make_unique<image_transport::ImageTransport>(nh);
+  sub_left_ = std::make_unique<image_transport::SubscriberFilter>();
+  sub_right_ = std::make_unique<image_transport::SubscriberFilter>();
   sync_ = std::make_unique<message_filters::Synchronizer<SyncPolicy>>(SyncPolicy(10), *sub_left_, *sub_right_);
   sync_->registerCallback(&CalibrationNodelet::pairCb, this);
 
@@ -143,9 +147,9 @@ bool CalibrationNodelet::startSrv(std_srvs::Trigger::Request&, std_srvs::Trigger
   left_tracker_.reset();
   right_tracker_.reset();
   collecting_ = true;
-  ros::NodeHandle& nh = getNodeHandle();
-  sub_left_->subscribe(nh, "stereo/left/image_raw", 5);
-  sub_right_->subscribe(nh, "stereo/right/image_raw", 5);
+  const image_transport::TransportHints hints("raw", ros::TransportHints(), getPrivateNodeHandle());
+  sub_left_->subscribe(*it_, "stereo/left/image_raw", 5, hints);
+  sub_right_->subscribe(*it_, "stereo/right/image_raw", 5, hints);
   res.success = true;
   res.message = "collecting: move the marked foot through the camera's view, in depth too";
   NODELET_INFO("calibration: %s", res.message.c_str());

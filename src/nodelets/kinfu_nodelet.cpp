@@ -19,6 +19,8 @@
 #include <dynamic_reconfigure/server.h>
 #include <geometry_msgs/PoseStamped.h>
 #include <geometry_msgs/TransformStamped.h>
+#include <image_transport/image_transport.h>
+#include <image_transport/subscriber_filter.h>
 #include <message_filters/subscriber.h>
 #include <message_filters/sync_policies/exact_time.h>
 #include <message_filters/synchronizer.h>
@@ -44,6 +46,7 @@
 #include "stereo_terrain_mapping/core/common/output_path.h"
 #include "stereo_terrain_mapping/core/fusion/gyro_integrator.h"
 #include "stereo_terrain_mapping/core/fusion/kinfu_large_scale.h"
+#include "stereo_terrain_mapping/core/fusion/odometry_estimate.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
 #include "stereo_terrain_mapping/ros/guarded_callback.h"
 #include "stereo_terrain_mapping/ros/hand_over_diagnostics.h"
@@ -110,6 +113,9 @@ class KinfuNodelet : public nodelet::Nodelet {
   ros::Time last_stamp_;
   Eigen::Isometry3d T_map_camera_prev_ = Eigen::Isometry3d::Identity();
   ros::Time prev_stamp_, prev_twist_stamp_;
+  Matrix6d prev_pose_cov_ = Matrix6d::Zero();
+  bool prev_tracked_ = false;
+  OdometryCovarianceConfig odom_covariance_;
 
   std::string map_frame_, odom_frame_, base_frame_, imu_frame_, output_dir_;
   bool publish_tf_ = true;
@@ -119,7 +125,8 @@ class KinfuNodelet : public nodelet::Nodelet {
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   tf2_ros::TransformBroadcaster tf_broadcaster_;
-  message_filters::Subscriber<Image> sub_depth_;
+  std::unique_ptr<image_transport::ImageTransport> it_;
+  image_transport::SubscriberFilter sub_depth_;  // ~image_transport picks the transport (raw by default)
   message_filters::Subscriber<CameraInfo> sub_info_;
   std::shared_ptr<message_filters::Synchronizer<Policy>> sync_;
   ros::Subscriber sub_imu_, sub_right_info_;
@@ -172,6 +179,7 @@ void KinfuNodelet::onInit() {
   pnh.param<std::string>("imu_frame", imu_frame_, "");  // empty: the Imu message's frame_id
   pnh.param<std::string>("output_dir", output_dir_, "/tmp/stereo_terrain_mapping");
   pnh.param("publish_tf", publish_tf_, true);
+  pnh.param("odometry_covariance_inflation", odom_covariance_.inflation, odom_covariance_.inflation);
   pnh.param("surface_stride", surface_stride_, 2);
   pnh.param("tf_timeout", tf_timeout_, 0.05);
   pnh.param("level_map", level_map_, true);
@@ -204,7 +212,8 @@ void KinfuNodelet::onInit() {
   srv_save_ = pnh.advertiseService("save_world", &KinfuNodelet::saveWorldSrv, this);
 
   // The mapping runs whether or not anyone listens: its pose feeds tf, which the terrain needs.
-  sub_depth_.subscribe(nh, "stereo/depth", 2);
+  it_ = std::make_unique<image_transport::ImageTransport>(nh);
+  sub_depth_.subscribe(*it_, "stereo/depth", 2, image_transport::TransportHints("raw", ros::TransportHints(), pnh));
   sub_info_.subscribe(nh, "stereo/left/camera_info", 5);
   sync_ = std::make_shared<message_filters::Synchronizer<Policy>>(Policy(5), sub_depth_, sub_info_);
   sync_->registerCallback(&KinfuNodelet::frameCb, this);
@@ -590,23 +599,25 @@ void KinfuNodelet::publishPose(const Eigen::Isometry3d& T_map_camera, const std_
   odom->header = pose->header;
   odom->child_frame_id = camera_frame_;
   odom->pose.pose = pose->pose;
+  // Pose covariance from ICP's information (the first frame defines the map: only the floor); -1 in
+  // covariance[0] (unknown, REP-145's convention) on lost frames, whose pose is only held. The twist is the
+  // step from the previous published pose, known only when both ends were tracked.
+  const Matrix6d pose_cov = odometryPoseCovariance(last_.icp.covariance, odom_covariance_);
   const double dt = prev_twist_stamp_.isZero() ? 0.0 : (header.stamp - prev_twist_stamp_).toSec();
-  if (dt > 1e-6) {
-    // Velocity of the camera in its own frame (nav_msgs/Odometry's twist is in child_frame_id).
-    const Eigen::Isometry3d step = T_map_camera_prev_.inverse() * T_map_camera;
-    const Eigen::AngleAxisd aa(step.linear());
-    const Eigen::Vector3d v = step.translation() / dt, w = aa.axis() * aa.angle() / dt;
-    odom->twist.twist.linear.x = v.x();
-    odom->twist.twist.linear.y = v.y();
-    odom->twist.twist.linear.z = v.z();
-    odom->twist.twist.angular.x = w.x();
-    odom->twist.twist.angular.y = w.y();
-    odom->twist.twist.angular.z = w.z();
+  if (last_.tracked) std::copy(pose_cov.data(), pose_cov.data() + 36, odom->pose.covariance.begin());
+  else odom->pose.covariance[0] = -1.0;
+  if (dt > 1e-6 && last_.tracked && prev_tracked_) {
+    const CameraTwist twist = cameraTwist(T_map_camera_prev_, prev_pose_cov_, T_map_camera, pose_cov, dt);
+    odom->twist.twist.linear = toVector3Msg(twist.linear);
+    odom->twist.twist.angular = toVector3Msg(twist.angular);
+    std::copy(twist.covariance.data(), twist.covariance.data() + 36, odom->twist.covariance.begin());
+  } else {
+    odom->twist.covariance[0] = -1.0;
   }
-  // Unknown covariance is -1 on the diagonal's first entry (REP-145 style); lost frames say so.
-  if (!last_.tracked) odom->pose.covariance[0] = -1.0;
   pub_odom_.publish(odom);
   T_map_camera_prev_ = T_map_camera;
+  prev_pose_cov_ = pose_cov;
+  prev_tracked_ = last_.tracked;
   prev_twist_stamp_ = header.stamp;
 }
 

@@ -17,6 +17,14 @@ geometry_msgs::TransformStamped toTransformStamped(const Eigen::Isometry3d& T_pa
   return m;
 }
 
+geometry_msgs::Vector3 toVector3Msg(const Eigen::Vector3d& v) {
+  geometry_msgs::Vector3 m;
+  m.x = v.x();
+  m.y = v.y();
+  m.z = v.z();
+  return m;
+}
+
 geometry_msgs::Transform toTransformMsg(const Eigen::Isometry3d& T) {
   geometry_msgs::Transform m;
   const Eigen::Quaterniond q(T.linear());

@@ -7,6 +7,7 @@
 #include <geometry_msgs/Pose.h>
 #include <geometry_msgs/Transform.h>
 #include <geometry_msgs/TransformStamped.h>
+#include <geometry_msgs/Vector3.h>
 #include <opencv2/core.hpp>
 #include <ros/time.h>
 #include <sensor_msgs/CameraInfo.h>
@@ -21,6 +22,7 @@ geometry_msgs::Transform toTransformMsg(const Eigen::Isometry3d& T);
 geometry_msgs::TransformStamped toTransformStamped(const Eigen::Isometry3d& T_parent_child, const std::string& parent,
                                                    const std::string& child, const ros::Time& stamp);
 geometry_msgs::Pose toPoseMsg(const Eigen::Isometry3d& T);
+geometry_msgs::Vector3 toVector3Msg(const Eigen::Vector3d& v);
 Eigen::Isometry3d fromPoseMsg(const geometry_msgs::Pose& p);
 Eigen::Isometry3d fromTransformMsg(const geometry_msgs::Transform& t);
 

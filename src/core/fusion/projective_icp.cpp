@@ -141,6 +141,20 @@ void ModelPyramid::build(cv::Mat* vertices_world, cv::Mat* normals_world, const 
   }
 }
 
+Eigen::Matrix<double, 6, 6> covarianceFromInformation(const Eigen::Matrix<double, 6, 6>& ata, double rms_m,
+                                                      double degenerate_ratio) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(ata);
+  const double max_ev = eig.eigenvalues()[5];
+  Eigen::Matrix<double, 6, 6> cov = Eigen::Matrix<double, 6, 6>::Zero();
+  for (int e = 0; e < 6; ++e) {
+    const double ev = eig.eigenvalues()[e];
+    const bool constrained = max_ev > 0.0 && ev >= degenerate_ratio * max_ev && ev > 0.0;
+    const double variance = constrained ? std::min(kUnconstrainedVariance, rms_m * rms_m / ev) : kUnconstrainedVariance;
+    cov += variance * eig.eigenvectors().col(e) * eig.eigenvectors().col(e).transpose();
+  }
+  return cov;
+}
+
 IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& model,
                                const Eigen::Isometry3d& initial_T_world_camera) const {
   IcpResult result;
@@ -211,6 +225,11 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
     result.inliers = acc.count;
     result.overlap = acc.overlap;
     result.rms_m = acc.count ? std::sqrt(acc.r2 / acc.count) : 0.0;
+    Eigen::Matrix<double, 6, 6> A;
+    int k = 0;
+    for (int a = 0; a < 6; ++a)
+      for (int c = a; c < 6; ++c) A(a, c) = A(c, a) = acc.ata[k++];
+    if (acc.count > 6) result.covariance = covarianceFromInformation(A, result.rms_m, config_.icp_degenerate_ratio);
   }
   result.T_world_camera = T;
   return result;

@@ -33,7 +33,20 @@ struct IcpResult {
   double rms_m = 0.0;       // point-to-plane residual of the inliers
   bool solved = false;      // every iteration had a usable system
   int iterations = 0;       // over all levels (each level stops early once converged)
+  // The pose's covariance from the finest level's point-to-plane information: rms^2 (J^T J)^-1 over the
+  // inliers, order (rotation about the camera centre about the world's axes, rad; the camera centre's
+  // translation in the world, m). It assumes independent pixel residuals, which neighbouring pixels are not:
+  // a lower bound, which callers inflate. Directions below icp_degenerate_ratio (left at the initial guess)
+  // get kUnconstrainedVariance. Zero when not solved.
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();
 };
+
+// Variance given to a pose direction that the depth does not constrain (rad^2 or m^2): nothing is known.
+constexpr double kUnconstrainedVariance = 1e6;
+
+// rms^2 (J^T J)^-1 on the directions that ata (J^T J, 6x6) constrains, kUnconstrainedVariance elsewhere.
+Eigen::Matrix<double, 6, 6> covarianceFromInformation(const Eigen::Matrix<double, 6, 6>& ata, double rms_m,
+                                                      double degenerate_ratio);
 
 // How well one frame's own geometry constrains a pose: the point-to-plane normal matrix of its vertices
 // and normals (camera frame, about the camera centre), as ICP would build it at zero motion. Returns the
