@@ -1,5 +1,8 @@
 cmake_minimum_required(VERSION 3.16)
 project(stereo_terrain_mapping)
+# rviz is not a run-time dependency (it pulls Qt and OpenGL onto the robot); launch/rviz.launch is for the
+# operator's machine, README says to install it there.
+#catkin_lint: ignore launch_depend
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -12,95 +15,99 @@ endif()
 # target_clones (an AVX2 + FMA copy beside the baseline one, picked at load time) on a few hot loops.
 add_compile_options(-Wall -Wextra)
 
-set(ROS_DEPS roscpp nodelet pluginlib tf2 tf2_ros tf2_eigen cv_bridge image_transport image_geometry
-    camera_info_manager sensor_msgs stereo_msgs geometry_msgs nav_msgs std_msgs std_srvs message_filters
-    dynamic_reconfigure rosbag diagnostic_updater visualization_msgs)
-find_package(catkin REQUIRED COMPONENTS ${ROS_DEPS} message_generation)
+# Sorted (catkin_lint), spelled out twice: message_generation at build time, message_runtime exported.
+find_package(catkin REQUIRED COMPONENTS camera_calibration_parsers camera_info_manager cv_bridge
+    diagnostic_msgs diagnostic_updater dynamic_reconfigure geometry_msgs image_geometry image_transport
+    message_filters message_generation nav_msgs nodelet pluginlib rosbag roscpp sensor_msgs std_msgs std_srvs
+    stereo_msgs tf2 tf2_eigen tf2_msgs tf2_ros visualization_msgs xmlrpcpp)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d video)
 find_package(Eigen3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(hwy REQUIRED)  # Highway: SIMD with run-time dispatch (libhwy-dev)
 find_package(octomap REQUIRED)  # the fusion world model (liboctomap-dev)
 
-add_service_files(FILES SaveWorld.srv SelectFootholds.srv SaveTerrain.srv SolveCalibration.srv)
-generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+add_service_files(FILES SaveTerrain.srv SaveWorld.srv SelectFootholds.srv SolveCalibration.srv)
+generate_messages(DEPENDENCIES geometry_msgs std_msgs)
 generate_dynamic_reconfigure_options(cfg/Stereo.cfg cfg/Kinfu.cfg cfg/Terrain.cfg cfg/Ptu.cfg cfg/Calibration.cfg cfg/Capture.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES stm_core stm_capture stm_ros
-  CATKIN_DEPENDS ${ROS_DEPS} message_runtime
+  CATKIN_DEPENDS camera_calibration_parsers camera_info_manager cv_bridge diagnostic_msgs diagnostic_updater
+    dynamic_reconfigure geometry_msgs image_geometry image_transport message_filters message_runtime nav_msgs
+    nodelet pluginlib rosbag roscpp sensor_msgs std_msgs std_srvs stereo_msgs tf2 tf2_eigen tf2_msgs tf2_ros
+    visualization_msgs xmlrpcpp
   DEPENDS OpenCV)
 
 # ---------------------------------------------------------------------------------------------------------
 # ROS-free core. Its target sees only this package's include/ plus Eigen and OpenCV: never catkin's include
 # directories (test_core_is_ros_free also scans its sources for ROS headers).
 add_library(stm_core
-  src/core/common/pfm_io.cpp
-  src/core/common/trajectory_io.cpp
-  src/core/common/output_path.cpp
+  src/core/calibration/calibration_scene.cpp
+  src/core/calibration/calibration_solver.cpp
+  src/core/calibration/camera_model.cpp
+  src/core/calibration/marker_tracker.cpp
+  src/core/capture/clock_mapper.cpp
   src/core/common/bilateral_filter.cpp
-  src/core/common/speckle_filter.cpp
   src/core/common/gravity_levelling.cpp
-  src/core/synthetic/value_noise.cpp
-  src/core/synthetic/terrain_scene.cpp
-  src/core/synthetic/camera_head.cpp
-  src/core/synthetic/trot_motion.cpp
-  src/core/synthetic/stereo_renderer.cpp
-  src/core/synthetic/synthetic_sequence.cpp
-  src/core/synthetic/sequence_files.cpp
-  src/core/stereo/stereo_config.cpp
-  src/core/stereo/edge_prefilter.cpp
-  src/core/stereo/sad_matcher.cpp
-  src/core/stereo/sad_kernels.cpp
-  src/core/stereo/disparity_filters.cpp
-  src/core/stereo/window_masks.cpp
-  src/core/stereo/stereo_rectifier.cpp
-  src/core/stereo/stereo_pipeline.cpp
-  src/core/stereo/disparity_metrics.cpp
-  src/core/stereo/stereo_datasets.cpp
-  src/core/stereo/euroc_dataset.cpp
-  src/core/stereo/opencv_matchers.cpp
-  src/core/fusion/fusion_config.cpp
+  src/core/common/output_path.cpp
+  src/core/common/pfm_io.cpp
+  src/core/common/speckle_filter.cpp
+  src/core/common/trajectory_io.cpp
   src/core/fusion/depth_pyramid.cpp
-  src/core/fusion/tsdf_volume.cpp
-  src/core/fusion/fusion_kernels.cpp
-  src/core/fusion/raycaster.cpp
-  src/core/fusion/projective_icp.cpp
-  src/core/fusion/world_model.cpp
-  src/core/fusion/kinfu_large_scale.cpp
   src/core/fusion/depth_sequence.cpp
+  src/core/fusion/fusion_config.cpp
+  src/core/fusion/fusion_kernels.cpp
   src/core/fusion/gyro_integrator.cpp
+  src/core/fusion/kinfu_large_scale.cpp
   src/core/fusion/motion_prior.cpp
   src/core/fusion/odometry_estimate.cpp
-  src/core/terrain/height_map.cpp
-  src/core/terrain/height_filters.cpp
-  src/core/terrain/cost_map.cpp
-  src/core/terrain/foothold_selection.cpp
-  src/core/terrain/terrain_mapper.cpp
-  src/core/terrain/terrain_kernels.cpp
-  src/core/terrain/terrain_metrics.cpp
-  src/core/terrain/terrain_files.cpp
+  src/core/fusion/projective_icp.cpp
+  src/core/fusion/raycaster.cpp
+  src/core/fusion/tsdf_volume.cpp
+  src/core/fusion/world_model.cpp
+  src/core/ptu/compensation_simulation.cpp
+  src/core/ptu/gaze_controller.cpp
+  src/core/ptu/ptu_driver.cpp
   src/core/ptu/ptu_limits.cpp
   src/core/ptu/ptu_protocol.cpp
-  src/core/ptu/serial_port.cpp
-  src/core/ptu/ptu_driver.cpp
   src/core/ptu/ptu_simulator.cpp
   src/core/ptu/pty_simulator_server.cpp
-  src/core/ptu/gaze_controller.cpp
-  src/core/ptu/compensation_simulation.cpp
-  src/core/calibration/camera_model.cpp
-  src/core/calibration/calibration_solver.cpp
-  src/core/calibration/marker_tracker.cpp
-  src/core/calibration/calibration_scene.cpp
-  src/core/capture/clock_mapper.cpp
+  src/core/ptu/serial_port.cpp
+  src/core/stereo/disparity_filters.cpp
+  src/core/stereo/disparity_metrics.cpp
+  src/core/stereo/edge_prefilter.cpp
+  src/core/stereo/euroc_dataset.cpp
+  src/core/stereo/opencv_matchers.cpp
+  src/core/stereo/sad_kernels.cpp
+  src/core/stereo/sad_matcher.cpp
+  src/core/stereo/stereo_config.cpp
+  src/core/stereo/stereo_datasets.cpp
+  src/core/stereo/stereo_pipeline.cpp
+  src/core/stereo/stereo_rectifier.cpp
+  src/core/stereo/window_masks.cpp
+  src/core/synthetic/camera_head.cpp
+  src/core/synthetic/sequence_files.cpp
+  src/core/synthetic/stereo_renderer.cpp
+  src/core/synthetic/synthetic_sequence.cpp
+  src/core/synthetic/terrain_scene.cpp
+  src/core/synthetic/trot_motion.cpp
+  src/core/synthetic/value_noise.cpp
+  src/core/terrain/cost_map.cpp
+  src/core/terrain/foothold_selection.cpp
+  src/core/terrain/height_filters.cpp
+  src/core/terrain/height_map.cpp
+  src/core/terrain/terrain_files.cpp
+  src/core/terrain/terrain_kernels.cpp
+  src/core/terrain/terrain_mapper.cpp
+  src/core/terrain/terrain_metrics.cpp
 )
-target_include_directories(stm_core PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> ${EIGEN3_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
+target_include_directories(stm_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 # sad_kernels.cpp re-includes itself by its path from the package root (Highway's foreach_target).
 target_include_directories(stm_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${OCTOMAP_INCLUDE_DIRS})
 find_package(Threads REQUIRED)
-target_link_libraries(stm_core PUBLIC ${OpenCV_LIBS} Threads::Threads PRIVATE hwy::hwy ${OCTOMAP_LIBRARIES})
+# Eigen and OpenCV reach the core's users through their imported targets' include paths.
+target_link_libraries(stm_core PUBLIC ${OpenCV_LIBS} Eigen3::Eigen Threads::Threads PRIVATE hwy::hwy ${OCTOMAP_LIBRARIES})
 # Calls between the core's own functions go direct, not through the PLT (nothing interposes them): the
 # ray caster's trilinear lookups spent 5 % of a mapping frame in TsdfVolume::voxel via its PLT stub.
 target_compile_options(stm_core PRIVATE -fno-semantic-interposition)
@@ -113,35 +120,36 @@ target_link_libraries(stm_capture PUBLIC stm_core PRIVATE PkgConfig::ARAVIS)
 
 # ---------------------------------------------------------------------------------------------------------
 # ROS layer: message conversions shared by nodelets and tools, then the nodelets.
+# From here on every target sees catkin's headers (the core above never does).
+include_directories(SYSTEM ${catkin_INCLUDE_DIRS})
 add_library(stm_ros
-  src/ros/conversions.cpp
-  src/ros/calibration_yaml.cpp
-  src/ros/image_views.cpp
-  src/ros/zero_copy_audit.cpp
-  src/ros/point_clouds.cpp
-  src/ros/cloud_layout.cpp
-  src/ros/tf_lookup.cpp
   src/ros/calibration_output.cpp
+  src/ros/calibration_yaml.cpp
+  src/ros/cloud_layout.cpp
+  src/ros/conversions.cpp
+  src/ros/image_views.cpp
+  src/ros/point_clouds.cpp
+  src/ros/tf_lookup.cpp
+  src/ros/zero_copy_audit.cpp
 )
-target_include_directories(stm_ros PUBLIC ${catkin_INCLUDE_DIRS})
 target_link_libraries(stm_ros PUBLIC stm_core ${catkin_LIBRARIES} yaml-cpp)
 add_dependencies(stm_ros ${catkin_EXPORTED_TARGETS})
 
 add_library(stm_nodelets
-  src/nodelets/static_tf_nodelet.cpp
-  src/nodelets/stereo_nodelet.cpp
-  src/nodelets/kinfu_nodelet.cpp
-  src/nodelets/terrain_nodelet.cpp
-  src/nodelets/ptu_nodelet.cpp
   src/nodelets/calibration_nodelet.cpp
   src/nodelets/capture_nodelet.cpp
+  src/nodelets/kinfu_nodelet.cpp
+  src/nodelets/ptu_nodelet.cpp
+  src/nodelets/static_tf_nodelet.cpp
+  src/nodelets/stereo_nodelet.cpp
+  src/nodelets/terrain_nodelet.cpp
 )
 target_link_libraries(stm_nodelets PUBLIC stm_ros stm_capture)
 add_dependencies(stm_nodelets ${PROJECT_NAME}_gencfg ${PROJECT_NAME}_generate_messages_cpp)
 
 # ---------------------------------------------------------------------------------------------------------
 # Tools
-add_executable(stm_synth src/tools/stm_synth.cpp src/tools/bag_writer.cpp)
+add_executable(stm_synth src/tools/bag_writer.cpp src/tools/stm_synth.cpp)
 target_link_libraries(stm_synth stm_ros)
 
 add_executable(stm_evaluate src/tools/stm_evaluate.cpp)
@@ -152,7 +160,7 @@ target_link_libraries(stm_disparity stm_core)
 
 add_executable(stm_fusion src/tools/stm_fusion.cpp)
 target_link_libraries(stm_fusion stm_core)
-add_executable(stm_dataset_to_bag src/tools/stm_dataset_to_bag.cpp src/tools/bag_writer.cpp)
+add_executable(stm_dataset_to_bag src/tools/bag_writer.cpp src/tools/stm_dataset_to_bag.cpp)
 target_link_libraries(stm_dataset_to_bag stm_ros)
 add_executable(stm_terrain_eval src/tools/stm_terrain_eval.cpp)
 target_link_libraries(stm_terrain_eval stm_core)
@@ -183,14 +191,14 @@ add_executable(stm_terrain_benchmark bench/terrain_benchmark.cpp)
 target_include_directories(stm_terrain_benchmark PRIVATE ${PCL_INCLUDE_DIRS})
 target_link_libraries(stm_terrain_benchmark stm_core ${PCL_LIBRARIES})
 
-install(TARGETS stm_core stm_capture stm_ros stm_nodelets stm_synth stm_dataset_to_bag stm_evaluate stm_disparity stm_fusion stm_terrain_eval stm_stereo_benchmark stm_fusion_benchmark stm_terrain_benchmark
-  stm_ptu_benchmark stm_ptu_simulator stm_calibrate stm_capture_benchmark
+install(TARGETS stm_calibrate stm_capture stm_capture_benchmark stm_core stm_dataset_to_bag stm_disparity stm_evaluate stm_fusion
+  stm_fusion_benchmark stm_nodelets stm_ptu_benchmark stm_ptu_simulator stm_ros stm_stereo_benchmark stm_synth stm_terrain_benchmark stm_terrain_eval
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
-install(DIRECTORY launch config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY config launch rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 # ---------------------------------------------------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)

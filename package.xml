@@ -1,5 +1,6 @@
 <?xml version="1.0"?>
-<package format="2">
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
   <name>stereo_terrain_mapping</name>
   <version>0.1.0</version>
   <description>
@@ -12,43 +13,65 @@
 
   <buildtool_depend>catkin</buildtool_depend>
 
-  <depend>roscpp</depend>
+  <!-- ROS packages: headers and libraries at build time, and at run time. -->
+  <depend>camera_calibration_parsers</depend>
+  <depend>camera_info_manager</depend>
+  <depend>cv_bridge</depend>
+  <depend>diagnostic_msgs</depend>
+  <depend>diagnostic_updater</depend>
+  <depend>dynamic_reconfigure</depend>
+  <depend>geometry_msgs</depend>
+  <depend>image_geometry</depend>
+  <depend>image_transport</depend>
+  <depend>message_filters</depend>
+  <depend>nav_msgs</depend>
   <depend>nodelet</depend>
   <depend>pluginlib</depend>
-  <depend>tf2</depend>
-  <depend>tf2_ros</depend>
-  <depend>tf2_eigen</depend>
-  <depend>cv_bridge</depend>
-  <depend>image_transport</depend>
-  <depend>image_geometry</depend>
-  <depend>camera_info_manager</depend>
+  <depend>rosbag</depend>
+  <depend>roscpp</depend>
   <depend>sensor_msgs</depend>
-  <depend>stereo_msgs</depend>
-  <depend>geometry_msgs</depend>
-  <depend>nav_msgs</depend>
   <depend>std_msgs</depend>
   <depend>std_srvs</depend>
-  <depend>message_filters</depend>
-  <depend>dynamic_reconfigure</depend>
-  <depend>rosbag</depend>
-  <depend>diagnostic_updater</depend>
+  <depend>stereo_msgs</depend>
+  <depend>tf2</depend>
+  <depend>tf2_eigen</depend>
+  <depend>tf2_msgs</depend>
+  <depend>tf2_ros</depend>
   <depend>visualization_msgs</depend>
-  <depend>liboctomap-dev</depend>
+  <depend>xmlrpcpp</depend>
   <build_depend>message_generation</build_depend>
+  <build_export_depend>message_runtime</build_export_depend>
   <exec_depend>message_runtime</exec_depend>
-  <depend>libopencv-dev</depend>
-  <depend>eigen</depend>
-  <depend>yaml-cpp</depend>
-  <depend>libhwy-dev</depend>
 
+  <!-- System libraries, by rosdep key. octomap: the upstream library (Debian: liboctomap-dev). -->
+  <depend>boost</depend>
+  <depend>eigen</depend>
+  <depend>libaravis-dev</depend>
+  <depend>libglib-dev</depend>
+  <depend>libhwy-dev</depend>
+  <depend>libopencv-dev</depend>
+  <depend>octomap</depend>
+  <depend>yaml-cpp</depend>
+  <!-- The benchmarks' peers: cv::rgbd (OpenCV contrib) and PCL's VoxelGrid. -->
+  <depend>libopencv-contrib-dev</depend>
+  <depend>libpcl-all-dev</depend>
+
+  <!-- Run time on the robot: /diagnostics grouped by stage. -->
   <exec_depend>diagnostic_aggregator</exec_depend>
-  <exec_depend>rviz</exec_depend>
+  <exec_depend>aravis-tools</exec_depend>
+  <!-- Not a run-time dependency: rviz (launch/rviz.launch) pulls Qt and OpenGL, which a robot's computer
+       does not need; install it on the operator's machine. The screenshot test needs it. -->
+
   <test_depend>rostest</test_depend>
   <test_depend>roslaunch</test_depend>
+  <test_depend>rosunit</test_depend>
   <test_depend>gtest</test_depend>
+  <test_depend>bondcpp</test_depend>
+  <test_depend>rviz</test_depend>
+  <test_depend>xvfb</test_depend>
+  <test_depend>imagemagick</test_depend>
 
   <export>
     <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
-    <nodelet plugin="${prefix}/test/test_nodelet_plugins.xml"/>
   </export>
 </package>

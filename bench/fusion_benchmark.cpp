@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -32,7 +34,10 @@ double msSince(std::chrono::steady_clock::time_point t0) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string data = STM_DEFAULT_DATA_DIR;
+  // --data, else $STM_DATA_DIR, else the build tree's sibling shared/data (absent from an installed package:
+  // the error below then says what to pass).
+  const char* env_data = std::getenv("STM_DATA_DIR");
+  std::string data = env_data && *env_data ? env_data : STM_DEFAULT_DATA_DIR;
   int frames = 100, repeat = 1;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
@@ -44,7 +49,13 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  const stm::DepthSequence seq(data + "/7scenes_redkitchen_0-99", stm::DepthSequenceFormat::k7Scenes);
+  const std::string sequence = data + "/7scenes_redkitchen_0-99";
+  if (!std::ifstream(sequence + "/frame-000000.depth.png")) {
+    std::fprintf(stderr, "stm_fusion_benchmark: no 7-Scenes sequence at %s: pass --data DIR (or set STM_DATA_DIR) "
+                 "to the folder holding 7scenes_redkitchen_0-99\n", sequence.c_str());
+    return 1;
+  }
+  const stm::DepthSequence seq(sequence, stm::DepthSequenceFormat::k7Scenes);
   frames = std::min(frames, seq.size());
   std::vector<cv::Mat> depth;
   for (int i = 0; i < frames; ++i) depth.push_back(seq.depth(i));

@@ -27,10 +27,13 @@
   <arg name="marker_frame" default="foot_marker" doc="the foot marker's frame, from the leg kinematics"/>
   <arg name="output_dir" default="/tmp/stereo_terrain_mapping" doc="the only folder services may write into"/>
   <arg name="manager_prefix" default="" doc="launch-prefix of the manager, e.g. 'gdb -ex run --args'"/>
+  <arg name="manager_pkg" default="nodelet" doc="the manager's package (the tests put a manager of their own here)"/>
+  <arg name="manager_type" default="nodelet" doc="the manager's executable"/>
+  <arg name="manager_args" default="manager" doc="its arguments"/>
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
   <group ns="$(arg ns)">
-    <node pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen"
+    <node pkg="$(arg manager_pkg)" type="$(arg manager_type)" name="$(arg manager)" args="$(arg manager_args)" output="screen"
           launch-prefix="$(arg manager_prefix)">
       <param name="num_worker_threads" value="4"/>
     </node>

@@ -7,4 +7,4 @@ ln -sfn "$STM_REPO" "$STM_WS/src/stereo_terrain_mapping"
 cd "$STM_WS"
 catkin_make -j2 -DCMAKE_BUILD_TYPE=Release \
   -DPYTHON_EXECUTABLE=/usr/bin/python3 -DPython3_EXECUTABLE=/usr/bin/python3 \
-  -DSTM_DATA_DIR="$STM_DATA_DIR" "$@"
+  -Dstereo_terrain_mapping_DATA_DIR="$STM_DATA_DIR" "$@"

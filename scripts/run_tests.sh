@@ -7,13 +7,15 @@ source "$here/common.sh"
 if [ "${STM_SKIP_DEPS:-0}" != "1" ]; then bash "$here/setup_deps.sh"; fi
 bash "$here/build.sh"
 bash "$here/build.sh" tests
+# The package's build files as catkin and rosdep read them: no error, warning or notice at -W2.
+(cd "$STM_WS" && catkin_lint -W2 --strict src/stereo_terrain_mapping)
 stm_source_ws
 export STM_DATA_DIR
 rm -rf "$STM_WS/build/test_results"
 cd "$STM_WS"
 # -j1: rostests each start a roscore and a pipeline; run them one at a time on a 2-core machine.
 catkin_make run_tests -j1 -DPYTHON_EXECUTABLE=/usr/bin/python3 -DPython3_EXECUTABLE=/usr/bin/python3 \
-  -DSTM_DATA_DIR="$STM_DATA_DIR" > "$STM_WS/run_tests.log" 2>&1 || true
+  -Dstereo_terrain_mapping_DATA_DIR="$STM_DATA_DIR" > "$STM_WS/run_tests.log" 2>&1 || true
 # catkin_make run_tests exits 0 when tests fail: the results decide.
 set +e
 catkin_test_results "$STM_WS/build/test_results" --verbose > "$STM_WS/test_results.txt" 2>&1

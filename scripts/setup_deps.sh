@@ -13,4 +13,5 @@ $SUDO apt-get install -y --no-install-recommends \
   liboctomap-dev libaravis-dev aravis-tools libopencv-dev libopencv-contrib-dev libeigen3-dev libgtest-dev \
   libyaml-cpp-dev libhwy-dev libdiagnostic-updater-dev libdiagnostic-aggregator-tools \
   ros-message-generation ros-message-runtime libvisualization-msgs-dev libstd-srvs-dev libnav-msgs-dev \
-  libdiagnostic-aggregator-dev rviz xvfb x11-utils imagemagick libgl1-mesa-dri
+  libdiagnostic-aggregator-dev rviz xvfb x11-utils imagemagick libgl1-mesa-dri \
+  ros-robot-state-publisher liburdf-dev catkin-lint python3-matplotlib

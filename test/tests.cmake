@@ -2,12 +2,12 @@
 find_package(rostest REQUIRED)
 find_package(roslaunch REQUIRED)
 
-set(STM_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH "shared/data with the real stereo pairs")
+set(${PROJECT_NAME}_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH "shared/data with the real stereo pairs")
 
 # Every gtest shares one main that takes --data DIR (default: the repository's sibling shared/data).
 function(stm_add_gtest name)
   catkin_add_gtest(${name} ${ARGN} test/core/test_main_data_dir.cpp)
-  target_compile_definitions(${name} PRIVATE STM_DEFAULT_DATA_DIR="${STM_DATA_DIR}"
+  target_compile_definitions(${name} PRIVATE STM_DEFAULT_DATA_DIR="${${PROJECT_NAME}_DATA_DIR}"
                                              STM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 endfunction()
 
@@ -63,9 +63,10 @@ target_link_libraries(test_cloud_layout stm_ros)
 stm_add_gtest(test_calibration_yaml test/ros/test_calibration_yaml.cpp)
 target_link_libraries(test_calibration_yaml stm_ros)
 
-# Test-only nodelets (zero-copy probes), exported through test/test_nodelet_plugins.xml.
-add_library(stm_test_nodelets test/ros/pointer_probe_nodelets.cpp)
-target_link_libraries(stm_test_nodelets stm_ros)
+# Test-only nodelets (zero-copy probes), built into a nodelet manager of their own that loads everything
+# else through pluginlib: nothing test-only is exported from the package.
+add_executable(test_nodelet_manager test/ros/pointer_probe_nodelets.cpp test/ros/test_nodelet_manager.cpp)
+target_link_libraries(test_nodelet_manager stm_ros)
 
 # Checker nodes used by the rostests.
 add_executable(test_zero_copy_checker test/ros/zero_copy_checker.cpp)
@@ -102,7 +103,7 @@ add_executable(test_euroc_checker test/ros/euroc_checker.cpp)
 target_link_libraries(test_euroc_checker stm_ros ${GTEST_LIBRARIES})
 add_executable(test_overload_checker test/ros/overload_checker.cpp)
 target_link_libraries(test_overload_checker stm_ros ${GTEST_LIBRARIES})
-add_dependencies(tests stm_test_nodelets test_robot_launch_smoke stm_ptu_simulator test_rviz_screenshot test_capture_lazy_bayer test_capture_fake_cameras test_calibration_foot_marker test_ptu_simulated_unit test_kinfu_bad_input test_terrain_bad_input test_terrain_bag_checker test_kinfu_bag_checker test_euroc_checker stm_dataset_to_bag test_overload_checker test_zero_copy_checker test_stereo_bag_checker test_stereo_bad_input
+add_dependencies(tests test_nodelet_manager test_robot_launch_smoke stm_ptu_simulator test_rviz_screenshot test_capture_lazy_bayer test_capture_fake_cameras test_calibration_foot_marker test_ptu_simulated_unit test_kinfu_bad_input test_terrain_bad_input test_terrain_bag_checker test_kinfu_bag_checker test_euroc_checker stm_dataset_to_bag test_overload_checker test_zero_copy_checker test_stereo_bag_checker test_stereo_bad_input
                  stm_nodelets stm_synth)
 
 add_rostest(test/ros/zero_copy_manager.test)
@@ -127,6 +128,7 @@ add_rostest(test/ros/terrain_stones_bag.test)
 roslaunch_add_file_check(launch/pipeline.launch)
 roslaunch_add_file_check(launch/robot.launch)
 roslaunch_add_file_check(launch/robot.launch split:=true)
-roslaunch_add_file_check(launch/rviz.launch)
+# rviz is a test dependency only (not on the robot): the check may count it.
+roslaunch_add_file_check(launch/rviz.launch USE_TEST_DEPENDENCIES)
 roslaunch_add_file_check(launch/replay.launch bag:=/tmp/check.bag)
 roslaunch_add_file_check(launch/demo.launch bag:=/tmp/check.bag out:=/tmp)

@@ -1,14 +1,15 @@
-// Test-only nodelets for the zero-copy tests. pointer_source publishes small images at 50 Hz and notes
+// Test-only nodelets for the zero-copy tests, built into test_nodelet_manager (not exported through pluginlib,
+// so the installed package carries no test plugins). pointer_source publishes small images at 50 Hz and notes
 // each one in the zero-copy audit; pointer_sink subscribes to any sensor_msgs/Image topic and reports how
 // many messages arrived, how many were the very objects a publisher in this process handed over, and how
 // many carried their pixels in a capture driver's own buffers.
 #include <boost/make_shared.hpp>
 #include <nodelet/nodelet.h>
-#include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
 #include <sensor_msgs/Image.h>
 #include <std_msgs/Int32MultiArray.h>
 
+#include "pointer_probe_nodelets.h"
 #include "stereo_terrain_mapping/ros/zero_copy_audit.h"
 
 namespace stm_test {
@@ -55,7 +56,10 @@ class PointerSinkNodelet : public nodelet::Nodelet {
   int received_ = 0, shared_ = 0, driver_memory_ = 0;
 };
 
-}  // namespace stm_test
+boost::shared_ptr<nodelet::Nodelet> makeProbeNodelet(const std::string& type) {
+  if (type == "stereo_terrain_mapping_test/pointer_source") return boost::make_shared<PointerSourceNodelet>();
+  if (type == "stereo_terrain_mapping_test/pointer_sink") return boost::make_shared<PointerSinkNodelet>();
+  return nullptr;
+}
 
-PLUGINLIB_EXPORT_CLASS(stm_test::PointerSourceNodelet, nodelet::Nodelet)
-PLUGINLIB_EXPORT_CLASS(stm_test::PointerSinkNodelet, nodelet::Nodelet)
+}  // namespace stm_test
