@@ -127,6 +127,7 @@ add_library(stm_ros
   src/ros/calibration_yaml.cpp
   src/ros/cloud_layout.cpp
   src/ros/conversions.cpp
+  src/ros/head_urdf.cpp
   src/ros/image_views.cpp
   src/ros/point_clouds.cpp
   src/ros/tf_lookup.cpp
@@ -162,6 +163,8 @@ add_executable(stm_fusion src/tools/stm_fusion.cpp)
 target_link_libraries(stm_fusion stm_core)
 add_executable(stm_dataset_to_bag src/tools/bag_writer.cpp src/tools/stm_dataset_to_bag.cpp)
 target_link_libraries(stm_dataset_to_bag stm_ros)
+add_executable(stm_head_urdf src/tools/stm_head_urdf.cpp)
+target_link_libraries(stm_head_urdf stm_ros)
 add_executable(stm_terrain_eval src/tools/stm_terrain_eval.cpp)
 target_link_libraries(stm_terrain_eval stm_core)
 
@@ -192,13 +195,13 @@ target_include_directories(stm_terrain_benchmark PRIVATE ${PCL_INCLUDE_DIRS})
 target_link_libraries(stm_terrain_benchmark stm_core ${PCL_LIBRARIES})
 
 install(TARGETS stm_calibrate stm_capture stm_capture_benchmark stm_core stm_dataset_to_bag stm_disparity stm_evaluate stm_fusion
-  stm_fusion_benchmark stm_nodelets stm_ptu_benchmark stm_ptu_simulator stm_ros stm_stereo_benchmark stm_synth stm_terrain_benchmark stm_terrain_eval
+  stm_fusion_benchmark stm_head_urdf stm_nodelets stm_ptu_benchmark stm_ptu_simulator stm_ros stm_stereo_benchmark stm_synth stm_terrain_benchmark stm_terrain_eval
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
-install(DIRECTORY config launch rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY config launch rviz urdf DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 # ---------------------------------------------------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)

@@ -56,7 +56,8 @@
   <depend>libopencv-contrib-dev</depend>
   <depend>libpcl-all-dev</depend>
 
-  <!-- Run time on the robot: /diagnostics grouped by stage. -->
+  <!-- Run time on the robot: the head's URDF to tf, /diagnostics grouped by stage. -->
+  <exec_depend>robot_state_publisher</exec_depend>
   <exec_depend>diagnostic_aggregator</exec_depend>
   <exec_depend>aravis-tools</exec_depend>
   <!-- Not a run-time dependency: rviz (launch/rviz.launch) pulls Qt and OpenGL, which a robot's computer
@@ -67,6 +68,7 @@
   <test_depend>rosunit</test_depend>
   <test_depend>gtest</test_depend>
   <test_depend>bondcpp</test_depend>
+  <test_depend>urdf</test_depend>
   <test_depend>rviz</test_depend>
   <test_depend>xvfb</test_depend>
   <test_depend>imagemagick</test_depend>

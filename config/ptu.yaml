@@ -13,5 +13,6 @@ base_frame: base_link
 ptu_base_frame: ptu_base_link
 pan_frame: ptu_pan_link
 tilt_frame: ptu_tilt_link
+publish_tf: false           # the joints' tf: robot_state_publisher's (the launch files); true without a URDF
 pan_joint: ptu_pan
 tilt_joint: ptu_tilt

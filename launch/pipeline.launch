@@ -5,7 +5,8 @@
   <arg name="use_sim_time" default="false" doc="true when replaying a bag with --clock"/>
   <arg name="calibration" default="$(find stereo_terrain_mapping)/config/calibration.yaml" doc="static transforms of the head"/>
   <arg name="stereo_params" default="$(find stereo_terrain_mapping)/config/stereo.yaml" doc="stereo parameters"/>
-  <arg name="enable_static_tf" default="true" doc="publish the calibration's static transforms"/>
+  <arg name="robot_description" default="true" doc="load the head's URDF (generated from the calibration) and run robot_state_publisher on ptu/joint_states: the head's tf, static and moving; false when the robot's own description holds the head, or a bag carries the tf"/>
+  <arg name="enable_static_tf" default="false" doc="publish the calibration's static transforms with the static_tf nodelet instead (a system without a URDF; never with robot_description)"/>
   <arg name="enable_stereo" default="true" doc="run the stereo depth nodelet"/>
   <arg name="kinfu_params" default="$(find stereo_terrain_mapping)/config/kinfu.yaml" doc="mapping parameters"/>
   <arg name="enable_kinfu" default="true" doc="run the mapping nodelet (KinFu LS on the CPU)"/>
@@ -16,9 +17,9 @@
   <arg name="ptu_port" default="/dev/ttyUSB0" doc="the PTU's serial device (stm_ptu_simulator makes one: --link PATH)"/>
   <arg name="ptu_params" default="$(find stereo_terrain_mapping)/config/ptu.yaml" doc="PTU parameters"/>
   <arg name="enable_capture" default="false" doc="run the Aravis capture nodelet (off for bags, which carry the images)"/>
-  <arg name="left_device_id" default="Fake_1" doc="left camera's GenICam id"/>
-  <arg name="right_device_id" default="Fake_1" doc="right camera's GenICam id"/>
-  <arg name="enable_fake_interface" default="true" doc="allow Aravis' in-process fake cameras"/>
+  <arg name="left_device_id" default="" doc="left camera's GenICam id, required with enable_capture (arv-tool-0.8 lists them)"/>
+  <arg name="right_device_id" default="" doc="right camera's GenICam id, required with enable_capture"/>
+  <arg name="enable_fake_interface" default="false" doc="allow Aravis' in-process fake cameras (Fake_1), for tests"/>
   <arg name="enable_diagnostics_aggregator" default="true" doc="group /diagnostics by stage into /diagnostics_agg"/>
   <arg name="capture_params" default="$(find stereo_terrain_mapping)/config/capture.yaml" doc="capture parameters (device ids)"/>
   <arg name="left_camera_info_url" default="file://$(find stereo_terrain_mapping)/config/camera_left.yaml" doc="left camera_info"/>
@@ -37,14 +38,23 @@
           launch-prefix="$(arg manager_prefix)">
       <param name="num_worker_threads" value="4"/>
     </node>
+    <!-- required: a capture that cannot start (no or wrong device id) stops the launch. -->
     <node if="$(arg enable_capture)" pkg="nodelet" type="nodelet" name="capture"
-          args="load stereo_terrain_mapping/capture $(arg manager)" output="screen">
+          args="load stereo_terrain_mapping/capture $(arg manager)" output="screen" required="true">
       <rosparam command="load" file="$(arg capture_params)"/>
       <param name="left_camera_info_url" value="$(arg left_camera_info_url)"/>
       <param name="right_camera_info_url" value="$(arg right_camera_info_url)"/>
       <param name="left_device_id" value="$(arg left_device_id)"/>
       <param name="right_device_id" value="$(arg right_device_id)"/>
       <param name="enable_fake_interface" value="$(arg enable_fake_interface)"/>
+    </node>
+    <!-- The head's geometry has one owner: robot_state_publisher from the URDF (the PTU's joints from
+         ptu/joint_states), or the static_tf nodelet plus the PTU nodelet's ~publish_tf without one. -->
+    <param if="$(arg robot_description)" name="robot_description"
+           command="rosrun stereo_terrain_mapping stm_head_urdf --calibration $(arg calibration)"/>
+    <node if="$(arg robot_description)" pkg="robot_state_publisher" type="robot_state_publisher"
+          name="head_state_publisher" output="log">
+      <remap from="joint_states" to="ptu/joint_states"/>
     </node>
     <node if="$(arg enable_static_tf)" pkg="nodelet" type="nodelet" name="static_tf"
           args="load stereo_terrain_mapping/static_tf $(arg manager)" output="screen">
@@ -70,6 +80,7 @@
       <rosparam command="load" file="$(arg ptu_params)"/>
       <rosparam command="load" file="$(arg calibration)"/>
       <param name="port" value="$(arg ptu_port)"/>
+      <param name="publish_tf" value="$(eval not arg('robot_description'))"/>
     </node>
     <node if="$(arg enable_calibration)" pkg="nodelet" type="nodelet" name="calibration"
           args="load stereo_terrain_mapping/calibration $(arg manager)" output="screen">

@@ -8,7 +8,8 @@
   <arg name="enable_kinfu" default="true" doc="run the mapping nodelet"/>
   <arg name="enable_terrain" default="true" doc="run the terrain nodelet"/>
   <arg name="output_dir" default="/tmp/stereo_terrain_mapping" doc="the only folder services may write into"/>
-  <arg name="enable_static_tf" default="true" doc="the head's static transforms (false for a bag with its own /tf_static, as stm_dataset_to_bag writes)"/>
+  <arg name="robot_description" default="false" doc="the head's tf from the URDF and the bag's ptu/joint_states (true for a bag recorded without the head's tf)"/>
+  <arg name="enable_static_tf" default="$(eval not arg('robot_description'))" doc="the calibration's static transforms from the static_tf nodelet (false for a bag with its own /tf_static, as stm_dataset_to_bag writes)"/>
 
   <include file="$(find stereo_terrain_mapping)/launch/pipeline.launch">
     <arg name="ns" value="$(arg ns)"/>
@@ -18,6 +19,7 @@
     <arg name="enable_terrain" value="$(arg enable_terrain)"/>
     <arg name="output_dir" value="$(arg output_dir)"/>
     <arg name="enable_static_tf" value="$(arg enable_static_tf)"/>
+    <arg name="robot_description" value="$(arg robot_description)"/>
   </include>
   <node pkg="rosbag" type="play" name="player" required="true" output="screen"
         args="--clock --delay=$(arg delay) --rate=$(arg rate) $(arg bag)"/>

@@ -4,9 +4,11 @@
        computer and the rest on the vision computer: the images then cross the network, serialised (zero copy
        ends at that boundary; see README "Multi-machine" for the bandwidth). -->
   <arg name="ns" default="/" doc="namespace of the managers and their topics"/>
-  <arg name="left_device_id" default="Fake_1" doc="left camera's GenICam id (arv-tool-0.8 lists them)"/>
-  <arg name="right_device_id" default="Fake_1" doc="right camera's GenICam id"/>
-  <arg name="enable_fake_interface" default="true" doc="allow Aravis' in-process fake cameras (Fake_1); false on the robot"/>
+  <!-- No default cameras: on the robot a forgotten id must stop the launch (the capture nodelet refuses an
+       empty id and is required), not show Aravis' test pattern. `arv-tool-0.8` lists the cameras' ids. -->
+  <arg name="left_device_id" default="" doc="required: left camera's GenICam id (arv-tool-0.8 lists them)"/>
+  <arg name="right_device_id" default="" doc="required: right camera's GenICam id (arv-tool-0.8 lists them)"/>
+  <arg name="enable_fake_interface" default="false" doc="allow Aravis' in-process fake cameras (Fake_1), for tests only"/>
   <arg name="ptu_port" default="/dev/ttyUSB0" doc="PTU serial device"/>
   <arg name="calibration" default="$(find stereo_terrain_mapping)/config/calibration.yaml" doc="head calibration (static transforms)"/>
   <arg name="left_camera_info_url" default="file://$(find stereo_terrain_mapping)/config/camera_left.yaml"/>
@@ -39,7 +41,7 @@
   <!-- Two computers: the hardware's manager on the robot, the vision pipeline (default machine) on the other. -->
   <group if="$(arg split)" ns="$(arg ns)">
     <node machine="robot" pkg="nodelet" type="nodelet" name="robot_manager" args="manager" output="screen"/>
-    <node machine="robot" pkg="nodelet" type="nodelet" name="capture" args="load stereo_terrain_mapping/capture robot_manager" output="screen">
+    <node machine="robot" pkg="nodelet" type="nodelet" name="capture" args="load stereo_terrain_mapping/capture robot_manager" output="screen" required="true">
       <rosparam command="load" file="$(find stereo_terrain_mapping)/config/capture.yaml"/>
       <param name="left_device_id" value="$(arg left_device_id)"/>
       <param name="right_device_id" value="$(arg right_device_id)"/>
@@ -51,6 +53,7 @@
       <rosparam command="load" file="$(find stereo_terrain_mapping)/config/ptu.yaml"/>
       <rosparam command="load" file="$(arg calibration)"/>
       <param name="port" value="$(arg ptu_port)"/>
+      <param name="publish_tf" value="false"/>  <!-- robot_state_publisher, in the pipeline below -->
     </node>
   </group>
   <include if="$(arg split)" file="$(find stereo_terrain_mapping)/launch/pipeline.launch">

@@ -61,6 +61,10 @@ target_link_libraries(test_guarded_callback stm_ros)
 stm_add_gtest(test_cloud_layout test/ros/test_cloud_layout.cpp)
 target_link_libraries(test_cloud_layout stm_ros)
 stm_add_gtest(test_calibration_yaml test/ros/test_calibration_yaml.cpp)
+find_package(urdf REQUIRED)  # the head's URDF parsed back as robot_state_publisher and rviz read it
+stm_add_gtest(test_head_urdf test/ros/test_head_urdf.cpp)
+target_include_directories(test_head_urdf SYSTEM PRIVATE ${urdf_INCLUDE_DIRS})
+target_link_libraries(test_head_urdf stm_ros ${urdf_LIBRARIES})
 target_link_libraries(test_calibration_yaml stm_ros)
 
 # Test-only nodelets (zero-copy probes), built into a nodelet manager of their own that loads everything
@@ -103,7 +107,7 @@ add_executable(test_euroc_checker test/ros/euroc_checker.cpp)
 target_link_libraries(test_euroc_checker stm_ros ${GTEST_LIBRARIES})
 add_executable(test_overload_checker test/ros/overload_checker.cpp)
 target_link_libraries(test_overload_checker stm_ros ${GTEST_LIBRARIES})
-add_dependencies(tests test_nodelet_manager test_robot_launch_smoke stm_ptu_simulator test_rviz_screenshot test_capture_lazy_bayer test_capture_fake_cameras test_calibration_foot_marker test_ptu_simulated_unit test_kinfu_bad_input test_terrain_bad_input test_terrain_bag_checker test_kinfu_bag_checker test_euroc_checker stm_dataset_to_bag test_overload_checker test_zero_copy_checker test_stereo_bag_checker test_stereo_bad_input
+add_dependencies(tests test_nodelet_manager stm_head_urdf test_robot_launch_smoke stm_ptu_simulator test_rviz_screenshot test_capture_lazy_bayer test_capture_fake_cameras test_calibration_foot_marker test_ptu_simulated_unit test_kinfu_bad_input test_terrain_bad_input test_terrain_bag_checker test_kinfu_bag_checker test_euroc_checker stm_dataset_to_bag test_overload_checker test_zero_copy_checker test_stereo_bag_checker test_stereo_bad_input
                  stm_nodelets stm_synth)
 
 add_rostest(test/ros/zero_copy_manager.test)
@@ -123,6 +127,7 @@ add_rostest(test/ros/pipeline_overload.test)
 add_rostest(test/ros/euroc_replay.test)
 add_rostest(test/ros/terrain_bad_input.test)
 add_rostest(test/ros/terrain_synthetic_bag.test)
+add_rostest(test/ros/terrain_joint_states_bag.test)
 add_rostest(test/ros/terrain_stones_bag.test)
 
 roslaunch_add_file_check(launch/pipeline.launch)

@@ -126,8 +126,19 @@ CaptureNodelet::~CaptureNodelet() {
 void CaptureNodelet::onInit() {
   ros::NodeHandle& nh = getNodeHandle();
   ros::NodeHandle& pnh = getPrivateNodeHandle();
-  pnh.param<std::string>("left_device_id", left_.device_id, "Fake_1");
-  pnh.param<std::string>("right_device_id", right_.device_id, "Fake_1");
+  pnh.param<std::string>("left_device_id", left_.device_id, "");
+  pnh.param<std::string>("right_device_id", right_.device_id, "");
+  // No default camera: a forgotten id on the robot must not open whichever camera comes first, nor Aravis'
+  // test pattern. Throwing from onInit makes the manager refuse the load; the launch files mark capture
+  // required, so the whole launch stops with this message.
+  for (const Side* s : {&left_, &right_})
+    if (s->device_id.empty()) {
+      const std::string why = std::string("capture: no ~") + s->name + "_device_id: set " + s->name +
+                              "_device_id:=ID (arv-tool-0.8 lists the cameras Aravis sees; Fake_1 with "
+                              "enable_fake_interface:=true is Aravis' test pattern)";
+      NODELET_FATAL("%s", why.c_str());
+      throw std::runtime_error(why);
+    }
   pnh.param<std::string>("left_frame_id", left_.frame_id, "camera_left_optical_frame");
   pnh.param<std::string>("right_frame_id", right_.frame_id, "camera_right_optical_frame");
   bool fake = false;

@@ -4,7 +4,7 @@
 //
 // In: imu/data (the attitude and rate, orientation required, moved into ~base_frame through tf), ptu/cmd (JointState, manual positioning:
 // suspends compensation for ~manual_timeout). Out: ptu/joint_states stamped when the unit read its encoders,
-// tf ptu_base_link -> ptu_pan_link -> ptu_tilt_link, diagnostics. The serial link is reopened, with
+// tf ptu_base_link -> ptu_pan_link -> ptu_tilt_link with ~publish_tf (else robot_state_publisher's job), diagnostics. The serial link is reopened, with
 // back-off, whenever it fails; resolution and limits are read again each time.
 #include <atomic>
 #include <chrono>
@@ -66,6 +66,7 @@ class PtuNodelet : public nodelet::Nodelet {
   double reconnect_min_ = 0.5, reconnect_max_ = 5.0;
   bool park_on_shutdown_ = true;
   std::string ptu_base_frame_, pan_frame_, tilt_frame_, pan_joint_, tilt_joint_;
+  bool publish_tf_ = false;
   CameraHeadConfig head_;
 
   std::unique_ptr<PtuDriver> driver_;  // the control thread's own, as are the two below
@@ -155,6 +156,9 @@ void PtuNodelet::onInit() {
   pnh.param<std::string>("tilt_frame", tilt_frame_, "ptu_tilt_link");
   pnh.param<std::string>("pan_joint", pan_joint_, "ptu_pan");
   pnh.param<std::string>("tilt_joint", tilt_joint_, "ptu_tilt");
+  // robot_state_publisher owns the joints' tf when the head's URDF is loaded (the launch files' default);
+  // this is for a system without one. Never both: two owners of one transform.
+  pnh.param("publish_tf", publish_tf_, false);
   loadHead(pnh, &head_);
 
   controller_ = std::make_unique<GazeController>(GazeConfig(), PdGains(), head_);
@@ -414,6 +418,7 @@ void PtuNodelet::publish(const PtuJointReading& reading, double now) {
     last_reading_ = reading;
   }
   pub_joints_.publish(js);
+  if (!publish_tf_) return;
 
   std::vector<geometry_msgs::TransformStamped> tfs(2);
   const Eigen::Quaterniond qp(Eigen::AngleAxisd(reading.pan_rad, Eigen::Vector3d::UnitZ()));

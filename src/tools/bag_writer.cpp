@@ -42,12 +42,12 @@ SequenceBagWriter::SequenceBagWriter(const std::string& path, const SyntheticSeq
   bag_.open(path, rosbag::bagmode::Write);
 }
 
-void SequenceBagWriter::writeMotionStreams() {
+void SequenceBagWriter::writeMotionStreams(bool joint_tf) {
   const ros::Time t0(sequence_.frameTime(0));
   tf2_msgs::TFMessage statics;
   for (const StaticTransform& s : statics_)
     statics.transforms.push_back(toTransformStamped(s.T_parent_child, s.parent, s.child, t0));
-  writeLatchedTfStatic(&bag_, statics, t0, "/stm_synth");
+  if (!statics.transforms.empty()) writeLatchedTfStatic(&bag_, statics, t0, "/stm_synth");
 
   for (const ImuSample& s : sequence_.imuSamples()) {
     sensor_msgs::Imu m = imuMessage(ros::Time(s.t), "base_link", s.angular_velocity, s.linear_acceleration);
@@ -71,7 +71,8 @@ void SequenceBagWriter::writeMotionStreams() {
     js.name = {"ptu_pan", "ptu_tilt"};
     js.position = {j.pan_rad, j.tilt_rad};
     bag_.write("/ptu/joint_states", t, js);
-    // What the PTU nodelet broadcasts on the robot: the two joints as tf.
+    if (!joint_tf) continue;
+    // What robot_state_publisher (or the PTU nodelet's ~publish_tf) broadcasts on the robot: the joints as tf.
     tf2_msgs::TFMessage tf;
     tf.transforms.push_back(toTransformStamped(head.T_ptubase_pan(j.pan_rad), "ptu_base_link", "ptu_pan_link", t));
     tf.transforms.push_back(toTransformStamped(head.T_pan_tilt(j.tilt_rad), "ptu_pan_link", "ptu_tilt_link", t));

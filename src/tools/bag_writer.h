@@ -30,8 +30,9 @@ class SequenceBagWriter {
   SequenceBagWriter(const std::string& path, const SyntheticSequence& sequence,
                     const std::vector<StaticTransform>& statics);
   // Streams that do not depend on rendering: /tf_static (latched), /imu/data, /ptu/joint_states and the
-  // pan/tilt /tf. Call once.
-  void writeMotionStreams();
+  // pan/tilt /tf. Call once. joint_tf false: no pan/tilt /tf (and no /tf_static when statics is empty), as a
+  // robot records whose head's tf comes from robot_state_publisher at replay.
+  void writeMotionStreams(bool joint_tf = true);
   // One camera frame: images, camera_info, ground truth depth and poses.
   void writeFrame(int k, const StereoFrame& frame);
   void close() { bag_.close(); }

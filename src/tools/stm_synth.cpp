@@ -2,7 +2,9 @@
 //
 //   stm_synth --out DIR [--scene flat|stairs|stepping_stones|rocks] [--seed N] [--frames N] [--rate HZ]
 //             [--width W --height H --focal F] [--baseline M] [--calibration config/calibration.yaml]
-//             [--bag FILE | --no-bag] [--no-frame-files] [--ptu-compensation 0..1]
+//             [--bag FILE | --no-bag] [--no-frame-files] [--joint-states-only] [--ptu-compensation 0..1]
+// --joint-states-only: the bag carries the PTU's joint states but none of the head's tf (neither the pan and
+// tilt /tf nor the head's /tf_static): replay it with robot_description:=true.
 //
 // DIR receives the "stm" layout (see core/synthetic/sequence_files.h); the bag defaults to DIR/sequence.bag.
 #include <chrono>
@@ -27,7 +29,7 @@ namespace {
 void usage() {
   std::cerr << "usage: stm_synth --out DIR [--scene flat|stairs|stepping_stones|rocks] [--seed N] [--frames N]\n"
                "                 [--rate HZ] [--width W] [--height H] [--focal F] [--baseline M]\n"
-               "                 [--calibration FILE] [--bag FILE | --no-bag] [--no-frame-files]\n"
+               "                 [--calibration FILE] [--bag FILE | --no-bag] [--no-frame-files] [--joint-states-only]\n"
                "                 [--ptu-compensation K]\n";
 }
 
@@ -35,7 +37,7 @@ void usage() {
 
 int main(int argc, char** argv) {
   std::string out_dir, bag_path, calibration_path;
-  bool write_bag = true, frame_files = true;
+  bool write_bag = true, frame_files = true, joint_tf = true;
   double baseline = -1.0;
   stm::SequenceConfig config;
   try {
@@ -55,6 +57,7 @@ int main(int argc, char** argv) {
       else if (a == "--bag") bag_path = next();
       else if (a == "--no-bag") write_bag = false;
       else if (a == "--no-frame-files") frame_files = false;
+      else if (a == "--joint-states-only") joint_tf = false;
       else if (a == "--ptu-compensation") config.trot.ptu_compensation = std::stod(next());
       else if (a == "-h" || a == "--help") {
         usage();
@@ -111,8 +114,9 @@ int main(int argc, char** argv) {
     std::unique_ptr<stm::SequenceBagWriter> bag;
     if (write_bag) {
       if (bag_path.empty()) bag_path = out_dir + "/sequence.bag";
-      bag = std::make_unique<stm::SequenceBagWriter>(bag_path, seq, statics);
-      bag->writeMotionStreams();
+      bag = std::make_unique<stm::SequenceBagWriter>(bag_path, seq,
+                                                     joint_tf ? statics : std::vector<stm::StaticTransform>());
+      bag->writeMotionStreams(joint_tf);
     }
     std::vector<stm::StampedPose> poses;
     const int progress_every = std::max(1, config.num_frames / 10);

@@ -1,6 +1,8 @@
 // launch/robot.launch really starts: capture (Aravis' in-process fake cameras), PTU (against
-// stm_ptu_simulator on a pseudo-terminal), static tf, stereo, mapping and terrain in one manager. Checks that
-// image pairs, depth and joint states flow and that /diagnostics_agg shows the Capture and PTU groups.
+// stm_ptu_simulator on a pseudo-terminal), stereo, mapping and terrain in one manager, robot_state_publisher
+// on the head's URDF. Checks that image pairs, depth and joint states flow, that the head's tf comes from the
+// joint states, and that /diagnostics_agg shows the Capture and PTU groups.
+#include <cmath>
 #include <set>
 #include <string>
 
@@ -9,6 +11,8 @@
 #include <ros/ros.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/JointState.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_listener.h>
 
 #include "wait_for.h"
 
@@ -35,6 +39,18 @@ TEST(RobotLaunch, EveryStageRunsInOneManager) {
   ASSERT_TRUE(waitFor([&] { return joints >= 20; }, 30.0)) << joints << " joint states";
   ASSERT_TRUE(waitFor([&] { return groups.count("/Capture") && groups.count("/PTU") && groups.count("/Stereo"); }, 30.0))
       << groups.size() << " groups in /diagnostics_agg";
+  // The head's tf, static and moving, from the URDF and ptu/joint_states (robot_state_publisher; the PTU
+  // nodelet's own tf is off): base_link reaches both optical frames, 12 cm apart.
+  tf2_ros::Buffer buffer;
+  tf2_ros::TransformListener listener(buffer);
+  std::string why;
+  ASSERT_TRUE(waitFor([&] {
+    return buffer.canTransform("base_link", "camera_left_optical_frame", ros::Time(0), &why) &&
+           buffer.canTransform("base_link", "camera_right_optical_frame", ros::Time(0), &why);
+  }, 30.0)) << why;
+  const auto l = buffer.lookupTransform("base_link", "camera_left_optical_frame", ros::Time(0)).transform.translation;
+  const auto r = buffer.lookupTransform("base_link", "camera_right_optical_frame", ros::Time(0)).transform.translation;
+  EXPECT_NEAR(std::hypot(l.x - r.x, l.y - r.y, l.z - r.z), 0.12, 1e-6);
 }
 
 }  // namespace

@@ -1,12 +1,14 @@
 // rviz in a real X server (Xvfb): once the pipeline publishes cost maps and clouds, screenshots of the whole
-// screen (ImageMagick's import) are taken until the view shows the cost map's colour scale and the point
-// clouds' colours, or a deadline passes. The last screenshot is kept with the test results
+// screen (ImageMagick's import) are taken until the view shows the cost map, the point
+// clouds and the head model, or a deadline passes. The last screenshot is kept with the test results
 // (ROS_TEST_RESULTS_DIR or ~/.ros/test_results, stereo_terrain_mapping/rviz_screenshot.png). It also checks that
 // /diagnostics_agg groups the running stages (Stereo, Mapping, Terrain).
 //
-// What is counted: rviz's "costmap" scheme draws cost 100 (and our unknown cells, 100) magenta and costs
-// 1-98 from blue to red; the clouds use AxisColor, a rainbow by height, so many pixels of green, yellow and
-// cyan hues appear only if a cloud is drawn (the background is dark grey, the images grey).
+// What is counted: rviz's "costmap" scheme draws unknown cells (-1) a blue-green grey found nowhere else,
+// cost 100 magenta and costs 1-98 from blue (240 deg) to red; the clouds are coloured by height from yellow
+// to cyan (hues 60-180), so many such pixels appear only if a cloud is drawn (the background is dark grey,
+// the images grey); the head's RobotModel (its URDF, the tf from robot_state_publisher on the bag's joint
+// states) has an azure camera bar (hue 213), a hue nothing else in the view has.
 #include <sys/stat.h>
 
 #include <cstdlib>
@@ -29,9 +31,11 @@ namespace {
 using stm::test::waitFor;
 
 struct ColourCounts {
-  int magenta = 0;   // cost map: lethal / unknown
+  int magenta = 0;   // cost map: lethal (edges, the known cells at the frontier)
+  int unknown = 0;   // cost map: unknown cells (-1)
   int cost_scale = 0;  // cost map: blue-to-red gradient (hue 0-120 deg... in rviz's costmap palette)
-  int rainbow = 0;   // AxisColor clouds: green, yellow, cyan hues
+  int rainbow = 0;   // the clouds: yellow (low) to cyan (high) by height
+  int head = 0;      // the head's RobotModel: its camera bar is azure
   int total = 0;
 };
 
@@ -44,9 +48,14 @@ ColourCounts count(const cv::Mat& bgr) {
     for (int x = 0; x < hsv.cols; ++x) {
       const cv::Vec3b p = hsv.at<cv::Vec3b>(y, x);
       const int h = p[0] * 2, s = p[1], v = p[2];  // h in degrees
+      // The cost map's unknown cells: rviz's costmap scheme draws -1 blue-green grey (0x70 0x89 0x86), at
+      // alpha 0.8 over the dark background.
+      if (h >= 160 && h <= 190 && s >= 25 && s <= 80 && v >= 90 && v <= 160) ++c.unknown;
       if (s < 120 || v < 90) continue;  // greys and dark: background, grid, images
       if (h >= 280 && h <= 320) ++c.magenta;
-      else if (h >= 60 && h <= 200) ++c.rainbow;
+      else if (h >= 60 && h <= 190) ++c.rainbow;
+      // TF's blue axes and cost 1 are at 240; the panels' blue link text is left of the 3D view (x < 29 %).
+      else if (h >= 200 && h <= 228 && s >= 150 && x >= hsv.cols * 29 / 100) ++c.head;
       else ++c.cost_scale;
     }
   return c;
@@ -60,7 +69,7 @@ std::string resultsDir() {
   return base;
 }
 
-TEST(RvizScreenshot, CostMapAndCloudsAreDrawn) {
+TEST(RvizScreenshot, CostMapCloudsAndHeadModelAreDrawn) {
   ros::NodeHandle nh, pnh("~");
   std::string display;
   pnh.param<std::string>("display", display, ":97");
@@ -85,16 +94,20 @@ TEST(RvizScreenshot, CostMapAndCloudsAreDrawn) {
     const cv::Mat shot = cv::imread(path);
     if (shot.empty()) return false;
     c = count(shot);
-    return c.magenta > 2000 && c.rainbow > 2000;
+    return c.unknown > 2000 && c.rainbow > 2000 && c.head > 100;
   }, 60.0);
   RecordProperty("screenshot", path);
   RecordProperty("magenta_px", c.magenta);
+  RecordProperty("unknown_px", c.unknown);
+  RecordProperty("head_px", c.head);
   RecordProperty("rainbow_px", c.rainbow);
   RecordProperty("cost_scale_px", c.cost_scale);
-  EXPECT_TRUE(shown) << "screenshot " << path << ": " << c.magenta << " cost-map magenta px, " << c.rainbow
+  EXPECT_TRUE(shown) << "screenshot " << path << ": " << c.unknown << " unknown-cell px, " << c.magenta
+                     << " cost-map magenta px, " << c.head << " head px, " << c.rainbow
                      << " cloud rainbow px, " << c.cost_scale << " other saturated px of " << c.total;
-  EXPECT_GT(c.magenta, 2000);
+  EXPECT_GT(c.unknown, 2000);
   EXPECT_GT(c.rainbow, 2000);
+  EXPECT_GT(c.head, 100) << "the head model's azure camera bar";
   // Not a blank frame: the screen holds the 1280x800 view.
   EXPECT_EQ(c.total, 1280 * 800);
 }
