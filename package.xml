@@ -60,6 +60,9 @@
   <exec_depend>robot_state_publisher</exec_depend>
   <exec_depend>diagnostic_aggregator</exec_depend>
   <exec_depend>aravis-tools</exec_depend>
+  <!-- plot_report.py: the demo report's figures. -->
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
   <!-- Not a run-time dependency: rviz (launch/rviz.launch) pulls Qt and OpenGL, which a robot's computer
        does not need; install it on the operator's machine. The screenshot test needs it. -->
 

@@ -41,6 +41,7 @@ while kill -0 "$replay_pid" 2>/dev/null; do
   if [ -f "$out/progress.txt" ]; then echo "   ... $(cat "$out/progress.txt") of $frames"; fi
 done
 wait "$replay_pid" || { tail -40 "$out/replay.log"; echo "replay failed: see $out/replay.log"; exit 1; }
+rosrun stereo_terrain_mapping plot_report.py "$out"
 t2=$(date +%s)
 echo
 echo "== summary"

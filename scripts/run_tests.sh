@@ -28,3 +28,4 @@ if [ $status -ne 0 ] || [ $summary -ne 0 ]; then
   grep -E "FAILED|Failure|failure message" -A3 "$STM_WS/test_results.txt" | head -80 || true
   exit 1
 fi
+bash "$here/check_install_space.sh"

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -17,11 +18,10 @@
 #include <geometry_msgs/PoseStamped.h>
 #include <nav_msgs/MapMetaData.h>
 #include <nav_msgs/Odometry.h>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <ros/ros.h>
 #include <sensor_msgs/Image.h>
 
+#include "stereo_terrain_mapping/core/common/pfm_io.h"
 #include "stereo_terrain_mapping/core/common/trajectory_io.h"
 #include "stereo_terrain_mapping/core/synthetic/terrain_scene.h"
 #include "stereo_terrain_mapping/core/terrain/terrain_files.h"
@@ -136,8 +136,8 @@ class Evaluator {
        << (lat.empty() ? NAN : lat[lat.size() / 2]) << ", " << (lat.empty() ? NAN : lat[lat.size() * 95 / 100])
        << " ms over " << lat.size() << " maps (target: under 100 ms) |\n";
     writeTerrain(md, est_m, gt_m);
-    writeTrajectoryPlot(est_m, gt_m);
-    md << "| mapping: trajectory plot | trajectory.png (top view and height; estimate red, truth green) |\n";
+    writeTrajectoryCsv(est_m, gt_m);
+    md << "| mapping: trajectory plot | trajectory.png (plot_report.py: top view, height and error over time, from trajectory.csv) |\n";
     md << "\nPer-frame figures: metrics.csv\n";
     md.close();
     writeReport();
@@ -147,43 +147,19 @@ class Evaluator {
     return t.size() > 2 ? (t.size() - 1) / (t.back() - t.front()) : NAN;
   }
 
-  // The estimated and true camera paths, first poses aligned: a top view (x right, y up) and the height over
-  // time, in one PNG drawn with OpenCV.
-  void writeTrajectoryPlot(const std::vector<stm::StampedPose>& est_m, const std::vector<stm::StampedPose>& gt_m) const {
+  // The estimated and true camera positions, first poses aligned, with their distance, for
+  // plot_report.py (matplotlib) to draw: t_s, est_x/y/z, true_x/y/z, error (metres).
+  void writeTrajectoryCsv(const std::vector<stm::StampedPose>& est_m, const std::vector<stm::StampedPose>& gt_m) const {
     if (est_m.size() < 2) return;
     const Eigen::Isometry3d align = gt_m.front().pose * est_m.front().pose.inverse();
-    std::vector<Eigen::Vector3d> e, g;
+    std::ofstream csv(out_ + "/trajectory.csv");
+    csv << "t_s,est_x_m,est_y_m,est_z_m,true_x_m,true_y_m,true_z_m,error_m\n";
+    csv.precision(9);
     for (std::size_t i = 0; i < est_m.size(); ++i) {
-      e.push_back((align * est_m[i].pose).translation());
-      g.push_back(gt_m[i].pose.translation());
+      const Eigen::Vector3d e = (align * est_m[i].pose).translation(), g = gt_m[i].pose.translation();
+      csv << est_m[i].t - est_m.front().t << ',' << e.x() << ',' << e.y() << ',' << e.z() << ',' << g.x() << ','
+          << g.y() << ',' << g.z() << ',' << (e - g).norm() << '\n';
     }
-    Eigen::Vector3d lo = g[0], hi = g[0];
-    for (const auto* v : {&e, &g})
-      for (const auto& p : *v) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
-    const int W = 900, H = 420, pad = 40;
-    cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
-    const double span_xy = std::max({hi.x() - lo.x(), hi.y() - lo.y(), 0.05});
-    const double sxy = std::min(440.0 - 2 * pad, H - 2.0 * pad) / span_xy;
-    auto top = [&](const Eigen::Vector3d& p) {
-      return cv::Point(pad + static_cast<int>((p.x() - lo.x()) * sxy), H - pad - static_cast<int>((p.y() - lo.y()) * sxy));
-    };
-    const double span_z = std::max(hi.z() - lo.z(), 0.02);
-    auto side = [&](std::size_t i, const Eigen::Vector3d& p) {
-      return cv::Point(480 + static_cast<int>(i * (W - 480 - pad) / std::max<std::size_t>(1, e.size() - 1)),
-                       H - pad - static_cast<int>((p.z() - lo.z()) / span_z * (H - 2 * pad)));
-    };
-    for (std::size_t i = 1; i < e.size(); ++i) {
-      cv::line(img, top(g[i - 1]), top(g[i]), cv::Scalar(0, 160, 0), 2);
-      cv::line(img, top(e[i - 1]), top(e[i]), cv::Scalar(0, 0, 220), 1);
-      cv::line(img, side(i - 1, g[i - 1]), side(i, g[i]), cv::Scalar(0, 160, 0), 2);
-      cv::line(img, side(i - 1, e[i - 1]), side(i, e[i]), cv::Scalar(0, 0, 220), 1);
-    }
-    char text[128];
-    std::snprintf(text, sizeof(text), "top view: %.2f m across", span_xy);
-    cv::putText(img, text, {pad, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1);
-    std::snprintf(text, sizeof(text), "camera height over %zu frames: %.0f mm range", e.size(), 1e3 * span_z);
-    cv::putText(img, text, {480, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(0, 0, 0), 1);
-    cv::imwrite(out_ + "/trajectory.png", img);
   }
 
   // report.md: the summary's table with the images inline, for a browser or any Markdown viewer.
@@ -215,9 +191,12 @@ class Evaluator {
     md << "| terrain: height maps received | " << terrain_updates_ << " |\n";
     if (!height_ || !cost_ || est_m.empty()) return;
     const cv::Mat h = cv_bridge::toCvShare(height_, "32FC1")->image, c = cv_bridge::toCvShare(cost_, "32FC1")->image;
-    cv::imwrite(out_ + "/terrain_height.png", stm::colourHeights(h));
-    cv::imwrite(out_ + "/terrain_cost.png", stm::colourCosts(c));
-    md << "| terrain: maps | terrain_height.png, terrain_cost.png (+y up, unknown black) |\n";
+    // The maps as data (PFM, NaN unknown) and their grid, for plot_report.py to draw with axes and colour bars.
+    stm::writePfm(out_ + "/terrain_height.pfm", h);
+    stm::writePfm(out_ + "/terrain_cost.pfm", c);
+    std::ofstream(out_ + "/terrain_grid.csv") << "origin_x_m,origin_y_m,resolution_m\n" << terrain_info_.origin.position.x
+                                              << ',' << terrain_info_.origin.position.y << ',' << terrain_info_.resolution << '\n';
+    md << "| terrain: maps | terrain_height.png, terrain_cost.png (plot_report.py, from the PFM files) |\n";
     stm::SceneType type;
     try {
       type = stm::sceneTypeFromString(scene_);
@@ -236,21 +215,18 @@ class Evaluator {
         [&scene](double x, double y) { return scene.height(x, y); }, T_world_map, h, h, c,
         Eigen::Vector2d(terrain_info_.origin.position.x, terrain_info_.origin.position.y), terrain_info_.resolution,
         camera_xy);
-    // The signed error of every known cell, for the eye: turbo colours over -5..+5 cm, unknown black.
-    cv::Mat err_grey(h.size(), CV_8UC1, cv::Scalar(0)), err_colour;
+    // The signed error of every known cell (m, NaN unknown), for plot_report.py.
+    cv::Mat err(h.size(), CV_32FC1, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
     for (int iy = 0; iy < h.rows; ++iy)
       for (int ix = 0; ix < h.cols; ++ix) {
         const float z = h.at<float>(iy, ix);
         if (std::isnan(z)) continue;
         const Eigen::Vector3d p = T_world_map * Eigen::Vector3d(terrain_info_.origin.position.x + (ix + 0.5) * terrain_info_.resolution,
                                                                 terrain_info_.origin.position.y + (iy + 0.5) * terrain_info_.resolution, z);
-        err_grey.at<uint8_t>(iy, ix) = cv::saturate_cast<uint8_t>(128.0 + (p.z() - scene.height(p.x(), p.y())) * 2540.0);
+        err.at<float>(iy, ix) = static_cast<float>(p.z() - scene.height(p.x(), p.y()));
       }
-    cv::applyColorMap(err_grey, err_colour, cv::COLORMAP_TURBO);
-    err_colour.setTo(cv::Scalar(0, 0, 0), err_grey == 0);
-    cv::flip(err_colour, err_colour, 0);
-    cv::imwrite(out_ + "/terrain_error.png", err_colour);
-    md << "| terrain: error map | terrain_error.png (turbo over -5..+5 cm, +y up) |\n";
+    stm::writePfm(out_ + "/terrain_error.pfm", err);
+    md << "| terrain: error map | terrain_error.png (plot_report.py, from terrain_error.pfm) |\n";
     md << "| terrain: height RMSE within 2 m (all cells; off the edges' 1 cm band) | " << 1000.0 * m.height_rmse_m
        << " mm; " << 1000.0 * m.height_rmse_off_edges_m << " mm over " << m.observed_cells << " cells |\n";
     md << "| terrain: height bias (mean error; the mapping's drift shows here) | " << 1000.0 * m.height_bias_m
