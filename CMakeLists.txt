@@ -32,7 +32,7 @@ generate_dynamic_reconfigure_options(cfg/Stereo.cfg cfg/Kinfu.cfg cfg/Terrain.cf
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES stm_core stm_capture stm_ros
+  LIBRARIES stm_capture stm_core stm_eval stm_ros
   CATKIN_DEPENDS camera_calibration_parsers camera_info_manager cv_bridge diagnostic_msgs diagnostic_updater
     dynamic_reconfigure geometry_msgs image_geometry image_transport message_filters message_runtime nav_msgs
     nodelet pluginlib rosbag roscpp sensor_msgs std_msgs std_srvs stereo_msgs tf2 tf2_eigen tf2_msgs tf2_ros
@@ -43,7 +43,6 @@ catkin_package(
 # ROS-free core. Its target sees only this package's include/ plus Eigen and OpenCV: never catkin's include
 # directories (test_core_is_ros_free also scans its sources for ROS headers).
 add_library(stm_core
-  src/core/calibration/calibration_scene.cpp
   src/core/calibration/calibration_solver.cpp
   src/core/calibration/camera_model.cpp
   src/core/calibration/marker_tracker.cpp
@@ -53,9 +52,7 @@ add_library(stm_core
   src/core/common/output_path.cpp
   src/core/common/pfm_io.cpp
   src/core/common/speckle_filter.cpp
-  src/core/common/trajectory_io.cpp
   src/core/fusion/depth_pyramid.cpp
-  src/core/fusion/depth_sequence.cpp
   src/core/fusion/fusion_config.cpp
   src/core/fusion/fusion_kernels.cpp
   src/core/fusion/gyro_integrator.cpp
@@ -66,33 +63,20 @@ add_library(stm_core
   src/core/fusion/raycaster.cpp
   src/core/fusion/tsdf_volume.cpp
   src/core/fusion/world_model.cpp
-  src/core/ptu/compensation_simulation.cpp
+  src/core/head/camera_head.cpp
   src/core/ptu/gaze_controller.cpp
   src/core/ptu/ptu_driver.cpp
   src/core/ptu/ptu_limits.cpp
   src/core/ptu/ptu_protocol.cpp
-  src/core/ptu/ptu_simulator.cpp
-  src/core/ptu/pty_simulator_server.cpp
   src/core/ptu/serial_port.cpp
   src/core/stereo/disparity_filters.cpp
-  src/core/stereo/disparity_metrics.cpp
   src/core/stereo/edge_prefilter.cpp
-  src/core/stereo/euroc_dataset.cpp
-  src/core/stereo/opencv_matchers.cpp
   src/core/stereo/sad_kernels.cpp
   src/core/stereo/sad_matcher.cpp
   src/core/stereo/stereo_config.cpp
-  src/core/stereo/stereo_datasets.cpp
   src/core/stereo/stereo_pipeline.cpp
   src/core/stereo/stereo_rectifier.cpp
   src/core/stereo/window_masks.cpp
-  src/core/synthetic/camera_head.cpp
-  src/core/synthetic/sequence_files.cpp
-  src/core/synthetic/stereo_renderer.cpp
-  src/core/synthetic/synthetic_sequence.cpp
-  src/core/synthetic/terrain_scene.cpp
-  src/core/synthetic/trot_motion.cpp
-  src/core/synthetic/value_noise.cpp
   src/core/terrain/cost_map.cpp
   src/core/terrain/foothold_selection.cpp
   src/core/terrain/height_filters.cpp
@@ -100,7 +84,6 @@ add_library(stm_core
   src/core/terrain/terrain_files.cpp
   src/core/terrain/terrain_kernels.cpp
   src/core/terrain/terrain_mapper.cpp
-  src/core/terrain/terrain_metrics.cpp
 )
 target_include_directories(stm_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 # sad_kernels.cpp re-includes itself by its path from the package root (Highway's foreach_target).
@@ -111,6 +94,30 @@ target_link_libraries(stm_core PUBLIC ${OpenCV_LIBS} Eigen3::Eigen Threads::Thre
 # Calls between the core's own functions go direct, not through the PLT (nothing interposes them): the
 # ray caster's trilinear lookups spent 5 % of a mapping frame in TsdfVolume::voxel via its PLT stub.
 target_compile_options(stm_core PRIVATE -fno-semantic-interposition)
+
+# Evaluation, ROS-free as well: the synthetic scenes and their renderer, dataset loaders, metrics, the OpenCV
+# baseline matchers, the PTU simulator. Tools, tests and benchmarks link it; the nodelets do not.
+add_library(stm_eval
+  src/core/calibration/calibration_scene.cpp
+  src/core/common/trajectory_io.cpp
+  src/core/fusion/depth_sequence.cpp
+  src/core/ptu/compensation_simulation.cpp
+  src/core/ptu/ptu_simulator.cpp
+  src/core/ptu/pty_simulator_server.cpp
+  src/core/stereo/disparity_metrics.cpp
+  src/core/stereo/euroc_dataset.cpp
+  src/core/stereo/opencv_matchers.cpp
+  src/core/stereo/stereo_datasets.cpp
+  src/core/synthetic/sequence_files.cpp
+  src/core/synthetic/stereo_renderer.cpp
+  src/core/synthetic/synthetic_sequence.cpp
+  src/core/synthetic/terrain_scene.cpp
+  src/core/synthetic/trot_motion.cpp
+  src/core/synthetic/value_noise.cpp
+  src/core/terrain/terrain_metrics.cpp
+)
+target_link_libraries(stm_eval PUBLIC stm_core)
+target_compile_options(stm_eval PRIVATE -fno-semantic-interposition)
 
 # The Aravis camera wrapper: ROS-free too, in its own library so that only capture links glib and Aravis.
 find_package(PkgConfig REQUIRED)
@@ -134,6 +141,14 @@ add_library(stm_ros
   src/ros/zero_copy_audit.cpp
 )
 target_link_libraries(stm_ros PUBLIC stm_core ${catkin_LIBRARIES} yaml-cpp)
+# The zero-copy audit (ros/zero_copy_audit.h) is for the tests' proof that messages are shared, not copied:
+# compiled in when the tests are built, empty inline stubs otherwise (release builds set
+# CATKIN_ENABLE_TESTING=OFF).
+option(${PROJECT_NAME}_ZERO_COPY_AUDIT "compile the zero-copy audit into the nodelets (the zero-copy tests need it)"
+       ${CATKIN_ENABLE_TESTING})
+if(${PROJECT_NAME}_ZERO_COPY_AUDIT)
+  target_compile_definitions(stm_ros PUBLIC STM_ZERO_COPY_AUDIT)
+endif()
 add_dependencies(stm_ros ${catkin_EXPORTED_TARGETS})
 
 add_library(stm_nodelets
@@ -151,50 +166,50 @@ add_dependencies(stm_nodelets ${PROJECT_NAME}_gencfg ${PROJECT_NAME}_generate_me
 # ---------------------------------------------------------------------------------------------------------
 # Tools
 add_executable(stm_synth src/tools/bag_writer.cpp src/tools/stm_synth.cpp)
-target_link_libraries(stm_synth stm_ros)
+target_link_libraries(stm_synth stm_eval stm_ros)
 
 add_executable(stm_evaluate src/tools/stm_evaluate.cpp)
-target_link_libraries(stm_evaluate stm_ros)
+target_link_libraries(stm_evaluate stm_eval stm_ros)
 
 add_executable(stm_disparity src/tools/stm_disparity.cpp)
-target_link_libraries(stm_disparity stm_core)
+target_link_libraries(stm_disparity stm_eval stm_core)
 
 add_executable(stm_fusion src/tools/stm_fusion.cpp)
-target_link_libraries(stm_fusion stm_core)
+target_link_libraries(stm_fusion stm_eval stm_core)
 add_executable(stm_dataset_to_bag src/tools/bag_writer.cpp src/tools/stm_dataset_to_bag.cpp)
-target_link_libraries(stm_dataset_to_bag stm_ros)
+target_link_libraries(stm_dataset_to_bag stm_eval stm_ros)
 add_executable(stm_head_urdf src/tools/stm_head_urdf.cpp)
 target_link_libraries(stm_head_urdf stm_ros)
 add_executable(stm_terrain_eval src/tools/stm_terrain_eval.cpp)
-target_link_libraries(stm_terrain_eval stm_core)
+target_link_libraries(stm_terrain_eval stm_eval stm_core)
 
 add_executable(stm_stereo_benchmark bench/stereo_benchmark.cpp)
-target_link_libraries(stm_stereo_benchmark stm_core)
+target_link_libraries(stm_stereo_benchmark stm_eval stm_core)
 
 add_executable(stm_fusion_benchmark bench/fusion_benchmark.cpp)
 # opencv_rgbd: an imported target of OpenCV's config whatever COMPONENTS asked for (libopencv-contrib-dev).
-target_link_libraries(stm_fusion_benchmark stm_core opencv_rgbd)
+target_link_libraries(stm_fusion_benchmark stm_eval stm_core opencv_rgbd)
 target_compile_definitions(stm_fusion_benchmark PRIVATE STM_DEFAULT_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../shared/data")
 
 add_executable(stm_capture_benchmark bench/capture_benchmark.cpp)
 target_link_libraries(stm_capture_benchmark stm_capture)
 
 add_executable(stm_calibrate src/tools/stm_calibrate.cpp)
-target_link_libraries(stm_calibrate stm_ros)
+target_link_libraries(stm_calibrate stm_eval stm_ros)
 
 add_executable(stm_ptu_benchmark bench/ptu_benchmark.cpp)
-target_link_libraries(stm_ptu_benchmark stm_core)
+target_link_libraries(stm_ptu_benchmark stm_eval stm_core)
 
 add_executable(stm_ptu_simulator src/tools/stm_ptu_simulator.cpp)
-target_link_libraries(stm_ptu_simulator stm_core)
+target_link_libraries(stm_ptu_simulator stm_eval stm_core)
 
 # The terrain benchmark's peer is built from PCL (VoxelGrid) and OpenCV parts.
 find_package(PCL REQUIRED COMPONENTS common filters)
 add_executable(stm_terrain_benchmark bench/terrain_benchmark.cpp)
 target_include_directories(stm_terrain_benchmark PRIVATE ${PCL_INCLUDE_DIRS})
-target_link_libraries(stm_terrain_benchmark stm_core ${PCL_LIBRARIES})
+target_link_libraries(stm_terrain_benchmark stm_eval stm_core ${PCL_LIBRARIES})
 
-install(TARGETS stm_calibrate stm_capture stm_capture_benchmark stm_core stm_dataset_to_bag stm_disparity stm_evaluate stm_fusion
+install(TARGETS stm_calibrate stm_capture stm_capture_benchmark stm_core stm_dataset_to_bag stm_disparity stm_eval stm_evaluate stm_fusion
   stm_fusion_benchmark stm_head_urdf stm_nodelets stm_ptu_benchmark stm_ptu_simulator stm_ros stm_stereo_benchmark stm_synth stm_terrain_benchmark stm_terrain_eval
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}

@@ -1,5 +1,7 @@
 #include "stereo_terrain_mapping/ros/zero_copy_audit.h"
 
+#ifdef STM_ZERO_COPY_AUDIT  // otherwise the header's inline stubs are all there is
+
 #include <array>
 #include <map>
 #include <mutex>
@@ -52,3 +54,5 @@ bool wasPublishedInThisProcess(const void* msg, const ros::Time& stamp) {
 }
 
 }  // namespace stm
+
+#endif  // STM_ZERO_COPY_AUDIT

@@ -20,7 +20,7 @@
 
 #include "stereo_terrain_mapping/SolveCalibration.h"
 #include "stereo_terrain_mapping/core/calibration/calibration_scene.h"
-#include "stereo_terrain_mapping/core/synthetic/camera_head.h"
+#include "stereo_terrain_mapping/core/head/camera_head.h"
 #include "stereo_terrain_mapping/ros/calibration_yaml.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
 #include "wait_for.h"

@@ -13,7 +13,7 @@
 #include <sensor_msgs/CameraInfo.h>
 
 #include "stereo_terrain_mapping/core/calibration/calibration_scene.h"
-#include "stereo_terrain_mapping/core/synthetic/camera_head.h"
+#include "stereo_terrain_mapping/core/head/camera_head.h"
 #include "stereo_terrain_mapping/ros/calibration_output.h"
 
 namespace stm {

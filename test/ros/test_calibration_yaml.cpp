@@ -1,7 +1,7 @@
 // config/calibration.yaml: parsed, complete, and the head it describes looks 55 degrees down from ~1 m.
 #include <gtest/gtest.h>
 
-#include "stereo_terrain_mapping/core/synthetic/camera_head.h"
+#include "stereo_terrain_mapping/core/head/camera_head.h"
 #include "stereo_terrain_mapping/ros/calibration_yaml.h"
 
 namespace stm {

@@ -10,7 +10,7 @@
 #include <urdf/model.h>
 
 #include "stereo_terrain_mapping/core/common/rotation.h"
-#include "stereo_terrain_mapping/core/synthetic/camera_head.h"
+#include "stereo_terrain_mapping/core/head/camera_head.h"
 #include "stereo_terrain_mapping/ros/head_urdf.h"
 
 namespace stm {

@@ -9,7 +9,7 @@
 #include <XmlRpcValue.h>
 #include <ros/node_handle.h>
 
-#include "stereo_terrain_mapping/core/synthetic/camera_head.h"
+#include "stereo_terrain_mapping/core/head/camera_head.h"
 
 namespace stm {
 

@@ -1,6 +1,10 @@
 // Zero-copy audit: nodelets note the address of every message they publish; a subscriber in the same
 // process can then tell whether what it received is that very object (shared pointer handed over) or a
 // copy (serialised and rebuilt). A ring of the last 1024 (address, stamp) pairs, process-wide.
+//
+// Compiled in only with the build option STM_ZERO_COPY_AUDIT (default: on when catkin builds the tests,
+// CATKIN_ENABLE_TESTING, which release builds turn off): without it every call is an empty inline function,
+// so production pays no global mutex and no scan on each publish and receive.
 #pragma once
 
 #include <cstddef>
@@ -8,6 +12,9 @@
 #include <ros/time.h>
 
 namespace stm {
+
+#ifdef STM_ZERO_COPY_AUDIT
+constexpr bool kZeroCopyAudit = true;
 
 void noteZeroCopyPublished(const void* msg, const ros::Time& stamp);
 bool wasPublishedInThisProcess(const void* msg, const ros::Time& stamp);
@@ -17,5 +24,14 @@ bool wasPublishedInThisProcess(const void* msg, const ros::Time& stamp);
 void noteDriverMemory(const void* begin, std::size_t bytes);
 void forgetDriverMemory(const void* begin);
 bool isDriverMemory(const void* pixels);
+#else
+constexpr bool kZeroCopyAudit = false;
+
+inline void noteZeroCopyPublished(const void*, const ros::Time&) {}
+inline bool wasPublishedInThisProcess(const void*, const ros::Time&) { return false; }
+inline void noteDriverMemory(const void*, std::size_t) {}
+inline void forgetDriverMemory(const void*) {}
+inline bool isDriverMemory(const void*) { return false; }
+#endif
 
 }  // namespace stm

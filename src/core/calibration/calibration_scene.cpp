@@ -5,7 +5,7 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "stereo_terrain_mapping/core/synthetic/camera_head.h"
+#include "stereo_terrain_mapping/core/head/camera_head.h"
 
 namespace stm {
 

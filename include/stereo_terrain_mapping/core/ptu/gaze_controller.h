@@ -12,7 +12,7 @@
 #include <Eigen/Geometry>
 
 #include "stereo_terrain_mapping/core/ptu/ptu_driver.h"
-#include "stereo_terrain_mapping/core/synthetic/camera_head.h"
+#include "stereo_terrain_mapping/core/head/camera_head.h"
 
 namespace stm {
 

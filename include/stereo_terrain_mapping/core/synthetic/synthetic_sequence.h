@@ -7,7 +7,7 @@
 
 #include <Eigen/Geometry>
 
-#include "stereo_terrain_mapping/core/synthetic/camera_head.h"
+#include "stereo_terrain_mapping/core/head/camera_head.h"
 #include "stereo_terrain_mapping/core/synthetic/stereo_renderer.h"
 #include "stereo_terrain_mapping/core/synthetic/terrain_scene.h"
 #include "stereo_terrain_mapping/core/synthetic/trot_motion.h"

@@ -1,4 +1,4 @@
-#include "stereo_terrain_mapping/core/synthetic/camera_head.h"
+#include "stereo_terrain_mapping/core/head/camera_head.h"
 
 namespace stm {
 
