@@ -49,6 +49,7 @@ add_library(stm_core
   src/core/capture/clock_mapper.cpp
   src/core/common/bilateral_filter.cpp
   src/core/common/gravity_levelling.cpp
+  src/core/common/imu_attitude_buffer.cpp
   src/core/common/output_path.cpp
   src/core/common/pfm_io.cpp
   src/core/common/speckle_filter.cpp
@@ -137,6 +138,7 @@ add_library(stm_ros
   src/ros/head_urdf.cpp
   src/ros/image_views.cpp
   src/ros/point_clouds.cpp
+  src/ros/stage_diagnostics.cpp
   src/ros/tf_lookup.cpp
   src/ros/zero_copy_audit.cpp
 )
@@ -155,6 +157,7 @@ add_library(stm_nodelets
   src/nodelets/calibration_nodelet.cpp
   src/nodelets/capture_nodelet.cpp
   src/nodelets/kinfu_nodelet.cpp
+  src/nodelets/kinfu_outputs.cpp
   src/nodelets/ptu_nodelet.cpp
   src/nodelets/static_tf_nodelet.cpp
   src/nodelets/stereo_nodelet.cpp

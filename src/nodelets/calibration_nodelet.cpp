@@ -35,6 +35,7 @@
 #include "stereo_terrain_mapping/core/calibration/marker_tracker.h"
 #include "stereo_terrain_mapping/ros/calibration_output.h"
 #include "stereo_terrain_mapping/ros/guarded_callback.h"
+#include "stereo_terrain_mapping/ros/stage_diagnostics.h"
 #include "stereo_terrain_mapping/ros/tf_lookup.h"
 
 namespace stm {
@@ -80,8 +81,7 @@ class CalibrationNodelet : public nodelet::Nodelet {
   std::unique_ptr<message_filters::Synchronizer<SyncPolicy>> sync_;
   ros::ServiceServer srv_start_, srv_stop_, srv_solve_;
   std::unique_ptr<dynamic_reconfigure::Server<stereo_terrain_mapping::CalibrationConfig>> reconfigure_;
-  std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
-  ros::WallTimer diagnostics_timer_;
+  std::unique_ptr<StageDiagnostics> diagnostics_;  // published on a wall-clock timer
   std::atomic<uint64_t> callback_errors_{0};  // exceptions caught in guarded subscriber callbacks
 };
 
@@ -111,13 +111,8 @@ void CalibrationNodelet::onInit() {
   srv_start_ = pnh.advertiseService("start", &CalibrationNodelet::startSrv, this);
   srv_stop_ = pnh.advertiseService("stop", &CalibrationNodelet::stopSrv, this);
   srv_solve_ = pnh.advertiseService("solve", &CalibrationNodelet::solveSrv, this);
-  diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
-  diagnostics_->setHardwareID("calibration");
+  diagnostics_ = std::make_unique<StageDiagnostics>(nh, pnh, getName(), "calibration", &mutex_);
   diagnostics_->add("calibration", this, &CalibrationNodelet::diagnose);
-  diagnostics_timer_ = nh.createWallTimer(ros::WallDuration(0.5), [this](const ros::WallTimerEvent&) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    diagnostics_->update();
-  });
   NODELET_INFO("calibration: ready; ~start collects the marker (%s in %s) from stereo/{left,right}/image_raw",
                marker_frame_.c_str(), reference_frame_.c_str());
 }

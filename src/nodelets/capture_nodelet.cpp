@@ -30,6 +30,7 @@
 #include "stereo_terrain_mapping/core/capture/aravis_camera.h"
 #include "stereo_terrain_mapping/core/capture/clock_mapper.h"
 #include "stereo_terrain_mapping/core/capture/frame_pairer.h"
+#include "stereo_terrain_mapping/ros/stage_diagnostics.h"
 #include "stereo_terrain_mapping/ros/zero_copy_audit.h"
 
 namespace stm {
@@ -104,6 +105,7 @@ class CaptureNodelet : public nodelet::Nodelet {
   bool lazy_ = true;
   double reconnect_min_ = 0.5, reconnect_max_ = 5.0;
   Side left_{"left"}, right_{"right"};
+  CameraSettings static_settings_;  // hardware_trigger_source, buffers, packet_size: read once at start
   std::unique_ptr<FramePairer<ImagePtr>> pairer_;
   PairingStats pairing_;
   uint64_t bytes_copied_ = 0, frames_captured_ = 0, pairs_published_ = 0, incomplete_ = 0;
@@ -114,8 +116,7 @@ class CaptureNodelet : public nodelet::Nodelet {
   std::atomic<bool> running_{false};
   std::unique_ptr<image_transport::ImageTransport> it_;
   std::unique_ptr<dynamic_reconfigure::Server<stereo_terrain_mapping::CaptureConfig>> reconfigure_;
-  std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
-  ros::WallTimer diagnostics_timer_;
+  std::unique_ptr<StageDiagnostics> diagnostics_;  // published on a wall-clock timer
 };
 
 CaptureNodelet::~CaptureNodelet() {
@@ -144,6 +145,19 @@ void CaptureNodelet::onInit() {
   bool fake = false;
   pnh.param("enable_fake_interface", fake, false);
   if (fake) AravisCamera::enableFakeInterface();
+  // Static camera settings (config/capture.yaml), applied at each open.
+  pnh.param<std::string>("hardware_trigger_source", static_settings_.hardware_trigger_source,
+                         static_settings_.hardware_trigger_source);
+  pnh.param("buffers", static_settings_.buffers, static_settings_.buffers);
+  pnh.param("packet_size", static_settings_.packet_size, static_settings_.packet_size);
+  if (static_settings_.buffers < 2 || static_settings_.buffers > 64) {
+    NODELET_WARN("capture: ~buffers %d outside 2..64; using 8", static_settings_.buffers);
+    static_settings_.buffers = 8;
+  }
+  if (static_settings_.packet_size < 0 || static_settings_.packet_size > 16384) {
+    NODELET_WARN("capture: ~packet_size %d outside 0..16384 bytes; using the camera's (0)", static_settings_.packet_size);
+    static_settings_.packet_size = 0;
+  }
   pnh.param("lazy", lazy_, true);
   pnh.param("reconnect_min", reconnect_min_, 0.5);
   pnh.param("reconnect_max", reconnect_max_, 5.0);
@@ -161,15 +175,10 @@ void CaptureNodelet::onInit() {
   reconfigure_ = std::make_unique<dynamic_reconfigure::Server<stereo_terrain_mapping::CaptureConfig>>(pnh);
   reconfigure_->setCallback([this](stereo_terrain_mapping::CaptureConfig& c, uint32_t level) { reconfigureCb(c, level); });
 
-  diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
-  diagnostics_->setHardwareID(left_.device_id + " + " + right_.device_id);
+  diagnostics_ = std::make_unique<StageDiagnostics>(nh, pnh, getName(), left_.device_id + " + " + right_.device_id, &mutex_);
   diagnostics_->add("capture left", [this](diagnostic_updater::DiagnosticStatusWrapper& s) { diagnose(left_, s); });
   diagnostics_->add("capture right", [this](diagnostic_updater::DiagnosticStatusWrapper& s) { diagnose(right_, s); });
   diagnostics_->add("capture pair", [this](diagnostic_updater::DiagnosticStatusWrapper& s) { diagnosePair(s); });
-  diagnostics_timer_ = nh.createWallTimer(ros::WallDuration(0.5), [this](const ros::WallTimerEvent&) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    diagnostics_->update();
-  });
   NODELET_INFO("capture: left '%s', right '%s'", left_.device_id.c_str(), right_.device_id.c_str());
   running_ = true;
   thread_ = std::thread([this] { loop(); });
@@ -209,7 +218,7 @@ bool CaptureNodelet::ensureOpen(Side& s, double now) {
     std::lock_guard<std::mutex> lock(mutex_);
     c = config_;
   }
-  CameraSettings cs;
+  CameraSettings cs = static_settings_;
   cs.device_id = s.device_id;
   cs.pixel_format = c.pixel_format;
   cs.exposure_us = c.exposure;

@@ -5,170 +5,13 @@
 // base_link (Eq. 3 of the paper: the camera's initial pose in the robot frame starts the chain). The
 // estimate goes out as map->odom (or map->base_link), so that tf's chain to the camera agrees with it.
 // With base_frame empty (a bare depth camera) map is the first camera frame and map->camera is published.
-#include <atomic>
-#include <cmath>
-#include <deque>
-#include <map>
-#include <memory>
-#include <mutex>
-#include <sstream>
+#include "kinfu_nodelet.h"
 
-#include <boost/make_shared.hpp>
-#include <cv_bridge/cv_bridge.h>
-#include <diagnostic_updater/diagnostic_updater.h>
-#include <dynamic_reconfigure/server.h>
-#include <geometry_msgs/PoseStamped.h>
-#include <geometry_msgs/TransformStamped.h>
-#include <image_transport/image_transport.h>
-#include <image_transport/subscriber_filter.h>
-#include <message_filters/subscriber.h>
-#include <message_filters/sync_policies/exact_time.h>
-#include <message_filters/synchronizer.h>
-#include <nav_msgs/Odometry.h>
-#include <nodelet/nodelet.h>
+#include "stereo_terrain_mapping/core/common/stamp_order.h"
+
 #include <pluginlib/class_list_macros.hpp>
-#include <sensor_msgs/CameraInfo.h>
-#include <sensor_msgs/Image.h>
-#include <sensor_msgs/Imu.h>
-#include <sensor_msgs/image_encodings.h>
-#include <std_srvs/Trigger.h>
-#include <tf2_ros/buffer.h>
-#include <tf2_ros/transform_broadcaster.h>
-#include <tf2_ros/transform_listener.h>
-#include <visualization_msgs/MarkerArray.h>
-
-#include "stereo_terrain_mapping/KinfuConfig.h"
-#include "stereo_terrain_mapping/SaveWorld.h"
-#include "stereo_terrain_mapping/core/common/gravity_levelling.h"
-#include "stereo_terrain_mapping/core/common/latest_worker.h"
-#include "stereo_terrain_mapping/core/common/recent_change.h"
-#include "stereo_terrain_mapping/core/common/steady_clock.h"
-#include "stereo_terrain_mapping/core/common/output_path.h"
-#include "stereo_terrain_mapping/core/fusion/gyro_integrator.h"
-#include "stereo_terrain_mapping/core/fusion/kinfu_large_scale.h"
-#include "stereo_terrain_mapping/core/fusion/odometry_estimate.h"
-#include "stereo_terrain_mapping/ros/conversions.h"
-#include "stereo_terrain_mapping/ros/guarded_callback.h"
-#include "stereo_terrain_mapping/ros/hand_over_diagnostics.h"
-#include "stereo_terrain_mapping/ros/point_clouds.h"
-#include "stereo_terrain_mapping/ros/tf_lookup.h"
-#include "stereo_terrain_mapping/ros/zero_copy_audit.h"
 
 namespace stm {
-
-namespace enc = sensor_msgs::image_encodings;
-using sensor_msgs::CameraInfo;
-using sensor_msgs::CameraInfoConstPtr;
-using sensor_msgs::Image;
-using sensor_msgs::ImageConstPtr;
-
-class KinfuNodelet : public nodelet::Nodelet {
- private:
-  using Policy = message_filters::sync_policies::ExactTime<Image, CameraInfo>;
-
-  // A depth frame with its camera_info, as the synchroniser pairs them.
-  struct Frame {
-    ImageConstPtr depth;
-    CameraInfoConstPtr info;
-  };
-
- public:
-  ~KinfuNodelet() override { worker_.stop(); }
-
- private:
-  void onInit() override;
-  // Hands the frame to the worker (latest wins: a frame still waiting when a newer one comes is dropped).
-  void frameCb(const ImageConstPtr& depth_msg, const CameraInfoConstPtr& info);
-  void processFrame(const ImageConstPtr& depth_msg, const CameraInfoConstPtr& info);
-  // What tf and the IMU say of the camera's motion since the previous frame processed.
-  MotionPrior motionPrior(const ros::Time& stamp);
-  void imuCb(const sensor_msgs::ImuConstPtr& imu);  // guarded: imuCbUnguarded's exceptions are counted
-  void imuCbUnguarded(const sensor_msgs::ImuConstPtr& imu);
-  void reconfigureCb(stereo_terrain_mapping::KinfuConfig& config, uint32_t level);
-  bool resetSrv(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res);
-  bool saveWorldSrv(stereo_terrain_mapping::SaveWorld::Request& req, stereo_terrain_mapping::SaveWorld::Response& res);
-  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat);
-
-  // Depth in metres as a view of the message where it already is (32FC1), else converted (16UC1 mm).
-  bool depthView(const ImageConstPtr& msg, cv::Mat* depth_m);
-  bool lookup(const std::string& target, const std::string& source, const ros::Time& stamp, Eigen::Isometry3d* T);
-  // The rotation that levels anchor_frame_ at `stamp` (roll and pitch from the IMU, heading kept).
-  // From the IMU's orientation near `stamp`, else from the accelerometer's mean over the 0.5 s before it
-  // (IMUs without an orientation, REP-145 covariance[0] = -1). False with *wait set while the
-  // accelerometer's window is still filling.
-  bool levelling(const ros::Time& stamp, Eigen::Matrix3d* L, bool* wait);
-  // Starts mapping at this frame: decides the map frame's anchor and builds the core.
-  bool start(const PinholeCamera& camera, const std::string& camera_frame, const ros::Time& stamp);
-  void publishPose(const Eigen::Isometry3d& T_map_camera, const std_msgs::Header& header);
-  void publishSurface(const std_msgs::Header& header);
-  void publishWorld(const ros::Time& stamp);
-
-  std::mutex mutex_;  // the core and everything below it: frame callback, services, reconfigure
-  std::unique_ptr<KinfuLargeScale> kinfu_;
-  FusionConfig config_;
-  bool config_rebuild_ = false;
-  PinholeCamera camera_;
-  std::string camera_frame_;
-  std::string anchor_frame_;  // odom, base_link or the camera frame: what map->X is published for
-  ros::Time last_stamp_;
-  Eigen::Isometry3d T_map_camera_prev_ = Eigen::Isometry3d::Identity();
-  ros::Time prev_stamp_, prev_twist_stamp_;
-  Matrix6d prev_pose_cov_ = Matrix6d::Zero();
-  bool prev_tracked_ = false;
-  OdometryCovarianceConfig odom_covariance_;
-
-  std::string map_frame_, odom_frame_, base_frame_, imu_frame_, output_dir_;
-  bool publish_tf_ = true;
-  int surface_stride_ = 2;
-  double tf_timeout_ = 0.05;
-
-  std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
-  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
-  tf2_ros::TransformBroadcaster tf_broadcaster_;
-  std::unique_ptr<image_transport::ImageTransport> it_;
-  image_transport::SubscriberFilter sub_depth_;  // ~image_transport picks the transport (raw by default)
-  message_filters::Subscriber<CameraInfo> sub_info_;
-  std::shared_ptr<message_filters::Synchronizer<Policy>> sync_;
-  ros::Subscriber sub_imu_, sub_right_info_;
-  // f * baseline of the stereo pair (px m) from the right camera_info (under imu_mutex_), 0 until one came:
-  // with the matcher's disparity noise it gives the depth noise model ICP weights its pairs by.
-  double stereo_fb_ = 0.0, disparity_noise_px_ = 0.25;
-  // The IMU's data, under imu_mutex_ alone (not mutex_, which a frame holds for its whole processing), so
-  // that IMU callbacks never wait for a frame.
-  std::mutex imu_mutex_;
-  GyroIntegrator gyro_;
-  std::deque<std::pair<double, Eigen::Quaterniond>> attitudes_;  // the IMU's orientation, last 2 s
-  std::deque<std::pair<double, Eigen::Vector3d>> accelerations_;  // without an orientation: last 2 s
-  bool imu_seen_ = false;
-  std::string level_source_ = "none";
-  double level_wait_s_ = 1.0;       // longest wait at the start for the accelerometer's window
-  ros::Time first_frame_stamp_;
-  bool level_map_ = true, map_levelled_ = false;
-  double level_roll_deg_ = 0.0, level_pitch_deg_ = 0.0;
-  ros::Publisher pub_pose_, pub_odom_, pub_surface_, pub_world_markers_, pub_world_points_;
-  ros::ServiceServer srv_reset_, srv_save_;
-  std::unique_ptr<dynamic_reconfigure::Server<stereo_terrain_mapping::KinfuConfig>> reconfigure_;
-  std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
-  ros::WallTimer diagnostics_timer_;
-
-  // Counters for diagnostics.
-  uint64_t frames_waiting_for_level_ = 0;
-  uint64_t imu_prior_frames_ = 0, odom_prior_frames_ = 0, model_updates_skipped_ = 0;
-  std::map<std::string, uint64_t> accepted_guesses_;  // tracked frames per source of ICP's initial guess
-  size_t world_cells_ = 0;
-  uint64_t frames_ = 0, tracked_ = 0, lost_ = 0, resets_ = 0, shifts_ = 0, zero_copy_frames_ = 0;
-  uint64_t bad_encoding_ = 0, bad_size_ = 0, bad_info_ = 0, time_jumps_ = 0, missing_tf_ = 0, reinit_ = 0;
-  FusionFrameResult last_;
-  std::string last_failure_;
-  bool skip_updates_when_behind_ = true;
-  double last_frame_age_ms_ = 0.0;  // wall-clock from the depth's stamp to its pose, at the last frame
-
-  RecentChange recent_drops_;  // WARN while bad input came within the last 10 s, not for the node's life
-  std::atomic<uint64_t> callback_errors_{0};  // exceptions caught in guarded subscriber callbacks
-
-  // Last member: stopped (joined) first, before anything its work uses is destroyed.
-  LatestWorker<Frame> worker_;
-};
 
 void KinfuNodelet::onInit() {
   ros::NodeHandle& nh = getNodeHandle();
@@ -194,14 +37,8 @@ void KinfuNodelet::onInit() {
   reconfigure_ = std::make_unique<dynamic_reconfigure::Server<stereo_terrain_mapping::KinfuConfig>>(pnh);
   reconfigure_->setCallback([this](stereo_terrain_mapping::KinfuConfig& c, uint32_t level) { reconfigureCb(c, level); });
 
-  diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
-  diagnostics_->setHardwareID("mapping");
+  diagnostics_ = std::make_unique<StageDiagnostics>(nh, pnh, getName(), "mapping", &mutex_);
   diagnostics_->add("mapping", this, &KinfuNodelet::diagnose);
-  // Also when no frame arrives (or every frame is dropped): diagnostics must show why.
-  diagnostics_timer_ = nh.createWallTimer(ros::WallDuration(0.5), [this](const ros::WallTimerEvent&) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    diagnostics_->update();
-  });
 
   pub_pose_ = nh.advertise<geometry_msgs::PoseStamped>("mapping/pose", 5);
   pub_odom_ = nh.advertise<nav_msgs::Odometry>("mapping/odometry", 5);
@@ -284,68 +121,36 @@ void KinfuNodelet::imuCb(const sensor_msgs::ImuConstPtr& imu) {
 
 void KinfuNodelet::imuCbUnguarded(const sensor_msgs::ImuConstPtr& imu) {
   std::lock_guard<std::mutex> lock(imu_mutex_);
-  imu_seen_ = true;
-  if (!gyro_.add(imu->header.stamp.toSec(), Eigen::Vector3d(imu->angular_velocity.x, imu->angular_velocity.y,
-                                                            imu->angular_velocity.z)))
-    NODELET_WARN_THROTTLE(5.0, "kinfu: IMU sample out of order or not finite at %.3f s; skipped",
-                          imu->header.stamp.toSec());
+  const double t = imu->header.stamp.toSec();
+  attitude_.noteSample();
+  if (!gyro_.add(t, Eigen::Vector3d(imu->angular_velocity.x, imu->angular_velocity.y, imu->angular_velocity.z)))
+    NODELET_WARN_THROTTLE(5.0, "kinfu: IMU sample out of order or not finite at %.3f s; skipped", t);
   if (imu_frame_.empty()) imu_frame_ = imu->header.frame_id;
   // The attitude, when the IMU gives one (REP-145: covariance[0] = -1 says it does not): it levels the map.
   const auto& q = imu->orientation;
   const double norm = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
-  if (imu->orientation_covariance[0] != -1.0 && std::isfinite(norm) && std::fabs(norm - 1.0) < 0.01) {
-    attitudes_.emplace_back(imu->header.stamp.toSec(), Eigen::Quaterniond(q.w, q.x, q.y, q.z).normalized());
-    while (attitudes_.size() > 1 && attitudes_.back().first - attitudes_.front().first > 2.0) attitudes_.pop_front();
-  } else {
-    const Eigen::Vector3d a(imu->linear_acceleration.x, imu->linear_acceleration.y, imu->linear_acceleration.z);
-    if (a.allFinite()) accelerations_.emplace_back(imu->header.stamp.toSec(), a);
-    while (accelerations_.size() > 1 && accelerations_.back().first - accelerations_.front().first > 2.0)
-      accelerations_.pop_front();
-  }
+  if (imu->orientation_covariance[0] != -1.0 && std::isfinite(norm) && std::fabs(norm - 1.0) < 0.01)
+    attitude_.addOrientation(t, Eigen::Quaterniond(q.w, q.x, q.y, q.z));
+  else
+    attitude_.addAcceleration(t, Eigen::Vector3d(imu->linear_acceleration.x, imu->linear_acceleration.y,
+                                                 imu->linear_acceleration.z));
 }
 
 bool KinfuNodelet::levelling(const ros::Time& stamp, Eigen::Matrix3d* L, bool* wait) {
-  *wait = false;
-  Eigen::Matrix3d R_world_imu;
-  std::string imu_frame, source;
+  ImuAttitude attitude;
+  std::string imu_frame;
   {
     std::lock_guard<std::mutex> lock(imu_mutex_);
     imu_frame = imu_frame_;
-    // The IMU attitude nearest the frame, within 0.1 s.
-    const std::pair<double, Eigen::Quaterniond>* best = nullptr;
-    for (const auto& a : attitudes_)
-      if (std::fabs(a.first - stamp.toSec()) < 0.1 &&
-          (!best || std::fabs(a.first - stamp.toSec()) < std::fabs(best->first - stamp.toSec())))
-        best = &a;
-    if (best) {
-      R_world_imu = best->second.toRotationMatrix();
-      source = "IMU orientation";
-    } else if (!accelerations_.empty()) {
-      std::vector<Eigen::Vector3d> window;
-      for (const auto& a : accelerations_)
-        if (a.first > stamp.toSec() - 0.5 && a.first <= stamp.toSec() + 0.005) window.push_back(a.second);
-      const GravityEstimate g = estimateGravity(window);
-      if (!g.ok) {
-        *wait = accelerations_.back().first < stamp.toSec() + 0.5;  // more samples may settle it
-        return false;
-      }
-      R_world_imu = levelRotation(g);
-      std::ostringstream what;
-      what << "accelerometer (" << g.samples << " samples, spread " << g.spread_m_s2 << " m/s^2)";
-      source = what.str();
-    } else {
-      *wait = imu_seen_;
-      return false;
-    }
+    attitude = attitude_.attitudeAt(stamp.toSec());
   }
+  *wait = attitude.wait;
+  if (!attitude.ok) return false;
   Eigen::Isometry3d T_imu_anchor = Eigen::Isometry3d::Identity();
   if (!imu_frame.empty() && imu_frame != anchor_frame_ && !lookup(imu_frame, anchor_frame_, stamp, &T_imu_anchor))
     return false;
-  const Eigen::Matrix3d R_world_anchor = R_world_imu * T_imu_anchor.linear();
-  // Keep the anchor's heading (map's x stays the robot's forward at the start); remove roll and pitch.
-  const double yaw = std::atan2(R_world_anchor(1, 0), R_world_anchor(0, 0));
-  *L = Eigen::AngleAxisd(-yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * R_world_anchor;
-  level_source_ = source;
+  *L = levellingRotation(attitude.R_world_imu * T_imu_anchor.linear());
+  level_source_ = attitude.source;
   return true;
 }
 
@@ -405,8 +210,9 @@ bool KinfuNodelet::start(const PinholeCamera& camera, const std::string& camera_
     if (levelling(stamp, &L, &wait)) {
       T_map_camera0 = Eigen::Isometry3d(L) * T_anchor_camera;
       map_levelled_ = true;
-      level_roll_deg_ = std::atan2(L(2, 1), L(2, 2)) * 180.0 / M_PI;
-      level_pitch_deg_ = -std::asin(std::max(-1.0, std::min(1.0, L(2, 0)))) * 180.0 / M_PI;
+      const Eigen::Vector2d roll_pitch = levelledRollPitchDeg(L);
+      level_roll_deg_ = roll_pitch.x();
+      level_pitch_deg_ = roll_pitch.y();
       NODELET_INFO("kinfu: map levelled by the %s (%s at the start: roll %.2f deg, pitch %.2f deg)",
                    level_source_.c_str(), anchor_frame_.c_str(), level_roll_deg_, level_pitch_deg_);
     } else if (wait && (stamp - first_frame_stamp_).toSec() < level_wait_s_) {
@@ -460,7 +266,7 @@ MotionPrior KinfuNodelet::motionPrior(const ros::Time& stamp) {
     Eigen::Isometry3d T_ic_prev, T_ic_now;
     if (have_rotation && lookup(imu_frame, camera_frame_, prev_stamp_, &T_ic_prev) &&
         lookup(imu_frame, camera_frame_, stamp, &T_ic_now)) {
-      prior.rotation = Eigen::Quaterniond(T_ic_prev.linear().transpose() * dR_imu.toRotationMatrix() * T_ic_now.linear());
+      prior.rotation = cameraRotationFromGyro(T_ic_prev.linear(), dR_imu, T_ic_now.linear());
       prior.has_rotation = true;
       ++imu_prior_frames_;
     } else {
@@ -503,13 +309,22 @@ void KinfuNodelet::processFrame(const ImageConstPtr& depth_msg, const CameraInfo
   cv::Mat depth;
   if (!depthView(depth_msg, &depth)) return;
 
-  if (kinfu_ && !last_stamp_.isZero() && stamp <= last_stamp_) {
+  const StampOrder order = classifyStamp(last_stamp_.toSec(), stamp.toSec());
+  if (order == StampOrder::kRepeated || order == StampOrder::kOutOfOrder) {
+    // Processed already, or older than what was: the map keeps going (a repeat used to restart it).
+    ++stale_stamps_;
+    NODELET_WARN_THROTTLE(5.0, "kinfu: depth frame %s (%.3f s after %.3f s): dropped", toString(order),
+                          stamp.toSec(), last_stamp_.toSec());
+    return;
+  }
+  if (kinfu_ && order == StampOrder::kWentBack) {
     NODELET_WARN("kinfu: time went backwards (%.3f s after %.3f s; a looped bag?): the map restarts",
                  stamp.toSec(), last_stamp_.toSec());
     ++time_jumps_;
     kinfu_.reset();
     std::lock_guard<std::mutex> imu_lock(imu_mutex_);
     gyro_.clear();
+    attitude_.clear();
   }
   if (kinfu_ && (camera.width != camera_.width || camera.height != camera_.height ||
                  std::fabs(camera.fx - camera_.fx) > 1e-6 || std::fabs(camera.fy - camera_.fy) > 1e-6 ||
@@ -569,185 +384,6 @@ void KinfuNodelet::processFrame(const ImageConstPtr& depth_msg, const CameraInfo
     world_cells_ = kinfu_->world().occupiedCells();  // the world changes only here: count it once, not per update
     publishWorld(stamp);
   }
-  diagnostics_->update();
-}
-
-void KinfuNodelet::publishPose(const Eigen::Isometry3d& T_map_camera, const std_msgs::Header& header) {
-  if (publish_tf_) {
-    Eigen::Isometry3d T_anchor_camera = Eigen::Isometry3d::Identity();
-    if (anchor_frame_ == camera_frame_ || lookup(anchor_frame_, camera_frame_, header.stamp, &T_anchor_camera)) {
-      geometry_msgs::TransformStamped t;
-      t.header.stamp = header.stamp;
-      t.header.frame_id = map_frame_;
-      t.child_frame_id = anchor_frame_;
-      t.transform = toTransformMsg(T_map_camera * T_anchor_camera.inverse());
-      tf_broadcaster_.sendTransform(t);
-    } else {
-      ++missing_tf_;
-      NODELET_WARN_THROTTLE(5.0, "kinfu: no tf %s -> %s at %.3f s: %s -> %s not published for this frame",
-                            anchor_frame_.c_str(), camera_frame_.c_str(), header.stamp.toSec(), map_frame_.c_str(),
-                            anchor_frame_.c_str());
-    }
-  }
-  auto pose = boost::make_shared<geometry_msgs::PoseStamped>();
-  pose->header.stamp = header.stamp;
-  pose->header.frame_id = map_frame_;
-  pose->pose = toPoseMsg(T_map_camera);
-  pub_pose_.publish(pose);
-
-  auto odom = boost::make_shared<nav_msgs::Odometry>();
-  odom->header = pose->header;
-  odom->child_frame_id = camera_frame_;
-  odom->pose.pose = pose->pose;
-  // Pose covariance from ICP's information (the first frame defines the map: only the floor); -1 in
-  // covariance[0] (unknown, REP-145's convention) on lost frames, whose pose is only held. The twist is the
-  // step from the previous published pose, known only when both ends were tracked.
-  const Matrix6d pose_cov = odometryPoseCovariance(last_.icp.covariance, odom_covariance_);
-  const double dt = prev_twist_stamp_.isZero() ? 0.0 : (header.stamp - prev_twist_stamp_).toSec();
-  if (last_.tracked) std::copy(pose_cov.data(), pose_cov.data() + 36, odom->pose.covariance.begin());
-  else odom->pose.covariance[0] = -1.0;
-  if (dt > 1e-6 && last_.tracked && prev_tracked_) {
-    const CameraTwist twist = cameraTwist(T_map_camera_prev_, prev_pose_cov_, T_map_camera, pose_cov, dt);
-    odom->twist.twist.linear = toVector3Msg(twist.linear);
-    odom->twist.twist.angular = toVector3Msg(twist.angular);
-    std::copy(twist.covariance.data(), twist.covariance.data() + 36, odom->twist.covariance.begin());
-  } else {
-    odom->twist.covariance[0] = -1.0;
-  }
-  pub_odom_.publish(odom);
-  T_map_camera_prev_ = T_map_camera;
-  prev_pose_cov_ = pose_cov;
-  prev_tracked_ = last_.tracked;
-  prev_twist_stamp_ = header.stamp;
-}
-
-void KinfuNodelet::publishSurface(const std_msgs::Header& header) {
-  if (pub_surface_.getNumSubscribers() == 0) return;
-  const SurfaceLevel& model = kinfu_->model().levels[0];
-  sensor_msgs::PointCloud2Ptr cloud = surfaceCloud(model.vertices, model.normals, surface_stride_);
-  cloud->header.stamp = header.stamp;
-  cloud->header.frame_id = map_frame_;
-  noteZeroCopyPublished(cloud.get(), cloud->header.stamp);
-  pub_surface_.publish(cloud);
-}
-
-void KinfuNodelet::publishWorld(const ros::Time& stamp) {
-  if (pub_world_markers_.getNumSubscribers() == 0 && pub_world_points_.getNumSubscribers() == 0) return;
-  const WorldModel& world = kinfu_->world();
-  auto markers = boost::make_shared<visualization_msgs::MarkerArray>();
-  visualization_msgs::Marker m;
-  m.header.stamp = stamp;
-  m.header.frame_id = map_frame_;
-  m.ns = "world";
-  m.type = visualization_msgs::Marker::CUBE_LIST;
-  m.action = visualization_msgs::Marker::ADD;
-  m.pose.orientation.w = 1.0;
-  m.scale.x = m.scale.y = m.scale.z = world.resolutionM();
-  m.color.r = 0.6f;
-  m.color.g = 0.6f;
-  m.color.b = 0.9f;
-  m.color.a = 1.0f;
-  world.forEachOccupied([&m](const Eigen::Vector3f& c, float) {
-    geometry_msgs::Point p;
-    p.x = c.x();
-    p.y = c.y();
-    p.z = c.z();
-    m.points.push_back(p);
-  });
-  markers->markers.push_back(m);
-  pub_world_markers_.publish(markers);
-  sensor_msgs::PointCloud2Ptr cloud = pointCloud(m.points.size(), [&world](const std::function<void(const Eigen::Vector3f&)>& add) {
-    world.forEachOccupied([&add](const Eigen::Vector3f& c, float) { add(c); });
-  });
-  cloud->header = m.header;
-  pub_world_points_.publish(cloud);
-}
-
-bool KinfuNodelet::resetSrv(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  if (!kinfu_) {
-    res.success = true;
-    res.message = "mapping had not started; nothing to reset";
-    return true;
-  }
-  kinfu_->reset(kinfu_->pose());
-  ++resets_;
-  res.success = true;
-  res.message = "volume cleared; mapping restarts at the current pose";
-  NODELET_INFO("kinfu: %s (service call)", res.message.c_str());
-  return true;
-}
-
-bool KinfuNodelet::saveWorldSrv(stereo_terrain_mapping::SaveWorld::Request& req,
-                                stereo_terrain_mapping::SaveWorld::Response& res) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  std::string path, why;
-  if (!resolveOutputPath(output_dir_, req.filename.empty() ? "world.bt" : req.filename, &path, &why)) {
-    res.success = false;
-    res.message = "refused: " + why;
-    NODELET_WARN("kinfu: save_world %s", res.message.c_str());
-    return true;
-  }
-  if (!kinfu_) {
-    res.success = false;
-    res.message = "mapping has not started: no world to save";
-    return true;
-  }
-  kinfu_->exportVolumeToWorld();
-  res.success = kinfu_->world().saveBinary(path);
-  res.path = path;
-  world_cells_ = kinfu_->world().occupiedCells();
-  res.message = res.success ? "wrote " + std::to_string(world_cells_) + " occupied cells"
-                            : "cannot write " + path;
-  NODELET_INFO("kinfu: save_world: %s (%s)", res.message.c_str(), path.c_str());
-  publishWorld(ros::Time::now());
-  return true;
-}
-
-void KinfuNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
-  const uint64_t dropped = bad_encoding_ + bad_size_ + bad_info_;
-  if (!kinfu_) stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, frames_ ? "not started (see dropped frames and tf)" : "no depth yet");
-  else if (last_.state == TrackingState::kLost) stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "tracking lost: " + last_failure_);
-  else if (recent_drops_.grewWithin(dropped, steadySeconds()))
-    stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "frames dropped on bad input in the last 10 s");
-  else stat.summary(diagnostic_msgs::DiagnosticStatus::OK, toString(last_.state));
-  stat.add("state", kinfu_ ? toString(last_.state) : "not started");
-  stat.add("frames", frames_);
-  stat.add("tracked", tracked_);
-  stat.add("not tracked", lost_);
-  stat.add("lost in a row", last_.lost_frames);
-  stat.add("volume resets", resets_);
-  stat.add("volume shifts", shifts_);
-  stat.add("reinitialised (camera_info changed)", reinit_);
-  stat.add("map levelled by the IMU", map_levelled_ ? "yes" : "no");
-  stat.add("levelled from", level_source_);
-  stat.add("frames waiting for the levelling", frames_waiting_for_level_);
-  stat.add("levelling roll, pitch (deg)", std::to_string(level_roll_deg_) + ", " + std::to_string(level_pitch_deg_));
-  stat.add("time jumps", time_jumps_);
-  stat.add("dropped: encoding", bad_encoding_);
-  stat.add("dropped: size mismatch", bad_size_);
-  stat.add("dropped: camera_info", bad_info_);
-  stat.add("missing tf", missing_tf_);
-  stat.add("zero-copy depth frames", zero_copy_frames_);
-  stat.add("frames with an IMU prior", imu_prior_frames_);
-  stat.add("frames with an odom prior", odom_prior_frames_);
-  stat.add("depth noise k (sigma_z = k z^2, 1/m)", kinfu_ ? kinfu_->config().depth_noise_k : config_.depth_noise_k);
-  stat.add("icp pixels on the model", last_.icp.overlap);
-  for (const auto& g : accepted_guesses_) stat.add("tracked from guess: " + g.first, g.second);
-  addHandOverDiagnostics(worker_.stats(), worker_.errors(), stat);
-  stat.add("callback errors", callback_errors_.load());
-  stat.add("frame age at its pose (ms, ROS time)", last_frame_age_ms_);
-  stat.add("model updates skipped (behind)", model_updates_skipped_);
-  stat.add("last failure", last_failure_);
-  stat.add("icp inliers", last_.icp.inliers);
-  stat.add("icp iterations", last_.icp.iterations);
-  stat.add("bricks", kinfu_ ? kinfu_->volume().allocatedBricks() : 0);
-  stat.add("world cells", world_cells_);
-  stat.add("preprocess ms", last_.timings.preprocess_ms);
-  stat.add("icp ms", last_.timings.icp_ms);
-  stat.add("integrate ms", last_.timings.integrate_ms);
-  stat.add("raycast ms", last_.timings.raycast_ms);
-  stat.add("last frame ms", last_.timings.total_ms);
 }
 
 }  // namespace stm

@@ -33,6 +33,7 @@
 #include "stereo_terrain_mapping/ros/calibration_yaml.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
 #include "stereo_terrain_mapping/ros/guarded_callback.h"
+#include "stereo_terrain_mapping/ros/stage_diagnostics.h"
 
 namespace stm {
 
@@ -78,8 +79,8 @@ class PtuNodelet : public nodelet::Nodelet {
   std::mutex mutex_;  // everything below: callbacks, reconfigure, diagnostics and the control thread
   stereo_terrain_mapping::PtuConfig config_;
   bool have_imu_ = false;
-  Eigen::Quaterniond q_imu_ = Eigen::Quaterniond::Identity();
-  Eigen::Vector3d omega_imu_ = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond q_world_base_ = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d omega_base_ = Eigen::Vector3d::Zero();
   double imu_received_ = 0.0;  // steady clock
   ros::Time last_imu_stamp_;
   bool heading_reset_ = false;
@@ -106,8 +107,7 @@ class PtuNodelet : public nodelet::Nodelet {
   Eigen::Matrix3d R_base_imu_ = Eigen::Matrix3d::Identity();
   uint64_t imu_without_tf_ = 0;
   std::unique_ptr<dynamic_reconfigure::Server<stereo_terrain_mapping::PtuConfig>> reconfigure_;
-  std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
-  ros::WallTimer diagnostics_timer_;
+  std::unique_ptr<StageDiagnostics> diagnostics_;  // published on a wall-clock timer
   std::atomic<uint64_t> callback_errors_{0};  // exceptions caught in guarded subscriber callbacks
 };
 
@@ -171,13 +171,8 @@ void PtuNodelet::onInit() {
   reconfigure_ = std::make_unique<dynamic_reconfigure::Server<stereo_terrain_mapping::PtuConfig>>(pnh);
   reconfigure_->setCallback([this](stereo_terrain_mapping::PtuConfig& c, uint32_t level) { reconfigureCb(c, level); });
 
-  diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
-  diagnostics_->setHardwareID("PTU-D46 on " + driver_config_.device);
+  diagnostics_ = std::make_unique<StageDiagnostics>(nh, pnh, getName(), "PTU-D46 on " + driver_config_.device, &mutex_);
   diagnostics_->add("ptu", this, &PtuNodelet::diagnose);
-  diagnostics_timer_ = nh.createWallTimer(ros::WallDuration(0.5), [this](const ros::WallTimerEvent&) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    diagnostics_->update();
-  });
 
   sub_imu_ = nh.subscribe<sensor_msgs::Imu>("imu/data", 20, &PtuNodelet::imuCb, this);
   sub_cmd_ = nh.subscribe<sensor_msgs::JointState>("ptu/cmd", 5, &PtuNodelet::cmdCb, this);
@@ -246,8 +241,8 @@ void PtuNodelet::imuCbUnguarded(const sensor_msgs::ImuConstPtr& imu) {
       imu_frame.empty() || imu_frame == base_frame_ ? Eigen::Matrix3d::Identity() : R_base_imu_;
   last_imu_stamp_ = imu->header.stamp;
   const BodyImu body = imuInBase(R_base_imu, q, Eigen::Vector3d(w.x, w.y, w.z));
-  q_imu_ = body.q_world_base;
-  omega_imu_ = body.omega_base;
+  q_world_base_ = body.q_world_base;
+  omega_base_ = body.omega_base;
   imu_received_ = steadySeconds();
   have_imu_ = true;
 }
@@ -340,8 +335,8 @@ void PtuNodelet::controlLoop() {
         sp = GazeController::fixedSetpoint(manual_target_);
       } else if (config_.compensate && imu_fresh) {
         mode_ = Mode::kCompensating;
-        controller_->updateHeading(q_imu_, imu_received_);
-        sp = controller_->setpoint(q_imu_, omega_imu_);
+        controller_->updateHeading(q_world_base_, imu_received_);
+        sp = controller_->setpoint(q_world_base_, omega_base_);
       } else {
         mode_ = Mode::kHolding;
         why_holding_ = !config_.compensate ? "compensation off" : !have_imu_ ? "no imu/data yet" : "imu/data stale";
@@ -420,21 +415,11 @@ void PtuNodelet::publish(const PtuJointReading& reading, double now) {
   pub_joints_.publish(js);
   if (!publish_tf_) return;
 
-  std::vector<geometry_msgs::TransformStamped> tfs(2);
-  const Eigen::Quaterniond qp(Eigen::AngleAxisd(reading.pan_rad, Eigen::Vector3d::UnitZ()));
-  const Eigen::Quaterniond qt(Eigen::AngleAxisd(reading.tilt_rad, Eigen::Vector3d::UnitY()));
-  tfs[0].header.stamp = tfs[1].header.stamp = stamp;
-  tfs[0].header.frame_id = ptu_base_frame_;
-  tfs[0].child_frame_id = pan_frame_;
-  tfs[0].transform.rotation.w = qp.w();
-  tfs[0].transform.rotation.z = qp.z();
-  tfs[1].header.frame_id = pan_frame_;
-  tfs[1].child_frame_id = tilt_frame_;
-  tfs[1].transform.translation.x = head_.pan_to_tilt_m.x();
-  tfs[1].transform.translation.y = head_.pan_to_tilt_m.y();
-  tfs[1].transform.translation.z = head_.pan_to_tilt_m.z();
-  tfs[1].transform.rotation.w = qt.w();
-  tfs[1].transform.rotation.y = qt.y();
+  // The joints' kinematics are the head model's (CameraHead), as the URDF's and the renderer's.
+  const CameraHead head(head_);
+  const std::vector<geometry_msgs::TransformStamped> tfs = {
+      toTransformStamped(head.T_ptubase_pan(reading.pan_rad), ptu_base_frame_, pan_frame_, stamp),
+      toTransformStamped(head.T_pan_tilt(reading.tilt_rad), pan_frame_, tilt_frame_, stamp)};
   tf_broadcaster_->sendTransform(tfs);
 }
 

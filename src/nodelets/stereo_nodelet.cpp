@@ -23,19 +23,22 @@
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <sensor_msgs/image_encodings.h>
-#include <sensor_msgs/point_cloud2_iterator.h>
 #include <stereo_msgs/DisparityImage.h>
 
 #include "stereo_terrain_mapping/StereoConfig.h"
 #include "stereo_terrain_mapping/core/common/latest_worker.h"
+#include "stereo_terrain_mapping/core/common/stamp_order.h"
 #include "stereo_terrain_mapping/core/common/recent_change.h"
 #include "stereo_terrain_mapping/core/common/steady_clock.h"
+#include "stereo_terrain_mapping/core/fusion/depth_pyramid.h"
 #include "stereo_terrain_mapping/core/stereo/disparity_filters.h"
 #include "stereo_terrain_mapping/core/stereo/stereo_pipeline.h"
 #include "stereo_terrain_mapping/core/stereo/stereo_rectifier.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
 #include "stereo_terrain_mapping/ros/hand_over_diagnostics.h"
 #include "stereo_terrain_mapping/ros/image_views.h"
+#include "stereo_terrain_mapping/ros/point_clouds.h"
+#include "stereo_terrain_mapping/ros/stage_diagnostics.h"
 #include "stereo_terrain_mapping/ros/zero_copy_audit.h"
 
 namespace stm {
@@ -91,10 +94,10 @@ class StereoNodelet : public nodelet::Nodelet {
   int queue_size_ = 5;
   ros::Time last_stamp_;
 
-  std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
+  std::unique_ptr<StageDiagnostics> diagnostics_;  // published on a wall-clock timer
   ros::Timer sync_timer_;
   std::atomic<uint64_t> frames_{0}, left_seen_{0}, right_seen_{0};
-  std::atomic<uint64_t> bad_encoding_{0}, bad_size_{0}, bad_info_{0}, time_jumps_{0}, unsynced_{0};
+  std::atomic<uint64_t> bad_encoding_{0}, bad_size_{0}, bad_info_{0}, time_jumps_{0}, stale_stamps_{0}, unsynced_{0};
   uint64_t pairs_at_last_check_ = 0, left_at_last_check_ = 0;
   double last_ms_ = 0.0;
 
@@ -113,8 +116,8 @@ void StereoNodelet::onInit() {
   reconfigure_ = std::make_unique<dynamic_reconfigure::Server<stereo_terrain_mapping::StereoConfig>>(pnh);
   reconfigure_->setCallback([this](stereo_terrain_mapping::StereoConfig& c, uint32_t level) { reconfigureCb(c, level); });
 
-  diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
-  diagnostics_->setHardwareID("stereo");
+  // Under config_mutex_, as processPair: diagnose() reads the rectifier and the pipeline.
+  diagnostics_ = std::make_unique<StageDiagnostics>(nh, pnh, getName(), "stereo", &config_mutex_);
   diagnostics_->add("stereo", this, &StereoNodelet::diagnose);
   sync_timer_ = nh.createTimer(ros::Duration(2.0), &StereoNodelet::checkSync, this);
 
@@ -255,7 +258,14 @@ void StereoNodelet::processPair(const ImageConstPtr& l_img, const CameraInfoCons
   if (!viewMono8(l_img, "left", &left) || !viewMono8(r_img, "right", &right)) return;
 
   std::lock_guard<std::mutex> lock(config_mutex_);
-  if (!last_stamp_.isZero() && l_img->header.stamp < last_stamp_) {
+  const StampOrder order = classifyStamp(last_stamp_.toSec(), l_img->header.stamp.toSec());
+  if (order == StampOrder::kRepeated || order == StampOrder::kOutOfOrder) {
+    NODELET_WARN_THROTTLE(5.0, "stereo: pair %s (%.3f s after %.3f s): dropped", toString(order),
+                          l_img->header.stamp.toSec(), last_stamp_.toSec());
+    dropFrame(stale_stamps_);
+    return;
+  }
+  if (order == StampOrder::kWentBack) {
     NODELET_WARN_THROTTLE(5.0, "stereo: time went backwards (%.3f s after %.3f s): forgetting the previous frame",
                           l_img->header.stamp.toSec(), last_stamp_.toSec());
     ++time_jumps_;
@@ -312,28 +322,17 @@ void StereoNodelet::processPair(const ImageConstPtr& l_img, const CameraInfoCons
       pub_depth_.publish(depth_msg);
     }
     if (want_points) {
-      auto cloud = boost::make_shared<sensor_msgs::PointCloud2>();
+      // The core's back-projection and the one organised-cloud builder (ros/point_clouds.h); NaN depth stays
+      // a NaN point, so the cloud keeps its holes.
+      cv::Mat vertices;
+      computeVertexMap(depth, camera.left, &vertices);
+      sensor_msgs::PointCloud2Ptr cloud = surfaceCloud(vertices, cv::Mat(), 1);
       cloud->header = l_img->header;
-      cloud->height = l_img->height;
-      cloud->width = l_img->width;
-      sensor_msgs::PointCloud2Modifier mod(*cloud);
-      mod.setPointCloud2FieldsByString(1, "xyz");
-      cloud->is_dense = false;
-      sensor_msgs::PointCloud2Iterator<float> ix(*cloud, "x"), iy(*cloud, "y"), iz(*cloud, "z");
-      for (int v = 0; v < depth.rows; ++v) {
-        const float* z = depth.ptr<float>(v);
-        for (int u = 0; u < depth.cols; ++u, ++ix, ++iy, ++iz) {
-          *iz = z[u];  // NaN stays NaN: an organised cloud keeps its holes
-          *ix = static_cast<float>((u - camera.left.cx) / camera.left.fx) * z[u];
-          *iy = static_cast<float>((v - camera.left.cy) / camera.left.fy) * z[u];
-        }
-      }
       noteZeroCopyPublished(cloud.get(), cloud->header.stamp);
       pub_points_.publish(cloud);
     }
   }
   last_ms_ = (ros::WallTime::now() - t0).toSec() * 1000.0;
-  diagnostics_->update();
 }
 
 void StereoNodelet::checkSync(const ros::TimerEvent&) {
@@ -346,8 +345,6 @@ void StereoNodelet::checkSync(const ros::TimerEvent&) {
   }
   left_at_last_check_ = left;
   pairs_at_last_check_ = pairs;
-  std::lock_guard<std::mutex> lock(config_mutex_);  // as in processPair: diagnose() reads the rectifier
-  diagnostics_->update();
 }
 
 void StereoNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
@@ -363,6 +360,7 @@ void StereoNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) 
   stat.add("dropped: camera_info", bad_info_.load());
   stat.add("sync failures", unsynced_.load());
   stat.add("time jumps", time_jumps_.load());
+  stat.add("repeated or out-of-order stamps dropped", stale_stamps_.load());
   stat.add("last frame ms", last_ms_);
   stat.add("last pixels masked (saturated or textureless)", pipeline_.lastTimings().masked_pixels);
   stat.add("rectification", rectifier_.passthrough() ? "passthrough (input rectified)" : "remap");

@@ -28,6 +28,7 @@
 #include "stereo_terrain_mapping/SelectFootholds.h"
 #include "stereo_terrain_mapping/TerrainConfig.h"
 #include "stereo_terrain_mapping/core/common/latest_worker.h"
+#include "stereo_terrain_mapping/core/common/stamp_order.h"
 #include "stereo_terrain_mapping/core/common/output_path.h"
 #include "stereo_terrain_mapping/core/terrain/terrain_files.h"
 #include "stereo_terrain_mapping/core/terrain/terrain_mapper.h"
@@ -35,6 +36,7 @@
 #include "stereo_terrain_mapping/ros/conversions.h"
 #include "stereo_terrain_mapping/ros/hand_over_diagnostics.h"
 #include "stereo_terrain_mapping/ros/point_clouds.h"
+#include "stereo_terrain_mapping/ros/stage_diagnostics.h"
 #include "stereo_terrain_mapping/ros/tf_lookup.h"
 #include "stereo_terrain_mapping/ros/zero_copy_audit.h"
 
@@ -81,12 +83,11 @@ class TerrainNodelet : public nodelet::Nodelet {
   ros::Publisher pub_height_, pub_height_info_, pub_cost_grid_, pub_cost_image_, pub_footholds_, pub_height_cloud_;
   ros::ServiceServer srv_select_, srv_save_, srv_reset_;
   std::unique_ptr<dynamic_reconfigure::Server<stereo_terrain_mapping::TerrainConfig>> reconfigure_;
-  std::unique_ptr<diagnostic_updater::Updater> diagnostics_;
-  ros::WallTimer diagnostics_timer_;
+  std::unique_ptr<StageDiagnostics> diagnostics_;  // published on a wall-clock timer
 
   // Counters for diagnostics.
   uint64_t clouds_ = 0, updates_ = 0, zero_copy_clouds_ = 0, empty_ = 0, bad_layout_ = 0, missing_tf_ = 0;
-  uint64_t decimated_ = 0, time_jumps_ = 0, no_sensor_tf_ = 0;
+  uint64_t decimated_ = 0, time_jumps_ = 0, stale_stamps_ = 0, no_sensor_tf_ = 0;
   TerrainUpdateStats last_;
   double last_total_ms_ = 0.0, latency_ms_ = 0.0;
   std::string last_problem_;
@@ -120,14 +121,8 @@ void TerrainNodelet::onInit() {
   reconfigure_ = std::make_unique<dynamic_reconfigure::Server<stereo_terrain_mapping::TerrainConfig>>(pnh);
   reconfigure_->setCallback([this](stereo_terrain_mapping::TerrainConfig& c, uint32_t level) { reconfigureCb(c, level); });
 
-  diagnostics_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
-  diagnostics_->setHardwareID("terrain");
+  diagnostics_ = std::make_unique<StageDiagnostics>(nh, pnh, getName(), "terrain", &mutex_);
   diagnostics_->add("terrain", this, &TerrainNodelet::diagnose);
-  // Also when no cloud arrives (or every cloud is dropped): diagnostics must show why.
-  diagnostics_timer_ = nh.createWallTimer(ros::WallDuration(0.5), [this](const ros::WallTimerEvent&) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    diagnostics_->update();
-  });
 
   pub_height_ = nh.advertise<sensor_msgs::Image>("terrain/height_map", 2);
   pub_height_info_ = nh.advertise<nav_msgs::MapMetaData>("terrain/height_map_info", 2, true);
@@ -233,7 +228,14 @@ void TerrainNodelet::processCloud(const PointCloud2ConstPtr& cloud) {
     NODELET_WARN_THROTTLE(5.0, "terrain: empty cloud at %.3f s; the map is kept as it is", stamp.toSec());
     return;
   }
-  if (!last_stamp_.isZero() && stamp < last_stamp_ - ros::Duration(1.0)) {
+  const StampOrder order = classifyStamp(last_stamp_.toSec(), stamp.toSec());
+  if (order == StampOrder::kRepeated || order == StampOrder::kOutOfOrder) {
+    ++stale_stamps_;
+    NODELET_WARN_THROTTLE(5.0, "terrain: cloud %s (%.3f s after %.3f s): dropped", toString(order), stamp.toSec(),
+                          last_stamp_.toSec());
+    return;
+  }
+  if (order == StampOrder::kWentBack) {
     // Time went backwards (a bag looped, the clock was reset): what the map holds belongs to another run.
     ++time_jumps_;
     NODELET_WARN("terrain: time jumped back %.3f s -> %.3f s; the height map restarts", last_stamp_.toSec(),
@@ -465,7 +467,7 @@ void TerrainNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
     stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "mapping terrain");
   stat.add("clouds", clouds_);
   stat.add("updates", updates_);
-  stat.add("zero-copy clouds", zero_copy_clouds_);
+  if (kZeroCopyAudit) stat.add("zero-copy clouds", zero_copy_clouds_);
   stat.add("last update ms", last_total_ms_);
   stat.add("latency from capture ms", latency_ms_);
   stat.add("last fuse ms", last_.fuse_ms);
@@ -486,6 +488,7 @@ void TerrainNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
   stat.add("dropped: no transform", missing_tf_);
   stat.add("no sensor transform", no_sensor_tf_);
   stat.add("time jumps", time_jumps_);
+  stat.add("repeated or out-of-order stamps dropped", stale_stamps_);
   addHandOverDiagnostics(worker_.stats(), worker_.errors(), stat);
 }
 

@@ -100,6 +100,16 @@ TEST(PoseGuesses, MeasuredMotionFirstPredictionLastDuplicatesLeftOut) {
   EXPECT_EQ(g[0].source, "held");
 }
 
+TEST(GyroPrior, IsTheCamerasOwnRotationWhileThePtuMovesIt) {
+  // The body turns (the IMU's rotation) while the PTU moves the camera on it (R_imu_camera changes): the
+  // prior must be the camera's rotation between the two frames, R_world_camera(prev)^T R_world_camera(now).
+  const Eigen::Matrix3d R_wi_prev = rotationFromRpy(0.05, -0.02, 0.3), R_wi_now = rotationFromRpy(0.07, -0.01, 0.34);
+  const Eigen::Matrix3d R_ic_prev = rotationFromRpy(-1.4, 0.0, -1.6), R_ic_now = rotationFromRpy(-1.35, 0.02, -1.55);
+  const Eigen::Quaterniond dR_imu(R_wi_prev.transpose() * R_wi_now);
+  const Eigen::Matrix3d expected = (R_wi_prev * R_ic_prev).transpose() * (R_wi_now * R_ic_now);
+  EXPECT_LT(rotationAngleBetween(cameraRotationFromGyro(R_ic_prev, dR_imu, R_ic_now).toRotationMatrix(), expected), 1e-12);
+}
+
 struct StridedRun {
   int taken = 0, tracked = 0, model_updates = 0;
   double ate_m = 0.0;

@@ -167,6 +167,16 @@ TEST_F(KinfuBadInput, EveryBadFrameIsDroppedOrHeldAndTrackingGoesOn) {
   EXPECT_TRUE(tracked);
   EXPECT_NEAR(pose.translation().x(), 0.01, 0.004) << "the new map tracks with the new intrinsics";
 
+  // The same stamp again (a message delivered twice): dropped and counted; the map goes on, no restart.
+  const ros::Time repeated = stamp_;
+  publish(scene_.render(zoomed, stm::transformFromXyzRpy(Eigen::Vector3d(0.5, 0, 0), Eigen::Vector3d::Zero())), "32FC1",
+          info(zoomed, repeated), repeated);
+  EXPECT_TRUE(waitCounter("repeated or out-of-order stamps dropped", 1));
+  pose = frameAt(0.09, zoomed, &tracked);
+  EXPECT_TRUE(tracked);
+  EXPECT_NEAR(pose.translation().x(), 0.02, 0.004) << "the repeat neither restarted the map nor moved it";
+  EXPECT_EQ(counter("time jumps"), 0);
+
   // Time going backwards (a looped bag): the map restarts at the origin.
   stamp_ = ros::Time(900.0);
   pose = frameAt(0.05, zoomed, &tracked);

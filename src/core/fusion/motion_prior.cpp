@@ -23,6 +23,11 @@ bool ConstantVelocityModel::predict(double t, Eigen::Isometry3d* T_world_camera)
   return true;
 }
 
+Eigen::Quaterniond cameraRotationFromGyro(const Eigen::Matrix3d& R_imu_camera_prev, const Eigen::Quaterniond& dR_imu,
+                                          const Eigen::Matrix3d& R_imu_camera_now) {
+  return Eigen::Quaterniond(R_imu_camera_prev.transpose() * dR_imu.toRotationMatrix() * R_imu_camera_now).normalized();
+}
+
 Eigen::Isometry3d scaleMotion(const Eigen::Isometry3d& T, double s) {
   // log on SE(3): rotation vector w (angle theta), translation t = V(w) u; then exp of s (w, u).
   const Eigen::AngleAxisd aa(T.linear());

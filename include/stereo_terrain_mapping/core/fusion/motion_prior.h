@@ -60,6 +60,12 @@ class ConstantVelocityModel {
 // T^s on SE(3) (the screw motion of T scaled by s): exact for any real s, T^1 = T, T^2 = T * T.
 Eigen::Isometry3d scaleMotion(const Eigen::Isometry3d& T, double s);
 
+// The gyro's rotation between two frames (dR_imu: the IMU frame at the first to the IMU frame at the second,
+// integrated) seen in the camera: R_ic(prev)^T dR_imu R_ic(now), with the IMU-to-camera rotation at both
+// stamps (it changes as the PTU moves).
+Eigen::Quaterniond cameraRotationFromGyro(const Eigen::Matrix3d& R_imu_camera_prev, const Eigen::Quaterniond& dR_imu,
+                                          const Eigen::Matrix3d& R_imu_camera_now);
+
 // A candidate initial pose for ICP and where it came from (for diagnostics).
 struct PoseGuess {
   Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();
