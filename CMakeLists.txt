@@ -136,6 +136,7 @@ add_library(stm_ros
   src/ros/cloud_layout.cpp
   src/ros/conversions.cpp
   src/ros/head_urdf.cpp
+  src/ros/image_layout.cpp
   src/ros/image_views.cpp
   src/ros/point_clouds.cpp
   src/ros/stage_diagnostics.cpp

@@ -35,6 +35,7 @@
 #include "stereo_terrain_mapping/core/calibration/marker_tracker.h"
 #include "stereo_terrain_mapping/ros/calibration_output.h"
 #include "stereo_terrain_mapping/ros/guarded_callback.h"
+#include "stereo_terrain_mapping/ros/image_layout.h"
 #include "stereo_terrain_mapping/ros/stage_diagnostics.h"
 #include "stereo_terrain_mapping/ros/tf_lookup.h"
 
@@ -168,6 +169,8 @@ cv_bridge::CvImageConstPtr CalibrationNodelet::colourView(const ImageConstPtr& m
     *why = "the marker tracker needs colour images (bgr8, rgb8 or Bayer), got '" + e + "'";
     return nullptr;
   }
+  ImageLayout layout;
+  if (!parseImageLayout(*msg, &layout, why)) return nullptr;  // 64-bit size checks before any view
   try {
     // bgr8 is viewed in place; rgb8 and Bayer are converted (a copy, needed for the colour).
     return cv_bridge::toCvShare(msg, enc::BGR8);

@@ -8,6 +8,7 @@
 #include "kinfu_nodelet.h"
 
 #include "stereo_terrain_mapping/core/common/stamp_order.h"
+#include "stereo_terrain_mapping/ros/image_layout.h"
 
 #include <pluginlib/class_list_macros.hpp>
 
@@ -155,6 +156,13 @@ bool KinfuNodelet::levelling(const ros::Time& stamp, Eigen::Matrix3d* L, bool* w
 }
 
 bool KinfuNodelet::depthView(const ImageConstPtr& msg, cv::Mat* depth_m) {
+  ImageLayout layout;
+  std::string why;
+  if (!parseImageLayout(*msg, &layout, &why)) {  // 64-bit size checks before any view of the pixels
+    NODELET_ERROR_THROTTLE(5.0, "kinfu: depth image: %s; dropping the frame", why.c_str());
+    ++bad_size_;
+    return false;
+  }
   try {
     if (msg->encoding == enc::TYPE_32FC1) {
       *depth_m = cv_bridge::toCvShare(msg)->image;  // a view of the message: no copy

@@ -36,6 +36,7 @@
 #include "stereo_terrain_mapping/core/stereo/stereo_rectifier.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
 #include "stereo_terrain_mapping/ros/hand_over_diagnostics.h"
+#include "stereo_terrain_mapping/ros/image_layout.h"
 #include "stereo_terrain_mapping/ros/image_views.h"
 #include "stereo_terrain_mapping/ros/point_clouds.h"
 #include "stereo_terrain_mapping/ros/stage_diagnostics.h"
@@ -208,6 +209,13 @@ bool StereoNodelet::viewMono8(const ImageConstPtr& msg, const char* side, cv_bri
     NODELET_ERROR_THROTTLE(5.0, "stereo: %s image has unsupported encoding '%s' (expected mono8, bgr8 or rgb8)",
                            side, e.c_str());
     dropFrame(bad_encoding_);
+    return false;
+  }
+  ImageLayout layout;
+  std::string why;
+  if (!parseImageLayout(*msg, &layout, &why)) {  // 64-bit size checks before any view of the pixels
+    NODELET_ERROR_THROTTLE(5.0, "stereo: %s image: %s; dropping the pair", side, why.c_str());
+    dropFrame(bad_size_);
     return false;
   }
   try {

@@ -108,6 +108,17 @@ TEST_F(StereoBadInput, EachFaultIsReportedDroppedAndSurvived) {
   cv::resize(right_, small, cv::Size(160, 120));
   expectDropped("dropped: size mismatch", image(left_, "mono8", t), image(small, "mono8", t), info(false), info(true));
 
+  // Sizes that wrap in 32 bits: 240 rows of 2^28 bytes make 15 x 2^32, which cv_bridge's 32-bit check
+  // takes for the empty payload; a view would then read far past it.
+  t = next();
+  auto wrapped = [&] {
+    sensor_msgs::ImagePtr m = image(left_, "mono8", t);
+    m->step = 268435456u;
+    m->data.clear();
+    return m;
+  };
+  expectDropped("dropped: size mismatch", wrapped(), wrapped(), info(false), info(true));
+
   t = next();
   cv::Mat l16, r16;
   left_.convertTo(l16, CV_16UC1, 256);
