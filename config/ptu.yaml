@@ -8,6 +8,7 @@ max_timeouts: 3             # exchanges in a row without replies before the link
 acceleration: 8000          # positions/s^2 set at connect (about 410 deg/s^2); 0 keeps the unit's
 reconnect_min: 0.5          # s, first retry after the link is lost; doubles up to reconnect_max
 reconnect_max: 5.0          # s
+reconnect_silent_max: 1.0   # s: the longest wait while the port opens but the unit is silent (its power-up reset)
 park_on_shutdown: true      # drive to the nominal joints when the nodelet stops
 base_frame: base_link
 ptu_base_frame: ptu_base_link

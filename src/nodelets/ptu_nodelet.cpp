@@ -64,7 +64,7 @@ class PtuNodelet : public nodelet::Nodelet {
   PtuDriverConfig driver_config_;
   double control_rate_ = 60.0;
   int max_timeouts_ = 3;
-  double reconnect_min_ = 0.5, reconnect_max_ = 5.0;
+  double reconnect_min_ = 0.5, reconnect_max_ = 5.0, reconnect_silent_max_ = 1.0;
   bool park_on_shutdown_ = true;
   std::string ptu_base_frame_, pan_frame_, tilt_frame_, pan_joint_, tilt_joint_;
   bool publish_tf_ = false;
@@ -149,6 +149,7 @@ void PtuNodelet::onInit() {
   pnh.param("max_timeouts", max_timeouts_, 3);
   pnh.param("reconnect_min", reconnect_min_, 0.5);
   pnh.param("reconnect_max", reconnect_max_, 5.0);
+  pnh.param("reconnect_silent_max", reconnect_silent_max_, 1.0);
   pnh.param("park_on_shutdown", park_on_shutdown_, true);
   pnh.param<std::string>("base_frame", base_frame_, "base_link");
   pnh.param<std::string>("ptu_base_frame", ptu_base_frame_, "ptu_base_link");
@@ -292,7 +293,11 @@ bool PtuNodelet::ensureConnected(double now) {
                  driver_->hasCombinedQuery() ? "combined position query" : "separate position queries");
     return true;
   }
-  backoff_ = backoff_ <= 0.0 ? reconnect_min_ : std::min(reconnect_max_, 2.0 * backoff_);
+  // A port that opens but a unit that does not answer (unpowered, or in its power-up reset) is asked again
+  // at least every reconnect_silent_max, so that the head is back within about that of the unit's reset;
+  // a missing device backs off up to reconnect_max.
+  const double cap = driver_->lastConnectReachedPort() ? std::min(reconnect_max_, reconnect_silent_max_) : reconnect_max_;
+  backoff_ = backoff_ <= 0.0 ? std::min(cap, reconnect_min_) : std::min(cap, 2.0 * backoff_);
   next_try_ = now + backoff_;
   std::lock_guard<std::mutex> lock(mutex_);
   connected_ = false;

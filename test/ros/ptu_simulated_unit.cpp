@@ -22,6 +22,7 @@
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
 
+#include "stereo_terrain_mapping/core/common/steady_clock.h"
 #include "stereo_terrain_mapping/core/ptu/pty_simulator_server.h"
 #include "wait_for.h"
 
@@ -41,6 +42,7 @@ class PtuSimulatedUnit : public ::testing::Test {
     sub_joints_ = nh_.subscribe<sensor_msgs::JointState>("ptu/joint_states", 50, [this](const sensor_msgs::JointStateConstPtr& m) {
       joints_ = m;
       ++joint_msgs_;
+      last_joint_steady_ = stm::steadySeconds();
     });
     sub_diag_ = nh_.subscribe<diagnostic_msgs::DiagnosticArray>("/diagnostics", 20,
                                                                 [this](const diagnostic_msgs::DiagnosticArrayConstPtr& m) {
@@ -120,6 +122,7 @@ class PtuSimulatedUnit : public ::testing::Test {
   std::unique_ptr<tf2_ros::TransformListener> listener_;
   sensor_msgs::JointStateConstPtr joints_;
   int joint_msgs_ = 0, diag_msgs_ = 0, level_ = -1;
+  double last_joint_steady_ = 0.0;  // when the last joint state arrived (steady clock, as the simulator)
   std::string message_;
   std::map<std::string, std::string> diag_;
 };
@@ -184,6 +187,19 @@ TEST_F(PtuSimulatedUnit, CompensatesFollowsCommandsAndSurvivesAPowerCycle) {
   ASSERT_TRUE(waitFor([this] { return diag_["mode"] == "compensating"; }, 10.0));
   ASSERT_TRUE(waitFor([this] { return jointsAt(0.0, 31.0 * kDeg, 0.2 * kDeg); }, 10.0));
   expectUnitAt(0.0, 31.0 * kDeg, 0.5 * kDeg);
+
+  // The unit itself is power-cycled, its serial line staying up (as the independent simulator does it):
+  // 3 s unpowered, then its 6 s power-up reset; the head must answer again within 2 s of the reset's end.
+  const double reset_end = server_->powerCycle(3.0, 6.0);
+  ASSERT_TRUE(waitFor([this] { return stm::steadySeconds() - last_joint_steady_ > 1.0; }, 10.0))
+      << "joint states went on while the unit was unpowered";
+  ASSERT_TRUE(waitFor([&] { return last_joint_steady_ > reset_end; }, 20.0)) << message_;
+  const double recovery_s = last_joint_steady_ - reset_end;
+  std::printf("PTU back %.2f s after the end of its power-up reset\n", recovery_s);
+  RecordProperty("power_up_recovery_s", std::to_string(recovery_s));
+  EXPECT_LT(recovery_s, 2.0);
+  ASSERT_TRUE(waitFor([this] { return jointsAt(0.0, 31.0 * kDeg, 0.2 * kDeg); }, 10.0)) << "the gaze again";
+  std::printf("error replies after the power cycle: %.0f\n", diagNumber("error replies"));
 
   // The IMU stops: after its timeout the head holds the nominal joints.
   imu_on_ = false;

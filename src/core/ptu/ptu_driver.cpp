@@ -75,10 +75,12 @@ bool PtuDriver::queryNumber(const std::vector<PtuReply>& replies, std::size_t i,
 bool PtuDriver::connect() {
   disconnect();
   parser_.clear();
+  last_connect_reached_port_ = false;
   if (!port_.open(config_.device, config_.baud)) {
     error_ = port_.error();
     return false;
   }
+  last_connect_reached_port_ = true;
   std::vector<PtuReply> r;
   // Echo off and terse replies first: until they take effect, echoed text precedes each marker and the
   // parser drops it.

@@ -79,6 +79,13 @@ void PtySimulatorServer::unitPositions(double* pan, double* tilt) {
   *tilt = sim_.position(false);
 }
 
+double PtySimulatorServer::powerCycle(double off_s, double reset_s) {
+  const double back = steadySeconds() + std::max(0.0, off_s) + std::max(0.0, reset_s);
+  powered_at_ = back;  // first: the serving thread must not see the reset pending with the old time
+  reset_pending_ = true;
+  return back;
+}
+
 void PtySimulatorServer::serve() {
   struct Pending {
     double due;
@@ -94,10 +101,24 @@ void PtySimulatorServer::serve() {
     pollfd p{master_, POLLIN, 0};
     const int r = ::poll(&p, 1, static_cast<int>(wait * 1000.0 + 0.5));
     const double t = steadySeconds();
+    const bool unpowered = t < powered_at_;
+    if (!unpowered && reset_pending_) {
+      // Power is back and the reset is over: a fresh unit, as at power-up, that announces itself.
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        sim_ = PtuSimulator(config_.unit);
+      }
+      reset_pending_ = false;
+      const std::string banner = "!T!T!P!P\r\n";
+      line_free_at = std::max(t, line_free_at) + banner.size() * byte_time;
+      outbox.push_back({line_free_at, banner});
+    }
     if (r > 0 && (p.revents & POLLIN)) {
       char buf[512];
       const ssize_t n = ::read(master_, buf, sizeof(buf));
-      if (n > 0) {
+      if (n > 0 && unpowered) {
+        outbox.clear();  // nothing is answered, and what was on its way is lost with the power
+      } else if (n > 0) {
         const std::string in(buf, static_cast<std::size_t>(n));
         for (char c : in) commands_seen_ += (c == ' ' || c == '\n') ? 1 : 0;
         std::string reply;

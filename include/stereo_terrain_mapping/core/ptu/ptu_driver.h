@@ -58,6 +58,9 @@ class PtuDriver {
   bool hasCombinedQuery() const { return combined_query_; }
 
   const std::string& error() const { return error_; }
+  // The last connect() opened the port but the unit did not answer (unpowered, resetting): it is worth
+  // asking again soon, unlike a device that is not there at all.
+  bool lastConnectReachedPort() const { return last_connect_reached_port_; }
   std::size_t errorReplies() const { return error_replies_; }
   std::size_t timeouts() const { return timeouts_; }
   std::size_t droppedBytes() const { return parser_.droppedBytes(); }
@@ -78,6 +81,7 @@ class PtuDriver {
   PtuReplyParser parser_;
   PtuLimits limits_;
   bool initialised_ = false;
+  bool last_connect_reached_port_ = false;
   bool combined_query_ = false;
   bool velocity_mode_ = false;
   long last_pan_ = 0, last_tilt_ = 0;  // unit positions from the last reading

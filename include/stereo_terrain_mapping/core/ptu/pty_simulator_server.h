@@ -2,7 +2,8 @@
 // symlink to it) exactly as it would open /dev/ttyUSB0. Replies leave after a latency plus the time their
 // bytes take at the configured baud rate, so the driver sees the round trips a real unit gives.
 //
-// Faults for tests: silence (commands read, nothing answered) and line noise injected between replies.
+// Faults for tests: silence (commands read, nothing answered), line noise injected between replies, and
+// a power cycle of the unit (powerCycle).
 // stop() closes the terminal, which a connected driver sees as a hang-up; start() again gives a new one
 // and moves the symlink to it, as a unit that was power-cycled comes back under the same udev name.
 #pragma once
@@ -38,6 +39,11 @@ class PtySimulatorServer {
   const std::string& error() const { return error_; }
 
   void setSilent(bool silent) { silent_ = silent; }
+  // A power cycle of the unit itself, its serial line staying up: off_s without power (nothing answered),
+  // then the power-up reset of reset_s (the D46 homes both axes; nothing answered), after which the unit
+  // starts afresh as at power-up (echo on, verbose, at home) and announces itself with "!T!T!P!P".
+  // Returns the steady time the reset ends.
+  double powerCycle(double off_s, double reset_s);
   // Bytes of printable line noise written before each reply, 0 for none.
   void setNoiseBytes(int bytes) { noise_bytes_ = bytes; }
   // The unit's joint state now, unit positions (for tests that compare the driver's reading).
@@ -56,6 +62,8 @@ class PtySimulatorServer {
   std::atomic<bool> running_{false}, silent_{false};
   std::atomic<int> noise_bytes_{0};
   std::atomic<std::size_t> commands_seen_{0};
+  std::atomic<double> powered_at_{0.0};   // steady time the unit answers again after a power cycle
+  std::atomic<bool> reset_pending_{false};
   std::string error_;
 };
 
