@@ -180,7 +180,18 @@ void PtuNodelet::onInit() {
   NODELET_INFO("ptu: %s at %d baud, %.0f Hz loop, gaze from %s", driver_config_.device.c_str(), driver_config_.baud,
                control_rate_, sub_imu_.getTopic().c_str());
   running_ = true;
-  thread_ = std::thread([this] { controlLoop(); });
+  // The control loop's own thread: nothing it throws may reach std::terminate (one manager for every stage).
+  thread_ = std::thread([this] {
+    while (running_ && ros::ok()) {
+      try {
+        controlLoop();
+        return;
+      } catch (const std::exception& e) {
+        ++callback_errors_;
+        NODELET_ERROR_THROTTLE(5.0, "ptu: control loop: %s; restarting it", e.what());
+      }
+    }
+  });
 }
 
 void PtuNodelet::reconfigureCb(stereo_terrain_mapping::PtuConfig& c, uint32_t /*level*/) {
@@ -408,7 +419,11 @@ void PtuNodelet::controlLoop() {
 
 void PtuNodelet::publish(const PtuJointReading& reading, double now) {
   // The reading's stamp is on the steady clock: carry it to ROS time by its age.
-  const ros::Time stamp = ros::Time::now() - ros::Duration(std::max(0.0, now - reading.stamp));
+  // On sim time before the first /clock, now is 0: an age subtracted from it would be a negative time, which
+  // ros::Time refuses by throwing (in this thread: the end of the manager).
+  const ros::Time ros_now = ros::Time::now();
+  const double age = std::max(0.0, now - reading.stamp);
+  const ros::Time stamp = ros_now.toSec() > age ? ros_now - ros::Duration(age) : ros_now;
   auto js = boost::make_shared<sensor_msgs::JointState>();
   js->header.stamp = stamp;
   js->name = {pan_joint_, tilt_joint_};
