@@ -48,6 +48,7 @@ TEST(Overload, EveryTakenFrameTrackedAndLatencyBoundedByWork) {
   std::map<uint64_t, double> image_wall;  // stamp -> wall time the image reached the pipeline
   std::vector<double> latencies_ms;
   std::map<std::string, std::vector<double>> stage_ms;
+  std::map<std::string, double> stage_count;  // the stage's processed count at its last report
   std::map<std::string, std::string> mapping_diag;
   double last_pose_wall = 0.0;
   ros::Subscriber s1 = nh.subscribe<geometry_msgs::PoseStamped>("mapping/pose", 500, [&](const geometry_msgs::PoseStampedConstPtr& m) {
@@ -69,15 +70,21 @@ TEST(Overload, EveryTakenFrameTrackedAndLatencyBoundedByWork) {
   });
   ros::Subscriber s6 = nh.subscribe<diagnostic_msgs::DiagnosticArray>("/diagnostics", 200, [&](const diagnostic_msgs::DiagnosticArrayConstPtr& m) {
     for (const auto& s : m->status) {
-      std::string stage, key;
-      if (s.name.find("stereo") != std::string::npos) stage = "stereo", key = "last frame ms";
-      else if (s.name.find("mapping") != std::string::npos) stage = "mapping", key = "last frame ms";
-      else if (s.name.find("terrain") != std::string::npos) stage = "terrain", key = "last update ms";
+      // A stage's time is sampled only when it processed something since its last report: diagnostics come
+      // on a wall-clock timer, and after the bag the last frame's time would repeat until the test ends.
+      std::string stage, key, count_key;
+      if (s.name.find("stereo") != std::string::npos) stage = "stereo", key = "last frame ms", count_key = "pairs processed";
+      else if (s.name.find("mapping") != std::string::npos) stage = "mapping", key = "last frame ms", count_key = "frames";
+      else if (s.name.find("terrain") != std::string::npos) stage = "terrain", key = "last update ms", count_key = "updates";
       else continue;
+      double ms = 0.0, count = -1.0;
       for (const auto& kv : s.values) {
         if (stage == "mapping") mapping_diag[kv.key] = kv.value;
-        if (kv.key == key && std::stod(kv.value) > 0.0) stage_ms[stage].push_back(std::stod(kv.value));
+        if (kv.key == key) ms = std::stod(kv.value);
+        if (kv.key == count_key) count = std::stod(kv.value);
       }
+      if (ms > 0.0 && count > stage_count[stage]) stage_ms[stage].push_back(ms);
+      stage_count[stage] = std::max(stage_count[stage], count);
     }
   });
 
