@@ -189,6 +189,8 @@ void PtuNodelet::onInit() {
       } catch (const std::exception& e) {
         ++callback_errors_;
         NODELET_ERROR_THROTTLE(5.0, "ptu: control loop: %s; restarting it", e.what());
+        // A fault that recurs at once must not turn the restart into a busy loop on the robot's CPU.
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
       }
     }
   });
