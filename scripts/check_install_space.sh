@@ -26,9 +26,9 @@ plugins="$(rospack plugins --attrib=plugin nodelet | grep "^stereo_terrain_mappi
 echo "nodelet plugins: $plugins"
 [ "$(echo "$plugins" | wc -l)" -eq 1 ] || { echo "FAIL: expected exactly one plugin file"; exit 1; }
 [ -f "$pkg/nodelet_plugins.xml" ] || { echo "FAIL: nodelet_plugins.xml not installed"; exit 1; }
-rosrun stereo_terrain_mapping stm_head_urdf --calibration "$pkg/config/calibration.yaml" | grep -q "<joint name=\"ptu_tilt\"" \
-  || { echo "FAIL: stm_head_urdf"; exit 1; }
-cmp -s <(rosrun stereo_terrain_mapping stm_head_urdf --calibration "$pkg/config/calibration.yaml") "$pkg/urdf/head.urdf" \
+rosrun stereo_terrain_mapping stm_head_urdf --calibration "$pkg/config/calibration.yaml" --out "$STM_OUT/head.urdf"
+grep -q "<joint name=\"ptu_tilt\"" "$STM_OUT/head.urdf" || { echo "FAIL: stm_head_urdf"; exit 1; }
+cmp -s "$STM_OUT/head.urdf" "$pkg/urdf/head.urdf" \
   || { echo "FAIL: the installed urdf/head.urdf is not the installed calibration'"'"'s"; exit 1; }
 rosrun stereo_terrain_mapping stm_synth --out "$STM_OUT/sequence" --scene stairs --frames "$STM_FRAMES" --no-frame-files > "$STM_OUT/synth.log" 2>&1
 timeout 300 roslaunch -p 11398 --no-summary stereo_terrain_mapping demo.launch bag:="$STM_OUT/sequence/sequence.bag" out:="$STM_OUT" rate:=0.5 \
