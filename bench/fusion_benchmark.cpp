@@ -3,7 +3,7 @@
 // run on the same depth frames of 7-Scenes redkitchen 0-99: time per frame, and ATE against the dataset's
 // poses (first pose aligned). Prints both and their ratio.
 //
-//   stm_fusion_benchmark [--data DIR] [--frames N] [--repeat R]
+//   stm_fusion_benchmark [--data DIR] [--frames N] [--repeat R] [--raycast-level L]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -38,14 +38,15 @@ int main(int argc, char** argv) {
   // the error below then says what to pass).
   const char* env_data = std::getenv("STM_DATA_DIR");
   std::string data = env_data && *env_data ? env_data : STM_DEFAULT_DATA_DIR;
-  int frames = 100, repeat = 1;
+  int frames = 100, repeat = 1, raycast_level = stm::FusionConfig().raycast_level;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--data") data = argv[i + 1];
     else if (a == "--frames") frames = std::stoi(argv[i + 1]);
     else if (a == "--repeat") repeat = std::stoi(argv[i + 1]);
+    else if (a == "--raycast-level") raycast_level = std::stoi(argv[i + 1]);
     else {
-      std::fprintf(stderr, "usage: stm_fusion_benchmark [--data DIR] [--frames N] [--repeat R]\n");
+      std::fprintf(stderr, "usage: stm_fusion_benchmark [--data DIR] [--frames N] [--repeat R] [--raycast-level L]\n");
       return 2;
     }
   }
@@ -68,6 +69,7 @@ int main(int argc, char** argv) {
     // Ours: the whole KinFu LS frame (pyramid, ICP, integration, ray cast), 512^3 over 3 m.
     stm::FusionConfig config;
     config.depth_noise_k = stm::kStructuredLightDepthNoise;  // 7-Scenes: Kinect depth
+    config.raycast_level = raycast_level;
     stm::KinfuLargeScale kinfu(config, cam);
     std::vector<stm::StampedPose> ours;
     std::vector<double> ours_ms, icp_ms, integ_ms, ray_ms, pre_ms;

@@ -7,7 +7,7 @@ imu_frame: ""           # empty: the frame_id of imu/data
 output_dir: /tmp/stereo_terrain_mapping   # ~save_world writes only inside this folder
 level_map: true         # level map with the IMU attitude at the first frame (z up); heading kept
 publish_tf: true
-surface_stride: 2       # mapping/surface keeps every 2nd row and column of the ray cast (77k points at VGA)
+surface_stride: 2       # mapping/surface: a point every 2nd full-resolution row and column (77k at VGA)
 tf_timeout: 0.05        # wall-clock seconds to wait for a transform at a frame's stamp (sim time may stop)
 skip_model_updates_when_behind: true   # a newer frame waiting: the tracked one may skip integration and ray cast
                                        # (max_skipped_model_updates in a row, cfg/Kinfu.cfg); tracking keeps every frame

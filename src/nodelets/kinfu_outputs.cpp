@@ -1,5 +1,7 @@
 // The mapping nodelet's outputs: the pose (tf, mapping/pose, mapping/odometry with its covariances), the
 // surface and world model, the services and the diagnostics. Declared in kinfu_nodelet.h.
+#include <algorithm>
+
 #include "kinfu_nodelet.h"
 
 namespace stm {
@@ -56,7 +58,9 @@ void KinfuNodelet::publishPose(const Eigen::Isometry3d& T_map_camera, const std_
 void KinfuNodelet::publishSurface(const std_msgs::Header& header) {
   if (pub_surface_.getNumSubscribers() == 0) return;
   const SurfaceLevel& model = kinfu_->model().levels[0];
-  sensor_msgs::PointCloud2Ptr cloud = surfaceCloud(model.vertices, model.normals, surface_stride_);
+  // surface_stride counts full-resolution pixels: a model ray cast at level L is already 2^L coarser.
+  const int stride = std::max(1, surface_stride_ >> kinfu_->config().raycast_level);
+  sensor_msgs::PointCloud2Ptr cloud = surfaceCloud(model.vertices, model.normals, stride);
   cloud->header.stamp = header.stamp;
   cloud->header.frame_id = map_frame_;
   noteZeroCopyPublished(cloud.get(), cloud->header.stamp);

@@ -1,5 +1,6 @@
 // Tracking that survives skipped frames: the synthetic scenes through stereo and KinFu LS without ROS,
-// taking only every k-th frame (k = 2, 3, 4: what an overloaded computer's mapping sees at 15 Hz), with
+// taking only every k-th frame (k = 2, 3, 4, 6, 8: what an overloaded computer's mapping sees at 15 Hz; 8
+// is 0.53 s and 13 cm between the frames taken; 10 is not tracked within 3 cm yet), with
 // the priors a robot has (the frame's stamp for the constant-velocity model, the gyro's rotation between
 // the frames taken). Each taken frame must be tracked and the ATE stay within 3 cm. Also checks the
 // constant-velocity model and the guess order on their own, and that a frame tracked without a model
@@ -177,7 +178,7 @@ TEST_P(StridedReplay, EveryTakenFrameTrackedWithinThreeCentimetres) {
 
 INSTANTIATE_TEST_SUITE_P(ScenesAndStrides, StridedReplay,
                          ::testing::Combine(::testing::Values(SceneType::kStairs, SceneType::kSteppingStones),
-                                            ::testing::Values(2, 3, 4)));
+                                            ::testing::Values(2, 3, 4, 6, 8)));
 
 TEST(StridedReplay, StrideThreeIsTrackedWithoutAGyro) {
   // From the held pose and, where ICP fails from there, the constant-velocity prediction.

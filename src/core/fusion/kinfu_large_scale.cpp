@@ -1,7 +1,9 @@
 #include "stereo_terrain_mapping/core/fusion/kinfu_large_scale.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "stereo_terrain_mapping/core/fusion/raycaster.h"
@@ -66,6 +68,7 @@ void KinfuLargeScale::reset(const Eigen::Isometry3d& T_world_camera) {
   state_ = TrackingState::kEmpty;
   lost_frames_ = 0;
   velocity_.clear();
+  last_tracked_stamp_s_ = std::numeric_limits<double>::quiet_NaN();
   update_pending_ = false;
   skipped_updates_in_row_ = 0;
 }
@@ -100,8 +103,14 @@ std::string KinfuLargeScale::judge(const IcpResult& icp, const Eigen::Isometry3d
     const Eigen::Isometry3d step = guess.inverse() * icp.T_world_camera;
     const double t = step.translation().norm();
     const double r = Eigen::AngleAxisd(step.linear()).angle() * 180.0 / M_PI;
-    if (t > config_.max_translation_per_frame_m || r > config_.max_rotation_per_frame_deg)
-      why << "ICP jumped " << t << " m and " << r << " deg from the prediction, more than the motion allows";
+    // Per frame, or per the time since the last frame tracked at the robot's top speeds: after frames an
+    // overloaded computer skipped (or a pause), the camera may truly have moved further than in one frame.
+    const double gap_s = std::isfinite(gap_s_) && gap_s_ > 0.0 ? gap_s_ : 0.0;
+    const double max_t = std::max(config_.max_translation_per_frame_m, config_.max_speed_mps * gap_s);
+    const double max_r = std::max(config_.max_rotation_per_frame_deg, config_.max_turn_rate_dps * gap_s);
+    if (t > max_t || r > max_r)
+      why << "ICP jumped " << t << " m and " << r << " deg from the prediction, more than the motion allows ("
+          << max_t << " m, " << max_r << " deg in " << gap_s << " s)";
   }
   return why.str();
 }
@@ -152,6 +161,7 @@ FusionFrameResult KinfuLargeScale::track(const cv::Mat& depth_m, const MotionPri
   result.timings.preprocess_ms = msSince(start);
   update_pending_ = false;
 
+  gap_s_ = prior_in.stamp_s - last_tracked_stamp_s_;  // NaN without a stamp or a frame tracked before
   MotionPrior prior = prior_in;
   prior.has_rotation = prior.has_rotation && config_.use_imu_prior;
   prior.has_motion = prior.has_motion && config_.use_odom_prior;
@@ -175,21 +185,22 @@ FusionFrameResult KinfuLargeScale::track(const cv::Mat& depth_m, const MotionPri
     result.tracked = true;
   } else {
     const auto t0 = std::chrono::steady_clock::now();
-    for (const PoseGuess& g : guesses) {
-      result.icp = icp_.align(pyramid_, model_, g.T_world_camera);
-      ++result.guesses_tried;
-      result.guess = g.source;
-      result.used_imu_prior = g.source == std::string("gyro") ||
-                              (prior.has_rotation && g.source == std::string("constant velocity"));
-      result.failure = judge(result.icp, g.T_world_camera);
-      if (result.failure.empty()) break;
+    size_t accepted = guesses.size();
+    for (size_t i = 0; i < guesses.size(); ++i) {
+      tryGuess(guesses[i], prior, &result);
+      if (result.failure.empty()) {
+        accepted = i;
+        break;
+      }
     }
+    if (accepted < guesses.size()) crossCheck(guesses, accepted, prior, &result);
     result.timings.icp_ms = msSince(t0);
     result.tracked = result.failure.empty();
     if (result.tracked) T_world_camera_ = result.icp.T_world_camera;
   }
 
   if (result.tracked) {
+    last_tracked_stamp_s_ = prior.stamp_s;
     velocity_.addPose(prior.stamp_s, T_world_camera_);
     update_pending_ = true;
   } else {
@@ -200,6 +211,50 @@ FusionFrameResult KinfuLargeScale::track(const cv::Mat& depth_m, const MotionPri
   result.T_world_camera = T_world_camera_;
   result.timings.total_ms = msSince(start);
   return result;
+}
+
+void KinfuLargeScale::tryGuess(const PoseGuess& g, const MotionPrior& prior, FusionFrameResult* result) const {
+  result->icp = icp_.align(pyramid_, model_, g.T_world_camera);
+  ++result->guesses_tried;
+  result->guess = g.source;
+  result->used_imu_prior = g.source == std::string("gyro") ||
+                           (prior.has_rotation && g.source == std::string("constant velocity"));
+  result->failure = judge(result->icp, g.T_world_camera);
+}
+
+namespace {
+
+// How well an ICP result explains the frame: the share of the pixels on the model that found a gated
+// correspondence. A wrong basin (a stair edge matched to the next one) loses pairs along the edges.
+double icpFit(const IcpResult& icp) { return icp.overlap > 0 ? static_cast<double>(icp.inliers) / icp.overlap : 0.0; }
+
+}  // namespace
+
+void KinfuLargeScale::crossCheck(const std::vector<PoseGuess>& guesses, size_t accepted, const MotionPrior& prior,
+                                 FusionFrameResult* result) const {
+  // ICP from the first guess that passes can still settle in a wrong basin when the camera moved far since
+  // the last frame taken (a skipped frame's motion is several centimetres): on the synthetic stairs at a
+  // stride of 5, one frame in 24 slid 36 mm along the walking direction and passed every test. The robot's
+  // predictions of the whole motion (odom, constant velocity) that were not tried yet and disagree with the
+  // result by more than cross_check_m or cross_check_deg are tried as well, and the better fit is kept.
+  if (!config_.cross_check_predictions) return;
+  const Eigen::Isometry3d T_accepted = result->icp.T_world_camera;
+  for (size_t i = accepted + 1; i < guesses.size(); ++i) {
+    const PoseGuess& g = guesses[i];
+    if (g.source != std::string("constant velocity") && g.source != std::string("odom")) continue;
+    const Eigen::Isometry3d d = T_accepted.inverse() * g.T_world_camera;
+    if (d.translation().norm() < config_.cross_check_m &&
+        Eigen::AngleAxisd(d.linear()).angle() < config_.cross_check_deg * M_PI / 180.0)
+      continue;
+    FusionFrameResult alternative = *result;
+    tryGuess(g, prior, &alternative);
+    ++result->guesses_tried;
+    if (alternative.failure.empty() && icpFit(alternative.icp) > icpFit(result->icp)) {
+      alternative.guesses_tried = result->guesses_tried;
+      alternative.cross_checked = true;
+      *result = alternative;
+    }
+  }
 }
 
 void KinfuLargeScale::markLost(FusionFrameResult* result, const Eigen::Isometry3d& held) {

@@ -15,8 +15,12 @@ struct FusionConfig {
   double bilateral_sigma_space_px = 4.5;
   double bilateral_sigma_depth_m = 0.03;
 
-  // Projective point-to-plane ICP, frame to model. iterations[0] is the finest level.
-  std::array<int, 3> icp_iterations{{10, 5, 4}};
+  // Projective point-to-plane ICP, frame to model. iterations[0] is the finest level. KinFu's 10, 5, 4 do
+  // not converge from a guess several centimetres off (the motion between the frames an overloaded
+  // computer takes): on the synthetic stairs at a stride of 4-5 ICP settled 4-5 cm along the walking
+  // direction (ATE 29-53 mm); with 10, 10, 20 (and the cross-check below) strides 2-7 give 4.5-10 mm. Each
+  // level stops once converged, so the extra coarse iterations cost little where the guess is good.
+  std::array<int, 3> icp_iterations{{10, 10, 20}};
   double icp_distance_gate_m = 0.10;   // a correspondence farther apart is rejected
   double icp_angle_gate_deg = 20.0;    // normals differing by more are rejected
   // The depth's noise model, sigma_z = depth_noise_k * z^2 (1/m): stereo's z^2 sigma_d / (f b), 0.0052 for
@@ -34,7 +38,13 @@ struct FusionConfig {
   // from the last two accepted poses, no further apart or ahead than constant_velocity_max_gap_s.
   bool use_odom_prior = true;
   bool use_constant_velocity = true;
-  double constant_velocity_max_gap_s = 0.5;
+  double constant_velocity_max_gap_s = 1.0;
+  // A frame tracked from the gyro or held guess whose pose disagrees with the odom or constant-velocity
+  // prediction by more than cross_check_m or cross_check_deg is tracked from that prediction too, and the
+  // result with the larger share of inliers kept: one more ICP, on the frames after a gap mostly.
+  bool cross_check_predictions = true;
+  double cross_check_m = 0.02;
+  double cross_check_deg = 2.0;
   // When the caller is behind (a newer frame already waits), a tracked frame may skip integration and the
   // ray cast, at most this many in a row: the next frame is then tracked against the last model. 0: every
   // tracked frame updates the model.
@@ -54,6 +64,10 @@ struct FusionConfig {
   int max_degenerate_directions = 1;
   double max_translation_per_frame_m = 0.15;
   double max_rotation_per_frame_deg = 15.0;
+  // Over a longer time since the last frame tracked (frames skipped), the jump allowed grows at these
+  // speeds: a trotting quadruped's 1 m/s and a head turning at 90 deg/s.
+  double max_speed_mps = 1.0;
+  double max_turn_rate_dps = 90.0;
   int lost_frames_before_reset = 30;       // then the volume is cleared and mapping restarts at the held pose
 
   // TSDF volume: a cube of side volume_size_m at volume_resolution voxels per side (a power of two).
@@ -62,8 +76,9 @@ struct FusionConfig {
   double truncation_m = 0.03;
   int max_weight = 128;                    // running-average weight cap: old surface can still be revised
 
-  // Pyramid level the model is ray cast at: 0 full resolution (KinFu), 1 half: a quarter of the rays (ray
-  // cast about 10 -> 3-5 ms here), 7-Scenes ATE 13.6 -> 14.2 mm, synthetic stairs 300 frames 2.3 -> 3.6 mm.
+  // Pyramid level the model is ray cast at: 0 full resolution (KinFu), 1 half (the default): a quarter of
+  // the rays, still denser than ICP's stride-2 finest level samples. stm_fusion_benchmark on the 2-core
+  // EPYC VM: ray cast 19.5 -> 6.6 ms, the whole frame 43 -> 25 ms, 7-Scenes ATE 13.15 -> 13.07 mm.
   int raycast_level = 0;
 
   // Large scale: the volume shifts when the point distance_camera_target_m ahead of the camera moves more

@@ -3,8 +3,10 @@
 // frame; with tracking-failure handling that the original lacks.
 #pragma once
 
+#include <limits>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
@@ -43,6 +45,7 @@ struct FusionFrameResult {
   bool used_imu_prior = false;                   // the accepted (or last tried) guess used the IMU rotation
   std::string guess;                             // where the accepted (or last tried) guess came from
   int guesses_tried = 0;                         // ICP runs this frame (one per guess until one passes)
+  bool cross_checked = false;                    // a later prediction fitted better than the first guess to pass
   bool model_updated = false;                    // integrated and ray cast (false: tracked only, or lost)
   std::string failure;                           // why the frame was not tracked, empty when it was
   int lost_frames = 0;
@@ -105,6 +108,12 @@ class KinfuLargeScale {
   std::string plainFrame() const;
   // Empty when the ICP result is acceptable, else why not.
   std::string judge(const IcpResult& icp, const Eigen::Isometry3d& guess) const;
+  // ICP from guess g, judged: result's icp, guess, used_imu_prior and failure.
+  void tryGuess(const PoseGuess& g, const MotionPrior& prior, FusionFrameResult* result) const;
+  // After guesses[accepted] passed: the later predictions of the whole motion that disagree with its result
+  // are tried too, and the better fit kept (FusionConfig::cross_check_predictions).
+  void crossCheck(const std::vector<PoseGuess>& guesses, size_t accepted, const MotionPrior& prior,
+                  FusionFrameResult* result) const;
   void integrateAndPredict(FusionFrameResult* result);
   void markLost(FusionFrameResult* result, const Eigen::Isometry3d& held);
 
@@ -120,6 +129,8 @@ class KinfuLargeScale {
   TrackingState state_ = TrackingState::kEmpty;
   int lost_frames_ = 0;
   ConstantVelocityModel velocity_;
+  double last_tracked_stamp_s_ = std::numeric_limits<double>::quiet_NaN();
+  double gap_s_ = std::numeric_limits<double>::quiet_NaN();  // this frame's time since the last tracked
   bool update_pending_ = false;  // track() tracked a frame that updateModel() has not integrated yet
   int skipped_updates_in_row_ = 0;
 };
