@@ -20,3 +20,9 @@ approximate_sync: false
 # 30 -> 44 frames, ATE 76 -> 13 mm, latency median 159 -> 125 ms; at 2x 100 -> 109 frames; at 1x no change.
 # 0 gives stereo an equal share (for a machine where other processes at nice 0 would starve it).
 worker_nice: 10
+# Start each pair just in time for the mapping's next take (it announces it on mapping/ready_at): under
+# overload stereo then computes only the pairs the mapping will take, instead of every pair the camera
+# sends, and its depth does not wait in the mapping's slot. Pacing is off while no announcement comes (no
+# mapping running) and never holds a pair longer than 0.25 s. false: every pair, for a system that wants
+# disparity or points at the camera's rate whatever the mapping takes.
+pace_to_mapping: true

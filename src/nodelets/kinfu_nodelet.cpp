@@ -44,6 +44,7 @@ void KinfuNodelet::onInit() {
   pub_pose_ = nh.advertise<geometry_msgs::PoseStamped>("mapping/pose", 5);
   pub_odom_ = nh.advertise<nav_msgs::Odometry>("mapping/odometry", 5);
   pub_surface_ = nh.advertise<sensor_msgs::PointCloud2>("mapping/surface", 2);
+  pub_ready_at_ = nh.advertise<std_msgs::Time>("mapping/ready_at", 2);
   pub_world_markers_ = nh.advertise<visualization_msgs::MarkerArray>("mapping/world", 1, true);
   pub_world_points_ = nh.advertise<sensor_msgs::PointCloud2>("mapping/world_points", 1, true);
   srv_reset_ = pnh.advertiseService("reset", &KinfuNodelet::resetSrv, this);
@@ -54,7 +55,7 @@ void KinfuNodelet::onInit() {
   sub_info_.subscribe(nh, "stereo/left/camera_info", 5);
   sync_ = std::make_shared<message_filters::Synchronizer<Policy>>(Policy(5), sub_depth_, sub_info_);
   sync_->registerCallback(&KinfuNodelet::frameCb, this);
-  worker_.start([this](Frame& f) { processFrame(f.depth, f.info); },
+  worker_.start([this](Frame& f) { takeFrame(f.depth, f.info); },
                 [this](const std::string& what) {
                   NODELET_ERROR_THROTTLE(5.0, "kinfu: frame processing failed: %s; the frame is dropped", what.c_str());
                 });
@@ -84,6 +85,11 @@ void KinfuNodelet::reconfigureCb(stereo_terrain_mapping::KinfuConfig& c, uint32_
   f.use_odom_prior = c.use_odom_prior;
   f.use_constant_velocity = c.use_constant_velocity;
   f.constant_velocity_max_gap_s = c.constant_velocity_max_gap;
+  f.cross_check_predictions = c.cross_check_predictions;
+  f.cross_check_m = c.cross_check_distance;
+  f.cross_check_deg = c.cross_check_angle;
+  f.max_speed_mps = c.max_speed;
+  f.max_turn_rate_dps = c.max_turn_rate;
   f.max_skipped_model_updates = c.max_skipped_model_updates;
   f.min_valid_fraction = c.min_valid_fraction;
   f.min_inlier_fraction = c.min_inlier_fraction;
@@ -294,6 +300,31 @@ MotionPrior KinfuNodelet::motionPrior(const ros::Time& stamp) {
   return prior;
 }
 
+void KinfuNodelet::takeFrame(const ImageConstPtr& depth_msg, const CameraInfoConstPtr& info) {
+  const ros::WallTime t0 = ros::WallTime::now();
+  // This frame will most likely be tracked only when the last one found the mapping behind and the skips
+  // in a row allow another: announce the next take after that much work.
+  const bool expect_skip = skip_updates_when_behind_ && was_behind_ && skips_in_row_ < config_.max_skipped_model_updates &&
+                           !tracked_only_ms_.empty();
+  const RunningMedian& expected = expect_skip ? tracked_only_ms_ : full_frame_ms_;
+  if (!expected.empty() && pub_ready_at_.getNumSubscribers() > 0) {
+    auto ready = boost::make_shared<std_msgs::Time>();
+    const ros::WallTime at = t0 + ros::WallDuration(expected.median() / 1000.0);
+    ready->data = ros::Time(at.sec, at.nsec);
+    pub_ready_at_.publish(ready);
+  }
+  const uint64_t skipped_before = model_updates_skipped_;
+  processFrame(depth_msg, info);
+  const double ms = (ros::WallTime::now() - t0).toSec() * 1000.0;
+  if (model_updates_skipped_ > skipped_before) {
+    tracked_only_ms_.add(ms);
+    ++skips_in_row_;
+  } else if (last_.model_updated) {
+    full_frame_ms_.add(ms);
+    skips_in_row_ = 0;
+  }
+}
+
 void KinfuNodelet::processFrame(const ImageConstPtr& depth_msg, const CameraInfoConstPtr& info) {
   std::lock_guard<std::mutex> lock(mutex_);
   ++frames_;
@@ -363,7 +394,10 @@ void KinfuNodelet::processFrame(const ImageConstPtr& depth_msg, const CameraInfo
   const MotionPrior prior = motionPrior(stamp);  // just the stamp at a start (prev_stamp_ is cleared)
   last_ = kinfu_->track(depth, prior);
   // What must run every frame has run; the model update may wait while a newer frame is already there.
-  if (skip_updates_when_behind_ && worker_.behind() && kinfu_->modelUpdateMaySkip()) {
+  // (Not when camera frames were merely missed since the last one taken, as under the stereo nodelet's
+  // pacing: on the stairs at 3x that left the model several strides old and the ATE at 16-316 mm.)
+  was_behind_ = worker_.behind();
+  if (skip_updates_when_behind_ && was_behind_ && kinfu_->modelUpdateMaySkip()) {
     kinfu_->skipModelUpdate();
     ++model_updates_skipped_;
   } else {

@@ -31,6 +31,7 @@
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/Imu.h>
 #include <sensor_msgs/image_encodings.h>
+#include <std_msgs/Time.h>
 #include <std_srvs/Trigger.h>
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_broadcaster.h>
@@ -42,6 +43,7 @@
 #include "stereo_terrain_mapping/core/common/imu_attitude_buffer.h"
 #include "stereo_terrain_mapping/core/common/latest_worker.h"
 #include "stereo_terrain_mapping/core/common/recent_change.h"
+#include "stereo_terrain_mapping/core/common/running_median.h"
 #include "stereo_terrain_mapping/core/common/steady_clock.h"
 #include "stereo_terrain_mapping/core/common/output_path.h"
 #include "stereo_terrain_mapping/core/fusion/gyro_integrator.h"
@@ -81,6 +83,8 @@ class KinfuNodelet : public nodelet::Nodelet {
   // Hands the frame to the worker (latest wins: a frame still waiting when a newer one comes is dropped).
   void frameCb(const ImageConstPtr& depth_msg, const CameraInfoConstPtr& info);
   void processFrame(const ImageConstPtr& depth_msg, const CameraInfoConstPtr& info);
+  // processFrame between the announcement of the next take (mapping/ready_at) and its own timing.
+  void takeFrame(const ImageConstPtr& depth_msg, const CameraInfoConstPtr& info);
   // What tf and the IMU say of the camera's motion since the previous frame processed.
   MotionPrior motionPrior(const ros::Time& stamp);
   void imuCb(const sensor_msgs::ImuConstPtr& imu);  // guarded: imuCbUnguarded's exceptions are counted
@@ -147,6 +151,15 @@ class KinfuNodelet : public nodelet::Nodelet {
   bool level_map_ = true, map_levelled_ = false;
   double level_roll_deg_ = 0.0, level_pitch_deg_ = 0.0;
   ros::Publisher pub_pose_, pub_odom_, pub_surface_, pub_world_markers_, pub_world_points_;
+  // mapping/ready_at (std_msgs/Time, wall clock): when a frame is taken, when the next will be, from the
+  // median of the last frames' times. The stereo nodelet's ~pace_to_mapping starts its next pair by it.
+  ros::Publisher pub_ready_at_;
+  // Worker thread only: the wall time of the last frames that updated the model and of those tracked only,
+  // whether the last frame found the mapping behind, and the updates skipped in a row since.
+  RunningMedian full_frame_ms_{9}, tracked_only_ms_{9};
+  bool was_behind_ = false;
+  int skips_in_row_ = 0;
+
   ros::ServiceServer srv_reset_, srv_save_;
   std::unique_ptr<dynamic_reconfigure::Server<stereo_terrain_mapping::KinfuConfig>> reconfigure_;
   std::unique_ptr<StageDiagnostics> diagnostics_;  // published on a wall-clock timer

@@ -23,9 +23,11 @@
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <sensor_msgs/image_encodings.h>
+#include <std_msgs/Time.h>
 #include <stereo_msgs/DisparityImage.h>
 
 #include "stereo_terrain_mapping/StereoConfig.h"
+#include "stereo_terrain_mapping/core/common/downstream_pacer.h"
 #include "stereo_terrain_mapping/core/common/latest_worker.h"
 #include "stereo_terrain_mapping/core/common/stamp_order.h"
 #include "stereo_terrain_mapping/core/common/recent_change.h"
@@ -52,7 +54,10 @@ using sensor_msgs::ImageConstPtr;
 
 class StereoNodelet : public nodelet::Nodelet {
  public:
-  ~StereoNodelet() override { worker_.stop(); }
+  ~StereoNodelet() override {
+    pacer_.close();
+    worker_.stop();
+  }
 
  private:
   // A synchronised pair with its camera_info, as the synchroniser hands it over.
@@ -74,6 +79,7 @@ class StereoNodelet : public nodelet::Nodelet {
   void reconfigureCb(stereo_terrain_mapping::StereoConfig& config, uint32_t level);
   bool viewMono8(const ImageConstPtr& msg, const char* side, cv_bridge::CvImageConstPtr* out);
   void checkSync(const ros::TimerEvent&);
+  void mappingReadyCb(const std_msgs::TimeConstPtr& msg);
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat);
   void dropFrame(std::atomic<uint64_t>& counter) { ++counter; }
 
@@ -104,6 +110,11 @@ class StereoNodelet : public nodelet::Nodelet {
 
   RecentChange recent_errors_;  // WARN while bad input came within the last 10 s, not for the node's life
 
+  // ~pace_to_mapping: the next pair starts just in time for the mapping's next take (mapping/ready_at).
+  bool pace_to_mapping_ = false;
+  ros::Subscriber sub_mapping_ready_;
+  DownstreamPacer pacer_;
+
   // Last member: stopped (joined) first, before anything its work uses is destroyed.
   LatestWorker<Pair> worker_;
 };
@@ -124,6 +135,19 @@ void StereoNodelet::onInit() {
 
   int worker_nice = 0;
   pnh.param("worker_nice", worker_nice, 0);
+  pnh.param("pace_to_mapping", pace_to_mapping_, false);
+  if (pace_to_mapping_) {
+    worker_.setBeforeTake([this] {
+      pacer_.waitForStart();
+      // Paced: rather than start on a pair that has aged more than half a camera period, wait (at most a
+      // period) for the next: the mapping then idles up to half a period, but the frame it gets is fresh.
+      const double period_ms = pacer_.inputPeriodMs();
+      if (pacer_.stats().active && period_ms > 0.0)
+        worker_.waitFresh(std::chrono::duration<double, std::milli>(0.5 * period_ms),
+                          std::chrono::duration<double, std::milli>(period_ms));
+    });
+    sub_mapping_ready_ = nh.subscribe<std_msgs::Time>("mapping/ready_at", 2, &StereoNodelet::mappingReadyCb, this);
+  }
   worker_.start([this](Pair& p) { processPair(p.l_img, p.l_info, p.r_img, p.r_info); },
                 [this](const std::string& what) {
                   NODELET_ERROR_THROTTLE(5.0, "stereo: pair processing failed: %s; the pair is dropped", what.c_str());
@@ -231,6 +255,7 @@ bool StereoNodelet::viewMono8(const ImageConstPtr& msg, const char* side, cv_bri
 void StereoNodelet::pairCb(const ImageConstPtr& l_img, const CameraInfoConstPtr& l_info, const ImageConstPtr& r_img,
                            const CameraInfoConstPtr& r_info) {
   ++frames_;  // pairs formed (the sync check counts these); the worker may drop stale ones
+  if (pace_to_mapping_) pacer_.inputArrived();
   worker_.put(Pair{l_img, r_img, l_info, r_info});
 }
 
@@ -328,6 +353,7 @@ void StereoNodelet::processPair(const ImageConstPtr& l_img, const CameraInfoCons
     if (want_depth) {
       noteZeroCopyPublished(depth_msg.get(), depth_msg->header.stamp);
       pub_depth_.publish(depth_msg);
+      if (pace_to_mapping_) pacer_.handedOver((ros::WallTime::now() - t0).toSec() * 1000.0);
     }
     if (want_points) {
       // The core's back-projection and the one organised-cloud builder (ros/point_clouds.h); NaN depth stays
@@ -355,6 +381,14 @@ void StereoNodelet::checkSync(const ros::TimerEvent&) {
   pairs_at_last_check_ = pairs;
 }
 
+void StereoNodelet::mappingReadyCb(const std_msgs::TimeConstPtr& msg) {
+  // The mapping's wall clock (same machine) into this process' steady clock.
+  const double ahead_s = msg->data.toSec() - ros::WallTime::now().toSec();
+  if (!std::isfinite(ahead_s) || std::fabs(ahead_s) > 10.0) return;  // not a time of this machine's clock
+  pacer_.readyAt(DownstreamPacer::Clock::now() +
+                 std::chrono::duration_cast<DownstreamPacer::Clock::duration>(std::chrono::duration<double>(ahead_s)));
+}
+
 void StereoNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   const uint64_t errors = bad_encoding_ + bad_size_ + bad_info_;
   if (unsynced_ > 0 && frames_ == 0) stat.summary(diagnostic_msgs::DiagnosticStatus::ERROR, "images never synchronise");
@@ -373,6 +407,13 @@ void StereoNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) 
   stat.add("last pixels masked (saturated or textureless)", pipeline_.lastTimings().masked_pixels);
   stat.add("rectification", rectifier_.passthrough() ? "passthrough (input rectified)" : "remap");
   addHandOverDiagnostics(worker_.stats(), worker_.errors(), stat);
+  if (pace_to_mapping_) {
+    const DownstreamPacerStats p = pacer_.stats();
+    stat.add("paced to the mapping", p.active ? "yes" : "no (no mapping/ready_at within 1 s)");
+    stat.add("paced starts", p.paced_starts);
+    stat.add("pacing wait, last (ms)", p.last_wait_ms);
+    stat.add("pacing: mapping answers missed", p.signal_timeouts);
+  }
 }
 
 }  // namespace stm

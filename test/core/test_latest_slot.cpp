@@ -106,6 +106,49 @@ TEST(LatestWorker, ProcessesTheNewestAndSurvivesExceptions) {
   EXPECT_EQ(worker.stats().dropped, 2u);
 }
 
+TEST(LatestWorker, CallsBeforeTakeBeforeEachItemAndTakesTheNewestAfterIt) {
+  // A paced stage waits in before_take; what arrived meanwhile is the one it then takes.
+  LatestWorker<int> worker;
+  std::mutex m;
+  std::condition_variable cv;
+  std::vector<int> seen;
+  int before_calls = 0;
+  bool hold = true;
+  worker.setBeforeTake([&] {
+    std::unique_lock<std::mutex> lock(m);
+    ++before_calls;
+    cv.notify_all();
+    cv.wait(lock, [&] { return !hold || seen.size() >= 2; });
+  });
+  worker.start(
+      [&](int& v) {
+        std::lock_guard<std::mutex> lock(m);
+        seen.push_back(v);
+        cv.notify_all();
+      },
+      nullptr);
+  {
+    std::unique_lock<std::mutex> lock(m);
+    cv.wait(lock, [&] { return before_calls == 1; });  // held before its first take
+  }
+  worker.put(1);
+  worker.put(2);  // 1 is stale before the worker is released
+  {
+    std::unique_lock<std::mutex> lock(m);
+    hold = false;
+    cv.notify_all();
+    cv.wait(lock, [&] { return seen.size() == 1 && before_calls == 2; });
+  }
+  worker.put(3);
+  {
+    std::unique_lock<std::mutex> lock(m);
+    cv.wait(lock, [&] { return seen.size() == 2; });
+  }
+  worker.stop();
+  EXPECT_EQ(seen, (std::vector<int>{2, 3}));
+  EXPECT_GE(before_calls, 2);
+}
+
 TEST(LatestWorker, RunsAtTheNicenessAskedFor) {
   // Raising a thread's niceness needs no privilege; the worker's own thread has it, the caller keeps its own.
   const int base = getpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)));

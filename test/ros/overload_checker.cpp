@@ -48,6 +48,7 @@ TEST(Overload, EveryTakenFrameTrackedAndLatencyBoundedByWork) {
   std::map<uint64_t, double> image_wall;  // stamp -> wall time the image reached the pipeline
   std::vector<double> latencies_ms;
   std::map<std::string, std::vector<double>> stage_ms;
+  std::map<std::string, std::vector<double>> wait_ms;  // hand-over wait of the input each stage took last
   std::map<std::string, double> stage_count;  // the stage's processed count at its last report
   std::map<std::string, std::string> mapping_diag;
   double last_pose_wall = 0.0;
@@ -77,13 +78,15 @@ TEST(Overload, EveryTakenFrameTrackedAndLatencyBoundedByWork) {
       else if (s.name.find("mapping") != std::string::npos) stage = "mapping", key = "last frame ms", count_key = "frames";
       else if (s.name.find("terrain") != std::string::npos) stage = "terrain", key = "last update ms", count_key = "updates";
       else continue;
-      double ms = 0.0, count = -1.0;
+      double ms = 0.0, count = -1.0, wait = -1.0;
       for (const auto& kv : s.values) {
         if (stage == "mapping") mapping_diag[kv.key] = kv.value;
         if (kv.key == key) ms = std::stod(kv.value);
         if (kv.key == count_key) count = std::stod(kv.value);
+        if (kv.key == "hand-over wait, last input (ms)") wait = std::stod(kv.value);
       }
       if (ms > 0.0 && count > stage_count[stage]) stage_ms[stage].push_back(ms);
+      if (wait >= 0.0 && count > stage_count[stage]) wait_ms[stage].push_back(wait);
       stage_count[stage] = std::max(stage_count[stage], count);
     }
   });
@@ -110,6 +113,12 @@ TEST(Overload, EveryTakenFrameTrackedAndLatencyBoundedByWork) {
               "%zu maps, bound %.1f ms\n",
               median(stage_ms["stereo"]), median(stage_ms["mapping"]), median(stage_ms["terrain"]),
               median(latencies_ms), latencies_ms.size(), bound_ms);
+  std::printf("hand-over waits (median): stereo %.1f, mapping %.1f, terrain %.1f ms\n", median(wait_ms["stereo"]),
+              median(wait_ms["mapping"]), median(wait_ms["terrain"]));
+  for (const auto& kv : mapping_diag)  // how the frames were tracked: for telling a slow machine from a bug
+    if (kv.first.find("guess") != std::string::npos || kv.first.find("prior") != std::string::npos ||
+        kv.first.find("missing tf") != std::string::npos || kv.first.find("levelled") != std::string::npos)
+      std::printf("mapping: %s = %s\n", kv.first.c_str(), kv.second.c_str());
   EXPECT_EQ(tracked, static_cast<int>(lost.size())) << "frames the mapping took but did not track";
   EXPECT_LT(ate, max_ate_m);
   ASSERT_GE(latencies_ms.size(), 5u) << "too few cost maps to judge the latency";

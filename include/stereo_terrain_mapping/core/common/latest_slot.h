@@ -64,6 +64,15 @@ class LatestSlot {
     return takeLocked();
   }
 
+  // Waits (at most `timeout`) until the item waiting is no older than max_age: a newer one arrives, or the
+  // one there is young enough already. For a paced worker that would rather wait a fraction of a frame
+  // period for a fresh input than start on one that has aged most of a period (see DownstreamPacer).
+  template <typename Rep1, typename Period1, typename Rep2, typename Period2>
+  void waitFresh(std::chrono::duration<Rep1, Period1> max_age, std::chrono::duration<Rep2, Period2> timeout) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    ready_.wait_for(lock, timeout, [&] { return closed_ || (item_ && Clock::now() - arrival_ <= max_age); });
+  }
+
   // True when an item is waiting: the worker is behind (a newer frame arrived while it worked).
   bool pending() const {
     std::lock_guard<std::mutex> lock(mutex_);

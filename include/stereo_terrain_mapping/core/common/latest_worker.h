@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <cerrno>
 #include <cstring>
 #include <cstdint>
@@ -54,7 +55,16 @@ class LatestWorker {
     if (thread_.joinable()) thread_.join();
   }
 
+  // Called on the worker thread before each take (set before start()): a stage paced by its downstream
+  // stage waits there (DownstreamPacer::waitForStart), so that the item it then takes is the newest.
+  void setBeforeTake(std::function<void()> before_take) { before_take_ = std::move(before_take); }
+
   bool put(T item) { return slot_.put(std::move(item)); }
+  // From before_take: LatestSlot::waitFresh.
+  template <typename Rep1, typename Period1, typename Rep2, typename Period2>
+  void waitFresh(std::chrono::duration<Rep1, Period1> max_age, std::chrono::duration<Rep2, Period2> timeout) {
+    slot_.waitFresh(max_age, timeout);
+  }
   // True when a newer item waits: the stage is behind. For the work itself to decide what may skip.
   bool behind() const { return slot_.pending(); }
   LatestSlotStats stats() const { return slot_.stats(); }
@@ -62,7 +72,10 @@ class LatestWorker {
 
  private:
   void run() {
-    while (std::optional<T> item = slot_.take()) {
+    while (true) {
+      if (before_take_ && !slot_.closed()) before_take_();
+      std::optional<T> item = slot_.take();
+      if (!item) break;
       try {
         work_(*item);
       } catch (const std::exception& e) {
@@ -78,6 +91,7 @@ class LatestWorker {
   LatestSlot<T> slot_;
   Work work_;
   OnError on_error_;
+  std::function<void()> before_take_;
   std::atomic<uint64_t> errors_{0};
   std::thread thread_;
 };
