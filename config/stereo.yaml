@@ -26,3 +26,7 @@ worker_nice: 10
 # mapping running) and never holds a pair longer than 0.25 s. false: every pair, for a system that wants
 # disparity or points at the camera's rate whatever the mapping takes.
 pace_to_mapping: true
+# Paced, how much of its own time stereo starts ahead of the mapping's next take: 0 when the mapping is
+# expected free (the two run one after the other: on two cores they share every core anyway, and the
+# overlapped stereo ran at a third of its speed), 1 fully overlapped (a machine with cores to spare).
+pace_lead: 0.0

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <atomic>
+#include <deque>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -159,6 +160,18 @@ class KinfuNodelet : public nodelet::Nodelet {
   RunningMedian full_frame_ms_{9}, tracked_only_ms_{9};
   bool was_behind_ = false;
   int skips_in_row_ = 0;
+  // mapping/ready_at goes out only while the mapping is overloaded: over the last 2 s of stamps it took
+  // fewer than 70 % of the camera's frames. A mapping that keeps up (or nearly: the odd frame missed) has
+  // nothing to pace, and stereo then starts each pair as it comes; paced, on the 2-core VM at rate 1.0
+  // where the mapping misses a frame now and then, it took 128-136 of 150 frames instead of 148-150.
+  std::deque<double> taken_stamps_s_;
+  bool overloaded_ = false;
+  // The camera's period from the left camera_info's stamps, every one (not only the frames taken).
+  std::mutex period_mutex_;
+  RunningMedian camera_period_s_{15};
+  ros::Time last_info_stamp_;
+  void infoCb(const CameraInfoConstPtr& info);
+  double cameraPeriod();
 
   ros::ServiceServer srv_reset_, srv_save_;
   std::unique_ptr<dynamic_reconfigure::Server<stereo_terrain_mapping::KinfuConfig>> reconfigure_;

@@ -1,6 +1,7 @@
 // stereo_terrain_mapping/stereo: a (raw or rectified) stereo pair to disparity, depth and points.
 // Thin: converts messages, reads parameters and calls the core StereoPipeline. Subscribes only while
 // someone listens; publishes shared pointers whose buffers the core wrote into (no copy on the way out).
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <limits>
@@ -55,7 +56,7 @@ using sensor_msgs::ImageConstPtr;
 class StereoNodelet : public nodelet::Nodelet {
  public:
   ~StereoNodelet() override {
-    pacer_.close();
+    if (pacer_) pacer_->close();
     worker_.stop();
   }
 
@@ -113,7 +114,7 @@ class StereoNodelet : public nodelet::Nodelet {
   // ~pace_to_mapping: the next pair starts just in time for the mapping's next take (mapping/ready_at).
   bool pace_to_mapping_ = false;
   ros::Subscriber sub_mapping_ready_;
-  DownstreamPacer pacer_;
+  std::unique_ptr<DownstreamPacer> pacer_;  // with pace_to_mapping
 
   // Last member: stopped (joined) first, before anything its work uses is destroyed.
   LatestWorker<Pair> worker_;
@@ -137,12 +138,17 @@ void StereoNodelet::onInit() {
   pnh.param("worker_nice", worker_nice, 0);
   pnh.param("pace_to_mapping", pace_to_mapping_, false);
   if (pace_to_mapping_) {
+    DownstreamPacerConfig pc;
+    pnh.param("pace_lead", pc.lead_fraction, 0.0);
+    pc.lead_fraction = std::min(1.0, std::max(0.0, pc.lead_fraction));
+    pacer_ = std::make_unique<DownstreamPacer>(pc);
     worker_.setBeforeTake([this] {
-      pacer_.waitForStart();
-      // Paced: rather than start on a pair that has aged more than half a camera period, wait (at most a
-      // period) for the next: the mapping then idles up to half a period, but the frame it gets is fresh.
-      const double period_ms = pacer_.inputPeriodMs();
-      if (pacer_.stats().active && period_ms > 0.0)
+      // Paced (the mapping is the bottleneck): rather than start on a pair that has aged more than half a
+      // camera period, wait (at most a period) for the next: the mapping then idles up to half a period,
+      // but the frame it gets is fresh.
+      const bool paced = pacer_->waitForStart();
+      const double period_ms = pacer_->inputPeriodMs();
+      if (paced && period_ms > 0.0)
         worker_.waitFresh(std::chrono::duration<double, std::milli>(0.5 * period_ms),
                           std::chrono::duration<double, std::milli>(period_ms));
     });
@@ -255,7 +261,7 @@ bool StereoNodelet::viewMono8(const ImageConstPtr& msg, const char* side, cv_bri
 void StereoNodelet::pairCb(const ImageConstPtr& l_img, const CameraInfoConstPtr& l_info, const ImageConstPtr& r_img,
                            const CameraInfoConstPtr& r_info) {
   ++frames_;  // pairs formed (the sync check counts these); the worker may drop stale ones
-  if (pace_to_mapping_) pacer_.inputArrived();
+  if (pace_to_mapping_) pacer_->inputArrived();
   worker_.put(Pair{l_img, r_img, l_info, r_info});
 }
 
@@ -352,8 +358,10 @@ void StereoNodelet::processPair(const ImageConstPtr& l_img, const CameraInfoCons
     disparityToDepth(disparity, camera.left.fx, camera.baseline_m, depth);  // already offset by doffs above
     if (want_depth) {
       noteZeroCopyPublished(depth_msg.get(), depth_msg->header.stamp);
+      // Before the publish: in one manager the mapping may take the frame and answer (mapping/ready_at)
+      // before publish() returns here; the answer must find the hand-over recorded.
+      if (pace_to_mapping_) pacer_->handedOver((ros::WallTime::now() - t0).toSec() * 1000.0);
       pub_depth_.publish(depth_msg);
-      if (pace_to_mapping_) pacer_.handedOver((ros::WallTime::now() - t0).toSec() * 1000.0);
     }
     if (want_points) {
       // The core's back-projection and the one organised-cloud builder (ros/point_clouds.h); NaN depth stays
@@ -385,7 +393,7 @@ void StereoNodelet::mappingReadyCb(const std_msgs::TimeConstPtr& msg) {
   // The mapping's wall clock (same machine) into this process' steady clock.
   const double ahead_s = msg->data.toSec() - ros::WallTime::now().toSec();
   if (!std::isfinite(ahead_s) || std::fabs(ahead_s) > 10.0) return;  // not a time of this machine's clock
-  pacer_.readyAt(DownstreamPacer::Clock::now() +
+  pacer_->readyAt(DownstreamPacer::Clock::now() +
                  std::chrono::duration_cast<DownstreamPacer::Clock::duration>(std::chrono::duration<double>(ahead_s)));
 }
 
@@ -408,8 +416,10 @@ void StereoNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) 
   stat.add("rectification", rectifier_.passthrough() ? "passthrough (input rectified)" : "remap");
   addHandOverDiagnostics(worker_.stats(), worker_.errors(), stat);
   if (pace_to_mapping_) {
-    const DownstreamPacerStats p = pacer_.stats();
-    stat.add("paced to the mapping", p.active ? "yes" : "no (no mapping/ready_at within 1 s)");
+    const DownstreamPacerStats p = pacer_->stats();
+    stat.add("paced to the mapping", !p.active ? "no (no mapping/ready_at within 1 s)"
+                                     : p.bottleneck ? "yes (the mapping is the bottleneck)"
+                                                    : "no need (the mapping keeps up with the camera)");
     stat.add("paced starts", p.paced_starts);
     stat.add("pacing wait, last (ms)", p.last_wait_ms);
     stat.add("pacing: mapping answers missed", p.signal_timeouts);

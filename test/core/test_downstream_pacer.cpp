@@ -1,5 +1,6 @@
-// Just-in-time starts: without a downstream signal the stage is never held; with one it starts its own
-// typical duration (plus the margin) before downstream's next take; an answer that does not come holds it
+// Just-in-time starts: without a downstream signal, or while downstream keeps up with the inputs, the stage
+// is never held; with one that is the bottleneck it starts its own typical duration (plus the margin)
+// before downstream's next take; an answer that does not come holds it
 // at most max_wait_s; close() releases it. Times are asserted with margins for a loaded 2-core machine:
 // each wait is a lower bound by construction (condition_variable::wait_until) and an upper bound loose
 // enough for scheduling delays, never a sleep standing in for synchronisation.
@@ -32,7 +33,7 @@ TEST(DownstreamPacer, NeverHoldsWithoutADownstreamSignal) {
   DownstreamPacer pacer;
   pacer.handedOver(30.0);
   const Clock::time_point t0 = Clock::now();
-  pacer.waitForStart();
+  EXPECT_FALSE(pacer.waitForStart());
   EXPECT_LT(msSince(t0), 20.0);
   EXPECT_FALSE(pacer.stats().active);
   EXPECT_EQ(pacer.stats().paced_starts, 0u);
@@ -45,7 +46,7 @@ TEST(DownstreamPacer, StartsItsOwnDurationBeforeDownstreamsNextTake) {
   pacer.handedOver(30.0);
   const Clock::time_point t0 = Clock::now();
   pacer.readyAt(t0 + std::chrono::milliseconds(120));  // downstream took it; next take in 120 ms
-  pacer.waitForStart();
+  EXPECT_TRUE(pacer.waitForStart());
   const double waited = msSince(t0);
   EXPECT_GE(waited, 120.0 - 30.0 - 5.0 - 1.0);  // 85 ms: starts 30 + 5 ms ahead of the take
   EXPECT_LT(waited, 120.0);
@@ -53,6 +54,28 @@ TEST(DownstreamPacer, StartsItsOwnDurationBeforeDownstreamsNextTake) {
   EXPECT_TRUE(s.active);
   EXPECT_EQ(s.paced_starts, 1u);
   EXPECT_DOUBLE_EQ(s.own_duration_ms, 30.0);
+}
+
+TEST(DownstreamPacer, DoesNotHoldWhileDownstreamKeepsUpWithTheInputs) {
+  // Inputs 40 ms apart, downstream's frame 20 ms: it is not the bottleneck; each input starts as it comes.
+  DownstreamPacer pacer;
+  pacer.inputArrived();
+  std::this_thread::sleep_for(std::chrono::milliseconds(40));  // the inputs' period, not synchronisation
+  pacer.inputArrived();
+  EXPECT_GE(pacer.inputPeriodMs(), 39.0);
+  pacer.handedOver(5.0);
+  const Clock::time_point t0 = Clock::now();
+  pacer.readyAt(t0 + std::chrono::milliseconds(20));
+  EXPECT_FALSE(pacer.waitForStart());
+  EXPECT_LT(msSince(t0), 15.0);
+  EXPECT_FALSE(pacer.stats().bottleneck);
+  // Downstream slows to 150 ms a frame: now it is, and the start is held.
+  pacer.handedOver(5.0);
+  const Clock::time_point t1 = Clock::now();
+  pacer.readyAt(t1 + std::chrono::milliseconds(150));
+  EXPECT_TRUE(pacer.waitForStart());
+  EXPECT_GE(msSince(t1), 150.0 - 5.0 - 3.0 - 1.0);
+  EXPECT_TRUE(pacer.stats().bottleneck);
 }
 
 TEST(DownstreamPacer, WaitsForTheAnswerToItsLastOutput) {

@@ -46,23 +46,32 @@ bool DownstreamPacer::activeLocked(Clock::time_point now) const {
   return have_signal_ && now - last_signal_ < fromMs(1e3 * config_.idle_s);
 }
 
-void DownstreamPacer::waitForStart() {
+bool DownstreamPacer::waitForStart() {
   std::unique_lock<std::mutex> lock(mutex_);
   const Clock::time_point start = Clock::now();
-  if (closed_ || !activeLocked(start)) return;
+  if (closed_ || !activeLocked(start)) return false;
   const Clock::time_point give_up = start + fromMs(1e3 * config_.max_wait_s);
   // The answer to the last output: downstream's next take after it took that one.
   if (awaiting_signal_ && !changed_.wait_until(lock, give_up, [this] { return closed_ || !awaiting_signal_; })) {
     ++stats_.signal_timeouts;
     stats_.last_wait_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-    return;
+    return false;
   }
-  const Clock::time_point go = std::min(give_up, ready_at_ - fromMs(durations_ms_.median() + config_.margin_ms));
+  // Downstream keeps up with the inputs (its frame is shorter than their period): it is not the
+  // bottleneck, and starting on each input as it comes is what keeps every one.
+  const double downstream_ms = std::chrono::duration<double, std::milli>(ready_at_ - last_signal_).count();
+  stats_.bottleneck = input_period_ms_.empty() || downstream_ms > input_period_ms_.median();
+  if (!stats_.bottleneck) {
+    stats_.last_wait_ms = 0.0;
+    return false;
+  }
+  const Clock::time_point go = std::min(give_up, ready_at_ - fromMs(config_.lead_fraction * durations_ms_.median() + config_.margin_ms));
   if (go > Clock::now()) {
     ++stats_.paced_starts;
     changed_.wait_until(lock, go, [this] { return closed_; });
   }
   stats_.last_wait_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+  return !closed_;
 }
 
 void DownstreamPacer::close() {

@@ -26,6 +26,11 @@ struct DownstreamPacerConfig {
   double idle_s = 1.0;        // no downstream signal for this long: pacing off
   double max_wait_s = 0.25;   // at most this long waiting for one start
   double margin_ms = 3.0;     // started this much earlier than the estimate says, for the hand-over itself
+  // How much of its own duration the stage starts ahead of downstream's next take: 1 overlaps the two
+  // (just in time: downstream never idles), 0 starts when downstream is expected free (they run one after
+  // the other). Overlap pays only with cores to spare: stereo and the mapping each spread over all cores,
+  // and on two of them the overlapped stereo took 35 ms instead of 13-23 (2-core EPYC VM, rate 1.0).
+  double lead_fraction = 1.0;
   int duration_window = 9;    // own durations whose median is the estimate
 };
 
@@ -35,6 +40,7 @@ struct DownstreamPacerStats {
   double last_wait_ms = 0.0;     // how long the last start waited
   double own_duration_ms = 0.0;  // the estimate of the stage's own duration
   bool active = false;           // a downstream signal within idle_s
+  bool bottleneck = false;       // at the last start, downstream's frame took longer than an input period
 };
 
 class DownstreamPacer {
@@ -46,16 +52,17 @@ class DownstreamPacer {
 
   // Downstream took an input and expects to take the next at t.
   void readyAt(Clock::time_point t);
-  // This stage handed an output over (downstream will answer with readyAt when it takes it) after working
-  // duration_ms on it.
+  // This stage hands an output over (downstream will answer with readyAt when it takes it) after working
+  // duration_ms on it. Call it before the hand-over itself: the answer may come before that returns.
   void handedOver(double duration_ms);
   // An input arrived in this stage's slot (every one, taken or not): their wall-clock period.
   void inputArrived();
   // The median wall-clock time between inputs, 0 before two arrived.
   double inputPeriodMs() const;
-  // Blocks until this stage should start its next input (see above). Returns at once when pacing is off
-  // or after close().
-  void waitForStart();
+  // Blocks until this stage should start its next input (see above). Returns at once (false) when pacing
+  // is off, when downstream is not the bottleneck (its frame takes less than an input period: starting on
+  // each input as it arrives keeps them all), or after close(); true when it paced the start.
+  bool waitForStart();
   // Wakes waitForStart() for good.
   void close();
 
