@@ -51,7 +51,8 @@ void KinfuNodelet::onInit() {
   srv_save_ = pnh.advertiseService("save_world", &KinfuNodelet::saveWorldSrv, this);
 
   // The mapping runs whether or not anyone listens: its pose feeds tf, which the terrain needs.
-  sub_depth_.subscribe(nh, "stereo/depth", 2);
+  it_ = std::make_unique<image_transport::ImageTransport>(nh);
+  sub_depth_.subscribe(*it_, "stereo/depth", 2, image_transport::TransportHints("raw", ros::TransportHints(), pnh));
   sub_info_.subscribe(nh, "stereo/left/camera_info", 5);
   sync_ = std::make_shared<message_filters::Synchronizer<Policy>>(Policy(5), sub_depth_, sub_info_);
   sync_->registerCallback(&KinfuNodelet::frameCb, this);

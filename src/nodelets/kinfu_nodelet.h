@@ -22,6 +22,8 @@
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <dynamic_reconfigure/server.h>
 #include <geometry_msgs/PoseStamped.h>
+#include <image_transport/image_transport.h>
+#include <image_transport/subscriber_filter.h>
 #include <geometry_msgs/TransformStamped.h>
 #include <message_filters/subscriber.h>
 #include <message_filters/sync_policies/exact_time.h>
@@ -134,7 +136,8 @@ class KinfuNodelet : public nodelet::Nodelet {
   // Depth on a plain subscriber, not image_transport: with image_transport's SubscriberFilter here,
   // pipeline_overload (3x the camera's rate, this 2-core VM) took 46-59 of 120 frames and ended above 3 cm ATE
   // in 4 of 13 runs; with this one, 67-76 frames and 4.2-4.9 mm in 4 of 4. Not understood yet (issue 21).
-  message_filters::Subscriber<Image> sub_depth_;
+  std::unique_ptr<image_transport::ImageTransport> it_;
+  image_transport::SubscriberFilter sub_depth_;  // ~image_transport: raw by default
   message_filters::Subscriber<CameraInfo> sub_info_;
   std::shared_ptr<message_filters::Synchronizer<Policy>> sync_;
   ros::Subscriber sub_imu_, sub_right_info_;
