@@ -440,8 +440,8 @@ void PtuNodelet::publish(const PtuJointReading& reading, double now) {
   // The joints' kinematics are the head model's (CameraHead), as the URDF's and the renderer's.
   const CameraHead head(head_);
   const std::vector<geometry_msgs::TransformStamped> tfs = {
-      toTransformStamped(head.T_ptubase_pan(reading.pan_rad), ptu_base_frame_, pan_frame_, stamp),
-      toTransformStamped(head.T_pan_tilt(reading.tilt_rad), pan_frame_, tilt_frame_, stamp)};
+      toTransformStamped(head.T_ptu_base_ptu_pan(reading.pan_rad), ptu_base_frame_, pan_frame_, stamp),
+      toTransformStamped(head.T_ptu_pan_ptu_tilt(reading.tilt_rad), pan_frame_, tilt_frame_, stamp)};
   tf_broadcaster_->sendTransform(tfs);
 }
 

@@ -105,10 +105,10 @@ bool headCalibrationFromParams(const ros::NodeHandle& pnh, HeadCalibration* cali
 
 CameraHeadConfig cameraHeadFromCalibration(const HeadCalibration& c) {
   CameraHeadConfig h;
-  h.T_base_ptubase = find(c, "base_link", "ptu_base_link").T_parent_child;
-  h.T_tilt_cameralink = find(c, "ptu_tilt_link", "camera_link").T_parent_child;
-  h.T_cameralink_left = find(c, "camera_link", "camera_left_optical_frame").T_parent_child;
-  h.T_cameralink_right = find(c, "camera_link", "camera_right_optical_frame").T_parent_child;
+  h.T_base_ptu_base = find(c, "base_link", "ptu_base_link").T_parent_child;
+  h.T_ptu_tilt_camera = find(c, "ptu_tilt_link", "camera_link").T_parent_child;
+  h.T_camera_left_optical = find(c, "camera_link", "camera_left_optical_frame").T_parent_child;
+  h.T_camera_right_optical = find(c, "camera_link", "camera_right_optical_frame").T_parent_child;
   h.pan_to_tilt_m = c.pan_to_tilt_m;
   return h;
 }

@@ -74,8 +74,9 @@ void SequenceBagWriter::writeMotionStreams(bool joint_tf) {
     if (!joint_tf) continue;
     // What robot_state_publisher (or the PTU nodelet's ~publish_tf) broadcasts on the robot: the joints as tf.
     tf2_msgs::TFMessage tf;
-    tf.transforms.push_back(toTransformStamped(head.T_ptubase_pan(j.pan_rad), "ptu_base_link", "ptu_pan_link", t));
-    tf.transforms.push_back(toTransformStamped(head.T_pan_tilt(j.tilt_rad), "ptu_pan_link", "ptu_tilt_link", t));
+    tf.transforms.push_back(toTransformStamped(head.T_ptu_base_ptu_pan(j.pan_rad), "ptu_base_link", "ptu_pan_link", t));
+    tf.transforms.push_back(
+        toTransformStamped(head.T_ptu_pan_ptu_tilt(j.tilt_rad), "ptu_pan_link", "ptu_tilt_link", t));
     bag_.write("/tf", t, tf);
   }
 }

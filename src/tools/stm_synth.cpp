@@ -85,14 +85,14 @@ int main(int argc, char** argv) {
       config.head = stm::cameraHeadFromCalibration(calibration);
     }
     if (baseline > 0.0) {
-      config.head.T_cameralink_left.translation().y() = 0.5 * baseline;
-      config.head.T_cameralink_right.translation().y() = -0.5 * baseline;
+      config.head.T_camera_left_optical.translation().y() = 0.5 * baseline;
+      config.head.T_camera_right_optical.translation().y() = -0.5 * baseline;
     }
     // The bag's /tf_static holds exactly the head used for rendering.
-    statics = {{"base_link", "ptu_base_link", config.head.T_base_ptubase},
-               {"ptu_tilt_link", "camera_link", config.head.T_tilt_cameralink},
-               {"camera_link", "camera_left_optical_frame", config.head.T_cameralink_left},
-               {"camera_link", "camera_right_optical_frame", config.head.T_cameralink_right}};
+    statics = {{"base_link", "ptu_base_link", config.head.T_base_ptu_base},
+               {"ptu_tilt_link", "camera_link", config.head.T_ptu_tilt_camera},
+               {"camera_link", "camera_left_optical_frame", config.head.T_camera_left_optical},
+               {"camera_link", "camera_right_optical_frame", config.head.T_camera_right_optical}};
     stm::prepareSequenceDir(out_dir);
   } catch (const std::exception& e) {
     std::cerr << "stm_synth: " << e.what() << "\n";

@@ -47,8 +47,9 @@ class CalibrationFootMarker : public ::testing::Test {
     // The PTU at its nominal joints (the scene's), as the PTU nodelet would publish them.
     const stm::CameraHead head;
     const ros::Time t0 = ros::Time::now();
-    static_tf_.sendTransform({stm::toTransformStamped(head.T_ptubase_pan(0.0), "ptu_base_link", "ptu_pan_link", t0),
-                              stm::toTransformStamped(head.T_pan_tilt(25.0 * kDeg), "ptu_pan_link", "ptu_tilt_link", t0)});
+    static_tf_.sendTransform(
+        {stm::toTransformStamped(head.T_ptu_base_ptu_pan(0.0), "ptu_base_link", "ptu_pan_link", t0),
+         stm::toTransformStamped(head.T_ptu_pan_ptu_tilt(25.0 * kDeg), "ptu_pan_link", "ptu_tilt_link", t0)});
     ASSERT_TRUE(ros::service::waitForService("calibration/solve", 20000));
   }
   double diagNumber(const std::string& key) {
@@ -142,15 +143,15 @@ TEST_F(CalibrationFootMarker, SolvesTheHeadFromTheTrackedFoot) {
   const Eigen::Vector3d t(p.position.x, p.position.y, p.position.z);
   const Eigen::Quaterniond q(p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z);
   // The head's camera_link sits midway between the optical centres here (both at +-6 cm).
-  EXPECT_LT((t - truth.config().T_tilt_cameralink.translation()).norm(), 0.003) << t.transpose();
-  EXPECT_LT(Eigen::AngleAxisd(q.toRotationMatrix().transpose() * truth.config().T_tilt_cameralink.linear()).angle(),
+  EXPECT_LT((t - truth.config().T_ptu_tilt_camera.translation()).norm(), 0.003) << t.transpose();
+  EXPECT_LT(Eigen::AngleAxisd(q.toRotationMatrix().transpose() * truth.config().T_ptu_tilt_camera.linear()).angle(),
             0.3 * kDeg);
   // The written head calibration, read as static_tf would read it.
   ASSERT_EQ(solve.response.files.size(), 5u);
   const stm::HeadCalibration written = stm::loadCalibrationYaml(solve.response.files[0]);
   const stm::CameraHeadConfig head = stm::cameraHeadFromCalibration(written);
-  EXPECT_LT((head.T_tilt_cameralink.translation() - truth.config().T_tilt_cameralink.translation()).norm(), 0.003);
-  EXPECT_TRUE(head.T_base_ptubase.isApprox(truth.config().T_base_ptubase, 1e-9)) << "the rest of the head is kept";
+  EXPECT_LT((head.T_ptu_tilt_camera.translation() - truth.config().T_ptu_tilt_camera.translation()).norm(), 0.003);
+  EXPECT_TRUE(head.T_base_ptu_base.isApprox(truth.config().T_base_ptu_base, 1e-9)) << "the rest of the head is kept";
 }
 
 }  // namespace

@@ -35,13 +35,13 @@ TEST(CalibrationOutput, HeadYamlAndCameraInfoRoundTrip) {
   const CameraHead back(cameraHeadFromCalibration(loadCalibrationYaml(dir + "/calibration.yaml")));
   const CameraHead truth;
   // The chain through the written file puts the left camera where it was (within the solve's accuracy).
-  const Eigen::Isometry3d a = back.config().T_tilt_cameralink * back.config().T_cameralink_left;
-  const Eigen::Isometry3d b = truth.config().T_tilt_cameralink * truth.config().T_cameralink_left;
+  const Eigen::Isometry3d a = back.config().T_ptu_tilt_camera * back.config().T_camera_left_optical;
+  const Eigen::Isometry3d b = truth.config().T_ptu_tilt_camera * truth.config().T_camera_left_optical;
   EXPECT_LT((a.translation() - b.translation()).norm(), 0.002);
   EXPECT_LT(Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle(), 0.2 * M_PI / 180.0);
   EXPECT_NEAR(back.baselineM(), truth.baselineM(), 0.002);
   // The other transforms are kept.
-  EXPECT_TRUE(back.config().T_base_ptubase.isApprox(truth.config().T_base_ptubase, 1e-9));
+  EXPECT_TRUE(back.config().T_base_ptu_base.isApprox(truth.config().T_base_ptu_base, 1e-9));
 
   std::string warning;
   saveCameraInfoYamls(dir + "/left.yaml", dir + "/right.yaml", sol.left.model, sol.right.model, 640, 480, &warning);
@@ -71,7 +71,7 @@ TEST(CalibrationOutput, CommandLineToolSolvesASamplesFile) {
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   const CameraHead back(cameraHeadFromCalibration(loadCalibrationYaml(dir + "/calibration.yaml")));
   const CameraHead truth;
-  const Eigen::Isometry3d a = back.config().T_tilt_cameralink, b = truth.config().T_tilt_cameralink;
+  const Eigen::Isometry3d a = back.config().T_ptu_tilt_camera, b = truth.config().T_ptu_tilt_camera;
   EXPECT_LT((a.translation() - b.translation()).norm(), 0.002);
   EXPECT_LT(Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle(), 0.2 * M_PI / 180.0);
   // A degenerate file: the samples of one straight line. The tool fails and says why.

@@ -11,7 +11,7 @@ TEST(CalibrationYaml, ShippedFileDescribesTheDefaultHead) {
   const HeadCalibration c = loadCalibrationYaml(std::string(STM_SOURCE_DIR) + "/config/calibration.yaml");
   ASSERT_EQ(c.transforms.size(), 4u);
   const CameraHead from_file(cameraHeadFromCalibration(c)), defaults;
-  const Eigen::Isometry3d a = from_file.T_base_left(0.0, 0.436), b = defaults.T_base_left(0.0, 0.436);
+  const Eigen::Isometry3d a = from_file.T_base_left_optical(0.0, 0.436), b = defaults.T_base_left_optical(0.0, 0.436);
   EXPECT_LT((a.matrix() - b.matrix()).cwiseAbs().maxCoeff(), 1e-9) << "yaml and CameraHeadConfig defaults agree";
   EXPECT_NEAR(from_file.baselineM(), 0.12, 1e-12);
   // Optical frame convention (REP-103): z forward along camera_link x, x right (-y), y down (-z).

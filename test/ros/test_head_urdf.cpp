@@ -49,7 +49,8 @@ TEST(HeadUrdf, ItsChainsGiveTheCalibratedHeadAtAnyPanAndTilt) {
   for (double pan : {-1.2, 0.0, 0.4})
     for (double tilt : {-0.3, 0.0, 0.436, 0.8}) {
       for (bool right : {false, true}) {
-        const Eigen::Isometry3d expected = right ? head.T_base_right(pan, tilt) : head.T_base_left(pan, tilt);
+        const Eigen::Isometry3d expected =
+            right ? head.T_base_right_optical(pan, tilt) : head.T_base_left_optical(pan, tilt);
         const Eigen::Isometry3d got =
             linkPose(model, right ? "camera_right_optical_frame" : "camera_left_optical_frame", pan, tilt);
         EXPECT_LT((got.translation() - expected.translation()).norm(), 1e-12) << "pan " << pan << " tilt " << tilt;

@@ -13,9 +13,9 @@ CalibrationScene makeCalibrationScene(const CalibrationSceneConfig& config) {
   CalibrationScene scene;
   const CameraHead head;
   const double tilt = 25.0 * M_PI / 180.0;
-  scene.T_base_ref = head.config().T_base_ptubase * head.T_ptubase_pan(0.0) * head.T_pan_tilt(tilt);
-  const Eigen::Isometry3d T_ref_left = head.config().T_tilt_cameralink * head.config().T_cameralink_left;
-  const Eigen::Isometry3d T_ref_right = head.config().T_tilt_cameralink * head.config().T_cameralink_right;
+  scene.T_base_ref = head.config().T_base_ptu_base * head.T_ptu_base_ptu_pan(0.0) * head.T_ptu_pan_ptu_tilt(tilt);
+  const Eigen::Isometry3d T_ref_left = head.config().T_ptu_tilt_camera * head.config().T_camera_left_optical;
+  const Eigen::Isometry3d T_ref_right = head.config().T_ptu_tilt_camera * head.config().T_camera_right_optical;
   for (CameraModel* m : {&scene.left, &scene.right}) {
     m->fx = 402.5;
     m->fy = 398.0;

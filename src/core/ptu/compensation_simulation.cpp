@@ -101,7 +101,7 @@ GazeErrors simulateGazeCompensation(const TerrainScene& scene, const Compensatio
     const PanTilt joints{unit.position(true) * lim.pan.radPerPosition(), -unit.position(false) * lim.tilt.radPerPosition()};
     const Eigen::Matrix3d R_map_base = motion.T_map_base(t).linear();
     const Eigen::Vector3d axis = R_map_base * kinematics.opticalAxisInBase(joints);
-    const Eigen::Vector3d cam_x = R_map_base * head.T_base_left(joints.pan, joints.tilt).linear().col(0);
+    const Eigen::Vector3d cam_x = R_map_base * head.T_base_left_optical(joints.pan, joints.tilt).linear().col(0);
     const double roll = std::asin(std::clamp(cam_x.z(), -1.0, 1.0));
     sum_r += roll * roll;
     const Eigen::Vector3d want = controller.desiredGaze();

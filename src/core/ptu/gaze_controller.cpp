@@ -27,8 +27,8 @@ void directionAngles(const Eigen::Vector3d& dir, double* pitch_down, double* yaw
 }
 
 PointingKinematics::PointingKinematics(const CameraHeadConfig& head) {
-  R_base_ptubase_ = head.T_base_ptubase.linear();
-  axis_in_tilt_ = head.T_tilt_cameralink.linear() * head.T_cameralink_left.linear() * Eigen::Vector3d::UnitZ();
+  R_base_ptubase_ = head.T_base_ptu_base.linear();
+  axis_in_tilt_ = head.T_ptu_tilt_camera.linear() * head.T_camera_left_optical.linear() * Eigen::Vector3d::UnitZ();
 }
 
 Eigen::Vector3d PointingKinematics::opticalAxisInBase(const PanTilt& j) const {

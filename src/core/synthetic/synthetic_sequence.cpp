@@ -15,13 +15,13 @@ SyntheticSequence::SyntheticSequence(const SequenceConfig& config)
 Eigen::Isometry3d SyntheticSequence::T_map_left(double t) const {
   double pan, tilt;
   motion_.ptuJoints(t - config_.start_time_s, &pan, &tilt);
-  return T_map_base(t) * head_.T_base_left(pan, tilt);
+  return T_map_base(t) * head_.T_base_left_optical(pan, tilt);
 }
 
 Eigen::Isometry3d SyntheticSequence::T_map_right(double t) const {
   double pan, tilt;
   motion_.ptuJoints(t - config_.start_time_s, &pan, &tilt);
-  return T_map_base(t) * head_.T_base_right(pan, tilt);
+  return T_map_base(t) * head_.T_base_right_optical(pan, tilt);
 }
 
 StereoFrame SyntheticSequence::renderFrame(int k) const {
