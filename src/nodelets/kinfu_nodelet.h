@@ -11,8 +11,8 @@
 #pragma once
 
 #include <atomic>
-#include <deque>
 #include <cmath>
+#include <deque>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -22,9 +22,9 @@
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <dynamic_reconfigure/server.h>
 #include <geometry_msgs/PoseStamped.h>
+#include <geometry_msgs/TransformStamped.h>
 #include <image_transport/image_transport.h>
 #include <image_transport/subscriber_filter.h>
-#include <geometry_msgs/TransformStamped.h>
 #include <message_filters/subscriber.h>
 #include <message_filters/sync_policies/exact_time.h>
 #include <message_filters/synchronizer.h>
@@ -133,9 +133,6 @@ class KinfuNodelet : public nodelet::Nodelet {
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   tf2_ros::TransformBroadcaster tf_broadcaster_;
-  // Depth on a plain subscriber, not image_transport: with image_transport's SubscriberFilter here,
-  // pipeline_overload (3x the camera's rate, this 2-core VM) took 46-59 of 120 frames and ended above 3 cm ATE
-  // in 4 of 13 runs; with this one, 67-76 frames and 4.2-4.9 mm in 4 of 4. Not understood yet (issue 21).
   std::unique_ptr<image_transport::ImageTransport> it_;
   image_transport::SubscriberFilter sub_depth_;  // ~image_transport: raw by default
   message_filters::Subscriber<CameraInfo> sub_info_;

@@ -111,10 +111,10 @@ class StereoNodelet : public nodelet::Nodelet {
 
   RecentChange recent_errors_;  // WARN while bad input came within the last 10 s, not for the node's life
 
-  // ~pace_to_mapping: the next pair starts just in time for the mapping's next take (mapping/ready_at).
-  bool pace_to_mapping_ = false;
+  // ~pace_to_mapping: while the mapping is overloaded, the next pair starts for its next take
+  // (mapping/ready_at). Null without pace_to_mapping.
   ros::Subscriber sub_mapping_ready_;
-  std::unique_ptr<DownstreamPacer> pacer_;  // with pace_to_mapping
+  std::unique_ptr<DownstreamPacer> pacer_;
 
   // Last member: stopped (joined) first, before anything its work uses is destroyed.
   LatestWorker<Pair> worker_;
@@ -136,8 +136,9 @@ void StereoNodelet::onInit() {
 
   int worker_nice = 0;
   pnh.param("worker_nice", worker_nice, 0);
-  pnh.param("pace_to_mapping", pace_to_mapping_, false);
-  if (pace_to_mapping_) {
+  bool pace_to_mapping = false;
+  pnh.param("pace_to_mapping", pace_to_mapping, false);
+  if (pace_to_mapping) {
     DownstreamPacerConfig pc;
     pnh.param("pace_lead", pc.lead_fraction, 0.0);
     pc.lead_fraction = std::min(1.0, std::max(0.0, pc.lead_fraction));
@@ -261,7 +262,7 @@ bool StereoNodelet::viewMono8(const ImageConstPtr& msg, const char* side, cv_bri
 void StereoNodelet::pairCb(const ImageConstPtr& l_img, const CameraInfoConstPtr& l_info, const ImageConstPtr& r_img,
                            const CameraInfoConstPtr& r_info) {
   ++frames_;  // pairs formed (the sync check counts these); the worker may drop stale ones
-  if (pace_to_mapping_) pacer_->inputArrived();
+  if (pacer_) pacer_->inputArrived();
   worker_.put(Pair{l_img, r_img, l_info, r_info});
 }
 
@@ -360,7 +361,7 @@ void StereoNodelet::processPair(const ImageConstPtr& l_img, const CameraInfoCons
       noteZeroCopyPublished(depth_msg.get(), depth_msg->header.stamp);
       // Before the publish: in one manager the mapping may take the frame and answer (mapping/ready_at)
       // before publish() returns here; the answer must find the hand-over recorded.
-      if (pace_to_mapping_) pacer_->handedOver((ros::WallTime::now() - t0).toSec() * 1000.0);
+      if (pacer_) pacer_->handedOver((ros::WallTime::now() - t0).toSec() * 1000.0);
       pub_depth_.publish(depth_msg);
     }
     if (want_points) {
@@ -415,7 +416,7 @@ void StereoNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) 
   stat.add("last pixels masked (saturated or textureless)", pipeline_.lastTimings().masked_pixels);
   stat.add("rectification", rectifier_.passthrough() ? "passthrough (input rectified)" : "remap");
   addHandOverDiagnostics(worker_.stats(), worker_.errors(), stat);
-  if (pace_to_mapping_) {
+  if (pacer_) {
     const DownstreamPacerStats p = pacer_->stats();
     stat.add("paced to the mapping", !p.active ? "no (no mapping/ready_at within 1 s)"
                                      : p.bottleneck ? "yes (the mapping is the bottleneck)"

@@ -126,8 +126,8 @@ void KinfuLargeScale::integrateAndPredict(FusionFrameResult* result) {
   }
   result->timings.integrate_ms = msSince(t0);
   t0 = std::chrono::steady_clock::now();
-  // The model at half resolution by default: a quarter of the rays, for ICP pairs that are still denser
-  // than the finest level's stride-2 sampling needs (see FusionConfig::raycast_level).
+  // The model at full resolution by default; level 1 casts a quarter of the rays, still denser than the
+  // finest level's stride-2 sampling needs (see FusionConfig::raycast_level for why it is not the default).
   const int level = config_.raycast_level;
   const cv::Mat& hint = level == 0 ? pyramid_.rawDepth() : pyramid_.filteredDepth(level);
   result->raycast = raycastVolume(*volume_, pyramid_.level(level).camera, T_world_camera_, hint, config_.min_depth_m,
@@ -247,13 +247,9 @@ void KinfuLargeScale::crossCheck(const std::vector<PoseGuess>& guesses, size_t a
         Eigen::AngleAxisd(d.linear()).angle() < config_.cross_check_deg * M_PI / 180.0)
       continue;
     FusionFrameResult alternative = *result;
-    tryGuess(g, prior, &alternative);
-    ++result->guesses_tried;
-    if (alternative.failure.empty() && icpFit(alternative.icp) > icpFit(result->icp)) {
-      alternative.guesses_tried = result->guesses_tried;
-      alternative.cross_checked = true;
-      *result = alternative;
-    }
+    tryGuess(g, prior, &alternative);  // counts the ICP run in alternative.guesses_tried
+    result->guesses_tried = alternative.guesses_tried;
+    if (alternative.failure.empty() && icpFit(alternative.icp) > icpFit(result->icp)) *result = alternative;
   }
 }
 

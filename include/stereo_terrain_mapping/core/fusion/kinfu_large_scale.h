@@ -45,7 +45,6 @@ struct FusionFrameResult {
   bool used_imu_prior = false;                   // the accepted (or last tried) guess used the IMU rotation
   std::string guess;                             // where the accepted (or last tried) guess came from
   int guesses_tried = 0;                         // ICP runs this frame (one per guess until one passes)
-  bool cross_checked = false;                    // a later prediction fitted better than the first guess to pass
   bool model_updated = false;                    // integrated and ray cast (false: tracked only, or lost)
   std::string failure;                           // why the frame was not tracked, empty when it was
   int lost_frames = 0;
