@@ -143,8 +143,11 @@ TEST(TsdfVolume, HintedVectorMarchIsAsAccurateAsTheScalarFullMarch) {
   EXPECT_LT(hinted_mean, full_mean + 0.05 * volume.voxelSizeM()) << "against " << full_mean << " m for the full march";
 }
 
-// Normals by the vector kernel over whole vectors and the scalar loop over the rest of each row: a width
-// that is no multiple of any vector, holes, and an edge too long to join.
+// Normals by the vector kernel over whole vectors and the scalar loop over the rest of each row and the
+// border rows: a width that is no multiple of any vector, holes, and a pixel lifted off the plane. Every
+// pixel on the plane has the plane's normal, its neighbours across the step and the holes included (the
+// difference turns one-sided there); the holes, the lifted pixel (no neighbour on its surface) and the
+// row's last pixel beside the tail's hole (no neighbour in x at all) have none.
 TEST(DepthPyramid, NormalsOfATiltedPlaneAreExactAndNaNWhereUndefined) {
   PinholeCamera cam;
   cam.width = 53;
@@ -168,10 +171,8 @@ TEST(DepthPyramid, NormalsOfATiltedPlaneAreExactAndNaNWhereUndefined) {
   computeNormalMap(vertices, Eigen::Vector3f::Zero(), 0.1f, &normals);
   ASSERT_EQ(normals.size(), depth.size());
   auto undefined = [&](int v, int u) {
-    if (u == cam.width - 1 || v == cam.height - 1) return true;
-    for (const cv::Point q : {cv::Point(u, v), cv::Point(u + 1, v), cv::Point(u, v + 1)})
-      if (q == cv::Point(5, 2) || q == cv::Point(51, 3) || q == cv::Point(20, 4)) return true;
-    return false;
+    const cv::Point q(u, v);
+    return q == cv::Point(5, 2) || q == cv::Point(51, 3) || q == cv::Point(52, 3) || q == cv::Point(20, 4);
   };
   int defined = 0;
   double worst_deg = 0.0;
@@ -185,8 +186,32 @@ TEST(DepthPyramid, NormalsOfATiltedPlaneAreExactAndNaNWhereUndefined) {
       worst_deg = std::max(worst_deg, std::acos(std::min(1.0, nd.normalized().dot(n_true))) * 180.0 / M_PI);
       ++defined;
     }
-  EXPECT_EQ(defined, (cam.width - 1) * (cam.height - 1) - 3 * 3);
+  EXPECT_EQ(defined, cam.width * cam.height - 4);
   EXPECT_LT(worst_deg, 0.05) << "largest angle from the plane's normal, degrees";
+}
+
+// Along a crease (a stair's edge seen from above: a tread meeting a riser) the normals are symmetric about
+// it: the pixel on the crease blends both faces equally, and each face's pixels next to it keep their
+// face's normal to within the blend of one neighbour. The forward difference (KinFu's) put the tread's
+// normal on the riser's first pixel and not the other way round, a one-sided bias ICP followed sideways.
+TEST(DepthPyramid, NormalsAreSymmetricAboutACrease) {
+  const int cols = 41, rows = 5, crease = 20;
+  cv::Mat vertices(rows, cols, CV_32FC3);
+  // A roof in x: z rises 1 mm per pixel to the crease and falls as much after it, at 2 mm pixel pitch.
+  for (int v = 0; v < rows; ++v)
+    for (int u = 0; u < cols; ++u)
+      vertices.at<cv::Vec3f>(v, u) = cv::Vec3f(0.002f * u, 0.002f * v, 1.0f - 0.001f * (crease - std::abs(u - crease)));
+  cv::Mat normals;
+  computeNormalMap(vertices, Eigen::Vector3f::Zero(), 0.1f, &normals);
+  for (int v = 0; v < rows; ++v) {
+    const cv::Vec3f c = normals.at<cv::Vec3f>(v, crease);
+    EXPECT_NEAR(c[0], 0.0f, 1e-6) << "the crease pixel leans to neither face, row " << v;
+    for (int d = 1; d < 6; ++d) {
+      const cv::Vec3f l = normals.at<cv::Vec3f>(v, crease - d), r = normals.at<cv::Vec3f>(v, crease + d);
+      EXPECT_NEAR(l[0], -r[0], 1e-6) << d << " pixels either side, row " << v;
+      EXPECT_NEAR(l[2], r[2], 1e-6);
+    }
+  }
 }
 
 // A shift by k voxels along one axis, in either direction, keeps every voxel the two windows share,

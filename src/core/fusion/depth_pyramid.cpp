@@ -3,6 +3,7 @@
 #include "src/core/fusion/fusion_kernels.h"
 
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include <opencv2/core/utility.hpp>
@@ -15,6 +16,35 @@ namespace {
 const float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 inline bool isValidVertex(const cv::Vec3f& v) { return !std::isnan(v[0]); }
+
+// The difference along one image axis at c: central (next - previous) where both neighbours are within the
+// edge length and neither is more than twice as far as the other, else one-sided towards the nearer one
+// (across a depth edge, the neighbour on c's own surface); false when neither qualifies.
+//
+// Why central: the forward difference (KinFu's) is the normal half a pixel right of and below c. Along a
+// stair's edge that put the tread's normal on the riser's pixels on one side only, a bias that moved ICP
+// steadily sideways: the synthetic stairs drifted 2.7 mm in 60 frames (0.5 mm central), and 6.1 mm with
+// the model ray cast at half resolution, where the half pixel is twice as long (0.6 mm central).
+bool axisDifference(const cv::Vec3f& prev, const cv::Vec3f& c, const cv::Vec3f& next, float max_edge_sq,
+                    cv::Vec3f* d) {
+  const cv::Vec3f back = c - prev, ahead = next - c;
+  const float b2 = isValidVertex(prev) ? back.dot(back) : std::numeric_limits<float>::infinity();
+  const float a2 = isValidVertex(next) ? ahead.dot(ahead) : std::numeric_limits<float>::infinity();
+  const bool b_ok = b2 <= max_edge_sq, a_ok = a2 <= max_edge_sq;
+  if (b_ok && a_ok && a2 <= 4.0f * b2 && b2 <= 4.0f * a2) {
+    *d = next - prev;
+    return true;
+  }
+  if (b_ok && (!a_ok || b2 < a2)) {
+    *d = back;
+    return true;
+  }
+  if (a_ok) {
+    *d = ahead;
+    return true;
+  }
+  return false;
+}
 }  // namespace
 
 void sanitizeDepth(const cv::Mat& depth_m, double min_depth_m, double max_depth_m, cv::Mat* clean_m) {
@@ -77,6 +107,7 @@ void computeVertexMap(const cv::Mat& depth_m, const PinholeCamera& camera, cv::M
   }
 }
 
+
 void computeNormalMap(const cv::Mat& vertices, const Eigen::Vector3f& viewpoint, float max_edge_m,
                       cv::Mat* normals) {
   CV_Assert(vertices.type() == CV_32FC3);
@@ -84,23 +115,25 @@ void computeNormalMap(const cv::Mat& vertices, const Eigen::Vector3f& viewpoint,
   const float max_edge_sq = max_edge_m * max_edge_m;
   const float view[3] = {viewpoint.x(), viewpoint.y(), viewpoint.z()};
   const int rows = vertices.rows, cols = vertices.cols;
+  const cv::Vec3f none(kNaN, kNaN, kNaN);
   cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
     for (int y = band.start; y < band.end; ++y) {
       const cv::Vec3f* v = vertices.ptr<cv::Vec3f>(y);
-      const cv::Vec3f* v_down = vertices.ptr<cv::Vec3f>(std::min(y + 1, rows - 1));
+      const cv::Vec3f* v_up = y > 0 ? vertices.ptr<cv::Vec3f>(y - 1) : nullptr;
+      const cv::Vec3f* v_down = y + 1 < rows ? vertices.ptr<cv::Vec3f>(y + 1) : nullptr;
       cv::Vec3f* n = normals->ptr<cv::Vec3f>(y);
-      // Whole vectors by the kernel (the same arithmetic), the row's last pixels here.
-      int x = 0;
-      if (y + 1 < rows) x = fusion_kernels::normalRow(v[0].val, v_down[0].val, cols, view, max_edge_sq, n[0].val);
-      for (; x < cols; ++x) {
-        n[x] = cv::Vec3f(kNaN, kNaN, kNaN);
-        if (x + 1 >= cols || y + 1 >= rows) continue;
+      // Whole vectors by the kernel (the same arithmetic) from pixel 1 on inside the image; here pixel 0,
+      // the row's last pixels, and the first and last rows.
+      int vector_end = 0;
+      if (v_up && v_down)
+        vector_end = fusion_kernels::normalRow(v_up[0].val, v[0].val, v_down[0].val, cols, view, max_edge_sq, n[0].val);
+      for (int x = 0; x < cols; x = (x == 0 && vector_end > 1) ? vector_end : x + 1) {
+        n[x] = none;
         const cv::Vec3f& c = v[x];
-        const cv::Vec3f& r = v[x + 1];
-        const cv::Vec3f& d = v_down[x];
-        if (!isValidVertex(c) || !isValidVertex(r) || !isValidVertex(d)) continue;
-        const cv::Vec3f a = r - c, b = d - c;
-        if (a.dot(a) > max_edge_sq || b.dot(b) > max_edge_sq) continue;
+        if (!isValidVertex(c)) continue;
+        cv::Vec3f a, b;
+        if (!axisDifference(x > 0 ? v[x - 1] : none, c, x + 1 < cols ? v[x + 1] : none, max_edge_sq, &a)) continue;
+        if (!axisDifference(v_up ? v_up[x] : none, c, v_down ? v_down[x] : none, max_edge_sq, &b)) continue;
         cv::Vec3f nn = a.cross(b);
         const float len = std::sqrt(nn.dot(nn));
         if (len <= 0.0f) continue;

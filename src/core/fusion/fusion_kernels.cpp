@@ -328,29 +328,51 @@ int MarchRow(const RayMarch& m, const RayRow& row, const float* hint, int width,
   return hits;
 }
 
-int NormalRow(const float* row, const float* down, int cols, const float viewpoint[3], float max_edge_sq,
-              float* normals) {
+// One axis of computeNormalMap's difference (depth_pyramid.cpp's axisDifference, lane-wise): central where
+// both neighbours are within the edge and neither is more than twice as far as the other, else the nearer
+// one-sided difference; ok is false where neither neighbour qualifies. A NaN vertex makes its squared
+// length NaN, which fails every comparison.
+template <class D, class V>
+void AxisDifference(D df, V px, V py, V pz, V cx, V cy, V cz, V nx, V ny, V nz, V edge2, V* dx, V* dy, V* dz,
+                    hn::Mask<D>* ok) {
+  const V bx = hn::Sub(cx, px), by = hn::Sub(cy, py), bz = hn::Sub(cz, pz);
+  const V ax = hn::Sub(nx, cx), ay = hn::Sub(ny, cy), az = hn::Sub(nz, cz);
+  const V b2 = hn::MulAdd(bx, bx, hn::MulAdd(by, by, hn::Mul(bz, bz)));
+  const V a2 = hn::MulAdd(ax, ax, hn::MulAdd(ay, ay, hn::Mul(az, az)));
+  const auto b_ok = hn::Le(b2, edge2), a_ok = hn::Le(a2, edge2);
+  const V four = hn::Set(df, 4.0f);
+  const auto central = hn::And(hn::And(b_ok, a_ok), hn::And(hn::Le(a2, hn::Mul(four, b2)), hn::Le(b2, hn::Mul(four, a2))));
+  const auto back = hn::And(b_ok, hn::Or(hn::Not(a_ok), hn::Lt(b2, a2)));
+  *dx = hn::IfThenElse(central, hn::Sub(nx, px), hn::IfThenElse(back, bx, ax));
+  *dy = hn::IfThenElse(central, hn::Sub(ny, py), hn::IfThenElse(back, by, ay));
+  *dz = hn::IfThenElse(central, hn::Sub(nz, pz), hn::IfThenElse(back, bz, az));
+  *ok = hn::Or(b_ok, a_ok);
+}
+
+int NormalRow(const float* up, const float* row, const float* down, int cols, const float viewpoint[3],
+              float max_edge_sq, float* normals) {
   const hn::ScalableTag<float> df;
   const int n = static_cast<int>(hn::Lanes(df));
   const auto zero = hn::Zero(df), nan = hn::Set(df, std::numeric_limits<float>::quiet_NaN());
   const auto vx = hn::Set(df, viewpoint[0]), vy = hn::Set(df, viewpoint[1]), vz = hn::Set(df, viewpoint[2]);
   const auto edge2 = hn::Set(df, max_edge_sq);
-  int x = 0;
-  for (; x + n < cols; x += n) {  // right neighbours up to x + n, the last one cols - 1
-    hn::Vec<decltype(df)> cx, cy, cz, rx, ry, rz, dx, dy, dz;
+  int x = 1;
+  for (; x + n < cols; x += n) {  // neighbours from x - 1 to x + n, the last one cols - 1
+    hn::Vec<decltype(df)> cx, cy, cz, lx, ly, lz, rx, ry, rz, ux, uy, uz, dx, dy, dz;
     hn::LoadInterleaved3(df, row + 3 * x, cx, cy, cz);
+    hn::LoadInterleaved3(df, row + 3 * (x - 1), lx, ly, lz);
     hn::LoadInterleaved3(df, row + 3 * (x + 1), rx, ry, rz);
+    hn::LoadInterleaved3(df, up + 3 * x, ux, uy, uz);
     hn::LoadInterleaved3(df, down + 3 * x, dx, dy, dz);
-    const auto ax = hn::Sub(rx, cx), ay = hn::Sub(ry, cy), az = hn::Sub(rz, cz);
-    const auto bx = hn::Sub(dx, cx), by = hn::Sub(dy, cy), bz = hn::Sub(dz, cz);
-    // A NaN vertex makes its edge's length NaN, which fails the comparison.
-    auto ok = hn::And(hn::Le(hn::MulAdd(ax, ax, hn::MulAdd(ay, ay, hn::Mul(az, az))), edge2),
-                      hn::Le(hn::MulAdd(bx, bx, hn::MulAdd(by, by, hn::Mul(bz, bz))), edge2));
+    hn::Vec<decltype(df)> ax, ay, az, bx, by, bz;
+    hn::Mask<decltype(df)> ok_a, ok_b;
+    AxisDifference(df, lx, ly, lz, cx, cy, cz, rx, ry, rz, edge2, &ax, &ay, &az, &ok_a);
+    AxisDifference(df, ux, uy, uz, cx, cy, cz, dx, dy, dz, edge2, &bx, &by, &bz, &ok_b);
     const auto nx = hn::NegMulAdd(az, by, hn::Mul(ay, bz));
     const auto ny = hn::NegMulAdd(ax, bz, hn::Mul(az, bx));
     const auto nz = hn::NegMulAdd(ay, bx, hn::Mul(ax, by));
     const auto len2 = hn::MulAdd(nx, nx, hn::MulAdd(ny, ny, hn::Mul(nz, nz)));
-    ok = hn::And(ok, hn::Gt(len2, zero));
+    const auto ok = hn::And(hn::And(ok_a, ok_b), hn::Gt(len2, zero));
     const auto toward = hn::MulAdd(nx, hn::Sub(vx, cx), hn::MulAdd(ny, hn::Sub(vy, cy), hn::Mul(nz, hn::Sub(vz, cz))));
     // Unit length, with the sign that faces the viewpoint; a division, not the approximate rsqrt.
     auto scale = hn::Div(hn::Set(df, 1.0f), hn::Sqrt(hn::IfThenElse(ok, len2, hn::Set(df, 1.0f))));
@@ -388,9 +410,9 @@ void updateBrick(const BrickUpdate& p, const float* wx, const float* wy, const f
   HWY_DYNAMIC_DISPATCH(UpdateBrick)(p, wx, wy, wz, tsdf, weight);
 }
 
-int normalRow(const float* row, const float* down, int cols, const float viewpoint[3], float max_edge_sq,
-              float* normals) {
-  return HWY_DYNAMIC_DISPATCH(NormalRow)(row, down, cols, viewpoint, max_edge_sq, normals);
+int normalRow(const float* up, const float* row, const float* down, int cols, const float viewpoint[3],
+              float max_edge_sq, float* normals) {
+  return HWY_DYNAMIC_DISPATCH(NormalRow)(up, row, down, cols, viewpoint, max_edge_sq, normals);
 }
 
 }  // namespace fusion_kernels

@@ -72,13 +72,13 @@ struct RayRow {
 };
 int marchRow(const RayMarch& m, const RayRow& row, const float* hint, int width, float* t, float* xyz);
 
-// Normals of one row of a vertex map (x y z per pixel, NaN x where missing), as depth_pyramid.cpp's
-// computeNormalMap: n = (right - centre) x (down - centre), unit, turned towards the viewpoint; NaN where a
-// vertex is missing, an edge is longer than sqrt(max_edge_sq), or the cross product vanishes. Does the
-// first pixels of the row in whole vectors (never the last pixel, which has no right neighbour) and
-// returns how many; the caller does the rest.
-int normalRow(const float* row, const float* down, int cols, const float viewpoint[3], float max_edge_sq,
-              float* normals);
+// Normals of one row of a vertex map (x y z per pixel, NaN x where missing) with its rows above and below,
+// as depth_pyramid.cpp's computeNormalMap: the cross product of the row's and the column's differences
+// (central, one-sided across a depth edge), unit, turned towards the viewpoint; NaN where no difference
+// qualifies on an axis or the cross product vanishes. Does pixels 1 to the returned x (exclusive) in whole
+// vectors (never the last pixel, which has no right neighbour); the caller does the rest.
+int normalRow(const float* up, const float* row, const float* down, int cols, const float viewpoint[3],
+              float max_edge_sq, float* normals);
 
 }  // namespace fusion_kernels
 }  // namespace stm

@@ -35,8 +35,9 @@ void downsampleDepth(const cv::Mat& depth_m, double sigma_depth_m, cv::Mat* half
 // Back-projects a depth map into camera-frame vertices.
 void computeVertexMap(const cv::Mat& depth_m, const PinholeCamera& camera, cv::Mat* vertices);
 
-// Normals from forward differences of the vertex map, flipped to face `viewpoint` (the camera centre in the
-// vertices' frame). A difference longer than max_edge_m (a depth discontinuity) gives no normal.
+// Normals from central differences of the vertex map (one-sided across a depth edge), flipped to face
+// `viewpoint` (the camera centre in the vertices' frame). A pixel with no neighbour within max_edge_m on an
+// image axis (an isolated pixel, or one between two depth discontinuities) gives no normal.
 void computeNormalMap(const cv::Mat& vertices, const Eigen::Vector3f& viewpoint, float max_edge_m,
                       cv::Mat* normals);
 
