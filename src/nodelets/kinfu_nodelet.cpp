@@ -267,8 +267,8 @@ MotionPrior KinfuNodelet::motionPrior(const ros::Time& stamp) {
   MotionPrior prior;
   prior.stamp_s = stamp.toSec();
   if (prev_stamp_.isZero()) return prior;
-  // The gyro's rotation since the previous frame, in the camera frame: R_ic(prev)^T dR_imu R_ic(now), with
-  // the IMU-to-camera rotation from tf at both stamps (it changes as the PTU moves).
+  // The gyro's rotation since the previous frame, in the camera frame, with the IMU-to-camera transform from
+  // tf at both stamps (it changes as the PTU moves): the rotation and where it carries the camera's centre.
   std::string imu_frame;
   Eigen::Quaterniond dR_imu;
   bool have_rotation = false;
@@ -281,8 +281,7 @@ MotionPrior KinfuNodelet::motionPrior(const ros::Time& stamp) {
     Eigen::Isometry3d T_ic_prev, T_ic_now;
     if (have_rotation && lookup(imu_frame, camera_frame_, prev_stamp_, &T_ic_prev) &&
         lookup(imu_frame, camera_frame_, stamp, &T_ic_now)) {
-      prior.rotation = cameraRotationFromGyro(T_ic_prev.linear(), dR_imu, T_ic_now.linear());
-      prior.has_rotation = true;
+      setGyroMotion(cameraMotionFromGyro(T_ic_prev, dR_imu, T_ic_now), &prior);
       ++imu_prior_frames_;
     } else {
       NODELET_DEBUG_THROTTLE(5.0, "kinfu: no IMU rotation between %.3f and %.3f s; ICP starts from the last pose",

@@ -101,14 +101,29 @@ TEST(PoseGuesses, MeasuredMotionFirstPredictionLastDuplicatesLeftOut) {
   EXPECT_EQ(g[0].source, "held");
 }
 
-TEST(GyroPrior, IsTheCamerasOwnRotationWhileThePtuMovesIt) {
-  // The body turns (the IMU's rotation) while the PTU moves the camera on it (R_imu_camera changes): the
-  // prior must be the camera's rotation between the two frames, R_world_camera(prev)^T R_world_camera(now).
-  const Eigen::Matrix3d R_wi_prev = rotationFromRpy(0.05, -0.02, 0.3), R_wi_now = rotationFromRpy(0.07, -0.01, 0.34);
-  const Eigen::Matrix3d R_ic_prev = rotationFromRpy(-1.4, 0.0, -1.6), R_ic_now = rotationFromRpy(-1.35, 0.02, -1.55);
-  const Eigen::Quaterniond dR_imu(R_wi_prev.transpose() * R_wi_now);
-  const Eigen::Matrix3d expected = (R_wi_prev * R_ic_prev).transpose() * (R_wi_now * R_ic_now);
-  EXPECT_LT(rotationAngleBetween(cameraRotationFromGyro(R_ic_prev, dR_imu, R_ic_now).toRotationMatrix(), expected), 1e-12);
+TEST(GyroPrior, IsTheCamerasOwnMotionWhileTheBodyTurnsAndThePtuMovesIt) {
+  // The body turns about its IMU (the IMU's rotation) while the PTU moves the camera on it (T_imu_camera
+  // changes): the prior must be the camera's motion between the two frames, T_world_camera(prev)^-1
+  // T_world_camera(now), the IMU's position held. The camera sits 0.4 m above and ahead of the IMU, so the
+  // turn carries its centre by centimetres.
+  Eigen::Isometry3d T_wi_prev = transformFromXyzRpy(Eigen::Vector3d(1.0, 2.0, 0.5), Eigen::Vector3d(0.05, -0.02, 0.3));
+  Eigen::Isometry3d T_wi_now = T_wi_prev;
+  T_wi_now.linear() = rotationFromRpy(0.09, -0.01, 0.34);
+  const Eigen::Isometry3d T_ic_prev = transformFromXyzRpy(Eigen::Vector3d(0.2, 0.0, 0.35), Eigen::Vector3d(-1.4, 0.0, -1.6));
+  const Eigen::Isometry3d T_ic_now = transformFromXyzRpy(Eigen::Vector3d(0.21, 0.01, 0.35), Eigen::Vector3d(-1.35, 0.02, -1.55));
+  const Eigen::Quaterniond dR_imu(T_wi_prev.linear().transpose() * T_wi_now.linear());
+  const Eigen::Isometry3d expected = (T_wi_prev * T_ic_prev).inverse() * (T_wi_now * T_ic_now);
+  const Eigen::Isometry3d motion = cameraMotionFromGyro(T_ic_prev, dR_imu, T_ic_now);
+  EXPECT_LT(rotationAngleBetween(motion.linear(), expected.linear()), 1e-12);
+  EXPECT_LT((motion.translation() - expected.translation()).norm(), 1e-12);
+  EXPECT_GT(motion.translation().norm(), 0.01) << "the turn and the PTU move the camera's centre";
+  // As a guess: the previous camera pose moved by that motion is the camera's pose now.
+  MotionPrior prior;
+  setGyroMotion(motion, &prior);
+  const Eigen::Isometry3d T_wc_prev = T_wi_prev * T_ic_prev;
+  const std::vector<PoseGuess> g = poseGuesses(T_wc_prev, prior, nullptr);
+  ASSERT_EQ(g[0].source, "gyro");
+  EXPECT_LT((g[0].T_world_camera.translation() - (T_wi_now * T_ic_now).translation()).norm(), 1e-12);
 }
 
 struct StridedRun {
@@ -142,12 +157,14 @@ StridedRun runStrided(SceneType scene, int frames, int stride, bool gyro, bool s
     MotionPrior prior;
     prior.stamp_s = t;
     if (gyro && k > 0) {
-      // The camera's rotation between the frames taken, as the nodelet composes it from the gyro and tf,
-      // with a small error about a random axis.
-      const Eigen::Matrix3d R = seq.T_map_left(t_prev).linear().transpose() * seq.T_map_left(t).linear();
+      // The body's rotation between the frames taken, with a small error about a random axis, turned into
+      // the camera's motion as the nodelet does it (the IMU at base_link, the head's transform at both
+      // stamps).
+      const Eigen::Matrix3d R = seq.T_map_base(t_prev).linear().transpose() * seq.T_map_base(t).linear();
       const Eigen::Vector3d axis = Eigen::Vector3d(gyro_noise(rng), gyro_noise(rng), gyro_noise(rng));
-      prior.has_rotation = true;
-      prior.rotation = Eigen::Quaterniond(R * Eigen::AngleAxisd(axis.norm(), axis.normalized()).toRotationMatrix());
+      const Eigen::Quaterniond dR(R * Eigen::AngleAxisd(axis.norm(), axis.normalized()).toRotationMatrix());
+      auto T_base_left = [&seq](double s) { return seq.T_map_base(s).inverse() * seq.T_map_left(s); };
+      setGyroMotion(cameraMotionFromGyro(T_base_left(t_prev), dR, T_base_left(t)), &prior);
     }
     FusionFrameResult r = kinfu.track(depth, prior);
     if (skip_updates && kinfu.modelUpdateMaySkip()) kinfu.skipModelUpdate();

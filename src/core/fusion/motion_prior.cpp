@@ -23,9 +23,17 @@ bool ConstantVelocityModel::predict(double t, Eigen::Isometry3d* T_world_camera)
   return true;
 }
 
-Eigen::Quaterniond cameraRotationFromGyro(const Eigen::Matrix3d& R_imu_camera_prev, const Eigen::Quaterniond& dR_imu,
-                                          const Eigen::Matrix3d& R_imu_camera_now) {
-  return Eigen::Quaterniond(R_imu_camera_prev.transpose() * dR_imu.toRotationMatrix() * R_imu_camera_now).normalized();
+Eigen::Isometry3d cameraMotionFromGyro(const Eigen::Isometry3d& T_imu_camera_prev, const Eigen::Quaterniond& dR_imu,
+                                       const Eigen::Isometry3d& T_imu_camera_now) {
+  Eigen::Isometry3d turn = Eigen::Isometry3d::Identity();
+  turn.linear() = dR_imu.normalized().toRotationMatrix();
+  return T_imu_camera_prev.inverse() * turn * T_imu_camera_now;
+}
+
+void setGyroMotion(const Eigen::Isometry3d& camera_motion, MotionPrior* prior) {
+  prior->has_rotation = true;
+  prior->rotation = Eigen::Quaterniond(camera_motion.linear()).normalized();
+  prior->rotation_translation = camera_motion.translation();
 }
 
 Eigen::Isometry3d scaleMotion(const Eigen::Isometry3d& T, double s) {
@@ -66,18 +74,22 @@ std::vector<PoseGuess> poseGuesses(const Eigen::Isometry3d& T_prev, const Motion
   };
   const Eigen::Matrix3d R_gyro = prior.rotation.normalized().toRotationMatrix();
   if (prior.has_motion) add(T_prev * prior.motion, "odom");
-  if (prior.has_rotation) {
-    Eigen::Isometry3d rotated = T_prev;
-    rotated.linear() = T_prev.linear() * R_gyro;
-    add(rotated, "gyro");
-  }
+  Eigen::Isometry3d gyro_motion = Eigen::Isometry3d::Identity();
+  gyro_motion.linear() = R_gyro;
+  gyro_motion.translation() = prior.rotation_translation;
+  if (prior.has_rotation) add(T_prev * gyro_motion, "gyro");
   add(T_prev, "held");
   // Last: from the held pose ICP converged better on the synthetic trot (stride 3 without a gyro: ATE 4.3
   // against 14.3 mm with this guess first), whose surge and pitch oscillate at the step frequency; the
   // prediction is for the frames the other guesses lose.
   Eigen::Isometry3d predicted;
   if (velocity && velocity->predict(prior.stamp_s, &predicted)) {
-    if (prior.has_rotation) predicted.linear() = T_prev.linear() * R_gyro;
+    // The prediction's translation is the walking speed's (the window averages the sway out); the gyro adds
+    // this frame's rotation and the sway that rotation gives the camera.
+    if (prior.has_rotation) {
+      predicted.linear() = T_prev.linear() * R_gyro;
+      predicted.translation() += T_prev.linear() * prior.rotation_translation;
+    }
     add(predicted, "constant velocity");
   }
   return out;

@@ -20,9 +20,13 @@ struct MotionPrior {
   // The frame's time, seconds on any clock the caller keeps steady; NaN: unknown (no constant-velocity
   // prediction for this frame, and it does not feed the model).
   double stamp_s = std::numeric_limits<double>::quiet_NaN();
-  // The camera's rotation since the previous frame processed, R_prev^T R_now (from the gyro).
+  // The camera's rotation since the previous frame processed, R_prev^T R_now (from the gyro), and the
+  // displacement of the camera's centre that goes with it (in the previous camera frame) when the body turns
+  // about its IMU and the head's joints move as tf has them: the camera sits far from the IMU on a head, so
+  // a 2 deg roll alone moves it sideways by a centimetre or more (see cameraMotionFromGyro).
   bool has_rotation = false;
   Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d rotation_translation = Eigen::Vector3d::Zero();
   // The camera's whole motion since the previous frame processed, T_prev_now (from the odom frame in tf).
   bool has_motion = false;
   Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
@@ -60,11 +64,17 @@ class ConstantVelocityModel {
 // T^s on SE(3) (the screw motion of T scaled by s): exact for any real s, T^1 = T, T^2 = T * T.
 Eigen::Isometry3d scaleMotion(const Eigen::Isometry3d& T, double s);
 
-// The gyro's rotation between two frames (dR_imu: the IMU frame at the first to the IMU frame at the second,
-// integrated) seen in the camera: R_ic(prev)^T dR_imu R_ic(now), with the IMU-to-camera rotation at both
-// stamps (it changes as the PTU moves).
-Eigen::Quaterniond cameraRotationFromGyro(const Eigen::Matrix3d& R_imu_camera_prev, const Eigen::Quaterniond& dR_imu,
-                                          const Eigen::Matrix3d& R_imu_camera_now);
+// The camera's motion between two frames when the body only turned, by the gyro's rotation dR_imu (the IMU
+// frame at the first to the IMU frame at the second, integrated) about the IMU's origin, while the head's
+// joints moved the camera on the body as T_imu_camera at both stamps says (from tf):
+// T_ic(prev)^-1 [dR_imu, 0] T_ic(now). Its rotation is R_ic(prev)^T dR_imu R_ic(now); its translation is
+// where the lever arm from the IMU to the camera, and the PTU, carry the camera's centre. The body's own
+// translation is not in it (the gyro cannot see it).
+Eigen::Isometry3d cameraMotionFromGyro(const Eigen::Isometry3d& T_imu_camera_prev, const Eigen::Quaterniond& dR_imu,
+                                       const Eigen::Isometry3d& T_imu_camera_now);
+
+// A MotionPrior's rotation from such a motion.
+void setGyroMotion(const Eigen::Isometry3d& camera_motion, MotionPrior* prior);
 
 // A candidate initial pose for ICP and where it came from (for diagnostics).
 struct PoseGuess {
@@ -73,8 +83,9 @@ struct PoseGuess {
 };
 
 // ICP's initial guesses for a frame, in the order they are tried: the odom motion, the gyro's rotation
-// (position held), the pose held as it was, and the constant-velocity prediction (its rotation the
-// gyro's when there is one). Guesses within 1 mm and 0.05 deg of an earlier one are left out.
+// (with the displacement it gives the camera; the body's position held), the pose held as it was, and the
+// constant-velocity prediction (its rotation, and the rotation's displacement, the gyro's when there is
+// one). Guesses within 1 mm and 0.05 deg of an earlier one are left out.
 std::vector<PoseGuess> poseGuesses(const Eigen::Isometry3d& T_world_camera_prev, const MotionPrior& prior,
                                    const ConstantVelocityModel* velocity);
 
