@@ -78,8 +78,11 @@ struct FusionConfig {
 
   // Pyramid level the model is ray cast at: 0 full resolution (KinFu), 1 half (the default): a quarter of
   // the rays, still denser than ICP's stride-2 finest level samples. stm_fusion_benchmark on the 2-core
-  // EPYC VM: ray cast 19.5 -> 6.6 ms, the whole frame 43 -> 25 ms, 7-Scenes ATE 13.15 -> 13.07 mm.
-  int raycast_level = 0;
+  // EPYC VM: ray cast 14.9 -> 6.6 ms, the whole frame 33 -> 26 ms; 7-Scenes ATE 13.32 -> 13.62 mm, the
+  // synthetic strided runs 0.6-1.2 mm either way, EuRoC's still camera 8.9 -> 8.3 mm. (Level 1 drifted on
+  // the stairs until the normals were taken from central differences: the forward difference's half-pixel
+  // offset is a whole pixel at full resolution there.)
+  int raycast_level = 1;
 
   // Large scale: the volume shifts when the point distance_camera_target_m ahead of the camera moves more
   // than shift_threshold_m from the volume centre.
