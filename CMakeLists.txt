@@ -108,6 +108,7 @@ add_library(stm_eval
   src/core/ptu/pty_simulator_server.cpp
   src/core/stereo/disparity_metrics.cpp
   src/core/stereo/euroc_dataset.cpp
+  src/core/stereo/kalibr_dataset.cpp
   src/core/stereo/opencv_matchers.cpp
   src/core/stereo/stereo_datasets.cpp
   src/core/synthetic/sequence_files.cpp
@@ -118,7 +119,7 @@ add_library(stm_eval
   src/core/synthetic/value_noise.cpp
   src/core/terrain/terrain_metrics.cpp
 )
-target_link_libraries(stm_eval PUBLIC stm_core)
+target_link_libraries(stm_eval PUBLIC stm_core PRIVATE yaml-cpp)
 target_compile_options(stm_eval PRIVATE -fno-semantic-interposition)
 
 # The Aravis camera wrapper: ROS-free too, in its own library so that only capture links glib and Aravis.

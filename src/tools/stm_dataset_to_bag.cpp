@@ -2,13 +2,19 @@
 // to replay through the pipeline (launch/replay.launch):
 //
 //   stm_dataset_to_bag --euroc MAV0_DIR --out FILE.bag [--max-frames N] [--start S]
+//   stm_dataset_to_bag --kalibr CAMCHAIN.yaml --left DIR --right DIR [--imu IMU.csv] --out FILE.bag [...]
+//
+// --kalibr: a pair calibrated with Kalibr (camchain.yaml, or camchain-imucam.yaml with the IMU) and its image
+// folders (ASL folders, or images named by their timestamp in ns; see core/stereo/kalibr_dataset.h).
 //
 // Written: the raw (distorted) mono8 pair on stereo/{left,right}/image_raw with camera_info from the
 // calibration (plumb_bob distortion, the pair's rectification from cv::stereoRectify of the two T_BS:
 // R and P as stereo_image_proc reads them), imu/data (rates and accelerations; no orientation:
 // orientation_covariance[0] = -1, REP-145) and /tf_static base_link -> imu_link and base_link -> the two
 // optical frames. The optical frames are the rectified cameras (the raw ones rotated by R), which is the
-// frame the stereo nodelet's depth and points are in. base_link is the dataset's body frame.
+// frame the stereo nodelet's depth and points are in. base_link follows REP-103 (x forward, z up): the body
+// frame turned so that its axis nearest to up at the start is z and the left camera looks along x
+// (stm::baseFromBody; EuRoC's body frame has x up).
 #include <cstdio>
 #include <iostream>
 #include <string>
@@ -22,11 +28,15 @@
 #include "bag_writer.h"
 #include "command_line.h"
 #include "stereo_terrain_mapping/core/stereo/euroc_dataset.h"
+#include "stereo_terrain_mapping/core/stereo/kalibr_dataset.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
 
 namespace {
 
-const char* kUsage = "usage: stm_dataset_to_bag --euroc MAV0_DIR --out FILE.bag [--max-frames N] [--start S]\n";
+const char* kUsage =
+    "usage: stm_dataset_to_bag --euroc MAV0_DIR --out FILE.bag [--max-frames N] [--start S]\n"
+    "       stm_dataset_to_bag --kalibr CAMCHAIN.yaml --left DIR --right DIR [--imu IMU.csv] --out FILE.bag\n"
+    "                          [--max-frames N] [--start S]\n";
 
 sensor_msgs::CameraInfo cameraInfo(const stm::CameraCalibration& c, const std::string& frame, const ros::Time& t) {
   sensor_msgs::CameraInfo info;
@@ -55,24 +65,33 @@ ros::Time fromNs(int64_t ns) {
 
 int main(int argc, char** argv) {
   std::string euroc, out;
+  stm::KalibrSources kalibr;
   int max_frames = -1, start = 0;
   try {
     for (stm::CommandLine args(argc, argv); args.next();) {
       const std::string& a = args.flag();
       if (a == "--euroc") euroc = args.value();
+      else if (a == "--kalibr") kalibr.camchain_yaml = args.value();
+      else if (a == "--left") kalibr.left_dir = args.value();
+      else if (a == "--right") kalibr.right_dir = args.value();
+      else if (a == "--imu") kalibr.imu_csv = args.value();
       else if (a == "--out") out = args.value();
       else if (a == "--max-frames") max_frames = std::stoi(args.value());
       else if (a == "--start") start = std::stoi(args.value());
       else args.unknown();
     }
-    if (euroc.empty() || out.empty()) throw std::invalid_argument("--euroc and --out are required");
+    if (euroc.empty() == kalibr.camchain_yaml.empty()) throw std::invalid_argument("one of --euroc and --kalibr is required");
+    if (!kalibr.camchain_yaml.empty() && (kalibr.left_dir.empty() || kalibr.right_dir.empty()))
+      throw std::invalid_argument("--kalibr needs --left and --right");
+    if (out.empty()) throw std::invalid_argument("--out is required");
     if (start < 0) throw std::invalid_argument("--start must be >= 0");
   } catch (const std::exception& e) {
     std::cerr << "stm_dataset_to_bag: " << e.what() << "\n" << kUsage;
     return 2;
   }
   try {
-    const stm::AslStereoSequence seq = stm::loadAslStereo(euroc);
+    const stm::AslStereoSequence seq = euroc.empty() ? stm::loadKalibrStereo(kalibr) : stm::loadAslStereo(euroc);
+    const std::string source = euroc.empty() ? kalibr.camchain_yaml : euroc;
     const stm::RectifiedPair pair = stm::rectifyAslPair(seq.left, seq.right);
     const int n = static_cast<int>(seq.stamps_ns.size());
     const int end = max_frames < 0 ? n : std::min(n, start + max_frames);
@@ -83,18 +102,21 @@ int main(int argc, char** argv) {
     // The right rectified camera sits one baseline along the left one's x.
     Eigen::Isometry3d T_left_right = Eigen::Isometry3d::Identity();
     T_left_right.translation().x() = pair.baseline_m;
+    const Eigen::Isometry3d T_base_body = stm::baseFromBody(seq);
     tf2_msgs::TFMessage statics;
-    statics.transforms.push_back(stm::toTransformStamped(seq.T_body_imu, "base_link", "imu_link", t0));
-    statics.transforms.push_back(stm::toTransformStamped(pair.T_body_rectleft, "base_link", "camera_left_optical_frame", t0));
+    statics.transforms.push_back(stm::toTransformStamped(T_base_body * seq.T_body_imu, "base_link", "imu_link", t0));
     statics.transforms.push_back(
-        stm::toTransformStamped(pair.T_body_rectleft * T_left_right, "base_link", "camera_right_optical_frame", t0));
+        stm::toTransformStamped(T_base_body * pair.T_body_rectleft, "base_link", "camera_left_optical_frame", t0));
+    statics.transforms.push_back(stm::toTransformStamped(T_base_body * pair.T_body_rectleft * T_left_right, "base_link",
+                                                         "camera_right_optical_frame", t0));
     stm::writeLatchedTfStatic(&bag, statics, t0, "/stm_dataset_to_bag");
 
     int imu_written = 0;
     for (const stm::AslImu& s : seq.imu) {
       const ros::Time t = fromNs(s.t_ns);
       if (t < t0 - ros::Duration(0.5) || t > t_end) continue;  // half a second before the first frame, for levelling
-      // No orientation (REP-145: covariance[0] = -1): EuRoC's ADIS16448 gives rates and accelerations only.
+      // No orientation (REP-145: covariance[0] = -1): EuRoC's ADIS16448, as most bare IMUs, gives rates and
+      // accelerations only.
       const sensor_msgs::Imu m = stm::imuMessage(t, "imu_link", s.angular_velocity, s.linear_acceleration);
       bag.write("/imu/data", t, m);
       ++imu_written;
@@ -112,7 +134,7 @@ int main(int argc, char** argv) {
     bag.close();
     std::printf("stm_dataset_to_bag: %s: %d stereo frames (%dx%d, baseline %.4f m, f %.1f px after rectification), "
                 "%d IMU samples -> %s\n",
-                euroc.c_str(), end - start, seq.left.size.width, seq.left.size.height, pair.baseline_m,
+                source.c_str(), end - start, seq.left.size.width, seq.left.size.height, pair.baseline_m,
                 pair.left.P(0, 0), imu_written, out.c_str());
   } catch (const std::exception& e) {
     std::cerr << "stm_dataset_to_bag: " << e.what() << "\n";

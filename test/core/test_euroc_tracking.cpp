@@ -2,11 +2,15 @@
 // distorted VI-Sensor pair, rectified from its calibration; the vehicle stands still on the floor), through
 // the SAD matcher and KinFu LS. Every frame must be tracked, the still camera must stay near its first pose,
 // and the model's floor, levelled by the accelerometer (the IMU gives no orientation), must be flat.
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
-#include <vector>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <string>
+#include <vector>
 
 #include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
@@ -16,6 +20,7 @@
 #include "stereo_terrain_mapping/core/fusion/kinfu_large_scale.h"
 #include "stereo_terrain_mapping/core/stereo/disparity_filters.h"
 #include "stereo_terrain_mapping/core/stereo/euroc_dataset.h"
+#include "stereo_terrain_mapping/core/stereo/kalibr_dataset.h"
 #include "stereo_terrain_mapping/core/stereo/stereo_pipeline.h"
 #include "stereo_terrain_mapping/core/stereo/stereo_rectifier.h"
 
@@ -43,6 +48,116 @@ TEST(AslDataset, MalformedFilesNameTheFileAndKey) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/cam0/sensor.yaml"), std::string::npos) << e.what();
   }
+}
+
+TEST(AslDataset, BaseLinkIsRep103ForwardAndUp) {
+  // EuRoC's body frame has x about up and the cameras looking along z: base_link's z is up as the
+  // accelerometer measures it at rest (22 deg off the body's x on V1_01), its x the left camera's optical
+  // axis made horizontal.
+  const AslStereoSequence seq = loadAslStereo(g_data_dir + "/euroc_V1_01_micro/mav0");
+  const Eigen::Isometry3d T_base_body = baseFromBody(seq);
+  EXPECT_NEAR(T_base_body.linear().determinant(), 1.0, 1e-12);
+  Eigen::Vector3d f = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (const AslImu& s : seq.imu)
+    if (s.t_ns <= seq.imu.front().t_ns + 500000000) f += s.linear_acceleration, ++n;
+  const Eigen::Vector3d up_base = (T_base_body * seq.T_body_imu).linear() * (f / n).normalized();
+  EXPECT_LT((up_base - Eigen::Vector3d::UnitZ()).norm(), 1e-9) << "z is the measured up";
+  EXPECT_GT(T_base_body.linear().row(2).dot(Eigen::Vector3d::UnitX()), std::cos(30.0 * M_PI / 180.0))
+      << "up is near the body's x";
+  const Eigen::Vector3d optical_axis = (T_base_body * seq.left.T_body_sensor).linear().col(2);
+  EXPECT_NEAR(optical_axis.y(), 0.0, 1e-12) << "the left camera looks along base_link's x";
+  EXPECT_GT(optical_axis.x(), 0.5);
+  EXPECT_LT(optical_axis.z(), 0.0) << "and down at the floor";
+}
+
+// A temporary folder, removed with what it holds.
+struct TempDir {
+  std::string path;
+  TempDir() {
+    char name[] = "/tmp/stm_kalibr_XXXXXX";
+    path = mkdtemp(name);
+  }
+  ~TempDir() { std::system(("rm -rf '" + path + "'").c_str()); }
+};
+
+std::string row4(const Eigen::Matrix4d& M, int r) {
+  char b[160];
+  std::snprintf(b, sizeof b, "  - [%.17g, %.17g, %.17g, %.17g]\n", M(r, 0), M(r, 1), M(r, 2), M(r, 3));
+  return b;
+}
+
+// Kalibr's camchain-imucam.yaml for one of the pair's cameras, from an AslCamera.
+std::string kalibrCamera(const std::string& name, const AslCamera& c, const Eigen::Isometry3d* T_cn_cnm1) {
+  std::string y = name + ":\n  T_cam_imu:\n";
+  const Eigen::Matrix4d T_cam_imu = c.T_body_sensor.inverse().matrix();
+  for (int r = 0; r < 4; ++r) y += row4(T_cam_imu, r);
+  if (T_cn_cnm1) {
+    y += "  T_cn_cnm1:\n";
+    for (int r = 0; r < 4; ++r) y += row4(T_cn_cnm1->matrix(), r);
+  }
+  char b[400];
+  std::snprintf(b, sizeof b,
+                "  camera_model: pinhole\n  distortion_coeffs: [%.17g, %.17g, %.17g, %.17g]\n  distortion_model: radtan\n"
+                "  intrinsics: [%.17g, %.17g, %.17g, %.17g]\n  resolution: [%d, %d]\n  rostopic: /%s/image_raw\n",
+                c.distortion[0], c.distortion[1], c.distortion[2], c.distortion[3], c.K(0, 0), c.K(1, 1), c.K(0, 2),
+                c.K(1, 2), c.size.width, c.size.height, name.c_str());
+  return y + b;
+}
+
+TEST(KalibrDataset, ReadsTheSamePairAsTheEurocFolder) {
+  // EuRoC V1_01's calibration written as Kalibr writes it, its first five pairs as Kalibr's image folders
+  // (files named by their stamp; the right camera's stamped 0.3 ms later, as unsynchronised drivers do):
+  // the same cameras, the same rectification, the same pairs and the same IMU.
+  const std::string mav0 = g_data_dir + "/euroc_V1_01_micro/mav0";
+  const AslStereoSequence euroc = loadAslStereo(mav0);
+  TempDir dir;
+  const Eigen::Isometry3d T_cn_cnm1 = euroc.right.T_body_sensor.inverse() * euroc.left.T_body_sensor;
+  std::ofstream(dir.path + "/camchain-imucam.yaml")
+      << kalibrCamera("cam0", euroc.left, nullptr) << kalibrCamera("cam1", euroc.right, &T_cn_cnm1);
+  ASSERT_EQ(system(("mkdir -p '" + dir.path + "/cam0' '" + dir.path + "/cam1'").c_str()), 0);
+  for (int k = 0; k < 5; ++k) {
+    const std::string stamp = std::to_string(euroc.stamps_ns[k]), late = std::to_string(euroc.stamps_ns[k] + 300000);
+    ASSERT_EQ(symlink(euroc.left_files[k].c_str(), (dir.path + "/cam0/" + stamp + ".png").c_str()), 0);
+    ASSERT_EQ(symlink(euroc.right_files[k].c_str(), (dir.path + "/cam1/" + late + ".png").c_str()), 0);
+  }
+  KalibrSources src;
+  src.camchain_yaml = dir.path + "/camchain-imucam.yaml";
+  src.left_dir = dir.path + "/cam0";
+  src.right_dir = dir.path + "/cam1";
+  src.imu_csv = mav0 + "/imu0/data.csv";
+  const AslStereoSequence kalibr = loadKalibrStereo(src);
+  ASSERT_EQ(kalibr.stamps_ns.size(), 5u);
+  for (int k = 0; k < 5; ++k) EXPECT_EQ(kalibr.stamps_ns[k], euroc.stamps_ns[k]);
+  EXPECT_EQ(kalibr.imu.size(), euroc.imu.size());
+  const RectifiedPair a = rectifyAslPair(euroc.left, euroc.right), b = rectifyAslPair(kalibr.left, kalibr.right);
+  EXPECT_NEAR(a.baseline_m, b.baseline_m, 1e-9);
+  for (int i = 0; i < 12; ++i) {
+    EXPECT_NEAR(a.left.P.val[i], b.left.P.val[i], 1e-6);
+    EXPECT_NEAR(a.right.P.val[i], b.right.P.val[i], 1e-6);
+  }
+  for (int i = 0; i < 9; ++i) EXPECT_NEAR(a.left.R.val[i], b.left.R.val[i], 1e-9);
+  EXPECT_LT((a.T_body_rectleft.matrix() - b.T_body_rectleft.matrix()).norm(), 1e-9);
+  EXPECT_LT((baseFromBody(euroc).matrix() - baseFromBody(kalibr).matrix()).norm(), 1e-9);
+
+  // What Kalibr can write and the converter cannot use is refused by name.
+  auto error = [&](const std::string& yaml) {
+    std::ofstream(dir.path + "/bad.yaml") << yaml;
+    KalibrSources bad = src;
+    bad.camchain_yaml = dir.path + "/bad.yaml";
+    try {
+      loadKalibrStereo(bad);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(error(kalibrCamera("cam0", euroc.left, nullptr) + kalibrCamera("cam1", euroc.right, nullptr)).find("cam1.T_cn_cnm1"),
+            std::string::npos);
+  std::string fisheye = kalibrCamera("cam0", euroc.left, nullptr) + kalibrCamera("cam1", euroc.right, &T_cn_cnm1);
+  fisheye.replace(fisheye.find("radtan"), 6, "equidistant");
+  EXPECT_NE(error(fisheye).find("cam0.distortion_model"), std::string::npos) << error(fisheye);
+  EXPECT_NE(error("cam0: [1, 2").find("bad.yaml"), std::string::npos);
 }
 
 TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {

@@ -1,6 +1,7 @@
 #include "stereo_terrain_mapping/core/stereo/euroc_dataset.h"
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -72,8 +73,9 @@ AslCamera readCamera(const std::string& dir) {
   return cam;
 }
 
-// data.csv: "timestamp [ns],filename" after a '#' header line.
-std::map<int64_t, std::string> readImageList(const std::string& dir) {
+}  // namespace
+
+std::map<int64_t, std::string> readAslImageList(const std::string& dir) {
   const std::string file = dir + "/data.csv";
   std::ifstream in(file);
   if (!in) throw fail(file, "cannot open");
@@ -95,15 +97,15 @@ std::map<int64_t, std::string> readImageList(const std::string& dir) {
   return out;
 }
 
-std::vector<AslImu> readImu(const std::string& dir) {
-  const std::string file = dir + "/data.csv";
+std::vector<AslImu> readAslImuCsv(const std::string& file) {
   std::ifstream in(file);
-  if (!in) return {};
+  if (!in) throw fail(file, "cannot open");
   std::vector<AslImu> out;
   std::string line;
   int line_no = 0;
   while (std::getline(in, line)) {
     ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty() || line[0] == '#') continue;
     std::stringstream ss(line);
     std::string cell;
@@ -127,15 +129,13 @@ std::vector<AslImu> readImu(const std::string& dir) {
   return out;
 }
 
-}  // namespace
-
 AslStereoSequence loadAslStereo(const std::string& mav0_dir) {
   AslStereoSequence seq;
   seq.mav0_dir = mav0_dir;
   seq.left = readCamera(mav0_dir + "/cam0");
   seq.right = readCamera(mav0_dir + "/cam1");
-  const std::map<int64_t, std::string> left = readImageList(mav0_dir + "/cam0");
-  const std::map<int64_t, std::string> right = readImageList(mav0_dir + "/cam1");
+  const std::map<int64_t, std::string> left = readAslImageList(mav0_dir + "/cam0");
+  const std::map<int64_t, std::string> right = readAslImageList(mav0_dir + "/cam1");
   for (const auto& l : left) {
     const auto r = right.find(l.first);
     if (r == right.end()) continue;  // EuRoC's cameras are triggered together: same stamp or no pair
@@ -149,7 +149,7 @@ AslStereoSequence loadAslStereo(const std::string& mav0_dir) {
     imu_yaml.close();
     cv::FileStorage fs = openYaml(mav0_dir + "/imu0/sensor.yaml");
     seq.T_body_imu = readTBS(fs, mav0_dir + "/imu0/sensor.yaml");
-    seq.imu = readImu(mav0_dir + "/imu0");
+    if (std::ifstream(mav0_dir + "/imu0/data.csv")) seq.imu = readAslImuCsv(mav0_dir + "/imu0/data.csv");
   }
   return seq;
 }
@@ -185,6 +185,33 @@ RectifiedPair rectifyAslPair(const AslCamera& left, const AslCamera& right) {
   out.T_body_rectleft = left.T_body_sensor;
   out.T_body_rectleft.linear() = left.T_body_sensor.linear() * R1e.transpose();
   return out;
+}
+
+Eigen::Isometry3d baseFromBody(const AslStereoSequence& seq) {
+  const Eigen::Matrix3d R_body_left = seq.left.T_body_sensor.linear();
+  Eigen::Vector3d up = -R_body_left.col(1);  // image up, without an IMU
+  if (!seq.imu.empty()) {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    int n = 0;
+    for (const AslImu& s : seq.imu) {
+      if (s.t_ns > seq.imu.front().t_ns + 500000000) break;
+      sum += s.linear_acceleration;
+      ++n;
+    }
+    // At rest the accelerometer measures the reaction to gravity: up, in the IMU's frame.
+    if (sum.norm() > 0.0) up = (seq.T_body_imu.linear() * (sum / n)).normalized();
+  }
+  up.normalize();
+  Eigen::Vector3d forward = R_body_left.col(2) - R_body_left.col(2).dot(up) * up;
+  if (forward.norm() < 1e-6) forward = R_body_left.col(0) - R_body_left.col(0).dot(up) * up;  // looking straight down
+  forward.normalize();
+  Eigen::Matrix3d R_body_base;
+  R_body_base.col(0) = forward;
+  R_body_base.col(1) = up.cross(forward);
+  R_body_base.col(2) = up;
+  Eigen::Isometry3d T_base_body = Eigen::Isometry3d::Identity();
+  T_base_body.linear() = R_body_base.transpose();
+  return T_base_body;
 }
 
 }  // namespace stm

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -50,5 +51,20 @@ struct RectifiedPair {
   Eigen::Isometry3d T_body_rectleft = Eigen::Isometry3d::Identity();  // the rectified left camera in the body
 };
 RectifiedPair rectifyAslPair(const AslCamera& left, const AslCamera& right);
+
+// Timestamp (ns) -> image path from an ASL folder's data.csv ("timestamp [ns],filename", '#' header);
+// throws naming the file and line on a malformed one.
+std::map<int64_t, std::string> readAslImageList(const std::string& dir);
+
+// An IMU csv in EuRoC's / Kalibr's columns (t [ns], w_x, w_y, w_z [rad/s], a_x, a_y, a_z [m/s^2]); throws
+// naming the file and line when it cannot be read or a row is malformed.
+std::vector<AslImu> readAslImuCsv(const std::string& file);
+
+// A REP-103 base_link for the sequence's body frame, which need not be one (EuRoC's has x up): T_base_body,
+// a rotation. z is up at the start: the mean specific force over the IMU's first half second (datasets
+// start at rest; EuRoC V1_01's body sits 22 deg off its x axis there), or the left camera's image up
+// without an IMU; x is the left camera's optical axis projected onto the plane normal to z (forward);
+// y = z x x.
+Eigen::Isometry3d baseFromBody(const AslStereoSequence& seq);
 
 }  // namespace stm
