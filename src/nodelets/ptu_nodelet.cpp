@@ -2,7 +2,8 @@
 // (paper section IV-C). Thin: reads parameters and messages, runs the ROS-free driver and gaze controller in
 // a control thread at the unit's rate, and publishes what the unit reports.
 //
-// In: imu/data (the attitude and rate, orientation required, moved into ~base_frame through tf), ptu/cmd (JointState, manual positioning:
+// In: imu/data (the attitude and rate, moved into ~base_frame through tf; without an orientation, REP-145's
+// covariance[0] = -1, the attitude comes from its gyro and accelerometer through stm::AttitudeFilter), ptu/cmd (JointState, manual positioning:
 // suspends compensation for ~manual_timeout). Out: ptu/joint_states stamped when the unit read its encoders,
 // tf ptu_base_link -> ptu_pan_link -> ptu_tilt_link with ~publish_tf (else robot_state_publisher's job), diagnostics. The serial link is reopened, with
 // back-off, whenever it fails; resolution and limits are read again each time.
@@ -26,6 +27,7 @@
 #include <tf2_ros/transform_listener.h>
 
 #include "stereo_terrain_mapping/PtuConfig.h"
+#include "stereo_terrain_mapping/core/common/attitude_filter.h"
 #include "stereo_terrain_mapping/core/common/steady_clock.h"
 #include "stereo_terrain_mapping/core/ptu/gaze_controller.h"
 #include "stereo_terrain_mapping/core/ptu/imu_mounting.h"
@@ -92,6 +94,9 @@ class PtuNodelet : public nodelet::Nodelet {
   std::string link_error_, why_holding_;
   uint64_t cycles_ = 0, failed_exchanges_ = 0, reconnects_ = 0, connects_ = 0, bad_imu_ = 0, bad_cmd_ = 0;
   uint64_t imu_time_jumps_ = 0;
+  // For an IMU that gives rates and accelerations only.
+  AttitudeFilter attitude_filter_;
+  std::string attitude_source_ = "none yet";
   double round_trip_ms_ = 0.0, cycle_rate_ = 0.0;
   PtuJointReading last_reading_;
   std::size_t timeouts_ = 0, error_replies_ = 0, dropped_bytes_ = 0;
@@ -219,18 +224,36 @@ void PtuNodelet::imuCb(const sensor_msgs::ImuConstPtr& imu) {
 void PtuNodelet::imuCbUnguarded(const sensor_msgs::ImuConstPtr& imu) {
   const auto& o = imu->orientation;
   const auto& w = imu->angular_velocity;
-  const Eigen::Quaterniond q(o.w, o.x, o.y, o.z);
+  const auto& a = imu->linear_acceleration;
+  Eigen::Quaterniond q(o.w, o.x, o.y, o.z);
   std::lock_guard<std::mutex> lock(mutex_);
-  // REP-145: covariance[0] = -1 says the IMU has no orientation estimate.
-  if (imu->orientation_covariance[0] == -1.0 || !std::isfinite(q.norm()) || std::abs(q.norm() - 1.0) > 0.01 ||
-      !std::isfinite(w.x) || !std::isfinite(w.y) || !std::isfinite(w.z)) {
+  const bool went_back = have_imu_ && imu->header.stamp < last_imu_stamp_;
+  const bool rate_ok = std::isfinite(w.x) && std::isfinite(w.y) && std::isfinite(w.z);
+  // REP-145: covariance[0] = -1 says the IMU has no orientation estimate: roll and pitch from its
+  // accelerometer, yaw from its gyro (stm::AttitudeFilter).
+  if (imu->orientation_covariance[0] == -1.0 && rate_ok) {
+    if (went_back) attitude_filter_.reset();
+    if (!attitude_filter_.update(imu->header.stamp.toSec(), Eigen::Vector3d(w.x, w.y, w.z), Eigen::Vector3d(a.x, a.y, a.z)) ||
+        !attitude_filter_.initialised()) {
+      ++bad_imu_;
+      NODELET_WARN_THROTTLE(5.0, "ptu: imu/data has no orientation and its acceleration (%.2f m/s^2) is no gravity to "
+                                 "level from yet: dropped (%lu so far)",
+                            std::sqrt(a.x * a.x + a.y * a.y + a.z * a.z), static_cast<unsigned long>(bad_imu_));
+      return;
+    }
+    q = attitude_filter_.orientation();
+    attitude_source_ = "gyro and accelerometer (attitude filter)";
+  } else if (imu->orientation_covariance[0] == -1.0 || !std::isfinite(q.norm()) || std::abs(q.norm() - 1.0) > 0.01 ||
+             !rate_ok) {
     ++bad_imu_;
     NODELET_WARN_THROTTLE(5.0, "ptu: imu/data without a usable orientation (|q| = %.3f, covariance[0] = %.1f) or "
                                "with a non-finite rate: dropped (%lu so far)",
                           q.norm(), imu->orientation_covariance[0], static_cast<unsigned long>(bad_imu_));
     return;
+  } else {
+    attitude_source_ = "IMU orientation";
   }
-  if (have_imu_ && imu->header.stamp < last_imu_stamp_) {
+  if (went_back) {
     ++imu_time_jumps_;
     heading_reset_ = true;
     NODELET_WARN("ptu: imu/data went back in time by %.3f s (a bag looped?): the gaze heading restarts",
@@ -470,6 +493,7 @@ void PtuNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   stat.add("reply timeouts", timeouts_);
   stat.add("error replies", error_replies_);
   stat.add("noise bytes dropped", dropped_bytes_);
+  stat.add("attitude from", attitude_source_);
   stat.add("bad imu messages", bad_imu_);
   stat.add("callback errors", callback_errors_.load());
   stat.add("imu messages without a mounting tf", imu_without_tf_);

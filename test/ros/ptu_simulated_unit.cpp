@@ -1,7 +1,7 @@
 // The PTU nodelet against the simulated unit on a pseudo-terminal, hosted by this test: it starts with the
 // device missing (the nodelet retries), compensates a pitched body from imu/data, follows ptu/cmd, holds
-// the nominal joints when the IMU stops, drops bad IMU messages, and survives the unit being power-cycled
-// under it (reconnects, re-reads the limits, resumes). The joint states it publishes are checked against the
+// the nominal joints when the IMU stops, drops bad IMU messages, survives the unit being power-cycled
+// under it (reconnects, re-reads the limits, resumes), and compensates from an IMU without an orientation. The joint states it publishes are checked against the
 // simulator's own axis positions.
 #include <unistd.h>
 
@@ -68,9 +68,18 @@ class PtuSimulatedUnit : public ::testing::Test {
           m->header.stamp = ros::Time::now();
           m->header.frame_id = "base_link";
           const Eigen::Quaterniond q(Eigen::AngleAxisd(pitch_, Eigen::Vector3d::UnitY()));
-          m->orientation.w = q.w();
-          m->orientation.y = q.y();
-          m->orientation.x = bad_imu_ ? NAN : 0.0;
+          if (no_orientation_) {
+            // A bare IMU (REP-145): rates and the specific force of a still body only.
+            m->orientation_covariance[0] = -1.0;
+            const Eigen::Vector3d f = q.conjugate() * Eigen::Vector3d(0.0, 0.0, 9.80665);
+            m->linear_acceleration.x = f.x();
+            m->linear_acceleration.y = f.y();
+            m->linear_acceleration.z = f.z();
+          } else {
+            m->orientation.w = q.w();
+            m->orientation.y = q.y();
+            m->orientation.x = bad_imu_ ? NAN : 0.0;
+          }
           pub_imu_.publish(m);
         }
         rate.sleep();
@@ -116,7 +125,7 @@ class PtuSimulatedUnit : public ::testing::Test {
   ros::Subscriber sub_joints_, sub_diag_;
   ros::Publisher pub_imu_, pub_cmd_;
   std::thread imu_thread_;
-  std::atomic<bool> stop_imu_{false}, imu_on_{false}, bad_imu_{false};
+  std::atomic<bool> stop_imu_{false}, imu_on_{false}, bad_imu_{false}, no_orientation_{false};
   std::atomic<double> pitch_{0.0};
   std::unique_ptr<tf2_ros::Buffer> tf_;
   std::unique_ptr<tf2_ros::TransformListener> listener_;
@@ -205,6 +214,17 @@ TEST_F(PtuSimulatedUnit, CompensatesFollowsCommandsAndSurvivesAPowerCycle) {
   imu_on_ = false;
   ASSERT_TRUE(waitFor([this] { return diag_["mode"] == "holding"; }, 15.0));
   ASSERT_TRUE(waitFor([this] { return jointsAt(0.0, 25.0 * kDeg, 0.2 * kDeg); }, 10.0));
+  EXPECT_EQ(diag_["attitude from"], "IMU orientation");
+
+  // An IMU that gives rates and accelerations only (orientation covariance[0] = -1): the attitude from its
+  // accelerometer (stm::AttitudeFilter) compensates the same pitch.
+  no_orientation_ = true;
+  imu_on_ = true;
+  ASSERT_TRUE(waitFor([this] { return diag_["mode"] == "compensating"; }, 10.0)) << message_;
+  ASSERT_TRUE(waitFor([this] { return jointsAt(0.0, 31.0 * kDeg, 0.2 * kDeg); }, 10.0))
+      << "tilt " << (joints_ ? joints_->position[1] / kDeg : NAN) << " deg";
+  ASSERT_TRUE(waitFor([this] { return diag_["attitude from"] == "gyro and accelerometer (attitude filter)"; }, 5.0))
+      << diag_["attitude from"];
 }
 
 }  // namespace
