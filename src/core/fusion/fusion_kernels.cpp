@@ -124,9 +124,16 @@ int AccumulateIcpRow(const IcpRow& r, float* sums, int* overlap) {
     const V dy = hn::Sub(py, hn::GatherIndex(df, r.model_vertices, mbase1));
     const V dz = hn::Sub(pz, hn::GatherIndex(df, r.model_vertices, mbase2));
     m = hn::And(m, hn::Le(hn::MulAdd(dx, dx, hn::MulAdd(dy, dy, hn::Mul(dz, dz))), hn::Set(df, r.gate2)));
-    V wnx, wny, wnz;
-    transform(r.R_wc, nullptr, ncx, ncy, ncz, &wnx, &wny, &wnz);
-    m = hn::And(m, hn::Ge(hn::MulAdd(wnx, nx, hn::MulAdd(wny, ny, hn::Mul(wnz, nz))), hn::Set(df, r.cos_gate)));
+    if (r.agree_n2 > 0.0f) {
+      const V e = hn::MulAdd(nx, dx, hn::MulAdd(ny, dy, hn::Mul(nz, dz)));
+      const V z2 = hn::Mul(vz, vz);
+      const V var = hn::MulAdd(hn::Mul(hn::Set(df, r.agree_k2), z2), z2, hn::Set(df, r.agree_floor2));
+      m = hn::And(m, hn::Le(hn::Mul(e, e), hn::Mul(hn::Set(df, r.agree_n2), var)));
+    } else {
+      V wnx, wny, wnz;
+      transform(r.R_wc, nullptr, ncx, ncy, ncz, &wnx, &wny, &wnz);
+      m = hn::And(m, hn::Ge(hn::MulAdd(wnx, nx, hn::MulAdd(wny, ny, hn::Mul(wnz, nz))), hn::Set(df, r.cos_gate)));
+    }
     if (hn::AllFalse(df, m)) continue;
     count += static_cast<int>(hn::CountTrue(df, m));
     // Linearised about the camera centre: p' = c + R(w) (p - c) + t.

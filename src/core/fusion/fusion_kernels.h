@@ -39,6 +39,10 @@ struct IcpRow {
   int model_cols, model_rows, model_step;
   float gate2, cos_gate;  // squared distance gate (m^2), cosine of the angle gate
   float noise_floor2, noise_k2;  // residual variance floor^2 + k^2 z^4 (m^2, 1/m^2); k2 = 0: unweighted
+  // Agreement instead of the angle gate (agree_n2 > 0): a pair counts when its point-to-plane residual is
+  // within sqrt(agree_n2) sigmas of the depth's noise, sigma^2 = agree_floor2 + agree_k2 z^4, whatever the
+  // current pixel's normal (at stereo's noise the frame's own normals are too noisy to gate on).
+  float agree_n2 = 0.0f, agree_floor2 = 0.0f, agree_k2 = 0.0f;
 };
 
 // Adds the row's sums to sums[28] and the pixels that found a model surface where they project (before

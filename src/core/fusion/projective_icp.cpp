@@ -43,8 +43,10 @@ void addRowSums(const float s[28], int count, Accumulator* acc) {
   acc->count += count;
 }
 
+// agree_sigmas > 0: the statistics pass (see fusion_kernels::IcpRow::agree_n2), unweighted.
 Accumulator accumulate(const SurfaceLevel& cur, const SurfaceLevel& mod, const Eigen::Isometry3f& T_wc,
-                       const Eigen::Isometry3f& T_mw, float dist_gate, float cos_gate, int stride, double noise_floor_m, double noise_k) {
+                       const Eigen::Isometry3f& T_mw, float dist_gate, float cos_gate, int stride, double noise_floor_m,
+                       double noise_k, double agree_sigmas = 0.0) {
   const int rows = cur.vertices.rows, cols = cur.vertices.cols;
   const int stripes = std::max(1, std::min(rows, 16));
   std::vector<Accumulator> parts(stripes);
@@ -73,6 +75,12 @@ Accumulator accumulate(const SurfaceLevel& cur, const SurfaceLevel& mod, const E
   row.gate2 = dist_gate * dist_gate;
   row.noise_floor2 = static_cast<float>(noise_floor_m * noise_floor_m);
   row.noise_k2 = static_cast<float>(noise_k * noise_k);
+  if (agree_sigmas > 0.0) {
+    row.agree_n2 = static_cast<float>(agree_sigmas * agree_sigmas);
+    row.agree_floor2 = row.noise_floor2;
+    row.agree_k2 = row.noise_k2;
+    row.noise_floor2 = row.noise_k2 = 0.0f;  // unweighted: inliers and rms in metres
+  }
   row.cos_gate = cos_gate;
   cv::parallel_for_(cv::Range(0, stripes), [&](const cv::Range& range) {
     fusion_kernels::IcpRow r = row;
@@ -220,8 +228,11 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
   }
   // The finest level's statistics describe the pose returned: recompute them there.
   if (result.solved) {
+    // Inliers: the pairs whose residual agrees with the depth's noise model (within agreement_sigmas), so
+    // that noisier depth (stereo's at 2-3 m, a real camera's) is not judged by the clean depth's gates.
     const Accumulator acc = accumulate(current.level(0), model.levels[0], T.cast<float>(), T_mw, dist_gate, cos_gate,
-                                       config_.icp_fine_stride, 0.0, 0.0);  // unweighted: inliers and rms in metres
+                                       config_.icp_fine_stride, config_.icp_noise_floor_m, config_.depth_noise_k,
+                                       config_.icp_agreement_sigmas);
     result.inliers = acc.count;
     result.overlap = acc.overlap;
     result.rms_m = acc.count ? std::sqrt(acc.r2 / acc.count) : 0.0;

@@ -29,6 +29,11 @@ struct FusionConfig {
   // do not outvote near ones (0 = unweighted, KinFu's). The ROS layer sets it from camera_info's baseline.
   double depth_noise_k = 0.0052;
   double icp_noise_floor_m = 0.005;   // the model's part of a residual's noise: about a voxel
+  // A frame's inliers (min_inlier_fraction, the cross-check's fit): the pixels on the model whose
+  // point-to-plane residual is within this many sigmas of that noise model, after ICP. Not the pair gates
+  // above: at stereo's noise the frame's own normals fail the angle gate (the synthetic stairs rendered with
+  // withRealCameraEffects: 22 % of the pixels passed it at the true pose, and every frame was lost).
+  double icp_agreement_sigmas = 3.0;
   // Pixel step at the finest level: 2 uses a quarter of the pixels (still ~70k pairs at 640x480), which
   // costs 0.1 mm ATE on 7-Scenes and saves three quarters of the finest iterations.
   int icp_fine_stride = 2;
