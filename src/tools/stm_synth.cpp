@@ -30,7 +30,7 @@ void usage() {
   std::cerr << "usage: stm_synth --out DIR [--scene flat|stairs|stepping_stones|rocks] [--seed N] [--frames N]\n"
                "                 [--rate HZ] [--width W] [--height H] [--focal F] [--baseline M]\n"
                "                 [--calibration FILE] [--bag FILE | --no-bag] [--no-frame-files] [--joint-states-only]\n"
-               "                 [--ptu-compensation K]\n";
+               "                 [--ptu-compensation K] [--real-camera]\n";
 }
 
 }  // namespace
@@ -59,6 +59,7 @@ int main(int argc, char** argv) {
       else if (a == "--no-frame-files") frame_files = false;
       else if (a == "--joint-states-only") joint_tf = false;
       else if (a == "--ptu-compensation") config.trot.ptu_compensation = std::stod(next());
+      else if (a == "--real-camera") config.renderer = stm::withRealCameraEffects(config.renderer);
       else if (a == "-h" || a == "--help") {
         usage();
         return 0;

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
 #include "stereo_terrain_mapping/core/synthetic/synthetic_sequence.h"
 
@@ -212,6 +213,56 @@ TEST(SyntheticDeterminism, SameSeedSameImagesOtherSeedOtherImages) {
   EXPECT_EQ(cv::norm(fa.left, fb.left, cv::NORM_INF), 0.0);
   EXPECT_EQ(cv::norm(fa.right, fb.right, cv::NORM_INF), 0.0);
   EXPECT_GT(cv::norm(fa.left, fc.left, cv::NORM_L1) / fa.left.total(), 5.0);
+}
+
+TEST(SyntheticRealCamera, EachEffectIsTheSizeItIsConfigured) {
+  // The flat scene, one frame rendered clean and with each effect alone: the effect's own signature.
+  SequenceConfig c = smallConfig(SceneType::kFlat);
+  c.renderer.noise_sigma = 0.0;
+  const StereoFrame clean = SyntheticSequence(c).renderFrame(2);
+  auto render = [&c](void (*set)(RendererConfig*)) {
+    SequenceConfig e = c;
+    set(&e.renderer);
+    return SyntheticSequence(e).renderFrame(2);
+  };
+  const int w = c.renderer.camera.width, h = c.renderer.camera.height;
+  auto mean = [](const cv::Mat& m, const cv::Rect& r) { return cv::mean(m(r))[0]; };
+  const cv::Rect centre(w / 2 - 20, h / 2 - 20, 40, 40), corner(0, 0, 30, 30);
+  // Vignetting 0.3: the corner keeps 1 - 0.3 * (r / r_corner)^2 of its light, the centre all of it.
+  const StereoFrame vig = render([](RendererConfig* r) { r->vignetting = 0.3; });
+  EXPECT_NEAR(mean(vig.left, centre) / mean(clean.left, centre), 1.0, 0.005);
+  EXPECT_NEAR(mean(vig.left, corner) / mean(clean.left, corner), 0.72, 0.02);
+  // Blur: the image's high frequencies (its Laplacian) drop; its mean does not.
+  const StereoFrame blur = render([](RendererConfig* r) { r->blur_sigma_px = 0.8; });
+  auto sharpness = [](const cv::Mat& m) {
+    cv::Mat lap;
+    cv::Laplacian(m, lap, CV_64F);
+    return cv::norm(lap, cv::NORM_L2) / std::sqrt(static_cast<double>(m.total()));
+  };
+  EXPECT_LT(sharpness(blur.left), 0.7 * sharpness(clean.left));
+  EXPECT_NEAR(mean(blur.left, centre), mean(clean.left, centre), 1.0);
+  // Shot noise 0.05: the difference to the clean image has variance 0.05 per grey level of signal.
+  const StereoFrame shot = render([](RendererConfig* r) { r->shot_noise = 0.05; });
+  cv::Mat diff, clean_f;
+  cv::subtract(shot.left, clean.left, diff, cv::noArray(), CV_64F);
+  clean.left.convertTo(clean_f, CV_64F);
+  cv::Scalar m, sd;
+  cv::meanStdDev(diff(centre), m, sd);
+  EXPECT_NEAR(sd[0] * sd[0] / mean(clean.left, centre), 0.05, 0.012);
+  // The rectification error: the right image moves 0.2 rows down; the left does not change.
+  const StereoFrame row = render([](RendererConfig* r) { r->right_row_error_px = 0.2; });
+  EXPECT_EQ(cv::norm(row.left, clean.left, cv::NORM_INF), 0.0);
+  // Row v of the shifted image against rows v and v-1 of the clean one: 0.8 and 0.2 of the way.
+  double best_err = 1e9, best_shift = -1.0;
+  for (double t = 0.0; t <= 0.5 + 1e-9; t += 0.05) {
+    double err = 0.0;
+    for (int v = 50; v < h - 50; ++v)
+      for (int u = 50; u < w - 50; u += 3)
+        err += std::abs(row.right.at<uint8_t>(v, u) -
+                        ((1 - t) * clean.right.at<uint8_t>(v, u) + t * clean.right.at<uint8_t>(v - 1, u)));
+    if (err < best_err) best_err = err, best_shift = t;
+  }
+  EXPECT_NEAR(best_shift, 0.2, 0.051);
 }
 
 TEST(SyntheticTexture, IsNotPeriodic) {

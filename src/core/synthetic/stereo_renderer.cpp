@@ -6,6 +6,7 @@
 #include <random>
 
 #include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
 
 namespace stm {
 
@@ -78,34 +79,55 @@ double StereoRenderer::radiance(const Eigen::Vector3d& p) const {
   return 230.0 * scene_.albedo(p.x(), p.y(), p.z()) * shading;
 }
 
-void StereoRenderer::renderView(const Eigen::Isometry3d& T_map_cam, double gain, double offset,
+void StereoRenderer::renderView(const Eigen::Isometry3d& T_map_cam, double gain, double offset, double row_shift_px,
                                 uint64_t noise_seed, cv::Mat* image, cv::Mat* depth) const {
   const PinholeCamera& cam = config_.camera;
-  image->create(cam.height, cam.width, CV_8UC1);
+  // The light that reaches the sensor, in grey levels, before noise and quantisation.
+  cv::Mat signal(cam.height, cam.width, CV_64FC1);
   if (depth) depth->create(cam.height, cam.width, CV_32FC1);
   const Eigen::Matrix3d R = T_map_cam.linear();
   const Eigen::Vector3d o = T_map_cam.translation();
   const float nan = std::numeric_limits<float>::quiet_NaN();
+  // Vignetting: 1 - v (r / r_corner)^2.
+  const double r_corner2 = std::pow(0.5 * cam.width, 2) + std::pow(0.5 * cam.height, 2);
   cv::parallel_for_(cv::Range(0, cam.height), [&](const cv::Range& rows) {
     for (int v = rows.start; v < rows.end; ++v) {
-      // One generator per row, seeded by (frame, camera, row): output independent of the thread split.
-      std::mt19937 rng(static_cast<uint32_t>(noise_seed * 1000003ULL + static_cast<uint64_t>(v) * 7919ULL));
-      std::normal_distribution<double> noise(0.0, config_.noise_sigma);
-      uint8_t* img_row = image->ptr<uint8_t>(v);
+      double* row = signal.ptr<double>(v);
       float* depth_row = depth ? depth->ptr<float>(v) : nullptr;
       for (int u = 0; u < cam.width; ++u) {
-        const Eigen::Vector3d ray_C = cam.ray(u, v);
+        // A row error renders what a perfectly rectified camera sees row_shift_px rows higher.
+        const Eigen::Vector3d ray_C = cam.ray(u, v - row_shift_px);
         const double ray_norm = ray_C.norm();
         const Eigen::Vector3d dir = R * (ray_C / ray_norm);
         const double t = castRay(o, dir);
         double value = 0.0;
         if (t > 0.0) {
-          value = gain * radiance(o + t * dir) + offset;
+          value = gain * radiance(o + t * dir);
+          if (config_.vignetting > 0.0)
+            value *= 1.0 - config_.vignetting * (std::pow(u - cam.cx, 2) + std::pow(v - cam.cy, 2)) / r_corner2;
+          value += offset;
           if (depth_row) depth_row[u] = static_cast<float>(t / ray_norm);  // optical z = range / |ray(z=1)|
         } else if (depth_row) {
           depth_row[u] = nan;
         }
-        value += noise(rng);
+        row[u] = value;
+      }
+    }
+  });
+  if (config_.blur_sigma_px > 0.0) cv::GaussianBlur(signal, signal, cv::Size(0, 0), config_.blur_sigma_px);
+  image->create(cam.height, cam.width, CV_8UC1);
+  cv::parallel_for_(cv::Range(0, cam.height), [&](const cv::Range& rows) {
+    for (int v = rows.start; v < rows.end; ++v) {
+      // One generator per row, seeded by (frame, camera, row): output independent of the thread split.
+      std::mt19937 rng(static_cast<uint32_t>(noise_seed * 1000003ULL + static_cast<uint64_t>(v) * 7919ULL));
+      std::normal_distribution<double> noise(0.0, 1.0);
+      const double* row = signal.ptr<double>(v);
+      uint8_t* img_row = image->ptr<uint8_t>(v);
+      for (int u = 0; u < cam.width; ++u) {
+        const double sigma = config_.shot_noise > 0.0
+                                 ? std::sqrt(config_.noise_sigma * config_.noise_sigma + config_.shot_noise * std::max(0.0, row[u]))
+                                 : config_.noise_sigma;
+        const double value = row[u] + sigma * noise(rng);
         img_row[u] = static_cast<uint8_t>(std::clamp(std::lround(value), 0L, 255L));
       }
     }
@@ -116,9 +138,20 @@ StereoFrame StereoRenderer::render(const Eigen::Isometry3d& T_map_left, const Ei
                                    uint64_t frame_index) const {
   StereoFrame f;
   const uint64_t base = (static_cast<uint64_t>(config_.seed) << 32) ^ (frame_index * 2);
-  renderView(T_map_left, config_.left_gain, config_.left_offset, base, &f.left, &f.depth);
-  renderView(T_map_right, config_.right_gain, config_.right_offset, base + 1, &f.right, nullptr);
+  renderView(T_map_left, config_.left_gain, config_.left_offset, 0.0, base, &f.left, &f.depth);
+  renderView(T_map_right, config_.right_gain, config_.right_offset, config_.right_row_error_px, base + 1, &f.right,
+             nullptr);
   return f;
+}
+
+RendererConfig withRealCameraEffects(RendererConfig config) {
+  config.vignetting = 0.3;
+  config.blur_sigma_px = 0.8;
+  config.shot_noise = 0.05;
+  config.right_row_error_px = 0.2;
+  config.right_gain = 0.8;
+  config.right_offset = 15.0;
+  return config;
 }
 
 }  // namespace stm

@@ -21,7 +21,23 @@ struct RendererConfig {
   Eigen::Vector3d light_dir_map{0.35, 0.25, 1.0};  // towards the light; normalised on use
   double ambient = 0.35;
   uint32_t seed = 1;
+
+  // What real cameras add (all off by default; withRealCameraEffects() turns on a typical machine-vision
+  // pair's), in the order the light meets them: vignetting, the fraction of brightness lost in the image's
+  // corners (falling off with the squared distance from the centre); optical blur, a Gaussian of this sigma;
+  // then the sensor: shot noise, its variance this many grey levels per grey level of signal (on top of
+  // noise_sigma's read noise); and a residual rectification error, the right image this many rows lower
+  // than a perfect rectification would put it.
+  double vignetting = 0.0;
+  double blur_sigma_px = 0.0;
+  double shot_noise = 0.0;
+  double right_row_error_px = 0.0;
 };
+
+// config with a real pair's effects on: 30 % vignetting, 0.8 px blur, shot noise 0.05 (3.5 grey levels of
+// noise at 200 with the read noise), a 0.2 px rectification error, and the right camera exposed darker
+// still (gain 0.8, offset 15).
+RendererConfig withRealCameraEffects(RendererConfig config);
 
 struct StereoFrame {
   cv::Mat left;        // CV_8UC1
@@ -46,8 +62,8 @@ class StereoRenderer {
   double radiance(const Eigen::Vector3d& p_map) const;
 
  private:
-  void renderView(const Eigen::Isometry3d& T_map_cam, double gain, double offset, uint64_t noise_seed,
-                  cv::Mat* image, cv::Mat* depth) const;
+  void renderView(const Eigen::Isometry3d& T_map_cam, double gain, double offset, double row_shift_px,
+                  uint64_t noise_seed, cv::Mat* image, cv::Mat* depth) const;
 
   const TerrainScene& scene_;
   RendererConfig config_;
