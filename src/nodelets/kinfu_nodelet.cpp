@@ -99,6 +99,7 @@ void KinfuNodelet::reconfigureCb(stereo_terrain_mapping::KinfuConfig& c, uint32_
   f.depth_noise_k = c.depth_noise;
   f.icp_noise_floor_m = c.icp_noise_floor;
   f.icp_agreement_sigmas = c.icp_agreement_sigmas;
+  f.integration_noise_sigmas = c.integration_noise_sigmas;
   disparity_noise_px_ = c.disparity_noise;
   f.max_degenerate_directions = c.max_degenerate_directions;
   f.max_translation_per_frame_m = c.max_translation_per_frame;

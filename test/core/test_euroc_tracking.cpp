@@ -246,12 +246,12 @@ TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {
   EXPECT_LT(plane_std, 0.008);
   EXPECT_LT(floor_std, 0.015);
   EXPECT_EQ(tracked, static_cast<int>(seq.stamps_ns.size())) << first_failure;
-  // The goal is 3 mm and 0.2 deg; with the noise-weighted ICP the still camera moves 8.3 mm and
-  // 0.22 deg over the 95 frames (6.7 mm and 0.21 deg while the saturated window's wrong depth was kept;
-  // unweighted ICP: 10.3 mm, 0.29 deg; before the model-overlap test: 4 of 95 frames tracked). A wider
-  // truncation (6 cm) gives about 2 mm less, at the synthetic scenes' cost.
-  EXPECT_LT(max_t, 0.009);
-  EXPECT_LT(max_r, 0.25);
+  // The goal is 3 mm and 0.2 deg. Measured: 5.3 mm and 0.14 deg over the 95 frames, with each
+  // measurement updating the volume up to 3 of its noise sigmas behind it (integration_noise_sigmas; one
+  // 3 cm truncation: 8.9 mm and 0.23 deg; unweighted ICP: 10.3 mm; before the model-overlap test: 4 of 95
+  // frames tracked).
+  EXPECT_LT(max_t, 0.007);
+  EXPECT_LT(max_r, 0.2);
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 // the world model and the 7-Scenes trajectory.
 #include <algorithm>
 #include <cmath>
+#include <random>
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -212,6 +213,53 @@ TEST(DepthPyramid, NormalsAreSymmetricAboutACrease) {
       EXPECT_NEAR(l[2], r[2], 1e-6);
     }
   }
+}
+
+// A wall measured with noise two thirds of the truncation (stereo's 2 cm at 1.5 m against 3 cm), 60 frames:
+// with the band behind each measurement at 3 sigmas the fused surface is where the wall is; with one
+// truncation the short measurements drop out at the surface's voxels and the long ones do not, which moves
+// the surface away from the camera.
+TEST(TsdfVolume, NoisyDepthFusesUnbiasedWithTheNoiseBandBehind) {
+  const PinholeCamera cam = kinectCamera();
+  const double wall = 1.5, sigma = 0.02, trunc = 0.03, k = sigma / (wall * wall);
+  auto fusedCrossing = [&](double behind_k) {
+    TsdfVolume volume(256, 3.0, trunc, 128);
+    volume.reset(volume.originCentredAt(Eigen::Vector3d(0, 0, wall)));
+    std::mt19937 rng(5);
+    std::normal_distribution<float> noise(0.0f, static_cast<float>(sigma));
+    cv::Mat depth(cam.height, cam.width, CV_32FC1);
+    for (int f = 0; f < 60; ++f) {
+      for (int v = 0; v < depth.rows; ++v)
+        for (int u = 0; u < depth.cols; ++u) depth.at<float>(v, u) = static_cast<float>(wall) + noise(rng);
+      volume.integrate(depth, cam, Eigen::Isometry3d::Identity(), behind_k);
+    }
+    // The zero crossing of the interpolated field along the optical axis, averaged over a patch of rays.
+    double sum = 0.0;
+    int n = 0;
+    for (double x = -0.1; x <= 0.1; x += 0.02)
+      for (double y = -0.1; y <= 0.1; y += 0.02) {
+        float f_prev = 0.0f;
+        double z_prev = 0.0;
+        for (double z = wall - 0.1; z < wall + 0.1; z += 0.001) {
+          float f;
+          if (!volume.interpolate(Eigen::Vector3f(x, y, z), &f)) continue;
+          if (z_prev > 0.0 && f_prev > 0.0f && f <= 0.0f) {
+            sum += z_prev + 0.001 * f_prev / (f_prev - f);
+            ++n;
+            break;
+          }
+          f_prev = f;
+          z_prev = z;
+        }
+      }
+    EXPECT_GT(n, 50);
+    return n ? sum / n : 0.0;
+  };
+  const double banded = fusedCrossing(3.0 * k), kinfu = fusedCrossing(0.0);
+  std::printf("fused wall at %.1f mm with the 3-sigma band, %.1f mm with one truncation (truth %.1f mm)\n",
+              1000 * banded, 1000 * kinfu, 1000 * wall);
+  EXPECT_NEAR(banded, wall, 0.001);  // measured 0.3 mm
+  EXPECT_GT(kinfu - wall, 0.002) << "the bias the band removes";  // measured 3.3 mm
 }
 
 // A shift by k voxels along one axis, in either direction, keeps every voxel the two windows share,

@@ -28,7 +28,7 @@ void UpdateBrick(const BrickUpdate& p, const float* wx, const float* wy, const f
   const hn::Rebind<uint8_t, DF> d8;
   const int n = static_cast<int>(hn::Lanes(df));
   const auto zero = hn::Zero(df), one = hn::Set(df, 1.0f), half = hn::Set(df, 0.5f);
-  const auto near = hn::Set(df, 0.05f), minus_trunc = hn::Set(df, -p.trunc), inv_trunc = hn::Set(df, p.inv_trunc);
+  const auto near = hn::Set(df, 0.05f), inv_trunc = hn::Set(df, p.inv_trunc);
   const auto fx = hn::Set(df, p.fx), fy = hn::Set(df, p.fy), cx = hn::Set(df, p.cx), cy = hn::Set(df, p.cy);
   const auto cols = hn::Set(di, p.cols), rows = hn::Set(di, p.rows), stride = hn::Set(di, p.stride);
   const auto minus1 = hn::Set(di, -1);
@@ -58,9 +58,10 @@ void UpdateBrick(const BrickUpdate& p, const float* wx, const float* wy, const f
         const auto d = hn::GatherIndex(df, p.depth, index);
         m = hn::And(hn::RebindMask(df, mi), hn::Gt(d, zero));  // NaN fails the test
         const auto sdf = hn::Mul(hn::Sub(d, pcz), hn::Sqrt(hn::MulAdd(xn, xn, hn::MulAdd(yn, yn, one))));
-        m = hn::And(m, hn::Ge(sdf, minus_trunc));
+        const auto behind = hn::Max(hn::Set(df, p.trunc), hn::Mul(hn::Set(df, p.behind_k), hn::Mul(d, d)));
+        m = hn::And(m, hn::Ge(sdf, hn::Neg(behind)));
         if (hn::AllFalse(df, m)) continue;
-        const auto t_new = hn::Min(one, hn::Mul(sdf, inv_trunc));
+        const auto t_new = hn::Max(hn::Neg(one), hn::Min(one, hn::Mul(sdf, inv_trunc)));
         float* t_ptr = tsdf + row0 + i;
         uint8_t* w_ptr = weight + row0 + i;
         const auto t_old = hn::LoadU(df, t_ptr);

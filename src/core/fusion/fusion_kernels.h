@@ -15,10 +15,13 @@ struct BrickUpdate {
   int cols, rows, stride;
   float trunc, inv_trunc;     // truncation distance, m, and its inverse
   float max_weight;
+  // A measurement updates voxels up to max(trunc, behind_k d^2) behind it (d its depth; the value clamped
+  // at -1): behind_k = the noise model's k times the sigmas kept (0: trunc alone, KinFu's).
+  float behind_k = 0.0f;
 };
 
 // One 8^3 brick: voxel centres wx[i], wy[j], wz[k] (world, m), tsdf and weight in x-fastest order. Each
-// voxel that sees a measurement in front of it (or less than one truncation behind) takes the projective
+// voxel that sees a measurement in front of it (or less than the band behind it) takes the projective
 // distance into its running weighted average, as TsdfVolume::integrate documents.
 void updateBrick(const BrickUpdate& p, const float* wx, const float* wy, const float* wz, float* tsdf,
                  uint8_t* weight);

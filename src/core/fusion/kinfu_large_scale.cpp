@@ -117,7 +117,8 @@ std::string KinfuLargeScale::judge(const IcpResult& icp, const Eigen::Isometry3d
 
 void KinfuLargeScale::integrateAndPredict(FusionFrameResult* result) {
   auto t0 = std::chrono::steady_clock::now();
-  result->bricks_integrated = volume_->integrate(pyramid_.rawDepth(), camera_, T_world_camera_);
+  result->bricks_integrated = volume_->integrate(pyramid_.rawDepth(), camera_, T_world_camera_,
+                                                 config_.integration_noise_sigmas * config_.depth_noise_k);
   const Eigen::Vector3d target = targetPoint(T_world_camera_);
   if ((target - volume_->centre()).norm() > config_.shift_threshold_m) {
     volume_->shiftTo(volume_->originCentredAt(target), config_.world_min_weight,

@@ -122,7 +122,7 @@ bool TsdfVolume::interpolate(const Eigen::Vector3f& p_world, float* tsdf) const 
 }
 
 int TsdfVolume::integrate(const cv::Mat& depth_m, const PinholeCamera& camera,
-                          const Eigen::Isometry3d& T_world_camera) {
+                          const Eigen::Isometry3d& T_world_camera, double behind_k) {
   CV_Assert(depth_m.type() == CV_32FC1);
   ++frame_stamp_;
   work_list_.clear();
@@ -150,10 +150,12 @@ int TsdfVolume::integrate(const cv::Mat& depth_m, const PinholeCamera& camera,
           const float d = d_row[u];
           if (!(d > 0.0f)) continue;
           const Eigen::Vector3f ray_w = R_wc * Eigen::Vector3f((u - cx) * ifx, (v - cy) * ify, 1.0f);
-          // Samples no farther apart along the ray than half a brick.
-          const float band_length = 2.0f * trunc * ray_w.norm();
+          // From a truncation in front to the band behind, samples no farther apart along the ray than half
+          // a brick.
+          const float behind = std::max(trunc, static_cast<float>(behind_k) * d * d);
+          const float band_length = (trunc + behind) * ray_w.norm();
           const int samples = static_cast<int>(band_length / (0.5f * brick_m)) + 2;
-          const float dz = 2.0f * trunc / (samples - 1);
+          const float dz = (trunc + behind) / (samples - 1);
           for (int s = 0; s < samples; ++s) {
             const Eigen::Vector3f p = (C_w + ray_w * (d - trunc + s * dz)) * inv_voxel;
             const Eigen::Vector3i g(fastFloor(p.x()), fastFloor(p.y()), fastFloor(p.z()));
@@ -196,6 +198,7 @@ int TsdfVolume::integrate(const cv::Mat& depth_m, const PinholeCamera& camera,
   update.trunc = trunc;
   update.inv_trunc = 1.0f / trunc;
   update.max_weight = static_cast<float>(max_weight_);
+  update.behind_k = static_cast<float>(behind_k);
   cv::parallel_for_(cv::Range(0, static_cast<int>(work_list_.size())), [&](const cv::Range& range) {
     for (int w = range.start; w < range.end; ++w) {
       const int ti = work_list_[w];

@@ -79,6 +79,12 @@ struct FusionConfig {
   double volume_size_m = 3.0;
   int volume_resolution = 512;
   double truncation_m = 0.03;
+  // A measurement updates the voxels up to this many of its noise sigmas (depth_noise_k z^2) behind it when
+  // that is more than truncation_m (see TsdfVolume::integrate); 0: one truncation, KinFu's. Stereo's noise at
+  // 2 m (2 cm) is most of a 3 cm truncation, and dropping the short measurements biased the surface: EuRoC's
+  // still camera moved 8.9 mm with 0, 5.3 mm with 3 (6 cm truncation instead: 5.9 mm). Synthetic stairs
+  // bag RMSE 4.93 -> 4.78 mm, stones 9.30 -> 9.55 mm; 7-Scenes unchanged (a Kinect's noise is under it).
+  double integration_noise_sigmas = 3.0;
   int max_weight = 128;                    // running-average weight cap: old surface can still be revised
 
   // Pyramid level the model is ray cast at: 0 full resolution (KinFu), 1 half (the default): a quarter of

@@ -54,8 +54,13 @@ class TsdfVolume {
   // Clears everything and places the window.
   void reset(const Eigen::Vector3i& origin);
 
-  // Fuses one depth map (CV_32FC1 metres, 0 = missing). Returns the number of bricks updated.
-  int integrate(const cv::Mat& depth_m, const PinholeCamera& camera, const Eigen::Isometry3d& T_world_camera);
+  // Fuses one depth map (CV_32FC1 metres, 0 = missing). Returns the number of bricks updated. A measurement
+  // updates the voxels in front of it and up to max(truncation, behind_k d^2) behind it (d its depth, the
+  // stored value clamped at -1): with behind_k = 0 one truncation (KinFu). Noisy depth needs the wider band:
+  // a measurement more than a truncation short of the surface would otherwise leave the voxels at the
+  // surface unchanged while every long one updates them, a bias away from the camera.
+  int integrate(const cv::Mat& depth_m, const PinholeCamera& camera, const Eigen::Isometry3d& T_world_camera,
+                double behind_k = 0.0);
 
   // Moves the window. Every observed surface voxel (|tsdf| within one voxel of zero, weight >= min_weight)
   // of the slab that leaves is handed to on_leaving, then the slab is cleared; bricks left empty return
