@@ -47,14 +47,15 @@ add_library(stm_core
   src/core/calibration/camera_model.cpp
   src/core/calibration/marker_tracker.cpp
   src/core/capture/clock_mapper.cpp
+  src/core/common/attitude_filter.cpp
   src/core/common/bilateral_filter.cpp
   src/core/common/downstream_pacer.cpp
-  src/core/common/attitude_filter.cpp
   src/core/common/gravity_levelling.cpp
   src/core/common/imu_attitude_buffer.cpp
   src/core/common/output_path.cpp
   src/core/common/pfm_io.cpp
   src/core/common/speckle_filter.cpp
+  src/core/common/take_share_monitor.cpp
   src/core/fusion/depth_pyramid.cpp
   src/core/fusion/fusion_config.cpp
   src/core/fusion/fusion_kernels.cpp

@@ -318,18 +318,17 @@ double KinfuNodelet::cameraPeriod() {
 void KinfuNodelet::takeFrame(const ImageConstPtr& depth_msg, const CameraInfoConstPtr& info) {
   const ros::WallTime t0 = ros::WallTime::now();
   const double period = cameraPeriod(), stamp_s = depth_msg->header.stamp.toSec();
-  if (!taken_stamps_s_.empty() && stamp_s <= taken_stamps_s_.back()) taken_stamps_s_.clear();  // time went back
-  taken_stamps_s_.push_back(stamp_s);
-  while (stamp_s - taken_stamps_s_.front() > 2.0) taken_stamps_s_.pop_front();
-  const double span_s = stamp_s - taken_stamps_s_.front();
-  overloaded_ = period > 0.0 && span_s > 0.5 &&
-                static_cast<double>(taken_stamps_s_.size()) < 0.7 * (span_s / period + 1.0);
+  bool overloaded;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);  // the diagnostics read the share
+    overloaded = take_share_.addTaken(stamp_s, period);
+  }
   // This frame will most likely be tracked only when the last one found the mapping behind and the skips
   // in a row allow another: announce the next take after that much work.
   const bool expect_skip = skip_updates_when_behind_ && was_behind_ && skips_in_row_ < config_.max_skipped_model_updates &&
                            !tracked_only_ms_.empty();
   const RunningMedian& expected = expect_skip ? tracked_only_ms_ : full_frame_ms_;
-  if (!expected.empty() && overloaded_ && pub_ready_at_.getNumSubscribers() > 0) {
+  if (!expected.empty() && overloaded && pub_ready_at_.getNumSubscribers() > 0) {
     auto ready = boost::make_shared<std_msgs::Time>();
     const ros::WallTime at = t0 + ros::WallDuration(expected.median() / 1000.0);
     ready->data = ros::Time(at.sec, at.nsec);

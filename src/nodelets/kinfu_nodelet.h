@@ -12,7 +12,6 @@
 
 #include <atomic>
 #include <cmath>
-#include <deque>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -49,6 +48,7 @@
 #include "stereo_terrain_mapping/core/common/running_median.h"
 #include "stereo_terrain_mapping/core/common/steady_clock.h"
 #include "stereo_terrain_mapping/core/common/output_path.h"
+#include "stereo_terrain_mapping/core/common/take_share_monitor.h"
 #include "stereo_terrain_mapping/core/fusion/gyro_integrator.h"
 #include "stereo_terrain_mapping/core/fusion/kinfu_large_scale.h"
 #include "stereo_terrain_mapping/core/fusion/odometry_estimate.h"
@@ -164,8 +164,7 @@ class KinfuNodelet : public nodelet::Nodelet {
   // fewer than 70 % of the camera's frames. A mapping that keeps up (or nearly: the odd frame missed) has
   // nothing to pace, and stereo then starts each pair as it comes; paced, on the 2-core VM at rate 1.0
   // where the mapping misses a frame now and then, it took 128-136 of 150 frames instead of 148-150.
-  std::deque<double> taken_stamps_s_;
-  bool overloaded_ = false;
+  TakeShareMonitor take_share_;  // 2 s window, 70 %; under mutex_
   // The camera's period from the left camera_info's stamps, every one (not only the frames taken).
   std::mutex period_mutex_;
   RunningMedian camera_period_s_{15};

@@ -175,6 +175,7 @@ void KinfuNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   stat.add("callback errors", callback_errors_.load());
   stat.add("frame age at its pose (ms, ROS time)", last_frame_age_ms_);
   stat.add("model updates skipped (behind)", model_updates_skipped_);
+  stat.add("share of camera frames taken (last 2 s)", take_share_.share());
   stat.add("last failure", last_failure_);
   stat.add("icp inliers", last_.icp.inliers);
   stat.add("icp iterations", last_.icp.iterations);
