@@ -2,7 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <dirent.h>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <stdexcept>
@@ -76,21 +76,20 @@ AslCamera readCamera(const YAML::Node& cam, const std::string& file, const std::
 // before the extension is an integer.
 std::map<int64_t, std::string> stampedImages(const std::string& dir) {
   if (std::ifstream(dir + "/data.csv")) return readAslImageList(dir);
-  DIR* d = opendir(dir.c_str());
-  if (!d) throw fail(dir, "cannot open the image folder");
+  std::error_code error;
+  std::filesystem::directory_iterator it(dir, error);
+  if (error) throw fail(dir, "cannot open the image folder: " + error.message());
   std::map<int64_t, std::string> out;
-  while (const dirent* e = readdir(d)) {
-    const std::string name = e->d_name;
-    const size_t dot = name.find('.');
-    if (dot == 0 || dot == std::string::npos) continue;
-    const std::string stem = name.substr(0, dot);
-    if (!std::all_of(stem.begin(), stem.end(), [](char c) { return c >= '0' && c <= '9'; }) || stem.size() > 19) continue;
+  for (const std::filesystem::directory_entry& e : it) {
+    const std::string stem = e.path().stem().string();
+    if (!e.path().has_extension() || stem.empty() || stem.size() > 19 ||
+        !std::all_of(stem.begin(), stem.end(), [](char c) { return c >= '0' && c <= '9'; }))
+      continue;
     try {
-      out[std::stoll(stem)] = dir + "/" + name;
+      out[std::stoll(stem)] = e.path().string();
     } catch (const std::out_of_range&) {  // 19 digits past int64's range: not a stamp
     }
   }
-  closedir(d);
   if (out.empty()) throw fail(dir, "no image named by its timestamp in nanoseconds (nor a data.csv)");
   return out;
 }
