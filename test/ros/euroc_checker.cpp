@@ -16,6 +16,7 @@
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <geometry_msgs/PoseStamped.h>
 #include <gtest/gtest.h>
+#include <nav_msgs/MapMetaData.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 #include <sensor_msgs/Image.h>
@@ -69,7 +70,12 @@ TEST(EurocReplay, DepthTrackingStillnessAndLevelling) {
         for (const auto& kv : s.values) diag[kv.key] = kv.value;
   });
   sensor_msgs::ImageConstPtr height_map;
+  nav_msgs::MapMetaDataConstPtr height_info;  // the cell size, as terrain_bag_checker reads it
   std::mutex height_mutex;
+  ros::Subscriber s6 = nh.subscribe<nav_msgs::MapMetaData>("terrain/height_map_info", 5, [&](const nav_msgs::MapMetaDataConstPtr& m) {
+    std::lock_guard<std::mutex> lock(height_mutex);
+    height_info = m;
+  });
   ros::Subscriber s5 = nh.subscribe<sensor_msgs::Image>("terrain/height_map", 5, [&](const sensor_msgs::ImageConstPtr& m) {
     std::lock_guard<std::mutex> lock(height_mutex);
     height_map = m;
@@ -98,12 +104,14 @@ TEST(EurocReplay, DepthTrackingStillnessAndLevelling) {
   {
     std::lock_guard<std::mutex> lock(height_mutex);
     ASSERT_TRUE(height_map) << "no terrain/height_map";
+    ASSERT_TRUE(height_info) << "no terrain/height_map_info";
+    const double cell = height_info->resolution;
     ASSERT_EQ(height_map->encoding, "32FC1");
     ASSERT_EQ(height_map->data.size(), static_cast<size_t>(height_map->step) * height_map->height);
     for (uint32_t r = 0; r < height_map->height; ++r) {
       const float* h = reinterpret_cast<const float*>(&height_map->data[static_cast<size_t>(r) * height_map->step]);
       for (uint32_t c = 0; c < height_map->width; ++c)
-        if (std::isfinite(h[c])) heights.push_back(h[c]), cells.emplace_back(0.005 * c, 0.005 * r, h[c]);
+        if (std::isfinite(h[c])) heights.push_back(h[c]), cells.emplace_back(cell * c, cell * r, h[c]);
     }
   }
   ASSERT_FALSE(heights.empty()) << "the height map has no known cell";
