@@ -46,7 +46,7 @@
   <!-- System libraries, by rosdep key. octomap: the upstream library (Debian: liboctomap-dev). -->
   <depend>boost</depend>
   <depend>eigen</depend>
-  <depend>libaravis-dev</depend>
+  <depend>aravis-dev</depend>
   <depend>libglib-dev</depend>
   <depend>libhwy-dev</depend>
   <depend>libopencv-dev</depend>

@@ -10,6 +10,8 @@ bash "$here/build.sh" tests
 # The package's build files as catkin and rosdep read them: no error, warning or notice at -W2.
 (cd "$STM_WS" && catkin_lint -W2 --strict src/stereo_terrain_mapping)
 stm_source_ws
+# Every package.xml key resolvable by rosdep (the upstream ones against a checked list when offline).
+bash "$here/check_rosdep_keys.sh"
 export STM_DATA_DIR
 rm -rf "$STM_WS/build/test_results"
 cd "$STM_WS"

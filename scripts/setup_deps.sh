@@ -14,4 +14,4 @@ $SUDO apt-get install -y --no-install-recommends \
   libyaml-cpp-dev libhwy-dev libdiagnostic-updater-dev libdiagnostic-aggregator-tools \
   ros-message-generation ros-message-runtime libvisualization-msgs-dev libstd-srvs-dev libnav-msgs-dev \
   libdiagnostic-aggregator-dev rviz xvfb x11-utils imagemagick libgl1-mesa-dri \
-  ros-robot-state-publisher liburdf-dev catkin-lint python3-matplotlib python3-diagnostic-msgs
+  ros-robot-state-publisher liburdf-dev catkin-lint python3-rosdep2 python3-matplotlib python3-diagnostic-msgs
