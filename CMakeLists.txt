@@ -149,10 +149,11 @@ add_library(stm_ros
 )
 target_link_libraries(stm_ros PUBLIC stm_core ${catkin_LIBRARIES} yaml-cpp)
 # The zero-copy audit (ros/zero_copy_audit.h) is for the tests' proof that messages are shared, not copied:
-# compiled in when the tests are built, empty inline stubs otherwise (release builds set
-# CATKIN_ENABLE_TESTING=OFF).
+# off by default, so a plain catkin_make (tests or not) builds nodelets whose audit calls are empty inline
+# stubs. scripts/run_tests.sh turns it on; without it the zero-copy rostests are not registered and the bag
+# checkers skip their zero-copy assertions (test/tests.cmake says so at configure time).
 option(${PROJECT_NAME}_ZERO_COPY_AUDIT "compile the zero-copy audit into the nodelets (the zero-copy tests need it)"
-       ${CATKIN_ENABLE_TESTING})
+       OFF)
 if(${PROJECT_NAME}_ZERO_COPY_AUDIT)
   target_compile_definitions(stm_ros PUBLIC STM_ZERO_COPY_AUDIT)
 endif()

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The package as a user's robot gets it: `catkin_make install`, then, in an environment that knows only the
 # install space (not the sources, not the devel space), the installed package is found, its nodelets are
-# exported without test plugins, the head's URDF is generated, the demo runs end to end on a short
+# exported without test plugins, the core library holds no evaluation code, the head's URDF is generated, the demo runs end to end on a short
 # synthetic sequence with its plots, and robot.launch refuses to start without camera ids. Run by scripts/run_tests.sh after the tests (about 2 minutes here).
 #   scripts/check_install_space.sh [--frames N]
 set -euo pipefail
@@ -12,6 +12,15 @@ if [ "${1:-}" = "--frames" ]; then frames=$2; fi
 cd "$STM_WS"
 catkin_make install -DPYTHON_EXECUTABLE=/usr/bin/python3 -DPython3_EXECUTABLE=/usr/bin/python3 > "$STM_WS/install.log" 2>&1 \
   || { tail -30 "$STM_WS/install.log"; echo "catkin_make install failed"; exit 1; }
+# stm_core, which every nodelet loads, holds no evaluation code: none of the functions stm_eval defines
+# (datasets, metrics, the OpenCV baselines, the synthetic scenes, the PTU simulator) is in its symbol list.
+lib="$STM_WS/install/lib"
+eval_syms="$(nm -DC --defined-only "$lib/libstm_eval.so" | awk '$2 == "T"' | cut -d' ' -f3- | grep '^stm::' | sort -u)"
+core_syms="$(nm -DC --defined-only "$lib/libstm_core.so" | awk '$2 == "T" || $2 == "W"' | cut -d' ' -f3- | sort -u)"
+[ -n "$eval_syms" ] || { echo "FAIL: no stm:: functions in libstm_eval.so (nm)"; exit 1; }
+both="$(comm -12 <(echo "$eval_syms") <(echo "$core_syms"))"
+[ -z "$both" ] || { echo "FAIL: evaluation code in libstm_core.so:"; echo "$both"; exit 1; }
+echo "libstm_core.so: none of stm_eval's $(echo "$eval_syms" | wc -l) functions"
 out="$(mktemp -d /tmp/stm_install_check.XXXXXX)"
 trap 'rm -rf "$out"' EXIT
 # A clean environment: only the install space's setup, a fresh ROS home and port.

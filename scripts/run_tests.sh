@@ -5,7 +5,8 @@ set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 source "$here/common.sh"
 if [ "${STM_SKIP_DEPS:-0}" != "1" ]; then bash "$here/setup_deps.sh"; fi
-bash "$here/build.sh"
+# The zero-copy audit is off in a default build; the zero-copy tests need it compiled in.
+bash "$here/build.sh" -Dstereo_terrain_mapping_ZERO_COPY_AUDIT=ON
 bash "$here/build.sh" tests
 # The package's build files as catkin and rosdep read them: no error, warning or notice at -W2.
 (cd "$STM_WS" && catkin_lint -W2 --strict src/stereo_terrain_mapping)

@@ -26,6 +26,7 @@ run() {  # run KIND FLAGS TESTS...
   (cd "$ws" && catkin_make -j2 -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS="$flags" \
       -DCMAKE_EXE_LINKER_FLAGS="$flags" -DCMAKE_SHARED_LINKER_FLAGS="$flags" \
       -DPYTHON_EXECUTABLE=/usr/bin/python3 -DPython3_EXECUTABLE=/usr/bin/python3 -Dstereo_terrain_mapping_DATA_DIR="$STM_DATA_DIR" \
+      -Dstereo_terrain_mapping_ZERO_COPY_AUDIT=ON \
       "$@" > "$ws/build.log" 2>&1) || { tail -30 "$ws/build.log"; return 1; }
   local failed=0
   for t in "$@"; do

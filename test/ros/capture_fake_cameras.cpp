@@ -21,6 +21,7 @@
 #include <std_msgs/Int32MultiArray.h>
 
 #include "wait_for.h"
+#include "stereo_terrain_mapping/ros/zero_copy_audit.h"
 
 extern char** environ;
 
@@ -114,10 +115,12 @@ TEST_F(CaptureFakeCameras, PairedZeroCopyFramesAndAReconnect) {
     matched += std::find(right_stamps_.begin(), right_stamps_.end(), left_stamps_[i]) != right_stamps_.end() ? 1 : 0;
   EXPECT_EQ(matched, 40);
 
-  // Zero copy inside the manager: the sinks got the published objects, pixels in the driver's buffers.
+  // Zero copy inside the manager: the sinks got the published objects, pixels in the driver's buffers
+  // (the sinks can tell only with the audit compiled in: stm::kZeroCopyAudit, scripts/run_tests.sh).
   ASSERT_TRUE(waitFor([this] { return reports_["left"].size() == 3 && reports_["left"][0] >= 20 && reports_["right"].size() == 3 && reports_["right"][0] >= 20; }, 10.0));
   for (const char* side : {"left", "right"}) {
     const auto& r = reports_[side];
+    if (!stm::kZeroCopyAudit) break;
     EXPECT_EQ(r[1], r[0]) << side << ": received " << r[0] << ", shared " << r[1];
     EXPECT_EQ(r[2], r[0]) << side << ": received " << r[0] << ", in driver memory " << r[2];
   }

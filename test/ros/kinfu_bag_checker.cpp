@@ -21,6 +21,7 @@
 #include "stereo_terrain_mapping/core/common/trajectory_io.h"
 #include "stereo_terrain_mapping/core/synthetic/terrain_scene.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
+#include "stereo_terrain_mapping/ros/zero_copy_audit.h"
 
 namespace {
 
@@ -110,8 +111,10 @@ TEST(KinfuBag, TrajectorySurfaceTfAndZeroCopy) {
   EXPECT_LT(err[err.size() / 2], max_surface_err_m);
 
   // Depth reached the mapping as the stereo nodelet's own objects.
-  EXPECT_GT(std::stoi(diag["zero-copy depth frames"]), 0);
-  EXPECT_EQ(diag["zero-copy depth frames"], diag["frames"]);
+  if (stm::kZeroCopyAudit) {  // the count exists only with the audit compiled in (scripts/run_tests.sh)
+    EXPECT_GT(std::stoi(diag["zero-copy depth frames"]), 0);
+    EXPECT_EQ(diag["zero-copy depth frames"], diag["frames"]);
+  }
   // The bag's gyro (imu/data in base_link), through tf to the camera, seeded ICP on every frame but the first.
   EXPECT_GE(std::stoi(diag["frames with an IMU prior"]) + 1, std::stoi(diag["frames"]));
 }

@@ -26,6 +26,7 @@
 #include "stereo_terrain_mapping/core/synthetic/terrain_scene.h"
 #include "stereo_terrain_mapping/core/terrain/terrain_metrics.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
+#include "stereo_terrain_mapping/ros/zero_copy_audit.h"
 
 namespace {
 
@@ -178,7 +179,9 @@ TEST(TerrainBag, HeightsCostsAndFootholdsAgainstTheScene) {
     }
   }
   EXPECT_GE(found, 6) << "footholds for most legs and steps";
-  EXPECT_GE(std::stol(diag["zero-copy clouds"]), std::stol(diag["clouds"]) * 9 / 10) << "the surface arrives as a shared pointer";
+  if (stm::kZeroCopyAudit) {  // the count exists only with the audit compiled in (scripts/run_tests.sh)
+    EXPECT_GE(std::stol(diag["zero-copy clouds"]), std::stol(diag["clouds"]) * 9 / 10) << "the surface arrives as a shared pointer";
+  }
 }
 
 }  // namespace

@@ -2,9 +2,9 @@
 // process can then tell whether what it received is that very object (shared pointer handed over) or a
 // copy (serialised and rebuilt). A ring of the last 1024 (address, stamp) pairs, process-wide.
 //
-// Compiled in only with the build option STM_ZERO_COPY_AUDIT (default: on when catkin builds the tests,
-// CATKIN_ENABLE_TESTING, which release builds turn off): without it every call is an empty inline function,
-// so production pays no global mutex and no scan on each publish and receive.
+// Compiled in only with the CMake option stereo_terrain_mapping_ZERO_COPY_AUDIT (off by default;
+// scripts/run_tests.sh turns it on for the zero-copy tests): without it every call is an empty inline
+// function, so a robot's build pays no global mutex and no scan on each publish and receive.
 #pragma once
 
 #include <cstddef>
