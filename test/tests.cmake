@@ -72,6 +72,8 @@ stm_add_gtest(test_image_layout test/ros/test_image_layout.cpp)
 target_link_libraries(test_image_layout stm_ros)
 stm_add_gtest(test_cloud_layout test/ros/test_cloud_layout.cpp)
 target_link_libraries(test_cloud_layout stm_ros)
+stm_add_gtest(test_point_clouds test/ros/test_point_clouds.cpp)
+target_link_libraries(test_point_clouds stm_ros)
 stm_add_gtest(test_calibration_yaml test/ros/test_calibration_yaml.cpp)
 find_package(urdf REQUIRED)  # the head's URDF parsed back as robot_state_publisher and rviz read it
 stm_add_gtest(test_head_urdf test/ros/test_head_urdf.cpp)

@@ -328,16 +328,7 @@ void TerrainNodelet::publish(const ros::Time& stamp) {
     pub_footholds_.publish(markers);
   }
   if (pub_height_cloud_.getNumSubscribers() > 0) {
-    sensor_msgs::PointCloud2Ptr cloud =
-        pointCloud(static_cast<size_t>(heights.rows) * heights.cols, [&](const std::function<void(const Eigen::Vector3f&)>& add) {
-          for (int y = 0; y < heights.rows; ++y) {
-            const float* h = heights.ptr<float>(y);
-            for (int x = 0; x < heights.cols; ++x)
-              if (!std::isnan(h[x]))
-                add(Eigen::Vector3f(static_cast<float>(origin.x() + (x + 0.5) * res),
-                                    static_cast<float>(origin.y() + (y + 0.5) * res), h[x]));
-          }
-        });
+    sensor_msgs::PointCloud2Ptr cloud = heightMapCloud(heights, origin, res);
     cloud->header.stamp = stamp;
     cloud->header.frame_id = map_frame_;
     pub_height_cloud_.publish(cloud);

@@ -64,4 +64,17 @@ sensor_msgs::PointCloud2Ptr pointCloud(
   return cloud;
 }
 
+sensor_msgs::PointCloud2Ptr heightMapCloud(const cv::Mat& heights, const Eigen::Vector2d& origin, double cell_m) {
+  CV_Assert(heights.empty() || heights.type() == CV_32FC1);
+  return pointCloud(heights.total(), [&](const std::function<void(const Eigen::Vector3f&)>& add) {
+    for (int y = 0; y < heights.rows; ++y) {
+      const float* h = heights.ptr<float>(y);
+      for (int x = 0; x < heights.cols; ++x)
+        if (!std::isnan(h[x]))
+          add(Eigen::Vector3f(static_cast<float>(origin.x() + (x + 0.5) * cell_m),
+                              static_cast<float>(origin.y() + (y + 0.5) * cell_m), h[x]));
+    }
+  });
+}
+
 }  // namespace stm

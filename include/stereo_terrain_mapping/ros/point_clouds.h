@@ -18,4 +18,8 @@ sensor_msgs::PointCloud2Ptr surfaceCloud(const cv::Mat& vertices, const cv::Mat&
 sensor_msgs::PointCloud2Ptr pointCloud(size_t expected_points,
                                        const std::function<void(const std::function<void(const Eigen::Vector3f&)>&)>& for_each);
 
+// A height map (CV_32FC1 metres, NaN = unknown; row y, column x) as an unorganised xyz cloud of its known
+// cells, each at its cell's centre: (origin.x + (x + 0.5) cell_m, origin.y + (y + 0.5) cell_m, height).
+sensor_msgs::PointCloud2Ptr heightMapCloud(const cv::Mat& heights, const Eigen::Vector2d& origin, double cell_m);
+
 }  // namespace stm
