@@ -34,9 +34,14 @@ struct FusionConfig {
   // above: at stereo's noise the frame's own normals fail the angle gate (the synthetic stairs rendered with
   // withRealCameraEffects: 22 % of the pixels passed it at the true pose, and every frame was lost).
   double icp_agreement_sigmas = 3.0;
-  // Pixel step at the finest level: 2 uses a quarter of the pixels (still ~70k pairs at 640x480), which
-  // costs 0.1 mm ATE on 7-Scenes and saves three quarters of the finest iterations.
+  // Pixel step at the two finest levels: 2 uses a quarter of the pixels (still ~70k pairs at 640x480 and
+  // ~19k at 320x240), which costs 0.1 mm ATE on 7-Scenes and saves three quarters of those iterations. At
+  // level 1 too it halved ICP's time on the synthetic stairs with the same ATE (strided 0.6-1.0 mm, EuRoC
+  // 5.3 mm, 7-Scenes 13.63 mm).
   int icp_fine_stride = 2;
+  // An increment smaller than this (rad, and m) ends the finest level's iterations; each coarser level
+  // stops at 4x the level below's (a point at 1 m moves 0.01 mm at the finest level).
+  double icp_convergence = 1e-5;
   bool use_imu_prior = true;           // rotate the initial guess by the IMU's rotation since the last frame
   // Further initial guesses (see motion_prior.h), tried in turn until one passes the tracking tests: the
   // odom frame's motion from tf (leg odometry, a state estimator) and the constant-velocity prediction
