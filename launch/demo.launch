@@ -13,5 +13,7 @@
     <param name="out" value="$(arg out)"/>
     <param name="scene" value="$(arg scene)"/>
     <param name="seed" value="$(arg seed)"/>
+    <!-- Only the last map is scored: the maps are taken over the bag's last half second. -->
+    <param name="bag" value="$(arg bag)"/>
   </node>
 </launch>

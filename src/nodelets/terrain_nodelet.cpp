@@ -5,6 +5,7 @@
 // Frames (REP-105). The grid lies in map_frame (gravity-aligned, z up: the mapping levels map with the IMU),
 // centred on base_frame and a little ahead of it; Eq. 3 of the paper is tf's chain from the cloud's frame
 // to map_frame (see terrain_mapper.h). The cloud is read where it lies in the message: no copy.
+#include <atomic>
 #include <cmath>
 #include <memory>
 #include <mutex>
@@ -34,6 +35,7 @@
 #include "stereo_terrain_mapping/core/terrain/terrain_mapper.h"
 #include "stereo_terrain_mapping/ros/cloud_layout.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
+#include "stereo_terrain_mapping/ros/guarded_callback.h"
 #include "stereo_terrain_mapping/ros/hand_over_diagnostics.h"
 #include "stereo_terrain_mapping/ros/point_clouds.h"
 #include "stereo_terrain_mapping/ros/stage_diagnostics.h"
@@ -64,6 +66,13 @@ class TerrainNodelet : public nodelet::Nodelet {
   bool lookup(const std::string& target, const std::string& source, const ros::Time& stamp, Eigen::Isometry3d* T,
               std::string* why);
   void publish(const ros::Time& stamp);
+  // The map messages of the current state (under mutex_).
+  sensor_msgs::ImagePtr heightImage(const ros::Time& stamp) const;
+  sensor_msgs::ImagePtr costImage(const ros::Time& stamp) const;
+  nav_msgs::OccupancyGridPtr costGrid(const ros::Time& stamp) const;
+  // A subscriber joining between updates gets the current map at once (see advertiseMaps).
+  template <typename MessagePtr>
+  void sendCurrent(const ros::SingleSubscriberPublisher& to, MessagePtr (TerrainNodelet::*make)(const ros::Time&) const);
   void fillFootholdMarkers(const std::array<Foothold, 4>& footholds, const ros::Time& stamp,
                            visualization_msgs::MarkerArray* markers) const;
 
@@ -75,6 +84,8 @@ class TerrainNodelet : public nodelet::Nodelet {
   std::string map_frame_, base_frame_, sensor_frame_, output_dir_;
   double tf_timeout_ = 0.05;
   ros::Time last_stamp_;
+  ros::Time last_map_stamp_;  // of the maps last published (zero: none yet)
+  std::atomic<uint64_t> connect_errors_{0};
   ros::WallTime last_update_wall_;
 
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
@@ -124,10 +135,16 @@ void TerrainNodelet::onInit() {
   diagnostics_ = std::make_unique<StageDiagnostics>(nh, pnh, getName(), "terrain", &mutex_);
   diagnostics_->add("terrain", this, &TerrainNodelet::diagnose);
 
-  pub_height_ = nh.advertise<sensor_msgs::Image>("terrain/height_map", 2);
+  // The maps go to a subscriber that joins between updates at once (rviz opened late, a planner restarted,
+  // the demo's evaluator, which wants only the last map), as a latched topic would, but without latching's
+  // serialisation of every 2.5 MB update whether anyone listens or not.
+  pub_height_ = nh.advertise<sensor_msgs::Image>(
+      "terrain/height_map", 2, [this](const ros::SingleSubscriberPublisher& to) { sendCurrent(to, &TerrainNodelet::heightImage); });
   pub_height_info_ = nh.advertise<nav_msgs::MapMetaData>("terrain/height_map_info", 2, true);
-  pub_cost_grid_ = nh.advertise<nav_msgs::OccupancyGrid>("terrain/cost_map", 2);
-  pub_cost_image_ = nh.advertise<sensor_msgs::Image>("terrain/cost_image", 2);
+  pub_cost_grid_ = nh.advertise<nav_msgs::OccupancyGrid>(
+      "terrain/cost_map", 2, [this](const ros::SingleSubscriberPublisher& to) { sendCurrent(to, &TerrainNodelet::costGrid); });
+  pub_cost_image_ = nh.advertise<sensor_msgs::Image>(
+      "terrain/cost_image", 2, [this](const ros::SingleSubscriberPublisher& to) { sendCurrent(to, &TerrainNodelet::costImage); });
   pub_footholds_ = nh.advertise<visualization_msgs::MarkerArray>("terrain/footholds", 2);
   pub_height_cloud_ = nh.advertise<PointCloud2>("terrain/height_cloud", 2);  // for rviz: one point a known cell
   srv_select_ = pnh.advertiseService("select_footholds", &TerrainNodelet::selectSrv, this);
@@ -290,7 +307,6 @@ void TerrainNodelet::processCloud(const PointCloud2ConstPtr& cloud) {
 
 void TerrainNodelet::publish(const ros::Time& stamp) {
   const cv::Mat& heights = mapper_.heights();
-  const cv::Mat& cost = mapper_.cost();
   const Eigen::Vector2d origin = mapper_.origin();
   const double res = mapper_.resolutionM();
   nav_msgs::MapMetaData info;
@@ -302,26 +318,10 @@ void TerrainNodelet::publish(const ros::Time& stamp) {
   info.origin.position.y = origin.y();
   info.origin.orientation.w = 1.0;
   pub_height_info_.publish(info);
-  if (pub_height_.getNumSubscribers() > 0) {
-    sensor_msgs::ImagePtr image = toImageMsg(heights, sensor_msgs::image_encodings::TYPE_32FC1, map_frame_, stamp);
-    noteZeroCopyPublished(image.get(), stamp);
-    pub_height_.publish(image);
-  }
-  if (pub_cost_image_.getNumSubscribers() > 0) {
-    sensor_msgs::ImagePtr image = toImageMsg(cost, sensor_msgs::image_encodings::TYPE_32FC1, map_frame_, stamp);
-    noteZeroCopyPublished(image.get(), stamp);
-    pub_cost_image_.publish(image);
-  }
-  if (pub_cost_grid_.getNumSubscribers() > 0) {
-    auto grid = boost::make_shared<nav_msgs::OccupancyGrid>();
-    grid->header.stamp = stamp;
-    grid->header.frame_id = map_frame_;
-    grid->info = info;
-    // Planar: the grid at the ground level, so rviz draws it under the robot's feet.
-    grid->info.origin.position.z = mapper_.groundLevelM();
-    occupancyFromCost(cost, heights, &grid->data);
-    pub_cost_grid_.publish(grid);
-  }
+  last_map_stamp_ = stamp;
+  if (pub_height_.getNumSubscribers() > 0) pub_height_.publish(heightImage(stamp));
+  if (pub_cost_image_.getNumSubscribers() > 0) pub_cost_image_.publish(costImage(stamp));
+  if (pub_cost_grid_.getNumSubscribers() > 0) pub_cost_grid_.publish(costGrid(stamp));
   if (pub_footholds_.getNumSubscribers() > 0) {
     auto markers = boost::make_shared<visualization_msgs::MarkerArray>();
     fillFootholdMarkers(mapper_.footholds(step_length_m_), stamp, markers.get());
@@ -333,6 +333,45 @@ void TerrainNodelet::publish(const ros::Time& stamp) {
     cloud->header.frame_id = map_frame_;
     pub_height_cloud_.publish(cloud);
   }
+}
+
+sensor_msgs::ImagePtr TerrainNodelet::heightImage(const ros::Time& stamp) const {
+  sensor_msgs::ImagePtr image = toImageMsg(mapper_.heights(), sensor_msgs::image_encodings::TYPE_32FC1, map_frame_, stamp);
+  noteZeroCopyPublished(image.get(), stamp);
+  return image;
+}
+
+sensor_msgs::ImagePtr TerrainNodelet::costImage(const ros::Time& stamp) const {
+  sensor_msgs::ImagePtr image = toImageMsg(mapper_.cost(), sensor_msgs::image_encodings::TYPE_32FC1, map_frame_, stamp);
+  noteZeroCopyPublished(image.get(), stamp);
+  return image;
+}
+
+nav_msgs::OccupancyGridPtr TerrainNodelet::costGrid(const ros::Time& stamp) const {
+  auto grid = boost::make_shared<nav_msgs::OccupancyGrid>();
+  grid->header.stamp = stamp;
+  grid->header.frame_id = map_frame_;
+  grid->info.map_load_time = stamp;
+  grid->info.resolution = static_cast<float>(mapper_.resolutionM());
+  grid->info.width = mapper_.heights().cols;
+  grid->info.height = mapper_.heights().rows;
+  grid->info.origin.position.x = mapper_.origin().x();
+  grid->info.origin.position.y = mapper_.origin().y();
+  // Planar: the grid at the ground level, so rviz draws it under the robot's feet.
+  grid->info.origin.position.z = mapper_.groundLevelM();
+  grid->info.origin.orientation.w = 1.0;
+  occupancyFromCost(mapper_.cost(), mapper_.heights(), &grid->data);
+  return grid;
+}
+
+template <typename MessagePtr>
+void TerrainNodelet::sendCurrent(const ros::SingleSubscriberPublisher& to,
+                                 MessagePtr (TerrainNodelet::*make)(const ros::Time&) const) {
+  runGuarded("terrain: sending the current map to a new subscriber", &connect_errors_, [&] {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (last_map_stamp_.isZero()) return;  // no map yet (or reset): the next update reaches it
+    to.publish((this->*make)(last_map_stamp_));
+  });
 }
 
 void TerrainNodelet::fillFootholdMarkers(const std::array<Foothold, 4>& footholds, const ros::Time& stamp,
@@ -443,6 +482,7 @@ bool TerrainNodelet::saveSrv(stereo_terrain_mapping::SaveTerrain::Request& req,
 bool TerrainNodelet::resetSrv(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
   std::lock_guard<std::mutex> lock(mutex_);
   mapper_.clear();
+  last_map_stamp_ = ros::Time();
   res.success = true;
   res.message = "height map cleared";
   return true;
@@ -481,6 +521,7 @@ void TerrainNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat)
   stat.add("time jumps", time_jumps_);
   stat.add("repeated or out-of-order stamps dropped", stale_stamps_);
   addHandOverDiagnostics(worker_.stats(), worker_.errors(), stat);
+  stat.add("errors sending the current map to a new subscriber", connect_errors_.load());
 }
 
 }  // namespace stm
