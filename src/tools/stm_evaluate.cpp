@@ -39,7 +39,8 @@ struct FrameMetrics {
   double density = 0.0;               // share of GT pixels at 1-2 m with a depth
 };
 
-double medianInPlace(std::vector<double>& v) {  // reorders v
+template <typename T>
+double medianInPlace(std::vector<T>& v) {  // reorders v
   if (v.empty()) return NAN;
   std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
   return v[v.size() / 2];
@@ -271,24 +272,33 @@ class Evaluator {
     const cv::Mat z = cv_bridge::toCvShare(e->second)->image, zt = cv_bridge::toCvShare(g->second)->image;
     FrameMetrics f;
     f.t = t.toSec();
-    std::vector<double>& rel = rel_scratch_;
-    std::vector<double>& abs_err = abs_scratch_;
+    if (z.size() != zt.size() || z.type() != CV_32FC1 || zt.type() != CV_32FC1) return;
+    // Density over every pixel; the error medians over every second pixel and row (~55k pixels at 1-2 m:
+    // their sampling error is far below the 0.01 % they are printed to, and the full sort took the
+    // evaluator 8 ms a frame away from the pipeline it measures).
+    std::vector<float>& rel = rel_scratch_;
+    std::vector<float>& abs_err = abs_scratch_;
     rel.clear();
     abs_err.clear();
-    int gt = 0;
-    for (int v = 0; v < zt.rows; ++v)
+    int gt = 0, measured = 0;
+    for (int v = 0; v < zt.rows; ++v) {
+      const float* zg_row = zt.ptr<float>(v);
+      const float* ze_row = z.ptr<float>(v);
       for (int u = 0; u < zt.cols; ++u) {
-        const float zg = zt.at<float>(v, u);
+        const float zg = zg_row[u];
         if (!(zg >= 1.0f && zg <= 2.0f)) continue;
         ++gt;
-        const float ze = z.at<float>(v, u);
+        const float ze = ze_row[u];
         if (!std::isfinite(ze)) continue;
+        ++measured;
+        if ((u | v) & 1) continue;
         rel.push_back(std::abs(ze - zg) / zg);
         abs_err.push_back(std::abs(ze - zg));
       }
+    }
     f.median_rel_depth_err = medianInPlace(rel);
     f.median_abs_depth_err_m = medianInPlace(abs_err);
-    f.density = gt > 0 ? static_cast<double>(rel.size()) / gt : 0.0;
+    f.density = gt > 0 ? static_cast<double>(measured) / gt : 0.0;
     frames_.push_back(f);
     est_.erase(e);
     gt_.erase(g);
@@ -317,7 +327,7 @@ class Evaluator {
   int mapped_frames_ = 0, tracked_frames_ = 0;
   std::map<ros::Time, sensor_msgs::ImageConstPtr> gt_, est_;
   std::vector<FrameMetrics> frames_;
-  std::vector<double> rel_scratch_, abs_scratch_;  // match()'s, kept: no page faults a frame
+  std::vector<float> rel_scratch_, abs_scratch_;  // match()'s, kept: no page faults a frame
   std::vector<double> arrivals_;
   std::map<std::string, std::vector<double>> timings_;
 };
