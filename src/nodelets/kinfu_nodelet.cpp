@@ -113,6 +113,7 @@ void KinfuNodelet::reconfigureCb(stereo_terrain_mapping::KinfuConfig& c, uint32_
   f.shift_threshold_m = c.shift_threshold;
   f.world_resolution_m = c.world_resolution;
   f.world_min_weight = c.world_min_weight;
+  f.world_keep_radius_m = c.world_keep_radius;
   const std::string repairs = repairFusionConfig(&f);
   if (!repairs.empty()) NODELET_WARN("kinfu: parameters repaired: %s", repairs.c_str());
   // Report the values in use back to the client.
@@ -444,6 +445,7 @@ void KinfuNodelet::processFrame(const ImageConstPtr& depth_msg, const CameraInfo
   last_frame_age_ms_ = (ros::Time::now() - stamp).toSec() * 1000.0;
   if (last_.shifted || last_.volume_reset) {
     world_cells_ = kinfu_->world().occupiedCells();  // the world changes only here: count it once, not per update
+    world_mb_ = kinfu_->world().memoryBytes() / 1e6;
     publishWorld(stamp);
   }
 }

@@ -181,6 +181,7 @@ class KinfuNodelet : public nodelet::Nodelet {
   uint64_t imu_prior_frames_ = 0, odom_prior_frames_ = 0, model_updates_skipped_ = 0;
   std::map<std::string, uint64_t> accepted_guesses_;  // tracked frames per source of ICP's initial guess
   size_t world_cells_ = 0;
+  double world_mb_ = 0.0;
   uint64_t frames_ = 0, tracked_ = 0, lost_ = 0, resets_ = 0, shifts_ = 0, zero_copy_frames_ = 0;
   uint64_t bad_encoding_ = 0, bad_size_ = 0, bad_info_ = 0, time_jumps_ = 0, stale_stamps_ = 0, missing_tf_ = 0, reinit_ = 0;
   FusionFrameResult last_;

@@ -181,6 +181,8 @@ void KinfuNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   stat.add("icp iterations", last_.icp.iterations);
   stat.add("bricks", kinfu_ ? kinfu_->volume().allocatedBricks() : 0);
   stat.add("world cells", world_cells_);
+  stat.add("world model MB (at the last shift)", world_mb_);
+  stat.add("volume MB", kinfu_ ? kinfu_->volume().memoryBytes() / 1e6 : 0.0);
   stat.add("preprocess ms", last_.timings.preprocess_ms);
   stat.add("icp ms", last_.timings.icp_ms);
   stat.add("integrate ms", last_.timings.integrate_ms);

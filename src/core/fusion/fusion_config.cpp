@@ -51,6 +51,10 @@ std::string repairFusionConfig(FusionConfig* c) {
     note("bilateral_sigma_depth_m capped at a third of min_depth_m");
   }
   if (!(c->world_resolution_m > 0.0)) { c->world_resolution_m = 0.02; note("world_resolution_m: 0.02 m"); }
+  if (!(c->world_keep_radius_m >= 0.0) || !std::isfinite(c->world_keep_radius_m)) {
+    c->world_keep_radius_m = 30.0;
+    note("world_keep_radius_m must be >= 0 (0 = keep all): 30 m");
+  }
   c->lost_frames_before_reset = std::max(1, c->lost_frames_before_reset);
   if (!(c->constant_velocity_max_gap_s > 0.0)) {
     c->constant_velocity_max_gap_s = 0.5;

@@ -115,6 +115,17 @@ std::string KinfuLargeScale::judge(const IcpResult& icp, const Eigen::Isometry3d
   return why.str();
 }
 
+void KinfuLargeScale::boundWorld() {
+  if (!(config_.world_keep_radius_m > 0.0)) return;
+  // A walk through the whole octree costs tens of ms once it holds a few 10 m of ground: prune only once
+  // the volume has moved a quarter of the radius since the last pruning (the bound is then radius * 1.25).
+  const Eigen::Vector3d centre = volume_->centre();
+  if (pruned_at_valid_ && (centre - pruned_at_).norm() < 0.25 * config_.world_keep_radius_m) return;
+  world_->keepWithin(centre.cast<float>(), config_.world_keep_radius_m);
+  pruned_at_ = centre;
+  pruned_at_valid_ = true;
+}
+
 void KinfuLargeScale::integrateAndPredict(FusionFrameResult* result) {
   auto t0 = std::chrono::steady_clock::now();
   result->bricks_integrated = volume_->integrate(pyramid_.rawDepth(), camera_, T_world_camera_,
@@ -124,6 +135,7 @@ void KinfuLargeScale::integrateAndPredict(FusionFrameResult* result) {
     volume_->shiftTo(volume_->originCentredAt(target), config_.world_min_weight,
                      [this](const Eigen::Vector3f& p, float, int) { world_->insertSurfacePoint(p); });
     result->shifted = true;
+    boundWorld();
   }
   result->timings.integrate_ms = msSince(t0);
   t0 = std::chrono::steady_clock::now();

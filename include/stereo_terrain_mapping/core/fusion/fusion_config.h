@@ -107,6 +107,10 @@ struct FusionConfig {
 
   // World model (OctoMap) of what leaves the volume.
   double world_resolution_m = 0.02;
+  // The world model keeps the surface within this distance of the volume's centre (metres; 0 = all of
+  // it), pruned each time the volume has moved a quarter of it: without a bound its octree grows with the
+  // ground walked over, 2.8 MB per 10 m of test_fusion_long_walk's corridor; 30 m keeps it near 10 MB.
+  double world_keep_radius_m = 30.0;
   int world_min_weight = 2;                // voxels seen fewer times are not exported
 };
 

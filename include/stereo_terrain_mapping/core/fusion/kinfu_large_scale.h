@@ -114,12 +114,15 @@ class KinfuLargeScale {
   void crossCheck(const std::vector<PoseGuess>& guesses, size_t accepted, const MotionPrior& prior,
                   FusionFrameResult* result) const;
   void integrateAndPredict(FusionFrameResult* result);
+  void boundWorld();  // FusionConfig::world_keep_radius_m, after a shift
   void markLost(FusionFrameResult* result, const Eigen::Isometry3d& held);
 
   FusionConfig config_;
   PinholeCamera camera_;
   std::unique_ptr<TsdfVolume> volume_;
   std::unique_ptr<WorldModel> world_;
+  Eigen::Vector3d pruned_at_ = Eigen::Vector3d::Zero();  // the volume's centre at the last pruning
+  bool pruned_at_valid_ = false;
   ProjectiveIcp icp_;
   DepthPyramid pyramid_;
   ModelPyramid model_;

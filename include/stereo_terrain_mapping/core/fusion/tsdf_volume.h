@@ -91,6 +91,12 @@ class TsdfVolume {
   }
 
   size_t allocatedBricks() const { return allocated_; }
+  // Bytes held: the brick chunks (never returned: a shift frees bricks into the pool it allocates from, so
+  // this is the peak of the window's bricks) and the tables, fixed by the volume's size.
+  size_t memoryBytes() const {
+    return chunks_.size() * (sizeof(Brick) << kChunkBits) + table_.size() * sizeof(Brick*) +
+           brick_offset_.size() * sizeof(int32_t) + touched_.size() * sizeof(uint32_t);
+  }
 
   // For vector readers (the ray caster): each table entry's brick as the 32-bit offset, in floats, of its
   // tsdf from one base (kNoBrickOffset where none), so that a vector of voxels is two 32-bit gathers, not a

@@ -23,6 +23,12 @@ class WorldModel {
   void insertSurfacePoint(const Eigen::Vector3f& p_world);
   void clear();
 
+  // Deletes the cells farther than radius_m from centre (metres, 3D): what bounds the octree's memory on a
+  // long walk. Returns the number of leaves deleted.
+  size_t keepWithin(const Eigen::Vector3f& centre, double radius_m);
+  // The octree's memory, bytes (OctoMap's own count of its nodes).
+  size_t memoryBytes() const;
+
   size_t occupiedCells() const;
   // Centres and sizes of occupied leaves.
   void forEachOccupied(const std::function<void(const Eigen::Vector3f& centre, float size_m)>& visit) const;
