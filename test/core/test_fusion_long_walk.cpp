@@ -118,8 +118,9 @@ TEST(FusionLongWalk, VolumeAndWorldMemoryBoundedByConfiguration) {
               growth_mb_per_10m * length_m / 10.0, samples.front().volume_mb, last.volume_mb);
 
   EXPECT_EQ(tracked, frames);
-  // Not an accuracy test, but a bound: frame-to-model tracking drifts slowly on this sparse scene (0.7 % of
-  // the distance, mostly heading and pitch, at 320x240 and at 640x480 alike; open in issue 20's note).
+  // Not an accuracy test, but a bound: frame-to-model tracking drifts slowly on this scene (0.7 % of the
+  // distance, in heading and pitch, at 320x240 and at 640x480 alike): the bilateral filter deforms the
+  // slanted ground the same way each frame (see FusionConfig::icp_vertices_from_raw_depth).
   EXPECT_LT(worst_error_m, 0.01 * length_m);
   EXPECT_GE(shifts, 30);
   // The volume: no growth after the first metres (its brick pool is reused across shifts).

@@ -179,6 +179,8 @@ void DepthPyramid::build(const cv::Mat& depth_m, const PinholeCamera& camera, co
     computeVertexMap(depth_[i], level.camera, &level.vertices);
     computeNormalMap(level.vertices, Eigen::Vector3f::Zero(), 0.1f * (1 << i), &level.normals);
   }
+  // FusionConfig::icp_vertices_from_raw_depth: ICP's finest points unfiltered, their normals filtered.
+  if (config.icp_vertices_from_raw_depth) computeVertexMap(raw_, levels_[0].camera, &levels_[0].vertices);
   const cv::Mat& n0 = levels_[0].normals;
   for (int y = 0; y < n0.rows; ++y) {
     const cv::Vec3f* n = n0.ptr<cv::Vec3f>(y);

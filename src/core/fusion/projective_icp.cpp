@@ -177,7 +177,7 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
   for (int level = kPyramidLevels - 1; level >= 0; --level) {
     for (int it = 0; it < config_.icp_iterations[level]; ++it) {
       const Accumulator acc = accumulate(current.level(level), model.levels[level], T.cast<float>(), T_mw, dist_gate,
-                                         cos_gate, level <= 1 ? config_.icp_fine_stride : 1, config_.icp_noise_floor_m,
+                                         cos_gate, level == 0 ? config_.icp_fine_stride : 1, config_.icp_noise_floor_m,
                                          config_.depth_noise_k);
       Eigen::Matrix<double, 6, 6> A;
       Eigen::Matrix<double, 6, 1> b;
@@ -221,11 +221,12 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
       inc.translation() = c + x.tail<3>() - inc.linear() * c;
       T = inc * T;
       ++result.iterations;
-      // Converged: the increment is below icp_convergence (rad and m) at the finest level, 4x that per level
-      // above: a coarse level only has to bring the next one within its reach, and its last iterations on
-      // noisy depth were 0.01 mm steps back and forth (11 of at most 20 iterations at the coarsest level on
-      // the synthetic stairs' stereo depth).
-      const double converged = config_.icp_convergence * static_cast<double>(1 << (2 * level));
+      // Converged: the increment is below icp_convergence (rad and m) at the finest level, twice that per
+      // level above: a coarse level only has to bring the next one within its reach, and its last
+      // iterations on noisy depth were 0.01 mm steps back and forth (11 of at most 20 iterations at the
+      // coarsest level on the synthetic stairs' stereo depth). 4x per level did as well with the gyro's
+      // guess but lost the basin without it (test_fusion_strided's stride 3 without a gyro: 16 mm, not 0.6).
+      const double converged = config_.icp_convergence * static_cast<double>(1 << level);
       if (angle < converged && x.tail<3>().norm() < converged) break;
     }
     if (!result.solved) break;

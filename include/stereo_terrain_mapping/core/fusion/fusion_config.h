@@ -34,14 +34,19 @@ struct FusionConfig {
   // above: at stereo's noise the frame's own normals fail the angle gate (the synthetic stairs rendered with
   // withRealCameraEffects: 22 % of the pixels passed it at the true pose, and every frame was lost).
   double icp_agreement_sigmas = 3.0;
-  // Pixel step at the two finest levels: 2 uses a quarter of the pixels (still ~70k pairs at 640x480 and
-  // ~19k at 320x240), which costs 0.1 mm ATE on 7-Scenes and saves three quarters of those iterations. At
-  // level 1 too it halved ICP's time on the synthetic stairs with the same ATE (strided 0.6-1.0 mm, EuRoC
-  // 5.3 mm, 7-Scenes 13.63 mm).
+  // Pixel step at the finest level: 2 uses a quarter of the pixels (still ~70k pairs at 640x480), which
+  // costs 0.1 mm ATE on 7-Scenes and saves three quarters of the finest iterations. (At level 1 too it
+  // halved ICP's time again, but without a gyro a stride-3 replay of the stairs then ended 17 mm off.)
   int icp_fine_stride = 2;
   // An increment smaller than this (rad, and m) ends the finest level's iterations; each coarser level
-  // stops at 4x the level below's (a point at 1 m moves 0.01 mm at the finest level).
+  // stops at twice the level below's (a point at 1 m moves 0.01 mm at the finest level).
   double icp_convergence = 1e-5;
+  // ICP's finest-level points from the raw depth rather than the bilateral-filtered one (the normals stay
+  // filtered). The filter deforms slanted and curved surfaces the same way each frame, and frame-to-model
+  // tracking then drifts: 0.7 % of the distance walked on test_fusion_long_walk's corridor (55 mm over
+  // 20 m; 6.4 mm with this on). Off by default: on EuRoC's real stereo the still camera then moved 5.7 mm
+  // and 0.20 deg instead of 5.3 mm and 0.15 deg.
+  bool icp_vertices_from_raw_depth = false;
   bool use_imu_prior = true;           // rotate the initial guess by the IMU's rotation since the last frame
   // Further initial guesses (see motion_prior.h), tried in turn until one passes the tracking tests: the
   // odom frame's motion from tf (leg odometry, a state estimator) and the constant-velocity prediction
