@@ -153,6 +153,33 @@ TEST_F(TerrainBadInput, AMissingTransformDropsTheCloudUntilTheTransformAppears) 
   EXPECT_NEAR(heightAt(0.5, 0.0), 0.15f, 1e-4);
 }
 
+TEST_F(TerrainBadInput, ALateSubscriberGetsTheCurrentMapsAtOnce) {
+  // One good cloud makes a map; then no cloud comes, so any map a new subscriber gets is the one the
+  // nodelet sends on its connection (rviz opened late, a planner restarted), not a later update.
+  const int msgs = height_msgs_;
+  send(patch(0.07f, "map"));
+  ASSERT_TRUE(waitFor([&] { return height_msgs_ > msgs && info_ && height_->header.stamp == info_->map_load_time; }));
+  const ros::Time current = info_->map_load_time;
+  // roscpp joins a node's subscribers of one topic on one connection: drop the fixture's own, so that the
+  // ones below open new connections, as a new node's would.
+  sub_height_.shutdown();
+  sub_grid_.shutdown();
+  nav_msgs::OccupancyGridConstPtr grid;
+  sensor_msgs::ImageConstPtr height, cost;
+  ros::Subscriber g = nh_.subscribe<nav_msgs::OccupancyGrid>("terrain/cost_map", 1,
+                                                             [&](const nav_msgs::OccupancyGridConstPtr& m) { grid = m; });
+  ros::Subscriber h = nh_.subscribe<sensor_msgs::Image>("terrain/height_map", 1,
+                                                        [&](const sensor_msgs::ImageConstPtr& m) { height = m; });
+  ros::Subscriber c = nh_.subscribe<sensor_msgs::Image>("terrain/cost_image", 1,
+                                                        [&](const sensor_msgs::ImageConstPtr& m) { cost = m; });
+  ASSERT_TRUE(waitFor([&] { return grid && height && cost; }, 10.0)) << "no map sent to a new subscriber";
+  EXPECT_EQ(grid->header.stamp, current);
+  EXPECT_EQ(height->header.stamp, current);
+  EXPECT_EQ(cost->header.stamp, current);
+  EXPECT_EQ(grid->info.width, info_->width);
+  EXPECT_EQ(height->width, info_->width);
+}
+
 TEST_F(TerrainBadInput, AnEmptyCloudAndAWrongLayoutAreDroppedWithAReason) {
   const long empty = counter("dropped: empty"), layout = counter("dropped: layout");
   sensor_msgs::PointCloud2Ptr none = patch(0.0f, "map");
