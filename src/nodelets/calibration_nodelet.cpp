@@ -6,12 +6,12 @@
 //
 // The images must be in colour (bgr8, rgb8 or a Bayer pattern, raw: the intrinsics are part of the solve).
 // Subscribed only while collecting.
-#include <sys/stat.h>
-
 #include <atomic>
 #include <cmath>
+#include <map>
 #include <memory>
 #include <mutex>
+#include <stdexcept>
 
 #include <cv_bridge/cv_bridge.h>
 #include <diagnostic_updater/diagnostic_updater.h>
@@ -33,6 +33,7 @@
 #include "stereo_terrain_mapping/SolveCalibration.h"
 #include "stereo_terrain_mapping/core/calibration/calibration_solver.h"
 #include "stereo_terrain_mapping/core/calibration/marker_tracker.h"
+#include "stereo_terrain_mapping/core/common/output_path.h"
 #include "stereo_terrain_mapping/ros/calibration_output.h"
 #include "stereo_terrain_mapping/ros/guarded_callback.h"
 #include "stereo_terrain_mapping/ros/image_layout.h"
@@ -280,15 +281,21 @@ bool CalibrationNodelet::solveSrv(stereo_terrain_mapping::SolveCalibration::Requ
   res.message = msg;
   if (req.write_files) {
     try {
-      ::mkdir(output_dir_.c_str(), 0755);
-      const std::string d = output_dir_ + "/";
-      saveCalibrationYaml(d + "calibration.yaml", cal, "written by stereo_terrain_mapping/calibration: " + res.message);
+      // Every file through the one output_dir check the other stages use (created if needed, inside it).
+      std::map<std::string, std::string> path;
+      for (const char* name : {"calibration.yaml", "left.yaml", "right.yaml", "stereo_model.yaml", "samples.txt"}) {
+        std::string why;
+        if (!resolveOutputPath(output_dir_, name, &path[name], &why))
+          throw std::runtime_error("~output_dir " + output_dir_ + ": " + why);
+      }
+      saveCalibrationYaml(path["calibration.yaml"], cal, "written by stereo_terrain_mapping/calibration: " + res.message);
       std::string warning;
-      saveCameraInfoYamls(d + "left.yaml", d + "right.yaml", sol.left.model, sol.right.model, width, height, &warning);
+      saveCameraInfoYamls(path["left.yaml"], path["right.yaml"], sol.left.model, sol.right.model, width, height, &warning);
       if (!warning.empty()) NODELET_WARN("calibration: %s", warning.c_str());
-      saveSolutionYaml(d + "stereo_model.yaml", sol, reference_frame_);
-      writeSamplesFile(d + "samples.txt", samples);
-      res.files = {d + "calibration.yaml", d + "left.yaml", d + "right.yaml", d + "stereo_model.yaml", d + "samples.txt"};
+      saveSolutionYaml(path["stereo_model.yaml"], sol, reference_frame_);
+      writeSamplesFile(path["samples.txt"], samples);
+      res.files = {path["calibration.yaml"], path["left.yaml"], path["right.yaml"], path["stereo_model.yaml"],
+                   path["samples.txt"]};
       if (!have_head_) res.message += "; calibration.yaml holds the camera transforms only (no ~static_transforms given)";
     } catch (const std::exception& e) {
       res.success = false;

@@ -36,6 +36,7 @@
 #include "stereo_terrain_mapping/ros/conversions.h"
 #include "stereo_terrain_mapping/ros/guarded_callback.h"
 #include "stereo_terrain_mapping/ros/stage_diagnostics.h"
+#include "stereo_terrain_mapping/ros/tf_lookup.h"
 
 namespace stm {
 
@@ -262,17 +263,19 @@ void PtuNodelet::imuCbUnguarded(const sensor_msgs::ImuConstPtr& imu) {
   // Into base_frame_ (imuInBase).
   const std::string& imu_frame = imu->header.frame_id;
   if (!imu_frame.empty() && imu_frame != base_frame_ && imu_frame != imu_mount_frame_) {
-    try {
-      const geometry_msgs::TransformStamped t = tf_buffer_->lookupTransform(base_frame_, imu_frame, ros::Time(0));
-      R_base_imu_ = fromTransformMsg(t.transform).linear();
-      imu_mount_frame_ = imu_frame;
-      NODELET_INFO("ptu: imu/data is in %s, mounted in %s as tf says", imu_frame.c_str(), base_frame_.c_str());
-    } catch (const tf2::TransformException& e) {
+    // The mounting is static: the latest transform (time 0), without waiting (the IMU's rate is the
+    // control loop's; the next sample tries again).
+    Eigen::Isometry3d T_base_imu;
+    std::string why;
+    if (!lookupTransformWall(*tf_buffer_, base_frame_, imu_frame, ros::Time(0), 0.0, &T_base_imu, &why)) {
       ++imu_without_tf_;
       NODELET_WARN_THROTTLE(5.0, "ptu: no tf %s -> %s yet (%s): imu/data dropped, a wrong mounting would "
-                                 "misdirect the gaze", base_frame_.c_str(), imu_frame.c_str(), e.what());
+                                 "misdirect the gaze", base_frame_.c_str(), imu_frame.c_str(), why.c_str());
       return;
     }
+    R_base_imu_ = T_base_imu.linear();
+    imu_mount_frame_ = imu_frame;
+    NODELET_INFO("ptu: imu/data is in %s, mounted in %s as tf says", imu_frame.c_str(), base_frame_.c_str());
   }
   const Eigen::Matrix3d R_base_imu =
       imu_frame.empty() || imu_frame == base_frame_ ? Eigen::Matrix3d::Identity() : R_base_imu_;
