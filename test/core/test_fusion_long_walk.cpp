@@ -75,12 +75,7 @@ double maxOver(const std::vector<Sample>& s, double from_m, double to_m, double 
 TEST(FusionLongWalk, VolumeAndWorldMemoryBoundedByConfiguration) {
   const double length_m = 62.0, step_m = 0.05, radius_m = 10.0;
   const test::AnalyticScene scene = corridor(length_m);
-  PinholeCamera cam;
-  cam.width = 320;
-  cam.height = 240;
-  cam.fx = cam.fy = 200.0;
-  cam.cx = 159.5;
-  cam.cy = 119.5;
+  const PinholeCamera cam = PinholeCamera().scaled(0.5);  // the synthetic head's camera at 320x240, f 200 px
   FusionConfig config;
   config.world_keep_radius_m = radius_m;
   config.depth_noise_k = 0.0015;  // exact depth: the weights of a good depth camera
