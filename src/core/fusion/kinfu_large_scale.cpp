@@ -240,6 +240,7 @@ namespace {
 // How well an ICP result explains the frame: the share of the pixels on the model that found a gated
 // correspondence. A wrong basin (a stair edge matched to the next one) loses pairs along the edges.
 double icpFit(const IcpResult& icp) { return icp.overlap > 0 ? static_cast<double>(icp.inliers) / icp.overlap : 0.0; }
+constexpr double kClearlyBetterFit = 0.01;  // a point of that share
 
 }  // namespace
 
@@ -262,7 +263,10 @@ void KinfuLargeScale::crossCheck(const std::vector<PoseGuess>& guesses, size_t a
     FusionFrameResult alternative = *result;
     tryGuess(g, prior, &alternative);  // counts the ICP run in alternative.guesses_tried
     result->guesses_tried = alternative.guesses_tried;
-    if (alternative.failure.empty() && icpFit(alternative.icp) > icpFit(result->icp)) *result = alternative;
+    // Clearly better only: on a near tie (a slide along a stair's edge fits as well) the accepted result,
+    // from the measured guess, stays. Over ~50k pixels a share moves by well under a point on noise.
+    if (alternative.failure.empty() && icpFit(alternative.icp) > icpFit(result->icp) + kClearlyBetterFit)
+      *result = alternative;
   }
 }
 
