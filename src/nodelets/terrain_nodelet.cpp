@@ -67,10 +67,11 @@ class TerrainNodelet : public nodelet::Nodelet {
               std::string* why);
   void publish(const ros::Time& stamp);
   // The map messages of the current state (under mutex_).
+  nav_msgs::MapMetaData mapInfo(const ros::Time& stamp) const;
   sensor_msgs::ImagePtr heightImage(const ros::Time& stamp) const;
   sensor_msgs::ImagePtr costImage(const ros::Time& stamp) const;
   nav_msgs::OccupancyGridPtr costGrid(const ros::Time& stamp) const;
-  // A subscriber joining between updates gets the current map at once (see advertiseMaps).
+  // A subscriber joining between updates gets the current map at once (the publishers in onInit).
   template <typename MessagePtr>
   void sendCurrent(const ros::SingleSubscriberPublisher& to, MessagePtr (TerrainNodelet::*make)(const ros::Time&) const);
   void fillFootholdMarkers(const std::array<Foothold, 4>& footholds, const ros::Time& stamp,
@@ -305,19 +306,23 @@ void TerrainNodelet::processCloud(const PointCloud2ConstPtr& cloud) {
   latency_ms_ = 1e3 * (ros::Time::now() - stamp).toSec();
 }
 
+nav_msgs::MapMetaData TerrainNodelet::mapInfo(const ros::Time& stamp) const {
+  nav_msgs::MapMetaData info;
+  info.map_load_time = stamp;
+  info.resolution = static_cast<float>(mapper_.resolutionM());
+  info.width = mapper_.heights().cols;
+  info.height = mapper_.heights().rows;
+  info.origin.position.x = mapper_.origin().x();
+  info.origin.position.y = mapper_.origin().y();
+  info.origin.orientation.w = 1.0;
+  return info;
+}
+
 void TerrainNodelet::publish(const ros::Time& stamp) {
   const cv::Mat& heights = mapper_.heights();
   const Eigen::Vector2d origin = mapper_.origin();
   const double res = mapper_.resolutionM();
-  nav_msgs::MapMetaData info;
-  info.map_load_time = stamp;
-  info.resolution = static_cast<float>(res);
-  info.width = heights.cols;
-  info.height = heights.rows;
-  info.origin.position.x = origin.x();
-  info.origin.position.y = origin.y();
-  info.origin.orientation.w = 1.0;
-  pub_height_info_.publish(info);
+  pub_height_info_.publish(mapInfo(stamp));
   last_map_stamp_ = stamp;
   if (pub_height_.getNumSubscribers() > 0) pub_height_.publish(heightImage(stamp));
   if (pub_cost_image_.getNumSubscribers() > 0) pub_cost_image_.publish(costImage(stamp));
@@ -351,15 +356,9 @@ nav_msgs::OccupancyGridPtr TerrainNodelet::costGrid(const ros::Time& stamp) cons
   auto grid = boost::make_shared<nav_msgs::OccupancyGrid>();
   grid->header.stamp = stamp;
   grid->header.frame_id = map_frame_;
-  grid->info.map_load_time = stamp;
-  grid->info.resolution = static_cast<float>(mapper_.resolutionM());
-  grid->info.width = mapper_.heights().cols;
-  grid->info.height = mapper_.heights().rows;
-  grid->info.origin.position.x = mapper_.origin().x();
-  grid->info.origin.position.y = mapper_.origin().y();
+  grid->info = mapInfo(stamp);
   // Planar: the grid at the ground level, so rviz draws it under the robot's feet.
   grid->info.origin.position.z = mapper_.groundLevelM();
-  grid->info.origin.orientation.w = 1.0;
   occupancyFromCost(mapper_.cost(), mapper_.heights(), &grid->data);
   return grid;
 }
