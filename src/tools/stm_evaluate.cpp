@@ -66,7 +66,7 @@ class Evaluator {
     });
     info_sub_ = nh.subscribe<nav_msgs::MapMetaData>("terrain/height_map_info", 2, [this](const nav_msgs::MapMetaDataConstPtr& m) {
       const double now = ros::WallTime::now().toSec();
-      cost_arrivals_.push_back(now);
+      map_arrivals_.push_back(now);
       const auto it = image_wall_.find(m->map_load_time);
       if (it != image_wall_.end()) latencies_ms_.push_back(1e3 * (now - it->second));
       ++terrain_updates_;
@@ -152,7 +152,7 @@ class Evaluator {
        << est_m.size() << " poses |\n";
     for (const auto& t : timings_) md << "| " << t.first << ": median frame time | " << median(t.second) << " ms |\n";
     md << "| rates (wall clock): stereo/depth, mapping/pose, terrain maps | " << rate << ", " << wallRate(pose_arrivals_)
-       << ", " << wallRate(cost_arrivals_) << " Hz |\n";
+       << ", " << wallRate(map_arrivals_) << " Hz |\n";
     std::vector<double> lat = latencies_ms_;
     std::sort(lat.begin(), lat.end());
     md << "| end-to-end latency, image in to cost map out (median, 95 %) | "
@@ -317,7 +317,7 @@ class Evaluator {
   bool maps_subscribed_ = false;
   ros::Subscriber height_sub_, cost_sub_, info_sub_, image_sub_;
   std::map<ros::Time, double> image_wall_;
-  std::vector<double> latencies_ms_, cost_arrivals_, pose_arrivals_;
+  std::vector<double> latencies_ms_, map_arrivals_, pose_arrivals_;
   sensor_msgs::ImageConstPtr pending_height_, pending_cost_, height_, cost_;
   nav_msgs::MapMetaDataConstPtr info_;
   nav_msgs::MapMetaData terrain_info_;
