@@ -179,6 +179,9 @@ void KinfuNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   stat.add("last failure", last_failure_);
   stat.add("icp inliers", last_.icp.inliers);
   stat.add("icp iterations", last_.icp.iterations);
+  stat.add("icp iterations (coarse, mid, fine)", std::to_string(last_.icp.level_iterations[2]) + ", " +
+                                                     std::to_string(last_.icp.level_iterations[1]) + ", " +
+                                                     std::to_string(last_.icp.level_iterations[0]));
   stat.add("bricks", kinfu_ ? kinfu_->volume().allocatedBricks() : 0);
   stat.add("world cells", world_cells_);
   stat.add("world model MB (at the last shift)", world_mb_);

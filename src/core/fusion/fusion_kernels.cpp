@@ -75,7 +75,7 @@ void UpdateBrick(const BrickUpdate& p, const float* wx, const float* wy, const f
     }
 }
 
-int AccumulateIcpRow(const IcpRow& r, float* sums, int* overlap) {
+int AccumulateIcpBatch(const IcpBatch& r, float* sums, int* overlap) {
   const hn::ScalableTag<float> df;
   const hn::RebindToSigned<decltype(df)> di;
   using V = hn::Vec<decltype(df)>;
@@ -91,18 +91,12 @@ int AccumulateIcpRow(const IcpRow& r, float* sums, int* overlap) {
   V acc[28];
   for (V& a : acc) a = zero;
   int count = 0;
-  const int used = (r.cols + r.stride - 1) / r.stride;  // pixels 0, stride, 2 stride, ...
-  for (int k0 = 0; k0 < used; k0 += n) {
+  for (int k0 = 0; k0 < r.count; k0 += n) {
+    const V ncx = hn::LoadU(df, r.nx + k0);
     const auto lane = hn::Add(hn::Iota(di, 0), hn::Set(di, k0));
-    const auto in_row = hn::Lt(lane, hn::Set(di, used));
-    const auto base = hn::IfThenElseZero(in_row, hn::Mul(lane, hn::Set(di, 3 * r.stride)));
-    const auto base1 = hn::Add(base, hn::Set(di, 1)), base2 = hn::Add(base, hn::Set(di, 2));
-    const V ncx = hn::GatherIndex(df, r.normals, base);
-    auto m = hn::And(hn::RebindMask(df, in_row), hn::Eq(ncx, ncx));  // not NaN
-    if (hn::AllFalse(df, m)) continue;
-    const V ncy = hn::GatherIndex(df, r.normals, base1), ncz = hn::GatherIndex(df, r.normals, base2);
-    const V vx = hn::GatherIndex(df, r.vertices, base), vy = hn::GatherIndex(df, r.vertices, base1),
-            vz = hn::GatherIndex(df, r.vertices, base2);
+    auto m = hn::And(hn::RebindMask(df, hn::Lt(lane, hn::Set(di, r.count))), hn::Eq(ncx, ncx));  // not padding
+    const V ncy = hn::LoadU(df, r.ny + k0), ncz = hn::LoadU(df, r.nz + k0);
+    const V vx = hn::LoadU(df, r.x + k0), vy = hn::LoadU(df, r.y + k0), vz = hn::LoadU(df, r.z + k0);
     V px, py, pz, qx, qy, qz;
     transform(r.R_wc, r.t_wc, vx, vy, vz, &px, &py, &pz);
     transform(r.R_mw, r.t_mw, px, py, pz, &qx, &qy, &qz);
@@ -114,16 +108,16 @@ int AccumulateIcpRow(const IcpRow& r, float* sums, int* overlap) {
     auto mi = hn::And(hn::RebindMask(di, m), hn::And(hn::And(hn::Gt(u, minus1), hn::Lt(u, mcols)),
                                                      hn::And(hn::Gt(v, minus1), hn::Lt(v, mrows))));
     if (hn::AllFalse(di, mi)) continue;
-    const auto mbase = hn::IfThenElseZero(mi, hn::Add(hn::Mul(v, mstep), hn::Mul(u, hn::Set(di, 3))));
-    const auto mbase1 = hn::Add(mbase, hn::Set(di, 1)), mbase2 = hn::Add(mbase, hn::Set(di, 2));
-    const V nx = hn::GatherIndex(df, r.model_normals, mbase);
+    const auto mbase = hn::IfThenElseZero(mi, hn::Add(hn::Mul(v, mstep), hn::Mul(u, hn::Set(di, 6))));
+    const V nx = hn::GatherIndex(df, r.model, mbase);
     m = hn::And(hn::RebindMask(df, mi), hn::Eq(nx, nx));
     if (hn::AllFalse(df, m)) continue;
     *overlap += static_cast<int>(hn::CountTrue(df, m));  // a model surface to pair with, before the gates
-    const V ny = hn::GatherIndex(df, r.model_normals, mbase1), nz = hn::GatherIndex(df, r.model_normals, mbase2);
-    const V dx = hn::Sub(px, hn::GatherIndex(df, r.model_vertices, mbase));
-    const V dy = hn::Sub(py, hn::GatherIndex(df, r.model_vertices, mbase1));
-    const V dz = hn::Sub(pz, hn::GatherIndex(df, r.model_vertices, mbase2));
+    const V ny = hn::GatherIndex(df, r.model, hn::Add(mbase, hn::Set(di, 1)));
+    const V nz = hn::GatherIndex(df, r.model, hn::Add(mbase, hn::Set(di, 2)));
+    const V dx = hn::Sub(px, hn::GatherIndex(df, r.model, hn::Add(mbase, hn::Set(di, 3))));
+    const V dy = hn::Sub(py, hn::GatherIndex(df, r.model, hn::Add(mbase, hn::Set(di, 4))));
+    const V dz = hn::Sub(pz, hn::GatherIndex(df, r.model, hn::Add(mbase, hn::Set(di, 5))));
     m = hn::And(m, hn::Le(hn::MulAdd(dx, dx, hn::MulAdd(dy, dy, hn::Mul(dz, dz))), hn::Set(df, r.gate2)));
     if (r.agree_n2 > 0.0f) {
       const V e = hn::MulAdd(nx, dx, hn::MulAdd(ny, dy, hn::Mul(nz, dz)));
@@ -401,12 +395,12 @@ namespace stm {
 namespace fusion_kernels {
 
 HWY_EXPORT(UpdateBrick);
-HWY_EXPORT(AccumulateIcpRow);
+HWY_EXPORT(AccumulateIcpBatch);
 HWY_EXPORT(MarchRow);
 HWY_EXPORT(NormalRow);
 
-int accumulateIcpRow(const IcpRow& row, float* sums, int* overlap) {
-  return HWY_DYNAMIC_DISPATCH(AccumulateIcpRow)(row, sums, overlap);
+int accumulateIcpBatch(const IcpBatch& batch, float* sums, int* overlap) {
+  return HWY_DYNAMIC_DISPATCH(AccumulateIcpBatch)(batch, sums, overlap);
 }
 
 int marchRow(const RayMarch& m, const RayRow& row, const float* hint, int width, float* t, float* xyz) {

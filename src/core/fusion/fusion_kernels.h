@@ -26,19 +26,24 @@ struct BrickUpdate {
 void updateBrick(const BrickUpdate& p, const float* wx, const float* wy, const float* wz, float* tsdf,
                  uint8_t* weight);
 
-// Projective point-to-plane ICP's sums over one row of the current frame (ProjectiveIcp): each pixel is
-// moved into the world and projected into the model's view, paired with the model's vertex there, gated by
-// distance and normal angle, and its Jacobian row j = [(p - c) x n, n] and residual r = n . (p - m)
-// summed as the upper triangle of j^T j (21), j^T r (6) and r^2, in that order.
-struct IcpRow {
-  const float* vertices;  // the current level's row: x y z per pixel (CV_32FC3)
-  const float* normals;   // the same; NaN x where unknown
-  int cols, stride;       // pixels in the row, every stride-th used
+// Projective point-to-plane ICP's sums over a batch of the current frame's points (ProjectiveIcp): each
+// point is moved into the world and projected into the model's view, paired with the model's vertex there,
+// gated by distance and normal angle, and its Jacobian row j = [(p - c) x n, n] and residual
+// r = n . (p - m) summed as the upper triangle of j^T j (21), j^T r (6) and r^2, in that order.
+//
+// The current points come planar and packed (only the pixels with a vertex and a normal, in plain arrays),
+// the model interleaved (a pixel's normal and vertex side by side): gathering the current pixels from
+// their x y z images cost a quarter of ICP's time in cache misses on the 2-core EPYC VM, and the model's
+// two images two misses a pair where one does.
+struct IcpBatch {
+  // Camera frame; `count` points, the arrays readable up to a whole vector past it (kIcpBatchPadding),
+  // the padding's nx NaN (unused).
+  const float *x, *y, *z, *nx, *ny, *nz;
+  int count;
   float R_wc[9], t_wc[3]; // world <- current camera, row major
   float R_mw[9], t_mw[3]; // model camera <- world
   float fx, fy, cx, cy;   // the model's camera
-  const float* model_vertices;  // world, CV_32FC3, model_step floats a row
-  const float* model_normals;
+  const float* model;     // world: nx ny nz x y z per pixel (NaN nx where none), model_step floats a row
   int model_cols, model_rows, model_step;
   float gate2, cos_gate;  // squared distance gate (m^2), cosine of the angle gate
   float noise_floor2, noise_k2;  // residual variance floor^2 + k^2 z^4 (m^2, 1/m^2); k2 = 0: unweighted
@@ -48,9 +53,12 @@ struct IcpRow {
   float agree_n2 = 0.0f, agree_floor2 = 0.0f, agree_k2 = 0.0f;
 };
 
-// Adds the row's sums to sums[28] and the pixels that found a model surface where they project (before
+// Floats of padding an IcpBatch's arrays need past their count: the widest vector Highway may pick.
+constexpr int kIcpBatchPadding = 16;
+
+// Adds the batch's sums to sums[28] and the points that found a model surface where they project (before
 // the gates) to *overlap; returns the number of pairs.
-int accumulateIcpRow(const IcpRow& row, float* sums, int* overlap);
+int accumulateIcpBatch(const IcpBatch& batch, float* sums, int* overlap);
 
 // The ray caster's march through the TSDF (raycaster.cpp), a vector of rays at a time: the scalar march is
 // a chain of dependent loads, one sample after another, so rays side by side in lanes overlap their

@@ -8,6 +8,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <vector>
 
 #include <Eigen/Eigenvalues>
@@ -34,70 +36,124 @@ struct Accumulator {
   }
 };
 
-// One image row's sums in float (at most a few hundred terms, well within float's precision, summed by
-// fusion_kernels::accumulateIcpRow in vector lanes), added to the double accumulator once per row.
-void addRowSums(const float s[28], int count, Accumulator* acc) {
+// The current level's pixels with a vertex and a normal (every stride-th of every stride-th row), planar
+// (see fusion_kernels::IcpBatch): x y z nx ny nz, each `padded` floats.
+struct PackedPoints {
+  std::vector<float> data;
+  int count = 0, padded = 0;
+  const float* plane(int i) const { return data.data() + static_cast<size_t>(i) * padded; }
+};
+
+void packLevel(const SurfaceLevel& level, int stride, PackedPoints* out) {
+  const int rows = level.vertices.rows, cols = level.vertices.cols;
+  const int capacity = ((rows + stride - 1) / stride) * ((cols + stride - 1) / stride);
+  out->padded = capacity + fusion_kernels::kIcpBatchPadding;
+  out->data.resize(static_cast<size_t>(6) * out->padded);
+  float* p[6];
+  for (int i = 0; i < 6; ++i) p[i] = out->data.data() + static_cast<size_t>(i) * out->padded;
+  int n = 0;
+  for (int y = 0; y < rows; y += stride) {
+    const cv::Vec3f* v = level.vertices.ptr<cv::Vec3f>(y);
+    const cv::Vec3f* nn = level.normals.ptr<cv::Vec3f>(y);
+    for (int x = 0; x < cols; x += stride) {
+      if (std::isnan(nn[x][0])) continue;
+      for (int c = 0; c < 3; ++c) {
+        p[c][n] = v[x][c];
+        p[3 + c][n] = nn[x][c];
+      }
+      ++n;
+    }
+  }
+  out->count = n;
+  for (int i = n; i < n + fusion_kernels::kIcpBatchPadding; ++i)
+    for (int c = 0; c < 6; ++c) p[c][i] = c == 3 ? std::numeric_limits<float>::quiet_NaN() : 0.0f;
+}
+
+// A batch's sums in float (at most kBatch terms, well within float's precision, summed by
+// fusion_kernels::accumulateIcpBatch in vector lanes), added to the double accumulator once per batch.
+constexpr int kBatch = 256;
+
+void addBatchSums(const float s[28], int count, Accumulator* acc) {
   for (int k = 0; k < 21; ++k) acc->ata[k] += s[k];
   for (int a = 0; a < 6; ++a) acc->atb[a] += s[21 + a];
   acc->r2 += s[27];
   acc->count += count;
 }
 
-// agree_sigmas > 0: the statistics pass (see fusion_kernels::IcpRow::agree_n2), unweighted.
-Accumulator accumulate(const SurfaceLevel& cur, const SurfaceLevel& mod, const Eigen::Isometry3f& T_wc,
-                       const Eigen::Isometry3f& T_mw, float dist_gate, float cos_gate, int stride, double noise_floor_m,
-                       double noise_k, double agree_sigmas = 0.0) {
-  const int rows = cur.vertices.rows, cols = cur.vertices.cols;
-  const int stripes = std::max(1, std::min(rows, 16));
+// agree_sigmas > 0: the statistics pass (see fusion_kernels::IcpBatch::agree_n2), unweighted.
+Accumulator accumulate(const PackedPoints& cur, const SurfaceLevel& mod, const cv::Mat& mod_packed,
+                       const Eigen::Isometry3f& T_wc, const Eigen::Isometry3f& T_mw, float dist_gate, float cos_gate,
+                       double noise_floor_m, double noise_k, double agree_sigmas = 0.0) {
+  const int stripes = std::max(1, std::min(16, (cur.count + kBatch - 1) / kBatch));
   std::vector<Accumulator> parts(stripes);
-  fusion_kernels::IcpRow row;
+  fusion_kernels::IcpBatch batch;
   const Eigen::Matrix3f R_wc = T_wc.linear(), R_mw = T_mw.linear();
   for (int a = 0; a < 3; ++a) {
     for (int b = 0; b < 3; ++b) {
-      row.R_wc[3 * a + b] = R_wc(a, b);
-      row.R_mw[3 * a + b] = R_mw(a, b);
+      batch.R_wc[3 * a + b] = R_wc(a, b);
+      batch.R_mw[3 * a + b] = R_mw(a, b);
     }
-    row.t_wc[a] = T_wc.translation()[a];
-    row.t_mw[a] = T_mw.translation()[a];
+    batch.t_wc[a] = T_wc.translation()[a];
+    batch.t_mw[a] = T_mw.translation()[a];
   }
-  row.cols = cols;
-  row.stride = stride;
-  row.fx = static_cast<float>(mod.camera.fx);
-  row.fy = static_cast<float>(mod.camera.fy);
-  row.cx = static_cast<float>(mod.camera.cx);
-  row.cy = static_cast<float>(mod.camera.cy);
-  row.model_vertices = mod.vertices.ptr<float>(0);
-  row.model_normals = mod.normals.ptr<float>(0);
-  CV_Assert(mod.vertices.step == mod.normals.step);
-  row.model_cols = mod.vertices.cols;
-  row.model_rows = mod.vertices.rows;
-  row.model_step = static_cast<int>(mod.vertices.step / sizeof(float));
-  row.gate2 = dist_gate * dist_gate;
-  row.noise_floor2 = static_cast<float>(noise_floor_m * noise_floor_m);
-  row.noise_k2 = static_cast<float>(noise_k * noise_k);
+  batch.fx = static_cast<float>(mod.camera.fx);
+  batch.fy = static_cast<float>(mod.camera.fy);
+  batch.cx = static_cast<float>(mod.camera.cx);
+  batch.cy = static_cast<float>(mod.camera.cy);
+  CV_Assert(mod_packed.type() == CV_32FC(6) && mod_packed.size() == mod.vertices.size());
+  batch.model = mod_packed.ptr<float>(0);
+  batch.model_cols = mod_packed.cols;
+  batch.model_rows = mod_packed.rows;
+  batch.model_step = static_cast<int>(mod_packed.step / sizeof(float));
+  batch.gate2 = dist_gate * dist_gate;
+  batch.noise_floor2 = static_cast<float>(noise_floor_m * noise_floor_m);
+  batch.noise_k2 = static_cast<float>(noise_k * noise_k);
   if (agree_sigmas > 0.0) {
-    row.agree_n2 = static_cast<float>(agree_sigmas * agree_sigmas);
-    row.agree_floor2 = row.noise_floor2;
-    row.agree_k2 = row.noise_k2;
-    row.noise_floor2 = row.noise_k2 = 0.0f;  // unweighted: inliers and rms in metres
+    batch.agree_n2 = static_cast<float>(agree_sigmas * agree_sigmas);
+    batch.agree_floor2 = batch.noise_floor2;
+    batch.agree_k2 = batch.noise_k2;
+    batch.noise_floor2 = batch.noise_k2 = 0.0f;  // unweighted: inliers and rms in metres
   }
-  row.cos_gate = cos_gate;
+  batch.cos_gate = cos_gate;
   cv::parallel_for_(cv::Range(0, stripes), [&](const cv::Range& range) {
-    fusion_kernels::IcpRow r = row;
+    fusion_kernels::IcpBatch b = batch;
     for (int s = range.start; s < range.end; ++s) {
-      const int y0 = rows * s / stripes, y1 = rows * (s + 1) / stripes;
-      for (int y = y0 + (y0 % stride ? stride - y0 % stride : 0); y < y1; y += stride) {
-        r.vertices = cur.vertices.ptr<float>(y);
-        r.normals = cur.normals.ptr<float>(y);
+      const int i1 = static_cast<int>(static_cast<int64_t>(cur.count) * (s + 1) / stripes);
+      for (int i = static_cast<int>(static_cast<int64_t>(cur.count) * s / stripes); i < i1; i += kBatch) {
+        b.x = cur.plane(0) + i;
+        b.y = cur.plane(1) + i;
+        b.z = cur.plane(2) + i;
+        b.nx = cur.plane(3) + i;
+        b.ny = cur.plane(4) + i;
+        b.nz = cur.plane(5) + i;
+        b.count = std::min(kBatch, i1 - i);
         float sums[28] = {0.0f};
-        const int count = fusion_kernels::accumulateIcpRow(r, sums, &parts[s].overlap);
-        addRowSums(sums, count, &parts[s]);
+        const int count = fusion_kernels::accumulateIcpBatch(b, sums, &parts[s].overlap);
+        addBatchSums(sums, count, &parts[s]);
       }
     }
   });
   Accumulator total;
   for (const Accumulator& a : parts) total.merge(a);
   return total;
+}
+
+// Normals and vertices of one model level side by side (see ModelPyramid::packed).
+void interleave(const SurfaceLevel& level, cv::Mat* packed) {
+  packed->create(level.vertices.size(), CV_32FC(6));
+  for (int y = 0; y < level.vertices.rows; ++y) {
+    const cv::Vec3f* v = level.vertices.ptr<cv::Vec3f>(y);
+    const cv::Vec3f* n = level.normals.ptr<cv::Vec3f>(y);
+    float* out = packed->ptr<float>(y);
+    for (int x = 0; x < level.vertices.cols; ++x, out += 6) {
+      out[0] = n[x][0];
+      out[1] = n[x][1];
+      out[2] = n[x][2];
+      out[3] = v[x][0];
+      out[4] = v[x][1];
+      out[5] = v[x][2];
+    }
+  }
 }
 
 }  // namespace
@@ -135,6 +191,8 @@ void ModelPyramid::build(cv::Mat* vertices_world, cv::Mat* normals_world, const 
   std::swap(levels[first_level].normals, *normals_world);
   // Finer levels than the ray cast share its maps (headers only): ICP projects into whatever size it gets.
   for (int i = 0; i < first_level; ++i) levels[i] = levels[first_level];
+  interleave(levels[first_level], &packed[first_level]);
+  for (int i = 0; i < first_level; ++i) packed[i] = packed[first_level];
   for (int i = first_level + 1; i < kPyramidLevels; ++i) {
     levels[i].camera = levels[i - 1].camera.scaled(0.5);
     downsampleVertexMap(levels[i - 1].vertices, &levels[i].vertices);
@@ -146,6 +204,7 @@ void ModelPyramid::build(cv::Mat* vertices_world, cv::Mat* normals_world, const 
         if (len > 1e-6f) n[x] *= 1.0f / len;
       }
     }
+    interleave(levels[i], &packed[i]);
   }
 }
 
@@ -174,11 +233,15 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
   const float dist_gate = static_cast<float>(config_.icp_distance_gate_m);
   const float cos_gate = static_cast<float>(std::cos(config_.icp_angle_gate_deg * M_PI / 180.0));
   Eigen::Isometry3d T = initial_T_world_camera;
+  // Kept between calls (per thread): frame-sized buffers allocated each call cost page faults.
+  thread_local std::array<PackedPoints, kPyramidLevels> packed_buffers;
+  std::array<PackedPoints, kPyramidLevels>& packed = packed_buffers;
+  for (int level = 0; level < kPyramidLevels; ++level)
+    packLevel(current.level(level), level == 0 ? stride : 1, &packed[level]);
   for (int level = kPyramidLevels - 1; level >= 0; --level) {
     for (int it = 0; it < config_.icp_iterations[level]; ++it) {
-      const Accumulator acc = accumulate(current.level(level), model.levels[level], T.cast<float>(), T_mw, dist_gate,
-                                         cos_gate, level == 0 ? config_.icp_fine_stride : 1, config_.icp_noise_floor_m,
-                                         config_.depth_noise_k);
+      const Accumulator acc = accumulate(packed[level], model.levels[level], model.packed[level], T.cast<float>(), T_mw,
+                                         dist_gate, cos_gate, config_.icp_noise_floor_m, config_.depth_noise_k);
       Eigen::Matrix<double, 6, 6> A;
       Eigen::Matrix<double, 6, 1> b;
       int k = 0;
@@ -221,6 +284,7 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
       inc.translation() = c + x.tail<3>() - inc.linear() * c;
       T = inc * T;
       ++result.iterations;
+      ++result.level_iterations[level];
       // Converged: the increment is below icp_convergence (rad and m) at the finest level, twice that per
       // level above: a coarse level only has to bring the next one within its reach, and its last
       // iterations on noisy depth were 0.01 mm steps back and forth (11 of at most 20 iterations at the
@@ -235,8 +299,8 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
   if (result.solved) {
     // Inliers: the pairs whose residual agrees with the depth's noise model (within agreement_sigmas), so
     // that noisier depth (stereo's at 2-3 m, a real camera's) is not judged by the clean depth's gates.
-    const Accumulator acc = accumulate(current.level(0), model.levels[0], T.cast<float>(), T_mw, dist_gate, cos_gate,
-                                       config_.icp_fine_stride, config_.icp_noise_floor_m, config_.depth_noise_k,
+    const Accumulator acc = accumulate(packed[0], model.levels[0], model.packed[0], T.cast<float>(), T_mw, dist_gate,
+                                       cos_gate, config_.icp_noise_floor_m, config_.depth_noise_k,
                                        config_.icp_agreement_sigmas);
     result.inliers = acc.count;
     result.overlap = acc.overlap;

@@ -14,6 +14,8 @@ namespace stm {
 struct ModelPyramid {
   Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();
   std::array<SurfaceLevel, kPyramidLevels> levels;
+  // Per level, the normals and vertices interleaved (CV_32FC(6): nx ny nz x y z), as ICP reads them.
+  std::array<cv::Mat, kPyramidLevels> packed;
 
   // Level first_level from the ray caster (taken over, not copied: the arguments are left with the
   // previous buffers, for the next ray cast to reuse), finer levels sharing it, coarser levels by 2x2
@@ -33,6 +35,7 @@ struct IcpResult {
   double rms_m = 0.0;       // point-to-plane residual of the inliers
   bool solved = false;      // every iteration had a usable system
   int iterations = 0;       // over all levels (each level stops early once converged)
+  std::array<int, kPyramidLevels> level_iterations{};  // per level, [0] the finest
   // The pose's covariance from the finest level's point-to-plane information: rms^2 (J^T J)^-1 over the
   // inliers, order (rotation about the camera centre about the world's axes, rad; the camera centre's
   // translation in the world, m). It assumes independent pixel residuals, which neighbouring pixels are not:
