@@ -37,6 +37,10 @@ std::string repairFusionConfig(FusionConfig* c) {
     c->icp_convergence = 1e-5;
     note("icp_convergence must be in (0, 0.01): 1e-5");
   }
+  if (!(c->icp_fine_convergence > 0.0 && c->icp_fine_convergence < 1e-2)) {
+    c->icp_fine_convergence = 3e-5;
+    note("icp_fine_convergence must be in (0, 0.01): 3e-5");
+  }
   if (c->raycast_level < 0 || c->raycast_level > 1) {
     c->raycast_level = std::min(1, std::max(0, c->raycast_level));
     note("raycast_level must be 0 or 1");

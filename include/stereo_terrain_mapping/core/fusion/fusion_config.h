@@ -38,9 +38,16 @@ struct FusionConfig {
   // costs 0.1 mm ATE on 7-Scenes and saves three quarters of the finest iterations. (At level 1 too it
   // halved ICP's time again, but without a gyro a stride-3 replay of the stairs then ended 17 mm off.)
   int icp_fine_stride = 2;
-  // An increment smaller than this (rad, and m) ends the finest level's iterations; each coarser level
-  // stops at twice the level below's (a point at 1 m moves 0.01 mm at the finest level).
+  // An increment smaller than this (rad, and m) ends a level's iterations: 2^level times icp_convergence
+  // on the coarser levels (levels 1 and 2: 2e-5 and 4e-5), icp_fine_convergence on the finest. A coarse
+  // level must bring the next one into its basin: at 3e-5 a stride-3 replay of the stairs without a gyro
+  // ended 18 mm off instead of 0.7. The finest level's last iterations were steps of hundredths of a
+  // millimetre back and forth on stereo noise; 3e-5 there (0.03 mm at 1 m) ends them: on the stairs' stereo
+  // depth at the camera's rate the finest level took 3 iterations (median) instead of 5.5 and ICP 8.4 ms
+  // a frame instead of 10.3 (2-core EPYC VM, StereoBM 15 ms); the strided replays, EuRoC and 7-Scenes
+  // kept their figures (7-Scenes' Kinect depth converges sooner either way).
   double icp_convergence = 1e-5;
+  double icp_fine_convergence = 3e-5;
   // ICP's finest-level points from the raw depth rather than the bilateral-filtered one (the normals stay
   // filtered). The filter deforms slanted and curved surfaces the same way each frame, and frame-to-model
   // tracking then drifts: 0.7 % of the distance walked on test_fusion_long_walk's corridor (55 mm over
