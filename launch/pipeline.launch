@@ -27,7 +27,8 @@
   <arg name="enable_calibration" default="false" doc="run the calibration nodelet (services ~start, ~stop, ~solve)"/>
   <arg name="marker_frame" default="foot_marker" doc="the foot marker's frame, from the leg kinematics"/>
   <arg name="output_dir" default="/tmp/stereo_terrain_mapping" doc="the only folder services may write into"/>
-  <arg name="manager_prefix" default="" doc="launch-prefix of the manager, e.g. 'gdb -ex run --args'"/>
+  <arg name="manager_prefix" default="$(optenv STM_MANAGER_PREFIX)"
+       doc="launch-prefix of the manager, e.g. 'gdb -ex run --args' (default: the environment's STM_MANAGER_PREFIX, which scripts/sanitize.sh sets to preload the sanitizer runtimes)"/>
   <arg name="manager_pkg" default="nodelet" doc="the manager's package (the tests put a manager of their own here)"/>
   <arg name="manager_type" default="nodelet" doc="the manager's executable"/>
   <arg name="manager_args" default="manager" doc="its arguments"/>

@@ -7,4 +7,6 @@ shift
 dir=$(mktemp -d /tmp/stm_euroc_bag.XXXXXX)
 trap 'rm -rf "$dir"' EXIT
 rosrun stereo_terrain_mapping stm_dataset_to_bag --euroc "$data/euroc_V1_01_micro/mav0" --out "$dir/euroc.bag" >&2
-rosbag play --clock --delay=2 "$@" "$dir/euroc.bag"
+# shellcheck source=replay_rate.sh
+source "$(dirname "$0")/replay_rate.sh"
+rosbag play --clock --delay=2 "${play_args[@]}" "$dir/euroc.bag"

@@ -14,4 +14,6 @@ dir=$(mktemp -d /tmp/stm_test_bag.XXXXXX)
 trap 'rm -rf "$dir"' EXIT
 rosrun stereo_terrain_mapping stm_synth --out "$dir" --scene "$scene" --frames "$frames" --no-frame-files "${synth_args[@]}" >&2
 # --delay lets subscribers connect before the first message; the checker waits on data, not on time.
-rosbag play --clock --delay=2 "$@" "$dir/sequence.bag"
+# shellcheck source=replay_rate.sh
+source "$(dirname "$0")/replay_rate.sh"
+rosbag play --clock --delay=2 "${play_args[@]}" "$dir/sequence.bag"
