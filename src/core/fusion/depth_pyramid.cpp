@@ -2,6 +2,7 @@
 
 #include "src/core/fusion/fusion_kernels.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -166,6 +167,33 @@ void downsampleVertexMap(const cv::Mat& vertices, cv::Mat* half) {
   }
 }
 
+void packSurface(const SurfaceLevel& level, int stride, PackedSurface* out) {
+  stride = std::max(1, stride);
+  const int rows = level.vertices.rows, cols = level.vertices.cols;
+  const int capacity = ((rows + stride - 1) / stride) * ((cols + stride - 1) / stride);
+  out->stride = stride;
+  out->padded = capacity + fusion_kernels::kIcpBatchPadding;
+  out->data.resize(static_cast<size_t>(6) * out->padded);
+  float* p[6];
+  for (int i = 0; i < 6; ++i) p[i] = out->data.data() + static_cast<size_t>(i) * out->padded;
+  int n = 0;
+  for (int y = 0; y < rows; y += stride) {
+    const cv::Vec3f* v = level.vertices.ptr<cv::Vec3f>(y);
+    const cv::Vec3f* nn = level.normals.ptr<cv::Vec3f>(y);
+    for (int x = 0; x < cols; x += stride) {
+      if (std::isnan(nn[x][0])) continue;
+      for (int c = 0; c < 3; ++c) {
+        p[c][n] = v[x][c];
+        p[3 + c][n] = nn[x][c];
+      }
+      ++n;
+    }
+  }
+  out->count = n;
+  for (int i = n; i < n + fusion_kernels::kIcpBatchPadding; ++i)
+    for (int c = 0; c < 6; ++c) p[c][i] = c == 3 ? kNaN : 0.0f;
+}
+
 void DepthPyramid::build(const cv::Mat& depth_m, const PinholeCamera& camera, const FusionConfig& config) {
   sanitizeDepth(depth_m, config.min_depth_m, config.max_depth_m, &raw_);
   bilateralFilterDepth(raw_, config.bilateral_radius_px, config.bilateral_sigma_space_px,
@@ -186,6 +214,7 @@ void DepthPyramid::build(const cv::Mat& depth_m, const PinholeCamera& camera, co
     const cv::Vec3f* n = n0.ptr<cv::Vec3f>(y);
     for (int x = 0; x < n0.cols; ++x) valid_count_ += isValidVertex(n[x]);
   }
+  for (int i = 0; i < kPyramidLevels; ++i) packSurface(levels_[i], i == 0 ? config.icp_fine_stride : 1, &packed_[i]);
 }
 
 }  // namespace stm

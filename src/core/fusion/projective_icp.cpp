@@ -9,7 +9,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <limits>
 #include <vector>
 
 #include <Eigen/Eigenvalues>
@@ -36,39 +35,6 @@ struct Accumulator {
   }
 };
 
-// The current level's pixels with a vertex and a normal (every stride-th of every stride-th row), planar
-// (see fusion_kernels::IcpBatch): x y z nx ny nz, each `padded` floats.
-struct PackedPoints {
-  std::vector<float> data;
-  int count = 0, padded = 0;
-  const float* plane(int i) const { return data.data() + static_cast<size_t>(i) * padded; }
-};
-
-void packLevel(const SurfaceLevel& level, int stride, PackedPoints* out) {
-  const int rows = level.vertices.rows, cols = level.vertices.cols;
-  const int capacity = ((rows + stride - 1) / stride) * ((cols + stride - 1) / stride);
-  out->padded = capacity + fusion_kernels::kIcpBatchPadding;
-  out->data.resize(static_cast<size_t>(6) * out->padded);
-  float* p[6];
-  for (int i = 0; i < 6; ++i) p[i] = out->data.data() + static_cast<size_t>(i) * out->padded;
-  int n = 0;
-  for (int y = 0; y < rows; y += stride) {
-    const cv::Vec3f* v = level.vertices.ptr<cv::Vec3f>(y);
-    const cv::Vec3f* nn = level.normals.ptr<cv::Vec3f>(y);
-    for (int x = 0; x < cols; x += stride) {
-      if (std::isnan(nn[x][0])) continue;
-      for (int c = 0; c < 3; ++c) {
-        p[c][n] = v[x][c];
-        p[3 + c][n] = nn[x][c];
-      }
-      ++n;
-    }
-  }
-  out->count = n;
-  for (int i = n; i < n + fusion_kernels::kIcpBatchPadding; ++i)
-    for (int c = 0; c < 6; ++c) p[c][i] = c == 3 ? std::numeric_limits<float>::quiet_NaN() : 0.0f;
-}
-
 // A batch's sums in float (at most kBatch terms, well within float's precision, summed by
 // fusion_kernels::accumulateIcpBatch in vector lanes), added to the double accumulator once per batch.
 constexpr int kBatch = 256;
@@ -81,7 +47,7 @@ void addBatchSums(const float s[28], int count, Accumulator* acc) {
 }
 
 // agree_sigmas > 0: the statistics pass (see fusion_kernels::IcpBatch::agree_n2), unweighted.
-Accumulator accumulate(const PackedPoints& cur, const SurfaceLevel& mod, const cv::Mat& mod_packed,
+Accumulator accumulate(const PackedSurface& cur, const SurfaceLevel& mod, const cv::Mat& mod_packed,
                        const Eigen::Isometry3f& T_wc, const Eigen::Isometry3f& T_mw, float dist_gate, float cos_gate,
                        double noise_floor_m, double noise_k, double agree_sigmas = 0.0) {
   const int stripes = std::max(1, std::min(16, (cur.count + kBatch - 1) / kBatch));
@@ -233,14 +199,17 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
   const float dist_gate = static_cast<float>(config_.icp_distance_gate_m);
   const float cos_gate = static_cast<float>(std::cos(config_.icp_angle_gate_deg * M_PI / 180.0));
   Eigen::Isometry3d T = initial_T_world_camera;
-  // Kept between calls (per thread): frame-sized buffers allocated each call cost page faults.
-  thread_local std::array<PackedPoints, kPyramidLevels> packed_buffers;
-  std::array<PackedPoints, kPyramidLevels>& packed = packed_buffers;
-  for (int level = 0; level < kPyramidLevels; ++level)
-    packLevel(current.level(level), level == 0 ? stride : 1, &packed[level]);
+  // The pyramid's packed levels; the finest again only if it was built for another stride.
+  std::array<const PackedSurface*, kPyramidLevels> packed;
+  for (int level = 0; level < kPyramidLevels; ++level) packed[level] = &current.packed(level);
+  PackedSurface repacked;
+  if (packed[0]->stride != stride) {
+    packSurface(current.level(0), stride, &repacked);
+    packed[0] = &repacked;
+  }
   for (int level = kPyramidLevels - 1; level >= 0; --level) {
     for (int it = 0; it < config_.icp_iterations[level]; ++it) {
-      const Accumulator acc = accumulate(packed[level], model.levels[level], model.packed[level], T.cast<float>(), T_mw,
+      const Accumulator acc = accumulate(*packed[level], model.levels[level], model.packed[level], T.cast<float>(), T_mw,
                                          dist_gate, cos_gate, config_.icp_noise_floor_m, config_.depth_noise_k);
       Eigen::Matrix<double, 6, 6> A;
       Eigen::Matrix<double, 6, 1> b;
@@ -300,7 +269,7 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
   if (result.solved) {
     // Inliers: the pairs whose residual agrees with the depth's noise model (within agreement_sigmas), so
     // that noisier depth (stereo's at 2-3 m, a real camera's) is not judged by the clean depth's gates.
-    const Accumulator acc = accumulate(packed[0], model.levels[0], model.packed[0], T.cast<float>(), T_mw, dist_gate,
+    const Accumulator acc = accumulate(*packed[0], model.levels[0], model.packed[0], T.cast<float>(), T_mw, dist_gate,
                                        cos_gate, config_.icp_noise_floor_m, config_.depth_noise_k,
                                        config_.icp_agreement_sigmas);
     result.inliers = acc.count;

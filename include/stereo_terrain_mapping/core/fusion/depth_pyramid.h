@@ -3,6 +3,8 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
+#include <vector>
 
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
@@ -44,6 +46,17 @@ void computeNormalMap(const cv::Mat& vertices, const Eigen::Vector3f& viewpoint,
 // Half resolution of a vertex map: mean of the valid vertices of each 2x2 block (KinFu's resizeVMap).
 void downsampleVertexMap(const cv::Mat& vertices, cv::Mat* half);
 
+// A level's pixels with both a vertex and a normal (every stride-th of every stride-th row), planar: x y z
+// nx ny nz, each `padded` floats, readable a whole vector past `count` (nx NaN there). ICP reads them so
+// (fusion_kernels::IcpBatch): contiguous loads where gathers from the vertex and normal maps were a
+// quarter of ICP's time.
+struct PackedSurface {
+  std::vector<float> data;
+  int count = 0, padded = 0, stride = 1;
+  const float* plane(int i) const { return data.data() + static_cast<size_t>(i) * padded; }
+};
+void packSurface(const SurfaceLevel& level, int stride, PackedSurface* out);
+
 class DepthPyramid {
  public:
   // depth_m: CV_32FC1 metres; values outside the config's range, NaN and 0 are missing.
@@ -55,11 +68,14 @@ class DepthPyramid {
   const cv::Mat& filteredDepth(int level = 0) const { return depth_[level]; }
   // Pixels of the finest level with both a vertex and a normal.
   int validCount() const { return valid_count_; }
+  // Level i packed for ICP: the finest at the config's icp_fine_stride, the others at 1.
+  const PackedSurface& packed(int i) const { return packed_[i]; }
 
  private:
   cv::Mat raw_;
   std::array<cv::Mat, kPyramidLevels> depth_;
   std::array<SurfaceLevel, kPyramidLevels> levels_;
+  std::array<PackedSurface, kPyramidLevels> packed_;
   int valid_count_ = 0;
 };
 
