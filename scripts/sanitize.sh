@@ -57,28 +57,22 @@ run() {  # run KIND FLAGS TESTS...
   return $failed
 }
 
-# The rostests on a sanitizer build of the whole package. Reports go to files (log_path): the manager's
+# The rostests on an ASan + UBSan build of the whole package. Reports go to files (log_path): the manager's
 # stderr is roslaunch's, and a report there would pass unnoticed. The manager (/usr/bin/nodelet, built
 # without sanitizers) gets the runtime preloaded; the package's own executables link it. Leaks are not
 # checked in the ROS processes: roscpp, class_loader and pluginlib keep allocations to the end of the
 # process by design, and the core's own leaks are checked by the gtests above.
-run_bags() {  # run_bags KIND FLAGS RUNTIMES ROSTESTS...
-  local kind=$1 flags=$2 runtimes=$3
-  shift 3
-  build "$kind" "$flags" all tests || return 1
+run_bags() {  # run_bags ROSTESTS...
+  local kind=asan
+  build "$kind" "$asan_flags" all tests || return 1
   local ws reports failed=0
   ws="$(sanitizer_ws "$kind")"
   reports="$ws/reports"
   rm -rf "$reports"
   mkdir -p "$reports"
   (
-    set +u
-    # shellcheck disable=SC1091
-    source "$ws/devel/setup.bash"
-    set -u
-    local preload=""
-    for r in $runtimes; do preload="$preload${preload:+:}$(gcc -print-file-name="$r")"; done
-    export STM_MANAGER_PREFIX="env LD_PRELOAD=$preload"
+    STM_WS="$ws" stm_source_ws
+    export STM_MANAGER_PREFIX="env LD_PRELOAD=$(gcc -print-file-name=libasan.so):$(gcc -print-file-name=libubsan.so)"
     # The bags play 4x slower (test/ros/replay_rate.sh): the sanitized stages are 2-4x slower than the
     # budget the tests' rates were set for, and here what they compute is checked, not their keeping up.
     export STM_REPLAY_SLOWDOWN=4
@@ -96,7 +90,7 @@ run_bags() {  # run_bags KIND FLAGS RUNTIMES ROSTESTS...
   local n
   n=$(find "$reports" -type f | wc -l)
   if [ "$n" -gt 0 ]; then
-    echo "   $n sanitizer report file(s) in $reports:"; grep -hE "ERROR: |WARNING: ThreadSanitizer|runtime error:" "$reports"/* | sort | uniq -c | head -20
+    echo "   $n sanitizer report file(s) in $reports:"; grep -hE "ERROR: |runtime error:" "$reports"/* | sort | uniq -c | head -20
     failed=1
   else
     echo "   no sanitizer reports"
@@ -118,7 +112,7 @@ if [ "$mode" = tsan ] || [ "$mode" = both ]; then
 fi
 if [ "$mode" = asan-bags ]; then
   # shellcheck disable=SC2086
-  run_bags asan "$asan_flags" "libasan.so libubsan.so" $asan_bags || status=1
+  run_bags $asan_bags || status=1
 fi
 
 exit $status

@@ -255,10 +255,11 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
       ++result.iterations;
       ++result.level_iterations[level];
       // Converged: the increment is below icp_fine_convergence (rad and m) at the finest level, and
-      // 2^level icp_convergence above: a coarse level only has to bring the next one within its reach, and its last
-      // iterations on noisy depth were 0.01 mm steps back and forth (11 of at most 20 iterations at the
-      // coarsest level on the synthetic stairs' stereo depth). 4x per level did as well with the gyro's
-      // guess but lost the basin without it (test_fusion_strided's stride 3 without a gyro: 16 mm, not 0.6).
+      // 2^level icp_convergence above (FusionConfig says why): a coarse level only has to bring the next
+      // one within its reach, and its last iterations on noisy depth were 0.01 mm steps back and forth (11
+      // of at most 20 iterations at the coarsest level on the synthetic stairs' stereo depth). 4x per level
+      // did as well with the gyro's guess but lost the basin without it (test_fusion_strided's stride 3
+      // without a gyro: 16 mm, not 0.6).
       const double converged =
           level == 0 ? config_.icp_fine_convergence : config_.icp_convergence * static_cast<double>(1 << level);
       if (angle < converged && x.tail<3>().norm() < converged) break;
