@@ -77,6 +77,8 @@ add_library(stm_core
   src/core/stereo/edge_prefilter.cpp
   src/core/stereo/sad_kernels.cpp
   src/core/stereo/sad_matcher.cpp
+  src/core/stereo/sgm_kernels.cpp
+  src/core/stereo/sgm_matcher.cpp
   src/core/stereo/stereo_config.cpp
   src/core/stereo/stereo_pipeline.cpp
   src/core/stereo/stereo_rectifier.cpp
@@ -90,7 +92,8 @@ add_library(stm_core
   src/core/terrain/terrain_mapper.cpp
 )
 target_include_directories(stm_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-# sad_kernels.cpp re-includes itself by its path from the package root (Highway's foreach_target).
+# sad_kernels.cpp and sgm_kernels.cpp re-include themselves by their path from the package root (Highway's
+# foreach_target).
 target_include_directories(stm_core PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${OCTOMAP_INCLUDE_DIRS})
 find_package(Threads REQUIRED)
 # Eigen and OpenCV reach the core's users through their imported targets' include paths.

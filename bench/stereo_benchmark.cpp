@@ -1,8 +1,11 @@
-// Stereo benchmark: ours against cv::StereoBM (XSOBEL prefilter, same range, window and speckle filter) and
-// cv::StereoSGBM (3-way), in one run, on the same inputs, with the same thread count. Prints the median
-// time of each and the ratio ours/StereoBM, then the accuracy table on the real pairs.
+// Stereo benchmark: ours (the SAD default and the semi-global mode) against cv::StereoBM (XSOBEL prefilter,
+// same range, window and speckle filter) and cv::StereoSGBM (3-way), in one run, on the same inputs, with
+// the same thread count. Prints the median time of each and the ratios to StereoBM, then the accuracy table
+// on the real pairs.
 //
 //   stm_stereo_benchmark [--data ../shared/data] [--runs 30] [--threads N]
+//                        [--sgm-paths 5|8] [--sgm-cost sad|census] [--sgm-p1 COST] [--sgm-p2 COST]
+//                        [--sgm-p2-edge GREY] [--census WxH] [--sgm-subpixel parabola|equiangular]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -74,9 +77,17 @@ Pair syntheticPair(int width, int height, double focal) {
 int main(int argc, char** argv) {
   std::string data = "../shared/data";
   int runs = 30, threads = -1;
+  stm::StereoConfig sgm_defaults;  // the semi-global mode's settings, defaults unless asked otherwise
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--data") data = argv[i + 1];
+    else if (a == "--sgm-paths") sgm_defaults.sgm_paths = std::stoi(argv[i + 1]);
+    else if (a == "--sgm-p1") sgm_defaults.sgm_p1 = std::stoi(argv[i + 1]);
+    else if (a == "--sgm-p2") sgm_defaults.sgm_p2 = std::stoi(argv[i + 1]);
+    else if (a == "--sgm-p2-edge") sgm_defaults.sgm_p2_edge = std::stod(argv[i + 1]);
+    else if (a == "--sgm-subpixel") sgm_defaults.subpixel = std::string(argv[i + 1]) == "parabola" ? stm::SubpixelMethod::kParabola : stm::SubpixelMethod::kEquiangular;
+    else if (a == "--sgm-cost") sgm_defaults.sgm_cost = std::string(argv[i + 1]) == "census" ? stm::SgmCost::kCensus : stm::SgmCost::kEdgeSad;
+    else if (a == "--census") std::sscanf(argv[i + 1], "%dx%d", &sgm_defaults.census_width, &sgm_defaults.census_height);
     else if (a == "--runs") runs = std::stoi(argv[i + 1]);
     else if (a == "--threads") threads = std::stoi(argv[i + 1]);
   }
@@ -101,39 +112,67 @@ int main(int argc, char** argv) {
     std::printf("(real pairs skipped: %s)\n", e.what());
   }
 
+  // The semi-global mode of a pair's configuration: same range and filters, the asked SGM settings.
+  auto semiGlobal = [&](stm::StereoConfig c) {
+    c.matcher = stm::MatcherType::kSemiGlobal;
+    c.sgm_paths = sgm_defaults.sgm_paths;
+    c.sgm_p1 = sgm_defaults.sgm_p1;
+    c.sgm_p2 = sgm_defaults.sgm_p2;
+    c.sgm_p2_edge = sgm_defaults.sgm_p2_edge;
+    c.sgm_cost = sgm_defaults.sgm_cost;
+    c.census_width = sgm_defaults.census_width;
+    c.census_height = sgm_defaults.census_height;
+    c.subpixel = sgm_defaults.subpixel;
+    return c;
+  };
+  {
+    const stm::StereoConfig c = semiGlobal({});
+    const std::string cost = c.sgm_cost == stm::SgmCost::kCensus
+                                 ? "census " + std::to_string(c.census_width) + "x" + std::to_string(c.census_height)
+                                 : "edge SAD " + std::to_string(c.sgm_window_size) + "x" + std::to_string(c.sgm_window_size);
+    std::printf("semi-global mode: %d paths, %s, P1 %d, P2 %d, P2 halved at a %.0f grey-level step\n\n",
+                c.sgm_paths, cost.c_str(), c.sgm_p1, c.sgm_p2, c.sgm_p2_edge);
+  }
+
   struct Split {
     std::string name;
     double prefilter, match, filter;
   };
   std::vector<Split> splits;
-  std::printf("%-26s %5s %10s %10s %10s %12s\n", "input", "disp", "ours ms", "BM ms", "SGBM ms", "ours/BM");
+  std::printf("%-26s %5s %8s %8s %8s %8s %8s %8s\n", "input", "disp", "SAD ms", "SGM ms", "BM ms", "SGBM ms",
+              "SAD/BM", "SGM/BM");
   for (Pair& p : pairs) {
-    stm::StereoPipeline ours(p.config);
+    stm::StereoPipeline ours(p.config), sgm(semiGlobal(p.config));
     stm::OpenCvMatcher bm(stm::OpenCvMatcher::Kind::kBm, p.config);
     stm::OpenCvMatcher sgbm(stm::OpenCvMatcher::Kind::kSgbm, p.config);
     cv::Mat d, z;
     // Ours: the full step, rectified pair to filtered disparity and depth.
-    std::vector<double> pre, match, filt;
-    const double t_ours = medianMs(runs, [&] {
-      ours.process(p.left, p.right, d);
-      stm::disparityToDepth(d, p.fb > 0 ? p.fb : 1.0, 1.0, z);
-      pre.push_back(ours.lastTimings().prefilter_ms);
-      match.push_back(ours.lastTimings().match_ms);
-      filt.push_back(ours.lastTimings().filter_ms);
-    });
-    splits.push_back({p.name, median(pre), median(match), median(filt)});
+    auto timeOurs = [&](stm::StereoPipeline& pipeline, const std::string& name) {
+      std::vector<double> pre, match, filt;
+      const double t = medianMs(runs, [&] {
+        pipeline.process(p.left, p.right, d);
+        stm::disparityToDepth(d, p.fb > 0 ? p.fb : 1.0, 1.0, z);
+        pre.push_back(pipeline.lastTimings().prefilter_ms);
+        match.push_back(pipeline.lastTimings().match_ms);
+        filt.push_back(pipeline.lastTimings().filter_ms);
+      });
+      splits.push_back({name, median(pre), median(match), median(filt)});
+      return t;
+    };
+    const double t_ours = timeOurs(ours, p.name + " SAD");
+    const double t_sgm = timeOurs(sgm, p.name + " SGM");
     const double t_bm = medianMs(runs, [&] {
       bm.compute(p.left, p.right, d);
       stm::disparityToDepth(d, p.fb > 0 ? p.fb : 1.0, 1.0, z);
     });
     const double t_sgbm = medianMs(std::max(3, runs / 5), [&] { sgbm.compute(p.left, p.right, d); });
-    std::printf("%-26s %5d %10.2f %10.2f %10.2f %12.2f\n", p.name.c_str(), p.config.num_disparities, t_ours, t_bm,
-                t_sgbm, t_ours / t_bm);
+    std::printf("%-26s %5d %8.2f %8.2f %8.2f %8.2f %8.2f %8.2f\n", p.name.c_str(), p.config.num_disparities, t_ours,
+                t_sgm, t_bm, t_sgbm, t_ours / t_bm, t_sgm / t_bm);
   }
 
-  std::printf("\nours split into steps (median ms): prefilter, SAD matching, hole fill + speckle filter\n");
+  std::printf("\nours split into steps (median ms): prefilter, matching, hole fill + speckle filter\n");
   for (const Split& s : splits)
-    std::printf("%-26s %10.2f %10.2f %10.2f\n", s.name.c_str(), s.prefilter, s.match, s.filter);
+    std::printf("%-30s %10.2f %10.2f %10.2f\n", s.name.c_str(), s.prefilter, s.match, s.filter);
 
   std::printf("\naccuracy (bad-1.0 / bad-2.0: share of GT pixels missing or off by more than 1 / 2 px)\n");
   std::printf("%-14s %-5s %8s %8s %8s %8s\n", "scene", "who", "bad1", "bad2", "density", "MAE px");
@@ -147,19 +186,26 @@ int main(int argc, char** argv) {
   for (const Pair& p : pairs)
     if (p.name.rfind("synthetic", 0) == 0) samples.push_back({p.name, p.left, p.right, p.truth, p.config.min_disparity,
                                                               p.config.num_disparities, false});
+  double sum_bad1[4] = {0, 0, 0, 0};
   for (const stm::StereoSample& s : samples) {
     stm::StereoConfig c;
     c.min_disparity = s.min_disparity;
     c.num_disparities = s.num_disparities;
     c.temporal_fill = false;
     cv::Mat d;
-    const char* who[] = {"ours", "BM", "SGBM"};
-    for (int m = 0; m < 3; ++m) {
+    const char* who[] = {"SAD", "SGM", "BM", "SGBM"};
+    for (int m = 0; m < 4; ++m) {
       if (m == 0) stm::StereoPipeline(c).process(s.left, s.right, d);
-      else stm::OpenCvMatcher(m == 1 ? stm::OpenCvMatcher::Kind::kBm : stm::OpenCvMatcher::Kind::kSgbm, c).compute(s.left, s.right, d);
+      else if (m == 1) stm::StereoPipeline(semiGlobal(c)).process(s.left, s.right, d);
+      else stm::OpenCvMatcher(m == 2 ? stm::OpenCvMatcher::Kind::kBm : stm::OpenCvMatcher::Kind::kSgbm, c).compute(s.left, s.right, d);
       const stm::DisparityScore sc = stm::scoreDisparity(d, s.truth);
+      sum_bad1[m] += sc.bad1;
       std::printf("%-14.14s %-5s %8.3f %8.3f %8.3f %8.3f\n", s.name.c_str(), who[m], sc.bad1, sc.bad2, sc.density, sc.mae);
     }
   }
+  if (!samples.empty())
+    std::printf("\nmean bad-1.0 over %zu scenes: SAD %.3f, SGM %.3f, BM %.3f, SGBM %.3f\n", samples.size(),
+                sum_bad1[0] / samples.size(), sum_bad1[1] / samples.size(), sum_bad1[2] / samples.size(),
+                sum_bad1[3] / samples.size());
   return 0;
 }

@@ -1,4 +1,7 @@
 # Stereo nodelet defaults (cfg/Stereo.cfg documents each; units: pixels unless named).
+# 0: the paper's SAD (fastest); 1: semi-global matching (denser; 2.4-3.2x StereoBM's time with 5 paths on a
+# 2-core VM, 0.6-0.85x SGBM's: README, stereo benchmark).
+matcher: 0
 min_disparity: 10
 num_disparities: 64
 window_size: 9
@@ -13,6 +16,15 @@ max_saturated_fraction: 0.5
 texture_threshold: 0.0        # mean |edge| in the window, grey levels; 0 = off (see README for the measurements)
 speckle_window_size: 100
 speckle_range: 1.0
+# Semi-global mode only (matcher: 1).
+sgm_paths: 5                  # 5 (one pass) or 8 (two passes: bad-1.0 0.225 against 0.243, 1.6x the time)
+sgm_cost: 0                   # 0: edge SAD over sgm_window_size; 1: census (census_width x census_height)
+sgm_window_size: 5
+census_width: 9
+census_height: 7
+sgm_p1: 48                    # cost units: edge SAD / 4, or census bits x 8
+sgm_p2: 1200
+sgm_p2_edge: 16.0             # grey levels: P2 halves across an intensity step this large
 approximate_sync: false
 # Niceness of the stereo worker thread relative to the manager (Linux). Downstream stages first: when the
 # cores are short, stereo at the camera's rate would take the CPU the mapping needs for frames it cannot

@@ -218,10 +218,25 @@ void StereoNodelet::reconfigureCb(stereo_terrain_mapping::StereoConfig& c, uint3
   core.max_saturated_fraction = c.max_saturated_fraction;
   core.texture_threshold = c.texture_threshold;
   core.speckle_range = c.speckle_range;
+  core.matcher = c.matcher == 1 ? MatcherType::kSemiGlobal : MatcherType::kSad;
+  core.sgm_paths = c.sgm_paths;
+  core.sgm_cost = c.sgm_cost == 1 ? SgmCost::kCensus : SgmCost::kEdgeSad;
+  core.sgm_window_size = c.sgm_window_size;
+  core.census_width = c.census_width;
+  core.census_height = c.census_height;
+  core.sgm_p1 = c.sgm_p1;
+  core.sgm_p2 = c.sgm_p2;
+  core.sgm_p2_edge = c.sgm_p2_edge;
   core.repair();
   // Repair rather than fail: report the values actually used back to the client.
   c.window_size = core.window_size;
   c.num_disparities = core.num_disparities;
+  c.sgm_paths = core.sgm_paths;
+  c.sgm_window_size = core.sgm_window_size;
+  c.census_width = core.census_width;
+  c.census_height = core.census_height;
+  c.sgm_p1 = core.sgm_p1;
+  c.sgm_p2 = core.sgm_p2;
   std::lock_guard<std::mutex> lock(config_mutex_);
   pipeline_.setConfig(core);
   approximate_sync_ = c.approximate_sync;

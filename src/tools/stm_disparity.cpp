@@ -2,7 +2,9 @@
 // little-endian, rows bottom-up, unknown = inf), with the time the matcher took.
 //
 //   stm_disparity --left L.png --right R.png --out D.pfm [--min-disparity N] [--num-disparities N]
-//                 [--window N] [--matcher sad|bm|sgbm] [--no-temporal]
+//                 [--window N] [--matcher sad|sgm|bm|sgbm] [--sgm-paths 5|8] [--sgm-cost sad|census]
+//                 [--no-temporal]
+// sad is the paper's matcher (the default), sgm our semi-global mode; bm and sgbm are OpenCV's.
 #include <cstdio>
 #include <iostream>
 #include <string>
@@ -29,16 +31,22 @@ int main(int argc, char** argv) {
       else if (a == "--num-disparities") config.num_disparities = std::stoi(next());
       else if (a == "--window") config.window_size = std::stoi(next());
       else if (a == "--matcher") matcher = next();
-      else if (a == "--no-temporal") config.temporal_fill = false;
+      else if (a == "--sgm-paths") config.sgm_paths = std::stoi(next());
+      else if (a == "--sgm-cost") {
+        const std::string cost = next();
+        if (cost != "sad" && cost != "census") throw std::invalid_argument("--sgm-cost must be sad or census, not " + cost);
+        config.sgm_cost = cost == "census" ? stm::SgmCost::kCensus : stm::SgmCost::kEdgeSad;
+      } else if (a == "--no-temporal") config.temporal_fill = false;
       else args.unknown();
     }
     if (left_path.empty() || right_path.empty() || out_path.empty())
       throw std::invalid_argument("--left, --right and --out are required");
-    if (matcher != "sad" && matcher != "bm" && matcher != "sgbm")
-      throw std::invalid_argument("--matcher must be sad, bm or sgbm, not " + matcher);
+    if (matcher != "sad" && matcher != "sgm" && matcher != "bm" && matcher != "sgbm")
+      throw std::invalid_argument("--matcher must be sad, sgm, bm or sgbm, not " + matcher);
   } catch (const std::exception& e) {
     std::cerr << "stm_disparity: " << e.what() << "\nusage: stm_disparity --left L.png --right R.png --out D.pfm "
-                 "[--min-disparity N] [--num-disparities N] [--window N] [--matcher sad|bm|sgbm] [--no-temporal]\n";
+                 "[--min-disparity N] [--num-disparities N] [--window N] [--matcher sad|sgm|bm|sgbm] [--sgm-paths 5|8] "
+                 "[--sgm-cost sad|census] [--no-temporal]\n";
     return 2;
   }
   const stm::StereoConfig asked = config;
@@ -58,7 +66,8 @@ int main(int argc, char** argv) {
   }
   cv::Mat disparity;
   const int64 t0 = cv::getTickCount();
-  if (matcher == "sad") {
+  if (matcher == "sad" || matcher == "sgm") {
+    config.matcher = matcher == "sgm" ? stm::MatcherType::kSemiGlobal : stm::MatcherType::kSad;
     stm::StereoPipeline pipeline(config);
     pipeline.process(left, right, disparity);
   } else {

@@ -12,10 +12,11 @@ namespace {
 double msSince(int64 t0) { return (cv::getTickCount() - t0) * 1000.0 / cv::getTickFrequency(); }
 }  // namespace
 
-StereoPipeline::StereoPipeline(const StereoConfig& config) : matcher_(config) {}
+StereoPipeline::StereoPipeline(const StereoConfig& config) : matcher_(config), sgm_(config) {}
 
 void StereoPipeline::setConfig(const StereoConfig& config) {
   matcher_.setConfig(config);
+  sgm_.setConfig(config);
   reset();
 }
 
@@ -27,7 +28,8 @@ void StereoPipeline::process(const cv::Mat& left, const cv::Mat& right, cv::Mat&
   xSobelPrefilter(right, right_edges_, c.prefilter_cap);
   timings_.prefilter_ms = msSince(t0);
   t0 = cv::getTickCount();
-  matcher_.compute(left_edges_, right_edges_, disparity);
+  if (c.matcher == MatcherType::kSemiGlobal) sgm_.compute(left, right, left_edges_, right_edges_, disparity);
+  else matcher_.compute(left_edges_, right_edges_, disparity);
   timings_.match_ms = msSince(t0);
   t0 = cv::getTickCount();
   if (previous_.size() != disparity.size()) previous_.release();

@@ -1,4 +1,5 @@
-// The whole depth step for one rectified pair: edge prefilter, SAD matching with sub-pixel refinement, the
+// The whole depth step for one rectified pair: edge prefilter, SAD matching (or the semi-global matcher,
+// StereoConfig::matcher) with sub-pixel refinement, the
 // paper's temporal/median hole filler, the speckle filter and the real images' window masks. Holds the previous frame for the temporal
 // fill and every buffer, so a frame allocates nothing once sizes settle.
 #pragma once
@@ -7,6 +8,7 @@
 
 #include "stereo_terrain_mapping/core/common/speckle_filter.h"
 #include "stereo_terrain_mapping/core/stereo/sad_matcher.h"
+#include "stereo_terrain_mapping/core/stereo/sgm_matcher.h"
 #include "stereo_terrain_mapping/core/stereo/stereo_config.h"
 
 namespace stm {
@@ -31,6 +33,7 @@ class StereoPipeline {
 
  private:
   SadMatcher matcher_;
+  SgmMatcher sgm_;
   cv::Mat left_edges_, right_edges_, previous_, mask_a_, mask_b_;
   SpeckleScratch speckle_scratch_;
   StereoTimings timings_;

@@ -1,0 +1,63 @@
+// Semi-global matcher (Hirschmueller's SGM), our own rather than cv::StereoSGBM: SGBM costs 3-4x StereoBM,
+// too slow for a robot's CPU. Built for speed (sgm_kernels.h):
+// - costs: the edge images' SAD over a small window (the SAD matcher's column sums), or census codes'
+//   Hamming distance (StereoConfig::sgm_cost);
+// - 5 paths (left, right, up, both upper diagonals) run in one pass down the image, so no cost volume is
+//   stored: a row's costs and path costs stay in cache; 8 paths add a second pass (up, both lower
+//   diagonals) over a stored sum;
+// - 16-bit path costs, vectorised over the disparities; P2 lowered across intensity edges;
+// - on two threads the top half runs downwards and the bottom half upwards, each from its image edge, so
+//   neither repeats rows; more bands start with warm-up rows.
+// The winner, the sub-pixel fit, the uniqueness and left-right checks and the invalid left band are the
+// SAD matcher's, so the hole filler and speckle filter after it see the same kind of output.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "stereo_terrain_mapping/core/stereo/stereo_config.h"
+
+namespace stm {
+
+class SgmMatcher {
+ public:
+  explicit SgmMatcher(const StereoConfig& config = StereoConfig());
+  void setConfig(const StereoConfig& config);
+  const StereoConfig& config() const { return config_; }
+
+  // left, right: rectified grey levels (the census and P2 read them); left_edges, right_edges: their
+  // prefiltered edge images (xSobelPrefilter; the edge SAD reads them); all CV_8UC1 of one size.
+  // disparity: CV_32FC1, left reference, pixels; NaN where no disparity was found.
+  void compute(const cv::Mat& left, const cv::Mat& right, const cv::Mat& left_edges, const cv::Mat& right_edges,
+               cv::Mat& disparity);
+
+ private:
+  // One thread's rows [y0, y1) and its buffers; arrays of path costs keep 16 readable values around them.
+  struct Band {
+    int y0 = 0, y1 = 0;
+    std::vector<uint16_t> cost, from_left, volume, colsum;
+    std::vector<uint16_t> vertical[2][3], vertical_min[2][3];
+    std::vector<int32_t> best_index, minus, centre, plus;
+    std::vector<uint16_t> right_cost, right_index;
+  };
+  void census(const cv::Mat& image, std::vector<cv::Mat>& planes) const;
+  void runBand(Band& band, const cv::Mat& left, cv::Mat& disparity);
+  // This row's costs; for the edge SAD the band's column sums move to it first (count: rows done so far).
+  void rowCosts(Band& band, int y, int dy, int count, int start, uint16_t* cost);
+  // Path costs over rows start, start + dy, ... until stop (exclusive); rows before emit_from (in pass
+  // order) only build the paths' state. store: write the row sums to the band's volume (8 paths' first
+  // pass); else select each row's winners, adding the volume's sums when `carried`.
+  void pass(Band& band, const cv::Mat& left, int start, int stop, int dy, int emit_from, bool store, bool carried,
+            cv::Mat& disparity);
+
+  StereoConfig config_;
+  std::vector<uint16_t> p2_lut_;
+  std::vector<cv::Mat> left_planes_, right_planes_;  // census, bit-sliced (CV_16UC1); right padded
+  cv::Mat left_edges_, right_edges_padded_;           // the edge SAD's inputs (shallow, padded copy)
+  std::vector<Band> bands_;
+  cv::Size size_;
+};
+
+}  // namespace stm

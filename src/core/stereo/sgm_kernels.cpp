@@ -1,0 +1,302 @@
+// Highway's dynamic dispatch: this file is compiled once per target by foreach_target.h.
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "src/core/stereo/sgm_kernels.cpp"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+
+#include <hwy/highway.h>
+
+#include <algorithm>
+#include <cstdlib>
+
+#include "src/core/stereo/sgm_kernels.h"
+
+HWY_BEFORE_NAMESPACE();
+namespace stm {
+namespace sgm {
+namespace HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+// 16 lanes of uint16 (fewer on SSE): every multiple of 16 disparities works on every target.
+using D16 = hn::CappedTag<uint16_t, 16>;
+constexpr uint16_t kTop = 0xFFFF;
+
+void CensusRow(const uint8_t* const* rows, int width, int win_w, int win_h, int num_planes, uint16_t* const* planes) {
+  const D16 d;
+  const hn::Rebind<uint8_t, D16> d8;
+  const int n = static_cast<int>(hn::Lanes(d));
+  const int rw = win_w / 2, rh = win_h / 2;
+  const uint8_t* centre_row = rows[rh] + rw;
+  int x = 0;
+  for (; x + n <= width; x += n) {
+    const auto centre = hn::PromoteTo(d, hn::LoadU(d8, centre_row + x));
+    int bit = 0;
+    auto acc = hn::Zero(d);
+    for (int dy = -rh; dy <= rh; ++dy)
+      for (int dx = -rw; dx <= rw; ++dx) {
+        if (dx == 0 && dy == 0) continue;
+        const auto nb = hn::PromoteTo(d, hn::LoadU(d8, rows[dy + rh] + rw + x + dx));
+        acc = hn::Or(acc, hn::IfThenElseZero(hn::Lt(nb, centre), hn::Set(d, static_cast<uint16_t>(1u << (bit % 16)))));
+        if (++bit % 16 == 0) {
+          hn::StoreU(acc, d, planes[bit / 16 - 1] + x);
+          acc = hn::Zero(d);
+        }
+      }
+    if (bit % 16 != 0) hn::StoreU(acc, d, planes[num_planes - 1] + x);
+  }
+  for (; x < width; ++x) {  // the row's tail, narrower than a vector
+    int bit = 0;
+    uint16_t acc = 0;
+    for (int dy = -rh; dy <= rh; ++dy)
+      for (int dx = -rw; dx <= rw; ++dx) {
+        if (dx == 0 && dy == 0) continue;
+        if (rows[dy + rh][rw + x + dx] < centre_row[x]) acc = static_cast<uint16_t>(acc | (1u << (bit % 16)));
+        if (++bit % 16 == 0) {
+          planes[bit / 16 - 1][x] = acc;
+          acc = 0;
+        }
+      }
+    if (bit % 16 != 0) planes[num_planes - 1][x] = acc;
+  }
+}
+
+void CensusCostRow(const uint16_t* const* left, const uint16_t* const* right, int num_planes, int width, int nd,
+                   int base, int scale_shift, uint16_t invalid_cost, uint16_t* cost) {
+  const D16 d;
+  const int n = static_cast<int>(hn::Lanes(d));
+  const auto invalid = hn::Set(d, invalid_cost);
+  for (int x = 0; x < width; ++x) {
+    uint16_t* c = cost + static_cast<size_t>(x) * nd;
+    const int first_valid = std::max(0, base - x);
+    const auto last_invalid = hn::Set(d, static_cast<uint16_t>(std::max(first_valid - 1, 0)));
+    for (int j = 0; j < nd; j += n) {
+      auto acc = hn::Zero(d);
+      for (int k = 0; k < num_planes; ++k)
+        acc = hn::Add(acc, hn::PopulationCount(hn::Xor(hn::LoadU(d, right[k] + x + j), hn::Set(d, left[k][x]))));
+      acc = hn::ShiftLeftSame(acc, scale_shift);
+      if (first_valid > j)  // near the left edge: candidates whose right pixel is outside the image
+        acc = hn::IfThenElse(hn::Gt(hn::Iota(d, static_cast<uint16_t>(j)), last_invalid), acc, invalid);
+      hn::StoreU(acc, d, c + j);
+    }
+  }
+}
+
+void SadCostRow(const uint16_t* colsum, int width, int nd, int radius, int base, int shift, uint16_t invalid_cost,
+                uint16_t* cost) {
+  const D16 d;
+  const int n = static_cast<int>(hn::Lanes(d));
+  const auto invalid = hn::Set(d, invalid_cost);
+  auto column = [&](int c) { return colsum + static_cast<size_t>(std::clamp(c, 0, width - 1)) * nd; };
+  HWY_ALIGN uint16_t buf[256];
+  std::fill(buf, buf + nd, 0);
+  for (int k = -radius; k <= radius; ++k)
+    for (int j = 0; j < nd; j += n)
+      hn::Store(hn::Add(hn::Load(d, buf + j), hn::LoadU(d, column(k) + j)), d, buf + j);
+  for (int x = 0; x < width; ++x) {
+    if (x > 0)
+      for (int j = 0; j < nd; j += n)
+        hn::Store(hn::Sub(hn::Add(hn::Load(d, buf + j), hn::LoadU(d, column(x + radius) + j)),
+                          hn::LoadU(d, column(x - radius - 1) + j)),
+                  d, buf + j);
+    const int first_valid = std::max(0, base - x);
+    const auto last_invalid = hn::Set(d, static_cast<uint16_t>(std::max(first_valid - 1, 0)));
+    uint16_t* c = cost + static_cast<size_t>(x) * nd;
+    for (int j = 0; j < nd; j += n) {
+      auto v = hn::ShiftRightSame(hn::Load(d, buf + j), shift);
+      if (first_valid > j) v = hn::IfThenElse(hn::Gt(hn::Iota(d, static_cast<uint16_t>(j)), last_invalid), v, invalid);
+      hn::StoreU(v, d, c + j);
+    }
+  }
+}
+
+// The smallest lane. Highway's MinOfLanes on 16 lanes of uint16 reduces through 32-bit lanes (five
+// shuffles and mins on the critical path of every path step); halving to 8 lanes first lets it use SSE4's
+// phminposuw, one instruction.
+HWY_INLINE uint16_t MinLane(D16 d, hn::Vec<D16> v) {
+#if HWY_MAX_BYTES >= 32
+  const hn::Half<D16> h;
+  return hn::GetLane(hn::MinOfLanes(h, hn::Min(hn::LowerHalf(h, v), hn::UpperHalf(h, v))));
+#else
+  return hn::GetLane(hn::MinOfLanes(d, v));
+#endif
+}
+
+// First path step: no predecessor, the path cost is the pixel's cost.
+HWY_INLINE uint16_t StartPath(D16 d, const uint16_t* HWY_RESTRICT cost, int nd, uint16_t* HWY_RESTRICT out) {
+  const int n = static_cast<int>(hn::Lanes(d));
+  auto vmin = hn::Set(d, kTop);
+  for (int j = 0; j < nd; j += n) {
+    const auto c = hn::LoadU(d, cost + j);
+    hn::StoreU(c, d, out + j);
+    vmin = hn::Min(vmin, c);
+  }
+  return MinLane(d, vmin);
+}
+
+// L(p, d) = C(p, d) + min(L(q, d), L(q, d +- 1) + P1, min_k L(q, k) + P2) - min_k L(q, k), with q the
+// predecessor on the path. Subtracting the minimum bounds L by max C + P2, so 16 bits hold it.
+HWY_INLINE uint16_t PathStep(D16 d, const uint16_t* HWY_RESTRICT cost, const uint16_t* prev, uint16_t prev_min,
+                             uint16_t p1, uint16_t p2, int nd, uint16_t* out) {
+  const int n = static_cast<int>(hn::Lanes(d));
+  const auto top = hn::Set(d, kTop);
+  const auto vp1 = hn::Set(d, p1);
+  const auto floor = hn::Set(d, prev_min);
+  const auto jump = hn::SaturatedAdd(floor, hn::Set(d, p2));
+  const auto first_lane = hn::FirstN(d, 1);
+  const auto last_lane = hn::Eq(hn::Iota(d, 0), hn::Set(d, static_cast<uint16_t>(n - 1)));
+  auto vmin = top;
+  for (int j = 0; j < nd; j += n) {
+    // The neighbours d' -+ 1: the path arrays have readable values around each pixel's block, masked out at
+    // the range's ends.
+    auto lower = hn::LoadU(d, prev + j - 1);
+    auto upper = hn::LoadU(d, prev + j + 1);
+    if (j == 0) lower = hn::IfThenElse(first_lane, top, lower);
+    if (j + n == nd) upper = hn::IfThenElse(last_lane, top, upper);
+    const auto smooth = hn::Min(hn::LoadU(d, prev + j), hn::SaturatedAdd(hn::Min(lower, upper), vp1));
+    const auto v = hn::Add(hn::Sub(hn::Min(smooth, jump), floor), hn::LoadU(d, cost + j));
+    hn::StoreU(v, d, out + j);
+    vmin = hn::Min(vmin, v);
+  }
+  return MinLane(d, vmin);
+}
+
+// The winner of one pixel over its summed costs s (see selectWinners in sgm_kernels.h).
+HWY_INLINE void SelectPixel(D16 d, const uint16_t* s, int x, const SelectParams& p, const Winners& out) {
+  const int n = static_cast<int>(hn::Lanes(d));
+  const int nd = p.num_disp;
+  const auto top = hn::Set(d, kTop);
+  const int first_valid = std::max(0, p.base - x);
+  const auto last_invalid = hn::Set(d, static_cast<uint16_t>(std::max(first_valid - 1, 0)));
+  auto costs = [&](int j) {
+    const auto v = hn::LoadU(d, s + j);
+    if (first_valid <= j) return v;
+    return hn::IfThenElse(hn::Gt(hn::Iota(d, static_cast<uint16_t>(j)), last_invalid), v, top);
+  };
+  auto vmin = top;
+  for (int j = 0; j < nd; j += n) vmin = hn::Min(vmin, costs(j));
+  const uint16_t best_cost = MinLane(d, vmin);
+  const auto vbest = hn::Set(d, best_cost);
+  int best = -1;
+  for (int j = (first_valid / n) * n; j < nd && best < 0; j += n) {
+    const intptr_t i = hn::FindFirstTrue(d, hn::Eq(costs(j), vbest));
+    if (i >= 0) best = j + static_cast<int>(i);
+  }
+  // As in the SAD matcher: a minimum on the edge of the range (or of the valid candidates) is out of
+  // range, no disparity rather than a clipped one.
+  bool ok = best > first_valid && best < nd - 1;
+  if (ok && p.uniqueness_ratio > 0) {
+    uint16_t second = kTop;
+    for (int j = first_valid; j < nd; ++j)
+      if ((j < best - 1 || j > best + 1) && s[j] < second) second = s[j];
+    ok = static_cast<int>(second) * 100 > static_cast<int>(best_cost) * (100 + p.uniqueness_ratio);
+  }
+  out.best_index[x] = ok ? best : -1;
+  out.minus[x] = ok ? s[best - 1] : 0;
+  out.centre[x] = best_cost;
+  out.plus[x] = ok ? s[best + 1] : 0;
+  if (out.right_cost) {
+    // Right-reference winner of every right pixel x + d' - base this left pixel can match: invalid
+    // candidates are the top cost and never win.
+    for (int j = 0; j < nd; j += n) {
+      const auto v = costs(j);
+      const auto rc = hn::LoadU(d, out.right_cost + x + j);
+      const auto better = hn::Lt(v, rc);
+      hn::StoreU(hn::IfThenElse(better, v, rc), d, out.right_cost + x + j);
+      hn::StoreU(hn::IfThenElse(better, hn::Iota(d, static_cast<uint16_t>(j)), hn::LoadU(d, out.right_index + x + j)),
+                 d, out.right_index + x + j);
+    }
+  }
+}
+
+// The paths of one row. The three from the previous row first, pixel by pixel (independent: the CPU
+// overlaps their reductions), then the path from the left, then a backward sweep that steps the path from
+// the right and sums, selects or stores in the same pixel block while it is in L1: separate sum and select
+// passes streamed five path rows through L2 again (a third of the time).
+void AggregateRow(const RowIO& io, int width, int nd, const Penalties& pen, const SelectParams& sel,
+                  const Winners& out) {
+  const D16 d;
+  const int n = static_cast<int>(hn::Lanes(d));
+  constexpr int kMax = 256 + 2 * 16;  // StereoConfig caps the range at 256
+  HWY_ALIGN uint16_t buf[3][kMax];
+  uint16_t* side[2] = {buf[0] + 16, buf[1] + 16};  // the path from the right at x + 1 and x
+  uint16_t* total = buf[2] + 16;
+  auto at = [nd](auto* a, int x) { return a + static_cast<size_t>(x) * nd; };
+  constexpr int kStep[3] = {0, -1, 1};  // predecessor column: straight, from the left, from the right
+  for (int x = 0; x < width; ++x) {
+    const uint16_t* c = at(io.cost, x);
+    for (int k = 0; k < 3; ++k) {
+      const int q = x + kStep[k];
+      uint16_t* o = at(io.cur[k], x);
+      if (!io.prev_image || q < 0 || q >= width) {
+        io.cur_min[k][x] = StartPath(d, c, nd, o);
+        continue;
+      }
+      const uint16_t p2 = pen.p2_lut[std::abs(static_cast<int>(io.image[x]) - io.prev_image[q])];
+      io.cur_min[k][x] = PathStep(d, c, at(io.prev[k], q), io.prev_min[k][q], pen.p1, p2, nd, o);
+    }
+  }
+  if (io.state_only) return;
+  auto add4 = [&](int x, int j, decltype(hn::Zero(d)) v) {
+    return hn::Add(hn::Add(v, hn::LoadU(d, at(io.cur[0], x) + j)),
+                   hn::Add(hn::LoadU(d, at(io.cur[1], x) + j), hn::LoadU(d, at(io.cur[2], x) + j)));
+  };
+  if (io.carried) {  // 8 paths, second pass: the stored five plus these three
+    for (int x = 0; x < width; ++x) {
+      for (int j = 0; j < nd; j += n) hn::StoreU(add4(x, j, hn::LoadU(d, at(io.carried, x) + j)), d, total + j);
+      SelectPixel(d, total, x, sel, out);
+    }
+    return;
+  }
+  uint16_t m = StartPath(d, io.cost, nd, io.from_left);
+  for (int x = 1; x < width; ++x)
+    m = PathStep(d, at(io.cost, x), at(io.from_left, x - 1), m, pen.p1,
+                 pen.p2_lut[std::abs(static_cast<int>(io.image[x]) - io.image[x - 1])], nd, at(io.from_left, x));
+  for (int x = width - 1; x >= 0; --x) {
+    const uint16_t* c = at(io.cost, x);
+    if (x == width - 1) m = StartPath(d, c, nd, side[1]);
+    else m = PathStep(d, c, side[0], m, pen.p1, pen.p2_lut[std::abs(static_cast<int>(io.image[x]) - io.image[x + 1])],
+                      nd, side[1]);
+    uint16_t* s = io.store ? at(io.store, x) : total;
+    for (int j = 0; j < nd; j += n)
+      hn::StoreU(add4(x, j, hn::Add(hn::LoadU(d, side[1] + j), hn::LoadU(d, at(io.from_left, x) + j))), d, s + j);
+    if (!io.store) SelectPixel(d, total, x, sel, out);
+    std::swap(side[0], side[1]);
+  }
+}
+
+}  // namespace HWY_NAMESPACE
+}  // namespace sgm
+}  // namespace stm
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace stm {
+namespace sgm {
+
+HWY_EXPORT(CensusRow);
+HWY_EXPORT(CensusCostRow);
+HWY_EXPORT(AggregateRow);
+HWY_EXPORT(SadCostRow);
+
+void sadCostRow(const uint16_t* colsum, int width, int num_disp, int radius, int base, int shift, uint16_t invalid_cost,
+                uint16_t* cost) {
+  HWY_DYNAMIC_DISPATCH(SadCostRow)(colsum, width, num_disp, radius, base, shift, invalid_cost, cost);
+}
+
+void censusRow(const uint8_t* const* rows, int width, int win_w, int win_h, int num_planes, uint16_t* const* planes) {
+  HWY_DYNAMIC_DISPATCH(CensusRow)(rows, width, win_w, win_h, num_planes, planes);
+}
+
+void censusCostRow(const uint16_t* const* left, const uint16_t* const* right_padded, int num_planes, int width,
+                   int num_disp, int base, int scale_shift, uint16_t invalid_cost, uint16_t* cost) {
+  HWY_DYNAMIC_DISPATCH(CensusCostRow)(left, right_padded, num_planes, width, num_disp, base, scale_shift, invalid_cost,
+                                      cost);
+}
+
+void aggregateRow(const RowIO& io, int width, int num_disp, const Penalties& pen, const SelectParams& select,
+                  const Winners& out) {
+  HWY_DYNAMIC_DISPATCH(AggregateRow)(io, width, num_disp, pen, select, out);
+}
+
+}  // namespace sgm
+}  // namespace stm
+#endif

@@ -1,0 +1,75 @@
+// The semi-global matcher's hot loops (sgm_matcher.cpp), compiled for several instruction sets with Highway
+// and picked at run time, as the SAD matcher's (sad_kernels.h). Costs and path costs are 16-bit, vectorised
+// over 16 disparities at a time; per pixel they are stored in the SAD matcher's reversed order
+// d' = (min + num - 1) - d, so that a left pixel's candidates are contiguous in the right row padded by
+// base = min + num - 1 columns on its left. Private to sgm_matcher.cpp.
+#pragma once
+
+#include <cstdint>
+
+namespace stm {
+namespace sgm {
+
+// Census transform of one row: bit b of pixel x is set where the b-th neighbour of the win_w x win_h window
+// (row-major, centre left out) is darker than the centre. rows: the win_h image rows around this one, each
+// padded by win_w / 2 replicated pixels on both sides. Bits are sliced into planes of 16: planes[k][x]
+// holds bits 16k..16k+15.
+void censusRow(const uint8_t* const* rows, int width, int win_w, int win_h, int num_planes, uint16_t* const* planes);
+
+// cost[x * nd + d'] = Hamming distance between the left census at x and the right census at x + d' of the
+// padded right planes (base columns on the left, 16 on the right), shifted left by scale_shift. Candidates
+// whose right pixel lies left of the image (d > x) cost invalid_cost.
+void censusCostRow(const uint16_t* const* left, const uint16_t* const* right_padded, int num_planes, int width,
+                   int num_disp, int base, int scale_shift, uint16_t invalid_cost, uint16_t* cost);
+
+// cost[x * nd + d'] = the (2 radius + 1)-wide sum of the column sums colsum[x][d'] (the SAD matcher's,
+// sad::updateColumnSums) around x, shifted right by `shift`; invalid_cost where d > x.
+void sadCostRow(const uint16_t* colsum, int width, int num_disp, int radius, int base, int shift, uint16_t invalid_cost,
+                uint16_t* cost);
+
+// Smoothness penalties: p1 for a 1 px step, p2_lut[|I(p) - I(q)|] for a larger one between a pixel p and
+// its predecessor q on the path (P2 lowered across intensity edges, where depth edges are).
+struct Penalties {
+  uint16_t p1;
+  const uint16_t* p2_lut;  // 256 entries
+};
+
+struct SelectParams {
+  int width, num_disp, base;
+  int uniqueness_ratio;  // percent, 0 = off
+};
+
+// Each pixel's winner over its summed costs: the reversed index d' (-1 where none: a minimum on the edge of
+// the range or of the valid candidates, or not unique), the costs around it for the sub-pixel fit (width +
+// 16 entries each) and, where right_cost is not null, the right-reference winners for the left-right check
+// (width + base + 16 entries).
+struct Winners {
+  int32_t *best_index, *minus, *centre, *plus;
+  uint16_t *right_cost, *right_index;
+};
+
+// One row of a pass. Path arrays hold width * num_disp values, per pixel a block in d' order, with 16
+// readable values before and after.
+struct RowIO {
+  const uint16_t* cost;            // this row's costs
+  const uint8_t* image;            // this row's grey levels (the P2 of each step)
+  const uint8_t* prev_image;       // the previous row's in pass order; null on a pass's first row
+  const uint16_t* const* prev;     // 3 arrays: the previous row's paths (straight, from x - 1, from x + 1)
+  const uint16_t* const* prev_min; // and their minimum per pixel (unread on a pass's first row)
+  uint16_t* const* cur;            // this row's
+  uint16_t* const* cur_min;
+  uint16_t* from_left;             // scratch: the path from the left
+  const uint16_t* carried;         // 8 paths' second pass: the first pass's sums; only the vertical paths
+                                   // are added then
+  uint16_t* store;                 // 8 paths' first pass: receives the five paths' sums, no winners
+  bool state_only;                 // warm-up row: only the vertical paths (the horizontal ones carry
+                                   // nothing to the next row)
+};
+
+// The row's path costs along the vertical paths and (unless carried) the horizontal ones from the left and
+// from the right, their sum, and the winners (unless store).
+void aggregateRow(const RowIO& io, int width, int num_disp, const Penalties& pen, const SelectParams& select,
+                  const Winners& out);
+
+}  // namespace sgm
+}  // namespace stm

@@ -1,0 +1,215 @@
+#include "stereo_terrain_mapping/core/stereo/sgm_matcher.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <opencv2/core/utility.hpp>
+
+#include "src/core/stereo/sad_kernels.h"
+#include "src/core/stereo/sgm_kernels.h"
+
+namespace stm {
+namespace {
+
+constexpr int kPad = 16;          // readable values around every path array (sgm_kernels.h)
+constexpr int kWarmupRows = 24;   // rows a band starting inside the image runs before it emits
+constexpr uint16_t kInvalidCost = 0xFFFF;
+constexpr int kSadShift = 2;     // edge SAD window sums / 4: a 7 x 7 window's 3038 becomes 760
+constexpr int kCensusShift = 3;  // census bits x 8: 9 x 7 codes' 62 bits become 496, the edge SAD's range
+
+// The band's array of `size` values with kPad readable values on both sides.
+uint16_t* padded(std::vector<uint16_t>& v, size_t size) {
+  if (v.size() < size + 2 * kPad) v.assign(size + 2 * kPad, 0);
+  return v.data() + kPad;
+}
+
+}  // namespace
+
+SgmMatcher::SgmMatcher(const StereoConfig& config) { setConfig(config); }
+
+void SgmMatcher::setConfig(const StereoConfig& config) {
+  config_ = config;
+  config_.repair();
+  // P2 across an intensity step g between a pixel and its predecessor on the path: P2 * s / (s + g), at
+  // least P1 + 1 so that a jump still costs more than a slope.
+  p2_lut_.resize(256);
+  for (int g = 0; g < 256; ++g) {
+    const double s = config_.sgm_p2_edge;
+    const double p2 = s > 0.0 ? config_.sgm_p2 * s / (s + g) : config_.sgm_p2;
+    p2_lut_[g] = static_cast<uint16_t>(std::max<double>(config_.sgm_p1 + 1, std::lround(p2)));
+  }
+}
+
+void SgmMatcher::census(const cv::Mat& image, std::vector<cv::Mat>& planes) const {
+  const int ww = config_.census_width, wh = config_.census_height;
+  const int num_planes = (ww * wh - 1 + 15) / 16;
+  planes.resize(num_planes);
+  for (cv::Mat& p : planes) p.create(image.size(), CV_16UC1);
+  cv::Mat src;
+  cv::copyMakeBorder(image, src, wh / 2, wh / 2, ww / 2, ww / 2, cv::BORDER_REPLICATE);
+  cv::parallel_for_(cv::Range(0, image.rows), [&](const cv::Range& r) {
+    std::vector<const uint8_t*> rows(wh);
+    std::vector<uint16_t*> out(num_planes);
+    for (int y = r.start; y < r.end; ++y) {
+      for (int k = 0; k < wh; ++k) rows[k] = src.ptr<uint8_t>(y + k);
+      for (int k = 0; k < num_planes; ++k) out[k] = planes[k].ptr<uint16_t>(y);
+      sgm::censusRow(rows.data(), image.cols, ww, wh, num_planes, out.data());
+    }
+  });
+}
+
+void SgmMatcher::compute(const cv::Mat& left, const cv::Mat& right, const cv::Mat& left_edges,
+                         const cv::Mat& right_edges, cv::Mat& disparity) {
+  CV_Assert(left.type() == CV_8UC1 && right.type() == CV_8UC1 && left.size() == right.size());
+  const int base = config_.min_disparity + config_.num_disparities - 1;
+  size_ = left.size();
+  // The SAD matcher's layout: R(x - d) at column x + d' of the right inputs padded by base on the left, 16
+  // extra columns on the right for the last vector loads.
+  if (config_.sgm_cost == SgmCost::kCensus) {
+    census(left, left_planes_);
+    std::vector<cv::Mat> right_planes;
+    census(right, right_planes);
+    right_planes_.resize(right_planes.size());
+    for (size_t k = 0; k < right_planes.size(); ++k)
+      cv::copyMakeBorder(right_planes[k], right_planes_[k], 0, 0, base, 16, cv::BORDER_REPLICATE);
+  } else {
+    CV_Assert(left_edges.type() == CV_8UC1 && right_edges.type() == CV_8UC1 && left_edges.size() == left.size() &&
+              right_edges.size() == left.size());
+    left_edges_ = left_edges;
+    cv::copyMakeBorder(right_edges, right_edges_padded_, 0, 0, base, 16, cv::BORDER_REPLICATE);
+  }
+  disparity.create(left.size(), CV_32FC1);
+  const int num_bands = std::max(1, std::min(cv::getNumThreads(), left.rows / 32));
+  if (static_cast<int>(bands_.size()) != num_bands) bands_.assign(num_bands, Band());
+  for (int b = 0; b < num_bands; ++b) {
+    bands_[b].y0 = left.rows * b / num_bands;
+    bands_[b].y1 = left.rows * (b + 1) / num_bands;
+  }
+  cv::parallel_for_(
+      cv::Range(0, num_bands),
+      [&](const cv::Range& r) {
+        for (int b = r.start; b < r.end; ++b) runBand(bands_[b], left, disparity);
+      },
+      num_bands);
+}
+
+void SgmMatcher::runBand(Band& band, const cv::Mat& left, cv::Mat& disparity) {
+  const int h = left.rows;
+  const int up_start = std::min(h - 1, band.y1 - 1 + (band.y1 < h ? kWarmupRows : 0));
+  const int down_start = std::max(0, band.y0 - (band.y0 > 0 ? kWarmupRows : 0));
+  if (config_.sgm_paths == 8) {
+    // Downwards storing the five paths' sums, then upwards adding the three lower paths.
+    pass(band, left, down_start, band.y1, 1, band.y0 - down_start, true, false, disparity);
+    pass(band, left, up_start, band.y0 - 1, -1, up_start - (band.y1 - 1), false, true, disparity);
+    return;
+  }
+  // Five paths in one pass: the band at the image's bottom runs upwards from it, the others downwards, so
+  // two bands need no warm-up rows at all.
+  const bool upwards = band.y1 == h && band.y0 > 0;
+  if (upwards) pass(band, left, up_start, band.y0 - 1, -1, up_start - (band.y1 - 1), false, false, disparity);
+  else pass(band, left, down_start, band.y1, 1, band.y0 - down_start, false, false, disparity);
+}
+
+void SgmMatcher::pass(Band& band, const cv::Mat& left, int start, int stop, int dy, int emit_from, bool store,
+                      bool carried, cv::Mat& disparity) {
+  const int w = left.cols, nd = config_.num_disparities;
+  const int base = config_.min_disparity + config_.num_disparities - 1;
+  const size_t row_size = static_cast<size_t>(w) * nd;
+  const sgm::Penalties pen{static_cast<uint16_t>(config_.sgm_p1), p2_lut_.data()};
+  uint16_t* cost = padded(band.cost, row_size);
+  uint16_t* from_left = padded(band.from_left, row_size);
+  uint16_t* vertical[2][3];
+  uint16_t* vertical_min[2][3];
+  for (int i = 0; i < 2; ++i)
+    for (int k = 0; k < 3; ++k) {
+      vertical[i][k] = padded(band.vertical[i][k], row_size);
+      vertical_min[i][k] = padded(band.vertical_min[i][k], w);
+    }
+  if (store || carried) {
+    const size_t volume_size = row_size * (band.y1 - band.y0);
+    if (band.volume.size() < volume_size) band.volume.resize(volume_size);
+  }
+  band.best_index.assign(w + 16, -1);
+  band.minus.assign(w + 16, 0);
+  band.centre.assign(w + 16, 0);
+  band.plus.assign(w + 16, 0);
+  const bool lr = config_.left_right_check && !store;
+  if (lr) {
+    band.right_cost.resize(static_cast<size_t>(w) + base + 16);
+    band.right_index.resize(band.right_cost.size());
+  }
+  const sgm::SelectParams select{w, nd, base, config_.uniqueness_ratio};
+  const sgm::Winners winners{band.best_index.data(), band.minus.data(),
+                             band.centre.data(),     band.plus.data(),
+                             lr ? band.right_cost.data() : nullptr, lr ? band.right_index.data() : nullptr};
+  const sad::FitCosts fit{band.minus.data(), band.centre.data(), band.plus.data()};
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  int count = 0;
+  for (int y = start; y != stop; y += dy, ++count) {
+    rowCosts(band, y, dy, count, start, cost);
+    const bool emit = count >= emit_from;
+    uint16_t* volume_row = emit && (store || carried) ? band.volume.data() + row_size * (y - band.y0) : nullptr;
+    const int cur = count % 2;  // the vertical paths' two rows alternate
+    const sgm::RowIO io{cost,
+                        left.ptr<uint8_t>(y),
+                        count == 0 ? nullptr : left.ptr<uint8_t>(y - dy),
+                        vertical[1 - cur],
+                        vertical_min[1 - cur],
+                        vertical[cur],
+                        vertical_min[cur],
+                        from_left,
+                        carried ? volume_row : nullptr,
+                        store ? volume_row : nullptr,
+                        !emit};
+    if (lr && emit) {
+      std::fill(band.right_cost.begin(), band.right_cost.end(), kInvalidCost);
+      std::fill(band.right_index.begin(), band.right_index.end(), 0);
+    }
+    sgm::aggregateRow(io, w, nd, pen, select, winners);
+    if (!emit || store) continue;
+    float* out = disparity.ptr<float>(y);
+    sad::fitRow(band.best_index.data(), fit, w, base, config_.subpixel == SubpixelMethod::kParabola, out);
+    // The SAD matcher's reason holds here too: left of base the true match may lie outside the right image.
+    std::fill(out, out + std::min(w, base), nan);
+    if (lr)
+      for (int x = 0; x < w; ++x) {
+        const int b = band.best_index[x];
+        if (b >= 0 && std::abs(static_cast<int>(band.right_index[x + b]) - b) > config_.left_right_max_diff) out[x] = nan;
+      }
+  }
+}
+
+void SgmMatcher::rowCosts(Band& band, int y, int dy, int count, int start, uint16_t* cost) {
+  const int w = size_.width, h = size_.height, nd = config_.num_disparities;
+  const int base = config_.min_disparity + config_.num_disparities - 1;
+  if (config_.sgm_cost == SgmCost::kCensus) {
+    const int num_planes = static_cast<int>(left_planes_.size());
+    std::vector<const uint16_t*> lp(num_planes), rp(num_planes);
+    for (int k = 0; k < num_planes; ++k) {
+      lp[k] = left_planes_[k].ptr<uint16_t>(y);
+      rp[k] = right_planes_[k].ptr<uint16_t>(y);
+    }
+    const int bits = config_.census_width * config_.census_height - 1;
+    sgm::censusCostRow(lp.data(), rp.data(), num_planes, w, nd, base, kCensusShift,
+                       static_cast<uint16_t>(bits << kCensusShift), cost);
+    return;
+  }
+  // The window's column sums follow the pass (downwards or upwards), one row in and one out per step.
+  const int r = config_.sgm_window_size / 2;
+  auto row = [h](int yy) { return std::clamp(yy, 0, h - 1); };
+  auto edges = [&](int yy) { return left_edges_.ptr<uint8_t>(row(yy)); };
+  auto right = [&](int yy) { return right_edges_padded_.ptr<uint8_t>(row(yy)); };
+  if (count == 0) {
+    band.colsum.assign(static_cast<size_t>(w) * nd, 0);
+    for (int k = -r; k <= r; ++k)
+      sad::updateColumnSums(edges(start + k), right(start + k), nullptr, nullptr, w, nd, band.colsum.data());
+  } else {
+    const int in = y + dy * r, out = y - dy * (r + 1);
+    sad::updateColumnSums(edges(in), right(in), edges(out), right(out), w, nd, band.colsum.data());
+  }
+  const int max_sum = (2 * r + 1) * (2 * r + 1) * 2 * config_.prefilter_cap;
+  sgm::sadCostRow(band.colsum.data(), w, nd, r, base, kSadShift, static_cast<uint16_t>(max_sum >> kSadShift), cost);
+}
+
+}  // namespace stm

@@ -1,0 +1,198 @@
+// The semi-global mode (StereoConfig::matcher = kSemiGlobal) against ground truth: the real pairs (on a
+// par with cv::StereoSGBM, better than our SAD everywhere), the synthetic ground's sub-pixel accuracy, the
+// cameras' gain and offset, its options and its thread bands.
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <opencv2/core/utility.hpp>
+
+#include "stereo_terrain_mapping/core/stereo/disparity_metrics.h"
+#include "stereo_terrain_mapping/core/stereo/opencv_matchers.h"
+#include "stereo_terrain_mapping/core/stereo/stereo_datasets.h"
+#include "stereo_terrain_mapping/core/stereo/stereo_pipeline.h"
+#include "stereo_terrain_mapping/core/synthetic/synthetic_sequence.h"
+
+extern std::string g_data_dir;
+
+namespace stm {
+namespace {
+
+StereoConfig semiGlobal(int min_disparity, int num_disparities) {
+  StereoConfig c;
+  c.matcher = MatcherType::kSemiGlobal;
+  c.min_disparity = min_disparity;
+  c.num_disparities = num_disparities;
+  c.temporal_fill = false;
+  return c;
+}
+
+cv::Mat run(const StereoConfig& c, const cv::Mat& left, const cv::Mat& right) {
+  cv::Mat d;
+  StereoPipeline(c).process(left, right, d);
+  return d;
+}
+
+// Middlebury 2001/2003 and the KITTI pairs: with either path count bad-1.0 below our SAD's on every scene;
+// with 8 paths, over the seven, within 0.01 of SGBM's (3-way, same range and speckle filter; measured
+// 0.258 against 0.256: better on five scenes, worse on two KITTI pairs by 0.013 and 0.030).
+TEST(SemiGlobalAccuracy, BeatsSadEverywhereAndMatchesSgbmOnTheRealPairs) {
+  std::vector<StereoSample> scenes;
+  ASSERT_NO_THROW(scenes = loadMiddlebury(g_data_dir)) << "data dir " << g_data_dir;
+  for (const StereoSample& k : loadKitti(g_data_dir)) scenes.push_back(k);
+  ASSERT_EQ(scenes.size(), 7u);
+  for (const int paths : {5, 8}) {
+    double sum_sgm = 0.0, sum_sgbm = 0.0;
+    for (const StereoSample& s : scenes) {
+      StereoConfig c = semiGlobal(s.min_disparity, s.num_disparities);
+      c.sgm_paths = paths;
+      const DisparityScore sgm = scoreDisparity(run(c, s.left, s.right), s.truth);
+      c.matcher = MatcherType::kSad;
+      const DisparityScore sad = scoreDisparity(run(c, s.left, s.right), s.truth);
+      cv::Mat d;
+      OpenCvMatcher(OpenCvMatcher::Kind::kSgbm, c).compute(s.left, s.right, d);
+      const DisparityScore sgbm = scoreDisparity(d, s.truth);
+      ASSERT_GT(sgm.gt_pixels, 50000) << s.name;
+      EXPECT_LT(sgm.bad1, sad.bad1) << s.name << ", " << paths << " paths";
+      if (paths == 8) EXPECT_LT(sgm.bad1, sgbm.bad1 + 0.04) << s.name;
+      sum_sgm += sgm.bad1;
+      sum_sgbm += sgbm.bad1;
+    }
+    if (paths == 8) EXPECT_LT(sum_sgm / scenes.size(), sum_sgbm / scenes.size() + 0.01);
+  }
+}
+
+class SemiGlobalSynthetic : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    SequenceConfig c;
+    c.scene.type = SceneType::kRocks;
+    c.scene.x_max_m = 5.0;
+    c.num_frames = 2;
+    const SyntheticSequence seq(c);
+    frame_ = new StereoFrame(seq.renderFrame(0));
+    const StereoCamera cam = seq.stereoCamera();
+    fb_ = cam.left.fx * cam.baseline_m;
+  }
+  static void TearDownTestSuite() {
+    delete frame_;
+    frame_ = nullptr;
+  }
+  // Median |d - d_gt| and density over the ground at 1-2 m, right of the band no matcher covers.
+  static void accuracy(const cv::Mat& d, double* median_error, double* density) {
+    std::vector<double> err;
+    int gt = 0;
+    for (int v = 0; v < d.rows; ++v)
+      for (int u = 80; u < d.cols; ++u) {
+        const float z = frame_->depth.at<float>(v, u);
+        if (!(z >= 1.0f && z <= 2.0f)) continue;
+        ++gt;
+        if (std::isfinite(d.at<float>(v, u))) err.push_back(std::abs(d.at<float>(v, u) - fb_ / z));
+      }
+    ASSERT_GT(gt, 100000);
+    ASSERT_FALSE(err.empty());
+    std::nth_element(err.begin(), err.begin() + err.size() / 2, err.end());
+    *median_error = err[err.size() / 2];
+    *density = static_cast<double>(err.size()) / gt;
+  }
+  static StereoFrame* frame_;
+  static double fb_;
+};
+StereoFrame* SemiGlobalSynthetic::frame_ = nullptr;
+double SemiGlobalSynthetic::fb_ = 0.0;
+
+// The robot's ground, slanted in the image: no staircase beyond a quarter pixel with either cost and
+// either path count.
+TEST_F(SemiGlobalSynthetic, QuarterPixelOnTheGroundWithEveryCostAndPathCount) {
+  for (const SgmCost cost : {SgmCost::kEdgeSad, SgmCost::kCensus})
+    for (const int paths : {5, 8}) {
+      StereoConfig c = semiGlobal(10, 64);
+      c.sgm_cost = cost;
+      c.sgm_paths = paths;
+      double median = 0.0, density = 0.0;
+      accuracy(run(c, frame_->left, frame_->right), &median, &density);
+      const std::string what = (cost == SgmCost::kCensus ? "census, " : "edge SAD, ") + std::to_string(paths) + " paths";
+      EXPECT_LT(median, 0.25) << what;
+      EXPECT_GT(density, 0.9) << what;
+    }
+}
+
+// The right camera's gain and offset: the edge SAD loses little, the census nothing.
+TEST_F(SemiGlobalSynthetic, GainAndOffsetBetweenTheCamerasAreTolerated) {
+  for (const SgmCost cost : {SgmCost::kEdgeSad, SgmCost::kCensus}) {
+    StereoConfig c = semiGlobal(10, 64);
+    c.sgm_cost = cost;
+    double nominal = 0.0, density = 0.0;
+    accuracy(run(c, frame_->left, frame_->right), &nominal, &density);
+    for (const double gain : {0.7, 1.4})
+      for (const double offset : {-25.0, 25.0}) {
+        cv::Mat right;
+        frame_->right.convertTo(right, CV_8U, gain, offset);
+        double median = 0.0, dens = 0.0;
+        accuracy(run(c, frame_->left, right), &median, &dens);
+        EXPECT_LT(median, nominal + 0.05) << "gain " << gain << " offset " << offset;
+        EXPECT_GT(dens, density - 0.05) << "gain " << gain << " offset " << offset;
+      }
+  }
+}
+
+// Bands: one thread, two (top half down, bottom half up) and four (warm-up rows) agree on the accuracy,
+// and the left band that no candidate set covers stays invalid.
+TEST_F(SemiGlobalSynthetic, ThreadBandsGiveTheSameAccuracy) {
+  const int threads = cv::getNumThreads();
+  std::vector<double> medians;
+  for (const int n : {1, 2, 4}) {
+    cv::setNumThreads(n);
+    const cv::Mat d = run(semiGlobal(10, 64), frame_->left, frame_->right);
+    for (int v = 0; v < d.rows; v += 7)
+      for (int u = 0; u < 73; ++u) ASSERT_TRUE(std::isnan(d.at<float>(v, u))) << u << " " << v;
+    double median = 0.0, density = 0.0;
+    accuracy(d, &median, &density);
+    medians.push_back(median);
+    EXPECT_GT(density, 0.9) << n << " threads";
+  }
+  cv::setNumThreads(threads);
+  EXPECT_NEAR(medians[1], medians[0], 0.02);
+  EXPECT_NEAR(medians[2], medians[0], 0.02);
+}
+
+// The optional checks reject pixels, mostly wrong ones, as in the SAD mode.
+TEST(SemiGlobalOptions, ChecksOnlyRemovePixels) {
+  const StereoSample s = loadMiddlebury(g_data_dir)[2];  // teddy
+  StereoConfig c = semiGlobal(0, 64);
+  c.median_fill = false;
+  c.speckle_window_size = 0;
+  const DisparityScore plain = scoreDisparity(run(c, s.left, s.right), s.truth);
+  c.left_right_check = true;
+  c.uniqueness_ratio = 5;
+  const DisparityScore checked = scoreDisparity(run(c, s.left, s.right), s.truth);
+  EXPECT_LT(checked.density, plain.density - 0.03);
+  EXPECT_LT(checked.mae, plain.mae);
+}
+
+// Sizes no vector divides, and images smaller than the range: no fault, only NaN or finite values in range.
+TEST(SemiGlobalOptions, AnyImageSize) {
+  cv::RNG rng(7);
+  for (const cv::Size size : {cv::Size(37, 23), cv::Size(90, 61), cv::Size(17, 5)}) {
+    cv::Mat left(size, CV_8UC1), right;
+    rng.fill(left, cv::RNG::UNIFORM, 0, 256);
+    cv::Mat shifted = cv::Mat::zeros(size, CV_8UC1);
+    left.colRange(std::min(3, size.width - 1), size.width).copyTo(shifted.colRange(0, size.width - std::min(3, size.width - 1)));
+    right = shifted;
+    for (const int paths : {5, 8}) {
+      StereoConfig c = semiGlobal(0, 16);
+      c.sgm_paths = paths;
+      const cv::Mat d = run(c, left, right);
+      ASSERT_EQ(d.size(), size);
+      for (int y = 0; y < d.rows; ++y)
+        for (int x = 0; x < d.cols; ++x) {
+          const float v = d.at<float>(y, x);
+          EXPECT_TRUE(std::isnan(v) || (v >= 0.0f && v <= 15.0f)) << v;
+        }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace stm
