@@ -1,10 +1,10 @@
-// Stereo benchmark: ours (the SAD default and the semi-global mode) against cv::StereoBM (XSOBEL prefilter,
-// same range, window and speckle filter) and cv::StereoSGBM (3-way), in one run, on the same inputs, with
-// the same thread count. Prints the median time of each and the ratios to StereoBM, then the accuracy table
-// on the real pairs.
+// Stereo benchmark: ours (the SAD default and the semi-global mode with 3, 4 and 8 paths) against
+// cv::StereoBM (XSOBEL prefilter, same range, window and speckle filter) and cv::StereoSGBM (3-way), in one
+// run, on the same inputs, with the same thread count. Prints the median time of each and the ratios to
+// StereoBM, then the accuracy table on the real pairs.
 //
 //   stm_stereo_benchmark [--data ../shared/data] [--runs 30] [--threads N]
-//                        [--sgm-paths 5|8] [--sgm-cost sad|census] [--sgm-p1 COST] [--sgm-p2 COST]
+//                        [--sgm-paths 3|4|8] [--sgm-cost sad|census] [--sgm-p1 COST] [--sgm-p2 COST]
 //                        [--sgm-p2-edge GREY] [--census WxH] [--sgm-subpixel parabola|equiangular]
 #include <algorithm>
 #include <cmath>
@@ -78,10 +78,14 @@ int main(int argc, char** argv) {
   std::string data = "../shared/data";
   int runs = 30, threads = -1;
   stm::StereoConfig sgm_defaults;  // the semi-global mode's settings, defaults unless asked otherwise
+  bool sgm_paths_asked = false;     // else every path count
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--data") data = argv[i + 1];
-    else if (a == "--sgm-paths") sgm_defaults.sgm_paths = std::stoi(argv[i + 1]);
+    else if (a == "--sgm-paths") {
+      sgm_defaults.sgm_paths = std::stoi(argv[i + 1]);
+      sgm_paths_asked = true;
+    }
     else if (a == "--sgm-p1") sgm_defaults.sgm_p1 = std::stoi(argv[i + 1]);
     else if (a == "--sgm-p2") sgm_defaults.sgm_p2 = std::stoi(argv[i + 1]);
     else if (a == "--sgm-p2-edge") sgm_defaults.sgm_p2_edge = std::stod(argv[i + 1]);
@@ -113,9 +117,9 @@ int main(int argc, char** argv) {
   }
 
   // The semi-global mode of a pair's configuration: same range and filters, the asked SGM settings.
-  auto semiGlobal = [&](stm::StereoConfig c) {
+  auto semiGlobal = [&](stm::StereoConfig c, int paths) {
     c.matcher = stm::MatcherType::kSemiGlobal;
-    c.sgm_paths = sgm_defaults.sgm_paths;
+    c.sgm_paths = paths;
     c.sgm_p1 = sgm_defaults.sgm_p1;
     c.sgm_p2 = sgm_defaults.sgm_p2;
     c.sgm_p2_edge = sgm_defaults.sgm_p2_edge;
@@ -125,13 +129,24 @@ int main(int argc, char** argv) {
     c.subpixel = sgm_defaults.subpixel;
     return c;
   };
+  // The methods compared, in one run: SAD, the semi-global mode with each path count (or the asked one),
+  // StereoBM and SGBM.
+  struct Method {
+    std::string name;
+    int paths;  // 0: SAD; -1: StereoBM; -2: SGBM
+  };
+  std::vector<Method> methods = {{"SAD", 0}};
+  for (const int paths : {3, 4, 8})
+    if (!sgm_paths_asked || paths == sgm_defaults.sgm_paths) methods.push_back({"SGM" + std::to_string(paths), paths});
+  methods.push_back({"BM", -1});
+  methods.push_back({"SGBM", -2});
   {
-    const stm::StereoConfig c = semiGlobal({});
+    const stm::StereoConfig c = semiGlobal({}, 4);
     const std::string cost = c.sgm_cost == stm::SgmCost::kCensus
                                  ? "census " + std::to_string(c.census_width) + "x" + std::to_string(c.census_height)
                                  : "edge SAD " + std::to_string(c.sgm_window_size) + "x" + std::to_string(c.sgm_window_size);
-    std::printf("semi-global mode: %d paths, %s, P1 %d, P2 %d, P2 halved at a %.0f grey-level step\n\n",
-                c.sgm_paths, cost.c_str(), c.sgm_p1, c.sgm_p2, c.sgm_p2_edge);
+    std::printf("semi-global mode (SGMn: n paths): %s, P1 %d, P2 %d, P2 halved at a %.0f grey-level step\n\n",
+                cost.c_str(), c.sgm_p1, c.sgm_p2, c.sgm_p2_edge);
   }
 
   struct Split {
@@ -139,35 +154,44 @@ int main(int argc, char** argv) {
     double prefilter, match, filter;
   };
   std::vector<Split> splits;
-  std::printf("%-26s %5s %8s %8s %8s %8s %8s %8s\n", "input", "disp", "SAD ms", "SGM ms", "BM ms", "SGBM ms",
-              "SAD/BM", "SGM/BM");
+  std::printf("median ms, then ours / StereoBM\n%-26s %5s", "input", "disp");
+  for (const Method& m : methods) std::printf(" %7s", m.name.c_str());
+  for (const Method& m : methods)
+    if (m.paths >= 0) std::printf(" %7s", (m.name + "/BM").c_str());
+  std::printf("\n");
   for (Pair& p : pairs) {
-    stm::StereoPipeline ours(p.config), sgm(semiGlobal(p.config));
-    stm::OpenCvMatcher bm(stm::OpenCvMatcher::Kind::kBm, p.config);
-    stm::OpenCvMatcher sgbm(stm::OpenCvMatcher::Kind::kSgbm, p.config);
     cv::Mat d, z;
-    // Ours: the full step, rectified pair to filtered disparity and depth.
-    auto timeOurs = [&](stm::StereoPipeline& pipeline, const std::string& name) {
+    std::vector<double> t(methods.size());
+    size_t bm_index = 0;
+    for (size_t i = 0; i < methods.size(); ++i) {
+      const Method& m = methods[i];
+      if (m.paths < 0) {
+        stm::OpenCvMatcher peer(m.paths == -1 ? stm::OpenCvMatcher::Kind::kBm : stm::OpenCvMatcher::Kind::kSgbm,
+                                p.config);
+        if (m.paths == -1) bm_index = i;
+        t[i] = medianMs(m.paths == -1 ? runs : std::max(3, runs / 5), [&] {
+          peer.compute(p.left, p.right, d);
+          stm::disparityToDepth(d, p.fb > 0 ? p.fb : 1.0, 1.0, z);
+        });
+        continue;
+      }
+      // Ours: the full step, rectified pair to filtered disparity and depth.
+      stm::StereoPipeline pipeline(m.paths == 0 ? p.config : semiGlobal(p.config, m.paths));
       std::vector<double> pre, match, filt;
-      const double t = medianMs(runs, [&] {
+      t[i] = medianMs(runs, [&] {
         pipeline.process(p.left, p.right, d);
         stm::disparityToDepth(d, p.fb > 0 ? p.fb : 1.0, 1.0, z);
         pre.push_back(pipeline.lastTimings().prefilter_ms);
         match.push_back(pipeline.lastTimings().match_ms);
         filt.push_back(pipeline.lastTimings().filter_ms);
       });
-      splits.push_back({name, median(pre), median(match), median(filt)});
-      return t;
-    };
-    const double t_ours = timeOurs(ours, p.name + " SAD");
-    const double t_sgm = timeOurs(sgm, p.name + " SGM");
-    const double t_bm = medianMs(runs, [&] {
-      bm.compute(p.left, p.right, d);
-      stm::disparityToDepth(d, p.fb > 0 ? p.fb : 1.0, 1.0, z);
-    });
-    const double t_sgbm = medianMs(std::max(3, runs / 5), [&] { sgbm.compute(p.left, p.right, d); });
-    std::printf("%-26s %5d %8.2f %8.2f %8.2f %8.2f %8.2f %8.2f\n", p.name.c_str(), p.config.num_disparities, t_ours,
-                t_sgm, t_bm, t_sgbm, t_ours / t_bm, t_sgm / t_bm);
+      splits.push_back({p.name + " " + m.name, median(pre), median(match), median(filt)});
+    }
+    std::printf("%-26s %5d", p.name.c_str(), p.config.num_disparities);
+    for (const double ti : t) std::printf(" %7.2f", ti);
+    for (size_t i = 0; i < methods.size(); ++i)
+      if (methods[i].paths >= 0) std::printf(" %7.2f", t[i] / t[bm_index]);
+    std::printf("\n");
   }
 
   std::printf("\nours split into steps (median ms): prefilter, matching, hole fill + speckle filter\n");
@@ -186,26 +210,30 @@ int main(int argc, char** argv) {
   for (const Pair& p : pairs)
     if (p.name.rfind("synthetic", 0) == 0) samples.push_back({p.name, p.left, p.right, p.truth, p.config.min_disparity,
                                                               p.config.num_disparities, false});
-  double sum_bad1[4] = {0, 0, 0, 0};
+  std::vector<double> sum_bad1(methods.size(), 0.0);
   for (const stm::StereoSample& s : samples) {
     stm::StereoConfig c;
     c.min_disparity = s.min_disparity;
     c.num_disparities = s.num_disparities;
     c.temporal_fill = false;
     cv::Mat d;
-    const char* who[] = {"SAD", "SGM", "BM", "SGBM"};
-    for (int m = 0; m < 4; ++m) {
-      if (m == 0) stm::StereoPipeline(c).process(s.left, s.right, d);
-      else if (m == 1) stm::StereoPipeline(semiGlobal(c)).process(s.left, s.right, d);
-      else stm::OpenCvMatcher(m == 2 ? stm::OpenCvMatcher::Kind::kBm : stm::OpenCvMatcher::Kind::kSgbm, c).compute(s.left, s.right, d);
+    for (size_t i = 0; i < methods.size(); ++i) {
+      const Method& m = methods[i];
+      if (m.paths < 0)
+        stm::OpenCvMatcher(m.paths == -1 ? stm::OpenCvMatcher::Kind::kBm : stm::OpenCvMatcher::Kind::kSgbm, c)
+            .compute(s.left, s.right, d);
+      else stm::StereoPipeline(m.paths == 0 ? c : semiGlobal(c, m.paths)).process(s.left, s.right, d);
       const stm::DisparityScore sc = stm::scoreDisparity(d, s.truth);
-      sum_bad1[m] += sc.bad1;
-      std::printf("%-14.14s %-5s %8.3f %8.3f %8.3f %8.3f\n", s.name.c_str(), who[m], sc.bad1, sc.bad2, sc.density, sc.mae);
+      sum_bad1[i] += sc.bad1;
+      std::printf("%-14.14s %-5s %8.3f %8.3f %8.3f %8.3f\n", s.name.c_str(), m.name.c_str(), sc.bad1, sc.bad2,
+                  sc.density, sc.mae);
     }
   }
-  if (!samples.empty())
-    std::printf("\nmean bad-1.0 over %zu scenes: SAD %.3f, SGM %.3f, BM %.3f, SGBM %.3f\n", samples.size(),
-                sum_bad1[0] / samples.size(), sum_bad1[1] / samples.size(), sum_bad1[2] / samples.size(),
-                sum_bad1[3] / samples.size());
+  if (!samples.empty()) {
+    std::printf("\nmean bad-1.0 over %zu scenes:", samples.size());
+    for (size_t i = 0; i < methods.size(); ++i)
+      std::printf(" %s %.3f", methods[i].name.c_str(), sum_bad1[i] / samples.size());
+    std::printf("\n");
+  }
   return 0;
 }

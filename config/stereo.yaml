@@ -1,6 +1,6 @@
 # Stereo nodelet defaults (cfg/Stereo.cfg documents each; units: pixels unless named).
-# 0: the paper's SAD (fastest); 1: semi-global matching (denser; 2.4-3.2x StereoBM's time with 5 paths on a
-# 2-core VM, 0.6-0.85x SGBM's: README, stereo benchmark).
+# 0: the paper's SAD (fastest); 1: semi-global matching (denser, SGBM's accuracy with 4 paths at about 2x
+# StereoBM's time on a 2-core VM, less than SGBM's: README, stereo benchmark).
 matcher: 0
 min_disparity: 10
 num_disparities: 64
@@ -17,13 +17,13 @@ texture_threshold: 0.0        # mean |edge| in the window, grey levels; 0 = off 
 speckle_window_size: 100
 speckle_range: 1.0
 # Semi-global mode only (matcher: 1).
-sgm_paths: 5                  # 5 (one pass) or 8 (two passes: bad-1.0 0.225 against 0.243, 1.6x the time)
+sgm_paths: 4                  # 3 (one pass, fastest), 4 (left, right, up, down) or 8 (and the diagonals)
 sgm_cost: 0                   # 0: edge SAD over sgm_window_size; 1: census (census_width x census_height)
 sgm_window_size: 5
 census_width: 9
 census_height: 7
-sgm_p1: 48                    # cost units: edge SAD / 4, or census bits x 8
-sgm_p2: 1200
+sgm_p1: 6                     # cost units: edge SAD over the window / 32, or census bits
+sgm_p2: 150                   # at most 255 - the largest cost (8-bit path costs)
 sgm_p2_edge: 16.0             # grey levels: P2 halves across an intensity step this large
 approximate_sync: false
 # Niceness of the stereo worker thread relative to the manager (Linux). Downstream stages first: when the

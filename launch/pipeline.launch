@@ -5,6 +5,7 @@
   <arg name="use_sim_time" default="false" doc="true when replaying a bag with --clock"/>
   <arg name="calibration" default="$(find stereo_terrain_mapping)/config/calibration.yaml" doc="static transforms of the head"/>
   <arg name="stereo_params" default="$(find stereo_terrain_mapping)/config/stereo.yaml" doc="stereo parameters"/>
+  <arg name="stereo_matcher" default="$(optenv STM_STEREO_MATCHER)" doc="empty: stereo_params' matcher; 0: the paper's SAD, 1: semi-global matching (the environment's STM_STEREO_MATCHER runs the bag tests with either)"/>
   <arg name="robot_description" default="true" doc="load the head's URDF (generated from the calibration) and run robot_state_publisher on ptu/joint_states: the head's tf, static and moving; false when the robot's own description holds the head, or a bag carries the tf"/>
   <arg name="enable_static_tf" default="false" doc="publish the calibration's static transforms with the static_tf nodelet instead (a system without a URDF; never with robot_description)"/>
   <arg name="enable_stereo" default="true" doc="run the stereo depth nodelet"/>
@@ -64,6 +65,7 @@
     <node if="$(arg enable_stereo)" pkg="nodelet" type="nodelet" name="stereo"
           args="load stereo_terrain_mapping/stereo $(arg manager)" output="screen">
       <rosparam command="load" file="$(arg stereo_params)"/>
+      <param if="$(eval arg('stereo_matcher') != '')" name="matcher" value="$(arg stereo_matcher)"/>
     </node>
     <node if="$(arg enable_kinfu)" pkg="nodelet" type="nodelet" name="kinfu"
           args="load stereo_terrain_mapping/kinfu $(arg manager)" output="screen">

@@ -2,7 +2,7 @@
 // little-endian, rows bottom-up, unknown = inf), with the time the matcher took.
 //
 //   stm_disparity --left L.png --right R.png --out D.pfm [--min-disparity N] [--num-disparities N]
-//                 [--window N] [--matcher sad|sgm|bm|sgbm] [--sgm-paths 5|8] [--sgm-cost sad|census]
+//                 [--window N] [--matcher sad|sgm|bm|sgbm] [--sgm-paths 3|4|8] [--sgm-cost sad|census]
 //                 [--no-temporal]
 // sad is the paper's matcher (the default), sgm our semi-global mode; bm and sgbm are OpenCV's.
 #include <cstdio>
@@ -45,7 +45,7 @@ int main(int argc, char** argv) {
       throw std::invalid_argument("--matcher must be sad, sgm, bm or sgbm, not " + matcher);
   } catch (const std::exception& e) {
     std::cerr << "stm_disparity: " << e.what() << "\nusage: stm_disparity --left L.png --right R.png --out D.pfm "
-                 "[--min-disparity N] [--num-disparities N] [--window N] [--matcher sad|sgm|bm|sgbm] [--sgm-paths 5|8] "
+                 "[--min-disparity N] [--num-disparities N] [--window N] [--matcher sad|sgm|bm|sgbm] [--sgm-paths 3|4|8] "
                  "[--sgm-cost sad|census] [--no-temporal]\n";
     return 2;
   }

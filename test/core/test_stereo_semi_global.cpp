@@ -34,15 +34,15 @@ cv::Mat run(const StereoConfig& c, const cv::Mat& left, const cv::Mat& right) {
   return d;
 }
 
-// Middlebury 2001/2003 and the KITTI pairs: with either path count bad-1.0 below our SAD's on every scene;
-// with 8 paths, over the seven, within 0.01 of SGBM's (3-way, same range and speckle filter; measured
-// 0.258 against 0.256: better on five scenes, worse on two KITTI pairs by 0.013 and 0.030).
+// Middlebury 2001/2003 and the KITTI pairs: with every path count bad-1.0 below our SAD's on every scene;
+// with 4 and 8 paths, over the seven, within 0.01 of SGBM's (3-way, same range and speckle filter;
+// measured 0.259 and 0.258 against 0.256: better on five scenes, worse on two KITTI pairs).
 TEST(SemiGlobalAccuracy, BeatsSadEverywhereAndMatchesSgbmOnTheRealPairs) {
   std::vector<StereoSample> scenes;
   ASSERT_NO_THROW(scenes = loadMiddlebury(g_data_dir)) << "data dir " << g_data_dir;
   for (const StereoSample& k : loadKitti(g_data_dir)) scenes.push_back(k);
   ASSERT_EQ(scenes.size(), 7u);
-  for (const int paths : {5, 8}) {
+  for (const int paths : {3, 4, 8}) {
     double sum_sgm = 0.0, sum_sgbm = 0.0;
     for (const StereoSample& s : scenes) {
       StereoConfig c = semiGlobal(s.min_disparity, s.num_disparities);
@@ -55,11 +55,15 @@ TEST(SemiGlobalAccuracy, BeatsSadEverywhereAndMatchesSgbmOnTheRealPairs) {
       const DisparityScore sgbm = scoreDisparity(d, s.truth);
       ASSERT_GT(sgm.gt_pixels, 50000) << s.name;
       EXPECT_LT(sgm.bad1, sad.bad1) << s.name << ", " << paths << " paths";
-      if (paths == 8) EXPECT_LT(sgm.bad1, sgbm.bad1 + 0.04) << s.name;
+      if (paths > 3) {
+        EXPECT_LT(sgm.bad1, sgbm.bad1 + 0.04) << s.name << ", " << paths << " paths";
+      }
       sum_sgm += sgm.bad1;
       sum_sgbm += sgbm.bad1;
     }
-    if (paths == 8) EXPECT_LT(sum_sgm / scenes.size(), sum_sgbm / scenes.size() + 0.01);
+    if (paths > 3) {
+      EXPECT_LT(sum_sgm / scenes.size(), sum_sgbm / scenes.size() + 0.01) << paths << " paths";
+    }
   }
 }
 
@@ -106,7 +110,7 @@ double SemiGlobalSynthetic::fb_ = 0.0;
 // either path count.
 TEST_F(SemiGlobalSynthetic, QuarterPixelOnTheGroundWithEveryCostAndPathCount) {
   for (const SgmCost cost : {SgmCost::kEdgeSad, SgmCost::kCensus})
-    for (const int paths : {5, 8}) {
+    for (const int paths : {3, 4, 8}) {
       StereoConfig c = semiGlobal(10, 64);
       c.sgm_cost = cost;
       c.sgm_paths = paths;
@@ -137,24 +141,28 @@ TEST_F(SemiGlobalSynthetic, GainAndOffsetBetweenTheCamerasAreTolerated) {
   }
 }
 
-// Bands: one thread, two (top half down, bottom half up) and four (warm-up rows) agree on the accuracy,
-// and the left band that no candidate set covers stays invalid.
+// Bands: one thread, two (top half down, bottom half up) and four (warm-up rows) agree on the accuracy
+// with every path count, and the left band that no candidate set covers stays invalid.
 TEST_F(SemiGlobalSynthetic, ThreadBandsGiveTheSameAccuracy) {
   const int threads = cv::getNumThreads();
-  std::vector<double> medians;
-  for (const int n : {1, 2, 4}) {
-    cv::setNumThreads(n);
-    const cv::Mat d = run(semiGlobal(10, 64), frame_->left, frame_->right);
-    for (int v = 0; v < d.rows; v += 7)
-      for (int u = 0; u < 73; ++u) ASSERT_TRUE(std::isnan(d.at<float>(v, u))) << u << " " << v;
-    double median = 0.0, density = 0.0;
-    accuracy(d, &median, &density);
-    medians.push_back(median);
-    EXPECT_GT(density, 0.9) << n << " threads";
+  for (const int paths : {3, 4, 8}) {
+    std::vector<double> medians;
+    for (const int n : {1, 2, 4}) {
+      cv::setNumThreads(n);
+      StereoConfig c = semiGlobal(10, 64);
+      c.sgm_paths = paths;
+      const cv::Mat d = run(c, frame_->left, frame_->right);
+      for (int v = 0; v < d.rows; v += 7)
+        for (int u = 0; u < 73; ++u) ASSERT_TRUE(std::isnan(d.at<float>(v, u))) << u << " " << v;
+      double median = 0.0, density = 0.0;
+      accuracy(d, &median, &density);
+      medians.push_back(median);
+      EXPECT_GT(density, 0.9) << n << " threads, " << paths << " paths";
+    }
+    EXPECT_NEAR(medians[1], medians[0], 0.02) << paths << " paths";
+    EXPECT_NEAR(medians[2], medians[0], 0.02) << paths << " paths";
   }
   cv::setNumThreads(threads);
-  EXPECT_NEAR(medians[1], medians[0], 0.02);
-  EXPECT_NEAR(medians[2], medians[0], 0.02);
 }
 
 // The optional checks reject pixels, mostly wrong ones, as in the SAD mode.
@@ -171,6 +179,27 @@ TEST(SemiGlobalOptions, ChecksOnlyRemovePixels) {
   EXPECT_LT(checked.mae, plain.mae);
 }
 
+// Path costs are 8-bit: repair keeps the largest cost plus P2 within 255, whatever the window and cost.
+TEST(SemiGlobalOptions, RepairKeepsPathCostsInEightBits) {
+  StereoConfig c;
+  c.sgm_window_size = 7;
+  c.sgm_p2 = 250;
+  c.sgm_p1 = 300;
+  c.repair();
+  EXPECT_EQ(c.sgmMaxCost(), (49 * 62) >> StereoConfig::kSgmSadShift);
+  EXPECT_EQ(c.sgm_p2, 255 - c.sgmMaxCost());
+  EXPECT_EQ(c.sgm_p1, c.sgm_p2 - 1);
+  c.sgm_cost = SgmCost::kCensus;
+  c.census_width = c.census_height = 9;  // 80 bits do not fit: 9 x 7
+  c.repair();
+  EXPECT_EQ(c.census_height, 7);
+  EXPECT_EQ(c.sgmMaxCost(), 62);
+  EXPECT_LE(c.sgmMaxCost() + c.sgm_p2, 255);
+  c.sgm_paths = 5;
+  c.repair();
+  EXPECT_EQ(c.sgm_paths, 4);
+}
+
 // Sizes no vector divides, and images smaller than the range: no fault, only NaN or finite values in range.
 TEST(SemiGlobalOptions, AnyImageSize) {
   cv::RNG rng(7);
@@ -180,7 +209,7 @@ TEST(SemiGlobalOptions, AnyImageSize) {
     cv::Mat shifted = cv::Mat::zeros(size, CV_8UC1);
     left.colRange(std::min(3, size.width - 1), size.width).copyTo(shifted.colRange(0, size.width - std::min(3, size.width - 1)));
     right = shifted;
-    for (const int paths : {5, 8}) {
+    for (const int paths : {3, 4, 8}) {
       StereoConfig c = semiGlobal(0, 16);
       c.sgm_paths = paths;
       const cv::Mat d = run(c, left, right);

@@ -60,37 +60,37 @@ void CensusRow(const uint8_t* const* rows, int width, int win_w, int win_h, int 
 }
 
 void CensusCostRow(const uint16_t* const* left, const uint16_t* const* right, int num_planes, int width, int nd,
-                   int base, int scale_shift, uint16_t invalid_cost, uint16_t* cost) {
+                   int base, uint8_t invalid_cost, uint8_t* cost) {
   const D16 d;
+  const hn::Rebind<uint8_t, D16> d8;
   const int n = static_cast<int>(hn::Lanes(d));
   const auto invalid = hn::Set(d, invalid_cost);
   for (int x = 0; x < width; ++x) {
-    uint16_t* c = cost + static_cast<size_t>(x) * nd;
+    uint8_t* c = cost + static_cast<size_t>(x) * nd;
     const int first_valid = std::max(0, base - x);
     const auto last_invalid = hn::Set(d, static_cast<uint16_t>(std::max(first_valid - 1, 0)));
     for (int j = 0; j < nd; j += n) {
       auto acc = hn::Zero(d);
       for (int k = 0; k < num_planes; ++k)
         acc = hn::Add(acc, hn::PopulationCount(hn::Xor(hn::LoadU(d, right[k] + x + j), hn::Set(d, left[k][x]))));
-      acc = hn::ShiftLeftSame(acc, scale_shift);
       if (first_valid > j)  // near the left edge: candidates whose right pixel is outside the image
         acc = hn::IfThenElse(hn::Gt(hn::Iota(d, static_cast<uint16_t>(j)), last_invalid), acc, invalid);
-      hn::StoreU(acc, d, c + j);
+      hn::StoreU(hn::DemoteTo(d8, hn::BitCast(hn::RebindToSigned<D16>(), acc)), d8, c + j);  // at most 64 bits
     }
   }
 }
 
-void SadCostRow(const uint16_t* colsum, int width, int nd, int radius, int base, int shift, uint16_t invalid_cost,
-                uint16_t* cost) {
+void SadCostRow(const uint16_t* colsum, int width, int nd, int radius, int base, int shift, uint8_t invalid_cost,
+                uint8_t* cost) {
   const D16 d;
+  const hn::Rebind<uint8_t, D16> d8;
   const int n = static_cast<int>(hn::Lanes(d));
   const auto invalid = hn::Set(d, invalid_cost);
   auto column = [&](int c) { return colsum + static_cast<size_t>(std::clamp(c, 0, width - 1)) * nd; };
   HWY_ALIGN uint16_t buf[256];
   std::fill(buf, buf + nd, 0);
   for (int k = -radius; k <= radius; ++k)
-    for (int j = 0; j < nd; j += n)
-      hn::Store(hn::Add(hn::Load(d, buf + j), hn::LoadU(d, column(k) + j)), d, buf + j);
+    for (int j = 0; j < nd; j += n) hn::Store(hn::Add(hn::Load(d, buf + j), hn::LoadU(d, column(k) + j)), d, buf + j);
   for (int x = 0; x < width; ++x) {
     if (x > 0)
       for (int j = 0; j < nd; j += n)
@@ -99,50 +99,81 @@ void SadCostRow(const uint16_t* colsum, int width, int nd, int radius, int base,
                   d, buf + j);
     const int first_valid = std::max(0, base - x);
     const auto last_invalid = hn::Set(d, static_cast<uint16_t>(std::max(first_valid - 1, 0)));
-    uint16_t* c = cost + static_cast<size_t>(x) * nd;
+    uint8_t* c = cost + static_cast<size_t>(x) * nd;
     for (int j = 0; j < nd; j += n) {
       auto v = hn::ShiftRightSame(hn::Load(d, buf + j), shift);
       if (first_valid > j) v = hn::IfThenElse(hn::Gt(hn::Iota(d, static_cast<uint16_t>(j)), last_invalid), v, invalid);
-      hn::StoreU(v, d, c + j);
+      // Saturating (the signed view is exact: window sums stay below 2^15); the shift keeps it in 8 bits already.
+      hn::StoreU(hn::DemoteTo(d8, hn::BitCast(hn::RebindToSigned<D16>(), v)), d8, c + j);
     }
   }
 }
 
-// The smallest lane. Highway's MinOfLanes on 16 lanes of uint16 reduces through 32-bit lanes (five
-// shuffles and mins on the critical path of every path step); halving to 8 lanes first lets it use SSE4's
-// phminposuw, one instruction.
-HWY_INLINE uint16_t MinLane(D16 d, hn::Vec<D16> v) {
-#if HWY_MAX_BYTES >= 32
-  const hn::Half<D16> h;
-  return hn::GetLane(hn::MinOfLanes(h, hn::Min(hn::LowerHalf(h, v), hn::UpperHalf(h, v))));
+// The smallest lane of uint16 lanes. Highway's MinOfLanes on more than 8 reduces through 32-bit lanes
+// (five shuffles and mins on the critical path of every path step); halving to 8 lanes first lets it use
+// SSE4's phminposuw, one instruction.
+#if HWY_TARGET == HWY_SCALAR  // one lane: no halves
+template <class D>
+HWY_INLINE uint16_t MinU16(D, hn::Vec<D> v) {
+  return hn::GetLane(v);
+}
+template <class D8>
+HWY_INLINE uint8_t MinU8(D8, hn::Vec<D8> v) {
+  return hn::GetLane(v);
+}
 #else
-  return hn::GetLane(hn::MinOfLanes(d, v));
-#endif
+template <class D>
+HWY_INLINE uint16_t MinU16(D d, hn::Vec<D> v) {
+  if constexpr (hn::MaxLanes(D()) > 8) {
+    const hn::Half<D> h;
+    return MinU16(h, hn::Min(hn::LowerHalf(h, v), hn::UpperHalf(h, v)));
+  } else {
+    return hn::GetLane(hn::MinOfLanes(d, v));
+  }
 }
 
+// The smallest lane of uint8 lanes: halved to 16, each pair's minimum in the low byte of a uint16 lane,
+// then phminposuw (a shorter chain than widening the 16 bytes first).
+template <class D8>
+HWY_INLINE uint8_t MinU8(D8 d, hn::Vec<D8> v) {
+  if constexpr (hn::MaxLanes(D8()) > 16) {
+    const hn::Half<D8> h;
+    return MinU8(h, hn::Min(hn::LowerHalf(h, v), hn::UpperHalf(h, v)));
+  } else {
+    const hn::Repartition<uint16_t, D8> w;
+    const auto pairs = hn::BitCast(w, hn::Min(v, hn::BitCast(d, hn::ShiftRight<8>(hn::BitCast(w, v)))));
+    return static_cast<uint8_t>(MinU16(w, hn::And(pairs, hn::Set(w, 0xFF))));
+  }
+}
+#endif
+
 // First path step: no predecessor, the path cost is the pixel's cost.
-HWY_INLINE uint16_t StartPath(D16 d, const uint16_t* HWY_RESTRICT cost, int nd, uint16_t* HWY_RESTRICT out) {
+template <class D8>
+HWY_INLINE uint8_t StartPath(D8 d, const uint8_t* HWY_RESTRICT cost, int nd, uint8_t* HWY_RESTRICT out) {
   const int n = static_cast<int>(hn::Lanes(d));
-  auto vmin = hn::Set(d, kTop);
+  auto vmin = hn::Set(d, 0xFF);
   for (int j = 0; j < nd; j += n) {
     const auto c = hn::LoadU(d, cost + j);
     hn::StoreU(c, d, out + j);
     vmin = hn::Min(vmin, c);
   }
-  return MinLane(d, vmin);
+  return MinU8(d, vmin);
 }
 
 // L(p, d) = C(p, d) + min(L(q, d), L(q, d +- 1) + P1, min_k L(q, k) + P2) - min_k L(q, k), with q the
-// predecessor on the path. Subtracting the minimum bounds L by max C + P2, so 16 bits hold it.
-HWY_INLINE uint16_t PathStep(D16 d, const uint16_t* HWY_RESTRICT cost, const uint16_t* prev, uint16_t prev_min,
-                             uint16_t p1, uint16_t p2, int nd, uint16_t* out) {
+// predecessor on the path. Subtracting the minimum bounds L by max C + P2, which StereoConfig::repair keeps
+// within 8 bits: twice the lanes of 16-bit path costs, at no loss on the benchmark (mean bad-1.0 0.244
+// against 0.243 with 16 bits and 8x the cost resolution).
+template <class D8>
+HWY_INLINE uint8_t PathStep(D8 d, const uint8_t* HWY_RESTRICT cost, const uint8_t* prev, uint8_t prev_min, uint8_t p1,
+                            uint8_t p2, int nd, uint8_t* out) {
   const int n = static_cast<int>(hn::Lanes(d));
-  const auto top = hn::Set(d, kTop);
+  const auto top = hn::Set(d, 0xFF);
   const auto vp1 = hn::Set(d, p1);
   const auto floor = hn::Set(d, prev_min);
   const auto jump = hn::SaturatedAdd(floor, hn::Set(d, p2));
   const auto first_lane = hn::FirstN(d, 1);
-  const auto last_lane = hn::Eq(hn::Iota(d, 0), hn::Set(d, static_cast<uint16_t>(n - 1)));
+  const auto last_lane = hn::Eq(hn::Iota(d, 0), hn::Set(d, static_cast<uint8_t>(n - 1)));
   auto vmin = top;
   for (int j = 0; j < nd; j += n) {
     // The neighbours d' -+ 1: the path arrays have readable values around each pixel's block, masked out at
@@ -152,11 +183,11 @@ HWY_INLINE uint16_t PathStep(D16 d, const uint16_t* HWY_RESTRICT cost, const uin
     if (j == 0) lower = hn::IfThenElse(first_lane, top, lower);
     if (j + n == nd) upper = hn::IfThenElse(last_lane, top, upper);
     const auto smooth = hn::Min(hn::LoadU(d, prev + j), hn::SaturatedAdd(hn::Min(lower, upper), vp1));
-    const auto v = hn::Add(hn::Sub(hn::Min(smooth, jump), floor), hn::LoadU(d, cost + j));
+    const auto v = hn::SaturatedAdd(hn::Sub(hn::Min(smooth, jump), floor), hn::LoadU(d, cost + j));
     hn::StoreU(v, d, out + j);
     vmin = hn::Min(vmin, v);
   }
-  return MinLane(d, vmin);
+  return MinU8(d, vmin);
 }
 
 // The winner of one pixel over its summed costs s (see selectWinners in sgm_kernels.h).
@@ -173,7 +204,7 @@ HWY_INLINE void SelectPixel(D16 d, const uint16_t* s, int x, const SelectParams&
   };
   auto vmin = top;
   for (int j = 0; j < nd; j += n) vmin = hn::Min(vmin, costs(j));
-  const uint16_t best_cost = MinLane(d, vmin);
+  const uint16_t best_cost = MinU16(d, vmin);
   const auto vbest = hn::Set(d, best_cost);
   int best = -1;
   for (int j = (first_valid / n) * n; j < nd && best < 0; j += n) {
@@ -207,60 +238,113 @@ HWY_INLINE void SelectPixel(D16 d, const uint16_t* s, int x, const SelectParams&
   }
 }
 
-// The paths of one row. The three from the previous row first, pixel by pixel (independent: the CPU
-// overlaps their reductions), then the path from the left, then a backward sweep that steps the path from
-// the right and sums, selects or stores in the same pixel block while it is in L1: separate sum and select
-// passes streamed five path rows through L2 again (a third of the time).
-void AggregateRow(const RowIO& io, int width, int nd, const Penalties& pen, const SelectParams& sel,
-                  const Winners& out) {
-  const D16 d;
-  const int n = static_cast<int>(hn::Lanes(d));
-  constexpr int kMax = 256 + 2 * 16;  // StereoConfig caps the range at 256
-  HWY_ALIGN uint16_t buf[3][kMax];
-  uint16_t* side[2] = {buf[0] + 16, buf[1] + 16};  // the path from the right at x + 1 and x
-  uint16_t* total = buf[2] + 16;
+// summed[d'] = carried (may be null) + the uint8 blocks in src, widened to 16 bits.
+template <class D8>
+HWY_INLINE void SumBlocks(D8 d, const uint8_t* const* src, int num_src, const uint16_t* carried, int nd,
+                          uint16_t* summed) {
+#if HWY_TARGET == HWY_SCALAR
+  (void)d;
+  for (int j = 0; j < nd; ++j) {
+    int v = carried ? carried[j] : 0;
+    for (int k = 0; k < num_src; ++k) v += src[k][j];
+    summed[j] = static_cast<uint16_t>(v);
+  }
+#else
+  const hn::Half<D8> h;
+  const hn::Rebind<uint16_t, decltype(h)> w;
+  const int n = static_cast<int>(hn::Lanes(d)), nh = n / 2;
+  for (int j = 0; j < nd; j += n) {
+    auto lo = carried ? hn::LoadU(w, carried + j) : hn::Zero(w);
+    auto hi = carried ? hn::LoadU(w, carried + j + nh) : hn::Zero(w);
+    for (int k = 0; k < num_src; ++k) {
+      const auto v = hn::LoadU(d, src[k] + j);
+      lo = hn::Add(lo, hn::PromoteTo(w, hn::LowerHalf(h, v)));
+      hi = hn::Add(hi, hn::PromoteTo(w, hn::UpperHalf(h, v)));
+    }
+    hn::StoreU(lo, w, summed + j);
+    hn::StoreU(hi, w, summed + j + nh);
+  }
+#endif
+}
+
+// The paths of one row. A forward sweep steps the paths from the previous row and the path from the left,
+// a backward sweep the path from the right, and sums, selects or stores in the same pixel block while it is
+// in L1: separate sum and select passes streamed the path rows through L2 again (a third of the time).
+template <class D8>
+void AggregateRowT(D8 d, const RowIO& io, int width, int nd, const Penalties& pen, const SelectParams& sel,
+                   const Winners& out) {
+  const D16 d16;
+  constexpr int kMax = 256 + 2 * 32;  // StereoConfig caps the range at 256
+  HWY_ALIGN uint8_t buf[2][kMax];
+  HWY_ALIGN uint16_t total[256];
+  uint8_t* side[2] = {buf[0] + 32, buf[1] + 32};  // the path from the right at x + 1 and x
   auto at = [nd](auto* a, int x) { return a + static_cast<size_t>(x) * nd; };
   constexpr int kStep[3] = {0, -1, 1};  // predecessor column: straight, from the left, from the right
-  for (int x = 0; x < width; ++x) {
-    const uint16_t* c = at(io.cost, x);
+  auto vertical = [&](int x) {
+    const uint8_t* c = at(io.cost, x);
     for (int k = 0; k < 3; ++k) {
+      if (!(io.vertical_mask & (1 << k))) continue;
       const int q = x + kStep[k];
-      uint16_t* o = at(io.cur[k], x);
+      uint8_t* o = at(io.cur[k], x);
       if (!io.prev_image || q < 0 || q >= width) {
         io.cur_min[k][x] = StartPath(d, c, nd, o);
         continue;
       }
-      const uint16_t p2 = pen.p2_lut[std::abs(static_cast<int>(io.image[x]) - io.prev_image[q])];
+      const uint8_t p2 = pen.p2_lut[std::abs(static_cast<int>(io.image[x]) - io.prev_image[q])];
       io.cur_min[k][x] = PathStep(d, c, at(io.prev[k], q), io.prev_min[k][q], pen.p1, p2, nd, o);
     }
-  }
-  if (io.state_only) return;
-  auto add4 = [&](int x, int j, decltype(hn::Zero(d)) v) {
-    return hn::Add(hn::Add(v, hn::LoadU(d, at(io.cur[0], x) + j)),
-                   hn::Add(hn::LoadU(d, at(io.cur[1], x) + j), hn::LoadU(d, at(io.cur[2], x) + j)));
   };
-  if (io.carried) {  // 8 paths, second pass: the stored five plus these three
-    for (int x = 0; x < width; ++x) {
-      for (int j = 0; j < nd; j += n) hn::StoreU(add4(x, j, hn::LoadU(d, at(io.carried, x) + j)), d, total + j);
-      SelectPixel(d, total, x, sel, out);
-    }
+  // The blocks summed at x: the vertical paths, then the caller's extra ones.
+  const uint8_t* src[6];
+  auto verticals = [&](int x) {
+    int ns = 0;
+    for (int k = 0; k < 3; ++k)
+      if (io.vertical_mask & (1 << k)) src[ns++] = at(io.cur[k], x);
+    if (io.carried8) src[ns++] = at(io.carried8, x);
+    return ns;
+  };
+  auto finish = [&](int x, int ns) {
+    uint16_t* s = io.store16 ? at(io.store16, x) : total;
+    SumBlocks(d, src, ns, io.carried16 ? at(io.carried16, x) : nullptr, nd, s);
+    if (!io.store16) SelectPixel(d16, total, x, sel, out);
+  };
+  if (io.state_only || !io.horizontal) {
+    for (int x = 0; x < width; ++x) vertical(x);
+    if (io.state_only) return;
+    for (int x = 0; x < width; ++x) finish(x, verticals(x));
     return;
   }
-  uint16_t m = StartPath(d, io.cost, nd, io.from_left);
-  for (int x = 1; x < width; ++x)
+  // The path from the left is one chain: each step waits for the previous step's minimum (a reduction
+  // across the lanes). The vertical paths, independent from pixel to pixel, run in the same loop and fill
+  // that wait.
+  vertical(0);
+  uint8_t m = StartPath(d, io.cost, nd, io.from_left);
+  for (int x = 1; x < width; ++x) {
+    vertical(x);
     m = PathStep(d, at(io.cost, x), at(io.from_left, x - 1), m, pen.p1,
                  pen.p2_lut[std::abs(static_cast<int>(io.image[x]) - io.image[x - 1])], nd, at(io.from_left, x));
+  }
   for (int x = width - 1; x >= 0; --x) {
-    const uint16_t* c = at(io.cost, x);
+    const uint8_t* c = at(io.cost, x);
     if (x == width - 1) m = StartPath(d, c, nd, side[1]);
     else m = PathStep(d, c, side[0], m, pen.p1, pen.p2_lut[std::abs(static_cast<int>(io.image[x]) - io.image[x + 1])],
                       nd, side[1]);
-    uint16_t* s = io.store ? at(io.store, x) : total;
-    for (int j = 0; j < nd; j += n)
-      hn::StoreU(add4(x, j, hn::Add(hn::LoadU(d, side[1] + j), hn::LoadU(d, at(io.from_left, x) + j))), d, s + j);
-    if (!io.store) SelectPixel(d, total, x, sel, out);
+    int ns = verticals(x);
+    src[ns++] = at(io.from_left, x);
+    src[ns++] = side[1];
+    finish(x, ns);
     std::swap(side[0], side[1]);
   }
+}
+
+// 32 lanes of uint8 where the range is a multiple of 32 (64, 96, 128: the usual ones) and the CPU has
+// them, else 16 (any multiple of 16 disparities).
+void AggregateRow(const RowIO& io, int width, int nd, const Penalties& pen, const SelectParams& sel,
+                  const Winners& out) {
+  using D8x32 = hn::CappedTag<uint8_t, 32>;
+  using D8x16 = hn::CappedTag<uint8_t, 16>;
+  if (nd % static_cast<int>(hn::Lanes(D8x32())) == 0) AggregateRowT(D8x32(), io, width, nd, pen, sel, out);
+  else AggregateRowT(D8x16(), io, width, nd, pen, sel, out);
 }
 
 }  // namespace HWY_NAMESPACE
@@ -277,8 +361,8 @@ HWY_EXPORT(CensusCostRow);
 HWY_EXPORT(AggregateRow);
 HWY_EXPORT(SadCostRow);
 
-void sadCostRow(const uint16_t* colsum, int width, int num_disp, int radius, int base, int shift, uint16_t invalid_cost,
-                uint16_t* cost) {
+void sadCostRow(const uint16_t* colsum, int width, int num_disp, int radius, int base, int shift, uint8_t invalid_cost,
+                uint8_t* cost) {
   HWY_DYNAMIC_DISPATCH(SadCostRow)(colsum, width, num_disp, radius, base, shift, invalid_cost, cost);
 }
 
@@ -287,9 +371,8 @@ void censusRow(const uint8_t* const* rows, int width, int win_w, int win_h, int 
 }
 
 void censusCostRow(const uint16_t* const* left, const uint16_t* const* right_padded, int num_planes, int width,
-                   int num_disp, int base, int scale_shift, uint16_t invalid_cost, uint16_t* cost) {
-  HWY_DYNAMIC_DISPATCH(CensusCostRow)(left, right_padded, num_planes, width, num_disp, base, scale_shift, invalid_cost,
-                                      cost);
+                   int num_disp, int base, uint8_t invalid_cost, uint8_t* cost) {
+  HWY_DYNAMIC_DISPATCH(CensusCostRow)(left, right_padded, num_planes, width, num_disp, base, invalid_cost, cost);
 }
 
 void aggregateRow(const RowIO& io, int width, int num_disp, const Penalties& pen, const SelectParams& select,

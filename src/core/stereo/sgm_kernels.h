@@ -1,6 +1,7 @@
 // The semi-global matcher's hot loops (sgm_matcher.cpp), compiled for several instruction sets with Highway
-// and picked at run time, as the SAD matcher's (sad_kernels.h). Costs and path costs are 16-bit, vectorised
-// over 16 disparities at a time; per pixel they are stored in the SAD matcher's reversed order
+// and picked at run time, as the SAD matcher's (sad_kernels.h). Costs and path costs are 8-bit, sums of
+// paths 16-bit, vectorised over 16 or 32 disparities at a time; per pixel they are stored in the SAD
+// matcher's reversed order
 // d' = (min + num - 1) - d, so that a left pixel's candidates are contiguous in the right row padded by
 // base = min + num - 1 columns on its left. Private to sgm_matcher.cpp.
 #pragma once
@@ -17,21 +18,21 @@ namespace sgm {
 void censusRow(const uint8_t* const* rows, int width, int win_w, int win_h, int num_planes, uint16_t* const* planes);
 
 // cost[x * nd + d'] = Hamming distance between the left census at x and the right census at x + d' of the
-// padded right planes (base columns on the left, 16 on the right), shifted left by scale_shift. Candidates
-// whose right pixel lies left of the image (d > x) cost invalid_cost.
+// padded right planes (base columns on the left, 16 on the right). Candidates whose right pixel lies left of
+// the image (d > x) cost invalid_cost.
 void censusCostRow(const uint16_t* const* left, const uint16_t* const* right_padded, int num_planes, int width,
-                   int num_disp, int base, int scale_shift, uint16_t invalid_cost, uint16_t* cost);
+                   int num_disp, int base, uint8_t invalid_cost, uint8_t* cost);
 
 // cost[x * nd + d'] = the (2 radius + 1)-wide sum of the column sums colsum[x][d'] (the SAD matcher's,
 // sad::updateColumnSums) around x, shifted right by `shift`; invalid_cost where d > x.
-void sadCostRow(const uint16_t* colsum, int width, int num_disp, int radius, int base, int shift, uint16_t invalid_cost,
-                uint16_t* cost);
+void sadCostRow(const uint16_t* colsum, int width, int num_disp, int radius, int base, int shift, uint8_t invalid_cost,
+                uint8_t* cost);
 
 // Smoothness penalties: p1 for a 1 px step, p2_lut[|I(p) - I(q)|] for a larger one between a pixel p and
 // its predecessor q on the path (P2 lowered across intensity edges, where depth edges are).
 struct Penalties {
-  uint16_t p1;
-  const uint16_t* p2_lut;  // 256 entries
+  uint8_t p1;
+  const uint8_t* p2_lut;  // 256 entries
 };
 
 struct SelectParams {
@@ -48,26 +49,27 @@ struct Winners {
   uint16_t *right_cost, *right_index;
 };
 
-// One row of a pass. Path arrays hold width * num_disp values, per pixel a block in d' order, with 16
+// One row of a pass. Path arrays hold width * num_disp values, per pixel a block in d' order, with 32
 // readable values before and after.
 struct RowIO {
-  const uint16_t* cost;            // this row's costs
+  const uint8_t* cost;             // this row's costs
   const uint8_t* image;            // this row's grey levels (the P2 of each step)
   const uint8_t* prev_image;       // the previous row's in pass order; null on a pass's first row
-  const uint16_t* const* prev;     // 3 arrays: the previous row's paths (straight, from x - 1, from x + 1)
-  const uint16_t* const* prev_min; // and their minimum per pixel (unread on a pass's first row)
-  uint16_t* const* cur;            // this row's
-  uint16_t* const* cur_min;
-  uint16_t* from_left;             // scratch: the path from the left
-  const uint16_t* carried;         // 8 paths' second pass: the first pass's sums; only the vertical paths
-                                   // are added then
-  uint16_t* store;                 // 8 paths' first pass: receives the five paths' sums, no winners
-  bool state_only;                 // warm-up row: only the vertical paths (the horizontal ones carry
-                                   // nothing to the next row)
+  int vertical_mask;               // paths from the previous row: bit 0 straight, 1 from x - 1, 2 from x + 1
+  const uint8_t* const* prev;      // 3 arrays: the previous row's paths, by the mask's bits
+  const uint8_t* const* prev_min;  // and their minimum per pixel (unread on a pass's first row)
+  uint8_t* const* cur;             // this row's
+  uint8_t* const* cur_min;
+  bool horizontal;                 // also the paths from the left and from the right
+  uint8_t* from_left;              // scratch for the path from the left
+  const uint8_t* carried8;         // a stored path to add (4 paths' second pass), or null
+  const uint16_t* carried16;       // stored sums to add (8 paths' second pass), or null
+  uint16_t* store16;               // 8 paths' first pass: receives the sums, no winners
+  bool state_only;                 // only the vertical paths (warm-up rows; 4 paths' first pass)
 };
 
-// The row's path costs along the vertical paths and (unless carried) the horizontal ones from the left and
-// from the right, their sum, and the winners (unless store).
+// The row's path costs along the vertical paths in the mask and (if horizontal) the ones from the left and
+// from the right; unless state_only their sum with the carried ones, and the winners (unless store16).
 void aggregateRow(const RowIO& io, int width, int num_disp, const Penalties& pen, const SelectParams& select,
                   const Winners& out);
 

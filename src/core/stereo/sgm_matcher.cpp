@@ -12,14 +12,13 @@
 namespace stm {
 namespace {
 
-constexpr int kPad = 16;          // readable values around every path array (sgm_kernels.h)
-constexpr int kWarmupRows = 24;   // rows a band starting inside the image runs before it emits
+constexpr int kPad = 32;         // readable values around every path array (sgm_kernels.h)
+constexpr int kWarmupRows = 24;  // rows a band starting inside the image runs before it emits
 constexpr uint16_t kInvalidCost = 0xFFFF;
-constexpr int kSadShift = 2;     // edge SAD window sums / 4: a 7 x 7 window's 3038 becomes 760
-constexpr int kCensusShift = 3;  // census bits x 8: 9 x 7 codes' 62 bits become 496, the edge SAD's range
 
 // The band's array of `size` values with kPad readable values on both sides.
-uint16_t* padded(std::vector<uint16_t>& v, size_t size) {
+template <typename T>
+T* padded(std::vector<T>& v, size_t size) {
   if (v.size() < size + 2 * kPad) v.assign(size + 2 * kPad, 0);
   return v.data() + kPad;
 }
@@ -37,7 +36,7 @@ void SgmMatcher::setConfig(const StereoConfig& config) {
   for (int g = 0; g < 256; ++g) {
     const double s = config_.sgm_p2_edge;
     const double p2 = s > 0.0 ? config_.sgm_p2 * s / (s + g) : config_.sgm_p2;
-    p2_lut_[g] = static_cast<uint16_t>(std::max<double>(config_.sgm_p1 + 1, std::lround(p2)));
+    p2_lut_[g] = static_cast<uint8_t>(std::max<double>(config_.sgm_p1 + 1, std::lround(p2)));
   }
 }
 
@@ -98,43 +97,53 @@ void SgmMatcher::runBand(Band& band, const cv::Mat& left, cv::Mat& disparity) {
   const int h = left.rows;
   const int up_start = std::min(h - 1, band.y1 - 1 + (band.y1 < h ? kWarmupRows : 0));
   const int down_start = std::max(0, band.y0 - (band.y0 > 0 ? kWarmupRows : 0));
-  if (config_.sgm_paths == 8) {
-    // Downwards storing the five paths' sums, then upwards adding the three lower paths.
-    pass(band, left, down_start, band.y1, 1, band.y0 - down_start, true, false, disparity);
-    pass(band, left, up_start, band.y0 - 1, -1, up_start - (band.y1 - 1), false, true, disparity);
-    return;
+  auto down = [&](const Pass& p) { pass(band, left, p, down_start, band.y1, 1, band.y0 - down_start, disparity); };
+  auto up = [&](const Pass& p) { pass(band, left, p, up_start, band.y0 - 1, -1, up_start - (band.y1 - 1), disparity); };
+  switch (config_.sgm_paths) {
+    case 8:  // downwards storing five paths' sums, then upwards adding the three lower paths
+      down({7, true, Volume::kStore16});
+      up({7, false, Volume::kAdd16});
+      return;
+    case 4:  // upwards storing the path from below, then downwards with the others
+      up({1, false, Volume::kStore8});
+      down({1, true, Volume::kAdd8});
+      return;
+    default:
+      // Three paths in one pass: the band at the image's bottom runs upwards from it, the others
+      // downwards, so that two bands need no warm-up rows.
+      if (band.y1 == h && band.y0 > 0) up({1, true, Volume::kNone});
+      else down({1, true, Volume::kNone});
   }
-  // Five paths in one pass: the band at the image's bottom runs upwards from it, the others downwards, so
-  // two bands need no warm-up rows at all.
-  const bool upwards = band.y1 == h && band.y0 > 0;
-  if (upwards) pass(band, left, up_start, band.y0 - 1, -1, up_start - (band.y1 - 1), false, false, disparity);
-  else pass(band, left, down_start, band.y1, 1, band.y0 - down_start, false, false, disparity);
 }
 
-void SgmMatcher::pass(Band& band, const cv::Mat& left, int start, int stop, int dy, int emit_from, bool store,
-                      bool carried, cv::Mat& disparity) {
+void SgmMatcher::pass(Band& band, const cv::Mat& left, const Pass& spec, int start, int stop, int dy, int emit_from,
+                      cv::Mat& disparity) {
   const int w = left.cols, nd = config_.num_disparities;
   const int base = config_.min_disparity + config_.num_disparities - 1;
   const size_t row_size = static_cast<size_t>(w) * nd;
-  const sgm::Penalties pen{static_cast<uint16_t>(config_.sgm_p1), p2_lut_.data()};
-  uint16_t* cost = padded(band.cost, row_size);
-  uint16_t* from_left = padded(band.from_left, row_size);
-  uint16_t* vertical[2][3];
-  uint16_t* vertical_min[2][3];
+  const sgm::Penalties pen{static_cast<uint8_t>(config_.sgm_p1), p2_lut_.data()};
+  uint8_t* cost = padded(band.cost, row_size);
+  uint8_t* from_left = padded(band.from_left, row_size);
+  uint8_t* vertical[2][3];
+  uint8_t* vertical_min[2][3];
   for (int i = 0; i < 2; ++i)
     for (int k = 0; k < 3; ++k) {
       vertical[i][k] = padded(band.vertical[i][k], row_size);
       vertical_min[i][k] = padded(band.vertical_min[i][k], w);
     }
-  if (store || carried) {
-    const size_t volume_size = row_size * (band.y1 - band.y0);
-    if (band.volume.size() < volume_size) band.volume.resize(volume_size);
-  }
+  const size_t band_rows = band.y1 - band.y0;
+  // The stored path of 4 paths' first pass keeps every row's path, padded as the path arrays: each row is
+  // the next row's predecessor.
+  const size_t row_stride8 = row_size + kPad;
+  if (spec.volume == Volume::kStore8) padded(band.volume8, row_stride8 * band_rows);
+  if (spec.volume == Volume::kStore16 && band.volume16.size() < row_size * band_rows)
+    band.volume16.resize(row_size * band_rows);
   band.best_index.assign(w + 16, -1);
   band.minus.assign(w + 16, 0);
   band.centre.assign(w + 16, 0);
   band.plus.assign(w + 16, 0);
-  const bool lr = config_.left_right_check && !store;
+  const bool selects = spec.volume != Volume::kStore8 && spec.volume != Volume::kStore16;
+  const bool lr = config_.left_right_check && selects;
   if (lr) {
     band.right_cost.resize(static_cast<size_t>(w) + base + 16);
     band.right_index.resize(band.right_cost.size());
@@ -145,29 +154,40 @@ void SgmMatcher::pass(Band& band, const cv::Mat& left, int start, int stop, int 
                              lr ? band.right_cost.data() : nullptr, lr ? band.right_index.data() : nullptr};
   const sad::FitCosts fit{band.minus.data(), band.centre.data(), band.plus.data()};
   const float nan = std::numeric_limits<float>::quiet_NaN();
+  uint8_t* const* prev = vertical[1];
+  uint8_t* const* prev_min = vertical_min[1];
   int count = 0;
   for (int y = start; y != stop; y += dy, ++count) {
     rowCosts(band, y, dy, count, start, cost);
     const bool emit = count >= emit_from;
-    uint16_t* volume_row = emit && (store || carried) ? band.volume.data() + row_size * (y - band.y0) : nullptr;
-    const int cur = count % 2;  // the vertical paths' two rows alternate
+    const size_t r = emit ? static_cast<size_t>(y - band.y0) : 0;
+    uint8_t* cur[3] = {vertical[count % 2][0], vertical[count % 2][1], vertical[count % 2][2]};
+    uint8_t* const* cur_min = vertical_min[count % 2];
+    uint8_t* row8 = band.volume8.empty() ? nullptr : band.volume8.data() + kPad + row_stride8 * r;
+    if (emit && spec.volume == Volume::kStore8) cur[0] = row8;  // the path goes straight to its store
     const sgm::RowIO io{cost,
                         left.ptr<uint8_t>(y),
                         count == 0 ? nullptr : left.ptr<uint8_t>(y - dy),
-                        vertical[1 - cur],
-                        vertical_min[1 - cur],
-                        vertical[cur],
-                        vertical_min[cur],
+                        spec.vertical_mask,
+                        prev,
+                        prev_min,
+                        cur,
+                        cur_min,
+                        spec.horizontal,
                         from_left,
-                        carried ? volume_row : nullptr,
-                        store ? volume_row : nullptr,
-                        !emit};
+                        emit && spec.volume == Volume::kAdd8 ? row8 : nullptr,
+                        emit && spec.volume == Volume::kAdd16 ? band.volume16.data() + row_size * r : nullptr,
+                        emit && spec.volume == Volume::kStore16 ? band.volume16.data() + row_size * r : nullptr,
+                        !emit || spec.volume == Volume::kStore8};
     if (lr && emit) {
       std::fill(band.right_cost.begin(), band.right_cost.end(), kInvalidCost);
       std::fill(band.right_index.begin(), band.right_index.end(), 0);
     }
     sgm::aggregateRow(io, w, nd, pen, select, winners);
-    if (!emit || store) continue;
+    std::copy(cur, cur + 3, band.prev_rows);
+    prev = band.prev_rows;
+    prev_min = cur_min;
+    if (!emit || !selects) continue;
     float* out = disparity.ptr<float>(y);
     sad::fitRow(band.best_index.data(), fit, w, base, config_.subpixel == SubpixelMethod::kParabola, out);
     // The SAD matcher's reason holds here too: left of base the true match may lie outside the right image.
@@ -180,7 +200,7 @@ void SgmMatcher::pass(Band& band, const cv::Mat& left, int start, int stop, int 
   }
 }
 
-void SgmMatcher::rowCosts(Band& band, int y, int dy, int count, int start, uint16_t* cost) {
+void SgmMatcher::rowCosts(Band& band, int y, int dy, int count, int start, uint8_t* cost) {
   const int w = size_.width, h = size_.height, nd = config_.num_disparities;
   const int base = config_.min_disparity + config_.num_disparities - 1;
   if (config_.sgm_cost == SgmCost::kCensus) {
@@ -191,8 +211,7 @@ void SgmMatcher::rowCosts(Band& band, int y, int dy, int count, int start, uint1
       rp[k] = right_planes_[k].ptr<uint16_t>(y);
     }
     const int bits = config_.census_width * config_.census_height - 1;
-    sgm::censusCostRow(lp.data(), rp.data(), num_planes, w, nd, base, kCensusShift,
-                       static_cast<uint16_t>(bits << kCensusShift), cost);
+    sgm::censusCostRow(lp.data(), rp.data(), num_planes, w, nd, base, static_cast<uint8_t>(bits), cost);
     return;
   }
   // The window's column sums follow the pass (downwards or upwards), one row in and one out per step.
@@ -208,8 +227,8 @@ void SgmMatcher::rowCosts(Band& band, int y, int dy, int count, int start, uint1
     const int in = y + dy * r, out = y - dy * (r + 1);
     sad::updateColumnSums(edges(in), right(in), edges(out), right(out), w, nd, band.colsum.data());
   }
-  const int max_sum = (2 * r + 1) * (2 * r + 1) * 2 * config_.prefilter_cap;
-  sgm::sadCostRow(band.colsum.data(), w, nd, r, base, kSadShift, static_cast<uint16_t>(max_sum >> kSadShift), cost);
+  sgm::sadCostRow(band.colsum.data(), w, nd, r, base, StereoConfig::kSgmSadShift,
+                  static_cast<uint8_t>(config_.sgmMaxCost()), cost);
 }
 
 }  // namespace stm

@@ -17,15 +17,20 @@ void StereoConfig::repair() {
   saturation_level = std::clamp(saturation_level, 0, 255);
   max_saturated_fraction = std::clamp(max_saturated_fraction, 0.0, 1.0);
   texture_threshold = std::max(0.0, texture_threshold);
-  sgm_paths = sgm_paths <= 5 ? 5 : 8;
+  sgm_paths = sgm_paths <= 3 ? 3 : (sgm_paths <= 5 ? 4 : 8);
   sgm_window_size = std::clamp(sgm_window_size | 1, 3, 7);
   census_width = std::clamp(census_width | 1, 3, 9);
   census_height = std::clamp(census_height | 1, 3, 9);
   if (census_width * census_height - 1 > 64) census_height = 7;  // 9 x 9 does not fit: 9 x 7
-  // A path cost stays below max cost (at most 760) + P2; eight of them must sum below 2^16.
-  sgm_p2 = std::clamp(sgm_p2, 2, 7000);
+  // A path cost stays at or below max cost + P2, which must fit 8 bits.
+  sgm_p2 = std::clamp(sgm_p2, 2, 255 - sgmMaxCost());
   sgm_p1 = std::clamp(sgm_p1, 1, sgm_p2 - 1);
   sgm_p2_edge = std::max(0.0, sgm_p2_edge);
+}
+
+int StereoConfig::sgmMaxCost() const {
+  if (sgm_cost == SgmCost::kCensus) return census_width * census_height - 1;
+  return (sgm_window_size * sgm_window_size * 2 * prefilter_cap) >> kSgmSadShift;
 }
 
 }  // namespace stm

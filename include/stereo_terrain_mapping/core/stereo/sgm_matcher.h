@@ -2,12 +2,14 @@
 // too slow for a robot's CPU. Built for speed (sgm_kernels.h):
 // - costs: the edge images' SAD over a small window (the SAD matcher's column sums), or census codes'
 //   Hamming distance (StereoConfig::sgm_cost);
-// - 5 paths (left, right, up, both upper diagonals) run in one pass down the image, so no cost volume is
-//   stored: a row's costs and path costs stay in cache; 8 paths add a second pass (up, both lower
-//   diagonals) over a stored sum;
-// - 16-bit path costs, vectorised over the disparities; P2 lowered across intensity edges;
+// - 3 paths (left, right, straight from the image edge) run in one pass, so no cost volume is stored: a
+//   row's costs and path costs stay in cache; 4 paths (left, right, up, down) store the path from below
+//   (8 bits a cost) in a first pass upwards; 8 paths add the diagonals, the first pass storing sums;
+// - 8-bit costs and path costs (32 disparities a vector with AVX2), 16-bit sums; P2 lowered across
+//   intensity edges;
 // - on two threads the top half runs downwards and the bottom half upwards, each from its image edge, so
-//   neither repeats rows; more bands start with warm-up rows.
+//   neither repeats rows (with 3 paths the bottom half's vertical path comes from below); more bands start
+//   with warm-up rows.
 // The winner, the sub-pixel fit, the uniqueness and left-right checks and the invalid left band are the
 // SAD matcher's, so the hole filler and speckle filter after it see the same kind of output.
 #pragma once
@@ -34,26 +36,35 @@ class SgmMatcher {
                cv::Mat& disparity);
 
  private:
-  // One thread's rows [y0, y1) and its buffers; arrays of path costs keep 16 readable values around them.
+  // One thread's rows [y0, y1) and its buffers; arrays of path costs keep 32 readable values around them.
   struct Band {
     int y0 = 0, y1 = 0;
-    std::vector<uint16_t> cost, from_left, volume, colsum;
-    std::vector<uint16_t> vertical[2][3], vertical_min[2][3];
+    std::vector<uint8_t> cost, from_left, volume8;
+    std::vector<uint16_t> colsum, volume16;
+    std::vector<uint8_t> vertical[2][3], vertical_min[2][3];
+    uint8_t* prev_rows[3] = {nullptr, nullptr, nullptr};
     std::vector<int32_t> best_index, minus, centre, plus;
     std::vector<uint16_t> right_cost, right_index;
   };
+  // What a pass stores or adds: nothing, one path (uint8), or sums of paths (uint16), one row per band row.
+  enum class Volume { kNone, kStore8, kAdd8, kStore16, kAdd16 };
+  struct Pass {
+    int vertical_mask;  // paths from the previous row (sgm_kernels.h RowIO)
+    bool horizontal;    // and the paths from the left and right
+    Volume volume;
+  };
+
   void census(const cv::Mat& image, std::vector<cv::Mat>& planes) const;
   void runBand(Band& band, const cv::Mat& left, cv::Mat& disparity);
   // This row's costs; for the edge SAD the band's column sums move to it first (count: rows done so far).
-  void rowCosts(Band& band, int y, int dy, int count, int start, uint16_t* cost);
+  void rowCosts(Band& band, int y, int dy, int count, int start, uint8_t* cost);
   // Path costs over rows start, start + dy, ... until stop (exclusive); rows before emit_from (in pass
-  // order) only build the paths' state. store: write the row sums to the band's volume (8 paths' first
-  // pass); else select each row's winners, adding the volume's sums when `carried`.
-  void pass(Band& band, const cv::Mat& left, int start, int stop, int dy, int emit_from, bool store, bool carried,
+  // order) only build the vertical paths' state. Rows that select write their disparities.
+  void pass(Band& band, const cv::Mat& left, const Pass& spec, int start, int stop, int dy, int emit_from,
             cv::Mat& disparity);
 
   StereoConfig config_;
-  std::vector<uint16_t> p2_lut_;
+  std::vector<uint8_t> p2_lut_;
   std::vector<cv::Mat> left_planes_, right_planes_;  // census, bit-sliced (CV_16UC1); right padded
   cv::Mat left_edges_, right_edges_padded_;           // the edge SAD's inputs (shallow, padded copy)
   std::vector<Band> bands_;

@@ -10,7 +10,7 @@ enum class MatcherType { kSad, kSemiGlobal };
 // Matching cost of the semi-global mode. kEdgeSad: SAD of the edge images (offset-free, gain clipped by the
 // prefilter cap) over a small window, smooth enough for the sub-pixel fit. kCensus: Hamming distance of
 // census codes of the grey levels, blind to gain and offset, but its integer steps cost sub-pixel
-// accuracy (bad-1.0 0.254 against 0.225 over the benchmark's 9 scenes).
+// accuracy (bad-1.0 0.260 against 0.227 over the benchmark's 9 scenes, 4 paths).
 enum class SgmCost { kEdgeSad, kCensus };
 
 struct StereoConfig {
@@ -36,22 +36,25 @@ struct StereoConfig {
   double texture_threshold = 0.0;
 
   MatcherType matcher = MatcherType::kSad;
-  // Semi-global mode (MatcherType::kSemiGlobal). Penalties are in cost units: grey levels of the edge SAD
-  // summed over the window and divided by 4, or census bits times 8 (one set of penalties suits both).
-  // 5 (left, right, up and both upper diagonals: one pass, the default, faster than SGBM) or 8 (two passes
-  // over a stored sum: SGBM's accuracy, at more than its time).
-  int sgm_paths = 5;
+  // Semi-global mode (MatcherType::kSemiGlobal). Costs and penalties are 8-bit: the edge SAD summed over
+  // the window and divided by 32 (kSgmSadShift; 0-48 for 5 x 5), or census bits (0-62 for 9 x 7).
+  // Paths: 3 (left, right and straight up in one pass: the band at the image's bottom looks down instead),
+  // 4 (left, right, up and down: two passes) or 8 (and the four diagonals: two passes over stored sums).
+  int sgm_paths = 4;
   SgmCost sgm_cost = SgmCost::kEdgeSad;
   int sgm_window_size = 5;    // px, odd, 3..7: the edge SAD's window
   int census_width = 9;       // px, odd; census_width * census_height - 1 <= 64 bits
   int census_height = 7;      // px, odd
-  int sgm_p1 = 48;            // cost units: penalty of a 1 px disparity step between neighbours on a path
-  int sgm_p2 = 1200;          // cost units: penalty of a larger step, in flat image regions
+  int sgm_p1 = 6;             // cost units: penalty of a 1 px disparity step between neighbours on a path
+  int sgm_p2 = 150;           // cost units: penalty of a larger step, in flat image regions
   double sgm_p2_edge = 16.0;  // grey levels: P2 halves across an intensity step this large (0 = constant P2)
+  static constexpr int kSgmSadShift = 5;
+  // The largest cost of the semi-global mode's cost (8 bits with P2 on top).
+  int sgmMaxCost() const;
 
   // Repairs values instead of failing: window forced odd and into [5, 21], disparities to a multiple of 16
   // and at least 16, min disparity non-negative, cap into [1, 63], census windows odd and at most 64 bits,
-  // paths 5 or 8, penalties 0 < P1 < P2 with 8 paths' sum inside 16 bits.
+  // paths 3, 4 or 8, penalties 0 < P1 < P2 <= 255 - sgmMaxCost().
   void repair();
 };
 
