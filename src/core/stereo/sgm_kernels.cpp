@@ -304,6 +304,12 @@ void AggregateRowT(D8 d, const RowIO& io, int width, int nd, const Penalties& pe
     return ns;
   };
   auto finish = [&](int x, int ns) {
+    // Left of base the matcher reports nothing (the true match may lie outside the right image), so
+    // without the left-right check, which reads those pixels' costs too, they need no sum and no winner.
+    if (x < sel.base && !io.store16 && !out.right_cost) {
+      out.best_index[x] = -1;
+      return;
+    }
     uint16_t* s = io.store16 ? at(io.store16, x) : total;
     SumBlocks(d, src, ns, io.carried16 ? at(io.carried16, x) : nullptr, nd, s);
     if (!io.store16) SelectPixel(d16, total, x, sel, out);
