@@ -10,6 +10,7 @@
 #include <limits>
 
 #include "src/core/stereo/sad_kernels.h"
+#include "src/core/stereo/winner_search-inl.h"
 
 HWY_BEFORE_NAMESPACE();
 namespace stm {
@@ -100,22 +101,10 @@ void MatchRowT(D d16, uint16_t* cs, const RowUpdate& u, const RowParams& p, uint
       for (int j = 0; j < nd; j += n) vmin = hn::Min(vmin, costs(j));
     }
     // Window sums never reach 0xFFFF (at most 21 * 21 * 126), so the minimum is a valid candidate's.
-    const uint16_t best_cost = hn::GetLane(hn::MinOfLanes(d16, vmin));
-    const auto vbest = hn::Set(d16, best_cost);
-    int best = -1;
-    for (int j = (first_valid / n) * n; j < nd && best < 0; j += n) {
-      const intptr_t i = hn::FindFirstTrue(d16, hn::Eq(costs(j), vbest));
-      if (i >= 0) best = j + static_cast<int>(i);
-    }
-    // A minimum on the edge of the search range (or of the valid candidates) is out of range: no
-    // disparity rather than a clipped one.
-    bool ok = best > first_valid && best < nd - 1;
-    if (ok && p.uniqueness_ratio > 0) {
-      uint16_t second = kInvalid;
-      for (int j = first_valid; j < nd; ++j)
-        if ((j < best - 1 || j > best + 1) && buf[j] < second) second = buf[j];
-      ok = static_cast<int>(second) * 100 > static_cast<int>(best_cost) * (100 + p.uniqueness_ratio);
-    }
+    uint16_t best_cost = 0;
+    const int best = stereo::HWY_NAMESPACE::FindWinner(d16, vmin, costs, buf, nd, first_valid, p.uniqueness_ratio,
+                                                       &best_cost);
+    const bool ok = best >= 0;
     // The sub-pixel fit is left to a vector pass over the row (FitRow): done here it was a scalar
     // division on every pixel's critical path, about a third of the row's time.
     best_index[x] = ok ? best : -1;

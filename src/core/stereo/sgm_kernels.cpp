@@ -9,6 +9,7 @@
 #include <cstdlib>
 
 #include "src/core/stereo/sgm_kernels.h"
+#include "src/core/stereo/winner_search-inl.h"
 
 HWY_BEFORE_NAMESPACE();
 namespace stm {
@@ -109,29 +110,15 @@ void SadCostRow(const uint16_t* colsum, int width, int nd, int radius, int base,
   }
 }
 
-// The smallest lane of uint16 lanes. Highway's MinOfLanes on more than 8 reduces through 32-bit lanes
-// (five shuffles and mins on the critical path of every path step); halving to 8 lanes first lets it use
-// SSE4's phminposuw, one instruction.
+using stereo::HWY_NAMESPACE::FindWinner;
+using stereo::HWY_NAMESPACE::MinU16;
+
 #if HWY_TARGET == HWY_SCALAR  // one lane: no halves
-template <class D>
-HWY_INLINE uint16_t MinU16(D, hn::Vec<D> v) {
-  return hn::GetLane(v);
-}
 template <class D8>
 HWY_INLINE uint8_t MinU8(D8, hn::Vec<D8> v) {
   return hn::GetLane(v);
 }
 #else
-template <class D>
-HWY_INLINE uint16_t MinU16(D d, hn::Vec<D> v) {
-  if constexpr (hn::MaxLanes(D()) > 8) {
-    const hn::Half<D> h;
-    return MinU16(h, hn::Min(hn::LowerHalf(h, v), hn::UpperHalf(h, v)));
-  } else {
-    return hn::GetLane(hn::MinOfLanes(d, v));
-  }
-}
-
 // The smallest lane of uint8 lanes: halved to 16, each pair's minimum in the low byte of a uint16 lane,
 // then phminposuw (a shorter chain than widening the 16 bytes first).
 template <class D8>
@@ -204,22 +191,9 @@ HWY_INLINE void SelectPixel(D16 d, const uint16_t* s, int x, const SelectParams&
   };
   auto vmin = top;
   for (int j = 0; j < nd; j += n) vmin = hn::Min(vmin, costs(j));
-  const uint16_t best_cost = MinU16(d, vmin);
-  const auto vbest = hn::Set(d, best_cost);
-  int best = -1;
-  for (int j = (first_valid / n) * n; j < nd && best < 0; j += n) {
-    const intptr_t i = hn::FindFirstTrue(d, hn::Eq(costs(j), vbest));
-    if (i >= 0) best = j + static_cast<int>(i);
-  }
-  // As in the SAD matcher: a minimum on the edge of the range (or of the valid candidates) is out of
-  // range, no disparity rather than a clipped one.
-  bool ok = best > first_valid && best < nd - 1;
-  if (ok && p.uniqueness_ratio > 0) {
-    uint16_t second = kTop;
-    for (int j = first_valid; j < nd; ++j)
-      if ((j < best - 1 || j > best + 1) && s[j] < second) second = s[j];
-    ok = static_cast<int>(second) * 100 > static_cast<int>(best_cost) * (100 + p.uniqueness_ratio);
-  }
+  uint16_t best_cost = 0;
+  const int best = FindWinner(d, vmin, costs, s, nd, first_valid, p.uniqueness_ratio, &best_cost);
+  const bool ok = best >= 0;
   out.best_index[x] = ok ? best : -1;
   out.minus[x] = ok ? s[best - 1] : 0;
   out.centre[x] = best_cost;

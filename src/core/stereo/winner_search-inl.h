@@ -1,0 +1,72 @@
+// The per-pixel winner search both matchers share (sad_kernels.cpp, sgm_kernels.cpp), and the lane
+// minimum it ends with. A Highway per-target header: each foreach_target file includes it once per target,
+// so its guard toggles with HWY_TARGET_TOGGLE instead of #pragma once.
+#if defined(STM_STEREO_WINNER_SEARCH_INL_H_) == defined(HWY_TARGET_TOGGLE)
+#ifdef STM_STEREO_WINNER_SEARCH_INL_H_
+#undef STM_STEREO_WINNER_SEARCH_INL_H_
+#else
+#define STM_STEREO_WINNER_SEARCH_INL_H_
+#endif
+
+#include <hwy/highway.h>
+
+#include <cstdint>
+
+HWY_BEFORE_NAMESPACE();
+namespace stm {
+namespace stereo {
+namespace HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+// The smallest lane of uint16 lanes. Highway's MinOfLanes on more than 8 reduces through 32-bit lanes
+// (five shuffles and mins on the critical path of every SGM path step); halving to 8 lanes first lets it
+// use SSE4's phminposuw, one instruction.
+#if HWY_TARGET == HWY_SCALAR  // one lane: no halves
+template <class D>
+HWY_INLINE uint16_t MinU16(D, hn::Vec<D> v) {
+  return hn::GetLane(v);
+}
+#else
+template <class D>
+HWY_INLINE uint16_t MinU16(D d, hn::Vec<D> v) {
+  if constexpr (hn::MaxLanes(D()) > 8) {
+    const hn::Half<D> h;
+    return MinU16(h, hn::Min(hn::LowerHalf(h, v), hn::UpperHalf(h, v)));
+  } else {
+    return hn::GetLane(hn::MinOfLanes(d, v));
+  }
+}
+#endif
+
+// One pixel's winner among its num_disp costs s (d' order). vmin: the lanes' minimum over every vector of
+// costs(j), the costs with candidates below first_valid (no right pixel) at 0xFFFF. Returns the lowest d'
+// at the minimum, or -1 where there is none: a minimum on the edge of the range (or of the valid
+// candidates) is out of range, no disparity rather than a clipped one, and with a uniqueness_ratio
+// (percent) the best must beat the second best outside +-1 by that margin. *best_cost: the minimum.
+template <class D, class Costs>
+HWY_INLINE int FindWinner(D d, hn::Vec<D> vmin, const Costs& costs, const uint16_t* s, int num_disp, int first_valid,
+                          int uniqueness_ratio, uint16_t* best_cost) {
+  const int n = static_cast<int>(hn::Lanes(d));
+  *best_cost = MinU16(d, vmin);
+  const auto vbest = hn::Set(d, *best_cost);
+  int best = -1;
+  for (int j = (first_valid / n) * n; j < num_disp && best < 0; j += n) {
+    const intptr_t i = hn::FindFirstTrue(d, hn::Eq(costs(j), vbest));
+    if (i >= 0) best = j + static_cast<int>(i);
+  }
+  if (best <= first_valid || best >= num_disp - 1) return -1;
+  if (uniqueness_ratio > 0) {
+    uint16_t second = 0xFFFF;
+    for (int j = first_valid; j < num_disp; ++j)
+      if ((j < best - 1 || j > best + 1) && s[j] < second) second = s[j];
+    if (static_cast<int>(second) * 100 <= static_cast<int>(*best_cost) * (100 + uniqueness_ratio)) return -1;
+  }
+  return best;
+}
+
+}  // namespace HWY_NAMESPACE
+}  // namespace stereo
+}  // namespace stm
+HWY_AFTER_NAMESPACE();
+
+#endif  // STM_STEREO_WINNER_SEARCH_INL_H_
