@@ -67,11 +67,10 @@ void SgmMatcher::compute(const cv::Mat& left, const cv::Mat& right, const cv::Ma
   // extra columns on the right for the last vector loads.
   if (config_.sgm_cost == SgmCost::kCensus) {
     census(left, left_planes_);
-    std::vector<cv::Mat> right_planes;
-    census(right, right_planes);
-    right_planes_.resize(right_planes.size());
-    for (size_t k = 0; k < right_planes.size(); ++k)
-      cv::copyMakeBorder(right_planes[k], right_planes_[k], 0, 0, base, 16, cv::BORDER_REPLICATE);
+    census(right, right_census_);
+    right_planes_.resize(right_census_.size());
+    for (size_t k = 0; k < right_census_.size(); ++k)
+      cv::copyMakeBorder(right_census_[k], right_planes_[k], 0, 0, base, 16, cv::BORDER_REPLICATE);
   } else {
     CV_Assert(left_edges.type() == CV_8UC1 && right_edges.type() == CV_8UC1 && left_edges.size() == left.size() &&
               right_edges.size() == left.size());
@@ -204,14 +203,15 @@ void SgmMatcher::rowCosts(Band& band, int y, int dy, int count, int start, uint8
   const int w = size_.width, h = size_.height, nd = config_.num_disparities;
   const int base = config_.min_disparity + config_.num_disparities - 1;
   if (config_.sgm_cost == SgmCost::kCensus) {
-    const int num_planes = static_cast<int>(left_planes_.size());
-    std::vector<const uint16_t*> lp(num_planes), rp(num_planes);
+    const int num_planes = static_cast<int>(left_planes_.size());  // at most 4: 64 bits
+    const uint16_t* lp[4];
+    const uint16_t* rp[4];
     for (int k = 0; k < num_planes; ++k) {
       lp[k] = left_planes_[k].ptr<uint16_t>(y);
       rp[k] = right_planes_[k].ptr<uint16_t>(y);
     }
     const int bits = config_.census_width * config_.census_height - 1;
-    sgm::censusCostRow(lp.data(), rp.data(), num_planes, w, nd, base, static_cast<uint8_t>(bits), cost);
+    sgm::censusCostRow(lp, rp, num_planes, w, nd, base, static_cast<uint8_t>(bits), cost);
     return;
   }
   // The window's column sums follow the pass (downwards or upwards), one row in and one out per step.

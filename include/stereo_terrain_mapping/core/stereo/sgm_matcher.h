@@ -65,7 +65,8 @@ class SgmMatcher {
 
   StereoConfig config_;
   std::vector<uint8_t> p2_lut_;
-  std::vector<cv::Mat> left_planes_, right_planes_;  // census, bit-sliced (CV_16UC1); right padded
+  std::vector<cv::Mat> left_planes_, right_census_, right_planes_;  // census, bit-sliced (CV_16UC1); then
+                                                                    // the right's padded
   cv::Mat left_edges_, right_edges_padded_;           // the edge SAD's inputs (shallow, padded copy)
   std::vector<Band> bands_;
   cv::Size size_;
