@@ -430,6 +430,11 @@ void StereoNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) 
   stat.add("last frame ms", last_ms_);
   stat.add("last pixels masked (saturated or textureless)", pipeline_.lastTimings().masked_pixels);
   stat.add("rectification", rectifier_.passthrough() ? "passthrough (input rectified)" : "remap");
+  const StereoConfig& config = pipeline_.config();  // under config_mutex_, as the rectifier above
+  if (config.matcher == MatcherType::kSemiGlobal)
+    stat.addf("matcher", "semi-global, %d paths, %s", config.sgm_paths,
+              config.sgm_cost == SgmCost::kCensus ? "census" : "edge SAD");
+  else stat.add("matcher", "SAD (the paper's)");
   addHandOverDiagnostics(worker_.stats(), worker_.errors(), stat);
   if (pacer_) {
     const DownstreamPacerStats p = pacer_->stats();
