@@ -177,7 +177,7 @@ HWY_INLINE uint8_t PathStep(D8 d, const uint8_t* HWY_RESTRICT cost, const uint8_
   return MinU8(d, vmin);
 }
 
-// The winner of one pixel over its summed costs s (see selectWinners in sgm_kernels.h).
+// The winner of one pixel over its summed costs s, into `out` (Winners in sgm_kernels.h).
 HWY_INLINE void SelectPixel(D16 d, const uint16_t* s, int x, const SelectParams& p, const Winners& out) {
   const int n = static_cast<int>(hn::Lanes(d));
   const int nd = p.num_disp;

@@ -123,13 +123,15 @@ void SgmMatcher::pass(Band& band, const cv::Mat& left, const Pass& spec, int sta
   const sgm::Penalties pen{static_cast<uint8_t>(config_.sgm_p1), p2_lut_.data()};
   uint8_t* cost = padded(band.cost, row_size);
   uint8_t* from_left = padded(band.from_left, row_size);
-  uint8_t* vertical[2][3];
-  uint8_t* vertical_min[2][3];
+  // Only the paths this pass steps (3 and 4 paths: the straight one); the kernel leaves the others alone.
+  uint8_t* vertical[2][3] = {};
+  uint8_t* vertical_min[2][3] = {};
   for (int i = 0; i < 2; ++i)
-    for (int k = 0; k < 3; ++k) {
-      vertical[i][k] = padded(band.vertical[i][k], row_size);
-      vertical_min[i][k] = padded(band.vertical_min[i][k], w);
-    }
+    for (int k = 0; k < 3; ++k)
+      if (spec.vertical_mask & (1 << k)) {
+        vertical[i][k] = padded(band.vertical[i][k], row_size);
+        vertical_min[i][k] = padded(band.vertical_min[i][k], w);
+      }
   const size_t band_rows = band.y1 - band.y0;
   // The stored path of 4 paths' first pass keeps every row's path, padded as the path arrays: each row is
   // the next row's predecessor.
