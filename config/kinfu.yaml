@@ -6,6 +6,8 @@ base_frame: base_link   # empty: a bare depth camera, map = the first camera fra
 imu_frame: ""           # empty: the frame_id of imu/data
 output_dir: /tmp/stereo_terrain_mapping   # ~save_world writes only inside this folder
 level_map: true         # level map with the IMU attitude at the first frame (z up); heading kept
+relevel_window: 2.0     # s: an IMU without orientation that gave less accelerometer at the start re-levels
+                        # the map (a restart) over this window once it is in, if the robot stood still; 0: off
 publish_tf: true
 surface_stride: 2       # mapping/surface: a point every 2nd full-resolution row and column (77k at VGA)
 tf_timeout: 0.05        # wall-clock seconds to wait for a transform at a frame's stamp (sim time may stop)

@@ -28,6 +28,15 @@ void KinfuNodelet::onInit() {
   pnh.param("tf_timeout", tf_timeout_, 0.05);
   pnh.param("level_map", level_map_, true);
   pnh.param("level_wait", level_wait_s_, 1.0);
+  double relevel_window_s = 2.0;
+  pnh.param("relevel_window", relevel_window_s, relevel_window_s);
+  if (!(relevel_window_s >= 0.0) || relevel_window_s > 10.0) {
+    NODELET_WARN("kinfu: ~relevel_window %.2f s must be in [0, 10] (0 = off): 2 s", relevel_window_s);
+    relevel_window_s = 2.0;
+  }
+  relevel_ = RelevelPolicy(relevel_window_s);
+  // The accelerometer kept: the re-levelling's window and a little more.
+  attitude_ = ImuAttitudeBuffer(std::max(2.0, relevel_window_s + 0.5));
   // Under overload a tracked frame may skip integration and the ray cast (FusionConfig::
   // max_skipped_model_updates in a row) when a newer frame already waits: tracking keeps every frame it can.
   pnh.param("skip_model_updates_when_behind", skip_updates_when_behind_, true);
@@ -148,13 +157,13 @@ void KinfuNodelet::imuCbUnguarded(const sensor_msgs::ImuConstPtr& imu) {
                                                  imu->linear_acceleration.z));
 }
 
-bool KinfuNodelet::levelling(const ros::Time& stamp, Eigen::Matrix3d* L, bool* wait) {
+bool KinfuNodelet::levelling(const ros::Time& stamp, double window_s, Eigen::Matrix3d* L, bool* wait) {
   ImuAttitude attitude;
   std::string imu_frame;
   {
     std::lock_guard<std::mutex> lock(imu_mutex_);
     imu_frame = imu_frame_;
-    attitude = attitude_.attitudeAt(stamp.toSec());
+    attitude = attitude_.attitudeAt(stamp.toSec(), window_s);
   }
   *wait = attitude.wait;
   if (!attitude.ok) return false;
@@ -163,7 +172,42 @@ bool KinfuNodelet::levelling(const ros::Time& stamp, Eigen::Matrix3d* L, bool* w
     return false;
   *L = levellingRotation(attitude.R_world_imu * T_imu_anchor.linear());
   level_source_ = attitude.source;
+  level_window_s_ = attitude.window_s;
   return true;
+}
+
+void KinfuNodelet::relevelIfStill(const ros::Time& stamp) {
+  Eigen::Isometry3d T_anchor_camera = Eigen::Isometry3d::Identity();
+  const bool head_known = anchor_frame_ == camera_frame_ || lookup(anchor_frame_, camera_frame_, stamp, &T_anchor_camera);
+  ImuAttitude over_window;
+  {
+    std::lock_guard<std::mutex> lock(imu_mutex_);
+    over_window = attitude_.attitudeAt(stamp.toSec(), relevel_.window());
+  }
+  switch (relevel_.check(last_.tracked, kinfu_->pose(), head_known, T_anchor_camera, over_window)) {
+    case RelevelPolicy::Action::kNone:
+    case RelevelPolicy::Action::kWait:
+      return;
+    case RelevelPolicy::Action::kMoved:
+      NODELET_INFO("kinfu: moving before %.1f s of accelerometer were in: map stays levelled over the first %.2f s",
+                   relevel_.window(), level_window_s_);
+      return;
+    case RelevelPolicy::Action::kRelevel:
+      break;
+  }
+  Eigen::Matrix3d L;
+  bool wait = false;
+  const double window_s = level_window_s_;
+  if (!levelling(stamp, relevel_.window(), &L, &wait)) return;
+  // Within 0.01 deg (half a millimetre across the 3 m volume) the map is as levelled as the window makes
+  // it: no restart; diagnostics then name the window, which the start's levelling agrees with.
+  const double change_deg = Eigen::AngleAxisd(L * level_L_.transpose()).angle() * 180.0 / M_PI;
+  if (change_deg < 0.01) return;
+  NODELET_INFO("kinfu: %.2f s of accelerometer while still level map %.2f deg differently from the first %.2f s: "
+               "the map restarts, levelled over them", level_window_s_, change_deg, window_s);
+  ++relevels_;
+  kinfu_.reset();
+  start_window_s_ = relevel_.window();
 }
 
 bool KinfuNodelet::depthView(const ImageConstPtr& msg, cv::Mat* depth_m) {
@@ -226,9 +270,10 @@ bool KinfuNodelet::start(const PinholeCamera& camera, const std::string& camera_
     Eigen::Matrix3d L;
     bool wait = false;
     if (first_frame_stamp_.isZero() || stamp < first_frame_stamp_) first_frame_stamp_ = stamp;
-    if (levelling(stamp, &L, &wait)) {
+    if (levelling(stamp, start_window_s_, &L, &wait)) {
       T_map_camera0 = Eigen::Isometry3d(L) * T_anchor_camera;
       map_levelled_ = true;
+      level_L_ = L;
       const Eigen::Vector2d roll_pitch = levelledRollPitchDeg(L);
       level_roll_deg_ = roll_pitch.x();
       level_pitch_deg_ = roll_pitch.y();
@@ -249,6 +294,11 @@ bool KinfuNodelet::start(const PinholeCamera& camera, const std::string& camera_
   camera_ = camera;
   camera_frame_ = camera_frame;
   kinfu_ = std::make_unique<KinfuLargeScale>(config_, camera, T_map_camera0);
+  // Levelled from less accelerometer than the re-levelling's window (the IMU started with the camera): the
+  // map restarts levelled over the full window once it is in, if the robot stood still so far. Once: not
+  // again after that restart.
+  relevel_.start(map_levelled_ && start_window_s_ < 0.0 ? level_window_s_ : 0.0, T_map_camera0, T_anchor_camera);
+  start_window_s_ = -1.0;
   world_cells_ = 0;
   {
     std::lock_guard<std::mutex> lock(imu_mutex_);
@@ -403,6 +453,7 @@ void KinfuNodelet::processFrame(const ImageConstPtr& depth_msg, const CameraInfo
   }
   config_rebuild_ = false;
   last_stamp_ = stamp;
+  if (kinfu_ && relevel_.pending()) relevelIfStill(stamp);
   const bool starting = !kinfu_;
   if (starting && !start(camera, depth_msg->header.frame_id, stamp)) return;
 

@@ -43,6 +43,7 @@
 #include "stereo_terrain_mapping/KinfuConfig.h"
 #include "stereo_terrain_mapping/SaveWorld.h"
 #include "stereo_terrain_mapping/core/common/imu_attitude_buffer.h"
+#include "stereo_terrain_mapping/core/common/relevel_policy.h"
 #include "stereo_terrain_mapping/core/common/latest_worker.h"
 #include "stereo_terrain_mapping/core/common/recent_change.h"
 #include "stereo_terrain_mapping/core/common/running_median.h"
@@ -104,7 +105,11 @@ class KinfuNodelet : public nodelet::Nodelet {
   // From the IMU's orientation near `stamp`, else from the accelerometer's mean over the 0.5 s before it
   // (IMUs without an orientation, REP-145 covariance[0] = -1). False with *wait set while the
   // accelerometer's window is still filling.
-  bool levelling(const ros::Time& stamp, Eigen::Matrix3d* L, bool* wait);
+  // window_s: the accelerometer window (s; negative: the buffer's 0.5 s).
+  bool levelling(const ros::Time& stamp, double window_s, Eigen::Matrix3d* L, bool* wait);
+  // While relevel_ is pending: ends it if the camera moved, or restarts the map levelled over its window
+  // of accelerometer once that is in (the next start() takes start_window_s_).
+  void relevelIfStill(const ros::Time& stamp);
   // Starts mapping at this frame: decides the map frame's anchor and builds the core.
   bool start(const PinholeCamera& camera, const std::string& camera_frame, const ros::Time& stamp);
   void publishPose(const Eigen::Isometry3d& T_map_camera, const std_msgs::Header& header);
@@ -145,12 +150,18 @@ class KinfuNodelet : public nodelet::Nodelet {
   // that IMU callbacks never wait for a frame.
   std::mutex imu_mutex_;
   GyroIntegrator gyro_;
-  ImuAttitudeBuffer attitude_;  // orientations or, without them, accelerations: the last 2 s
+  ImuAttitudeBuffer attitude_;  // orientations or, without them, accelerations: relevel_'s window + 0.5 s
   std::string level_source_ = "none";
   double level_wait_s_ = 1.0;       // longest wait at the start for the accelerometer's window
   ros::Time first_frame_stamp_;
   bool level_map_ = true, map_levelled_ = false;
   double level_roll_deg_ = 0.0, level_pitch_deg_ = 0.0;
+  // Re-levelling (IMUs without an orientation; core/common/relevel_policy.h says why): ~relevel_window.
+  RelevelPolicy relevel_;
+  double level_window_s_ = 0.0;   // the accelerometer span the map was levelled over (0: an orientation)
+  double start_window_s_ = -1.0;  // the window the next start() levels over (negative: the buffer's)
+  Eigen::Matrix3d level_L_ = Eigen::Matrix3d::Identity();
+  uint64_t relevels_ = 0;
   ros::Publisher pub_pose_, pub_odom_, pub_surface_, pub_world_markers_, pub_world_points_;
   // mapping/ready_at (std_msgs/Time, wall clock): when a frame is taken, when the next will be, from the
   // median of the last frames' times. The stereo nodelet's ~pace_to_mapping starts its next pair by it.

@@ -157,6 +157,8 @@ void KinfuNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   stat.add("reinitialised (camera_info changed)", reinit_);
   stat.add("map levelled by the IMU", map_levelled_ ? "yes" : "no");
   stat.add("levelled from", level_source_);
+  stat.add("levelling window (s)", level_window_s_);
+  stat.add("map restarts to re-level", relevels_);
   stat.add("frames waiting for the levelling", frames_waiting_for_level_);
   stat.add("levelling roll, pitch (deg)", std::to_string(level_roll_deg_) + ", " + std::to_string(level_pitch_deg_));
   stat.add("time jumps", time_jumps_);

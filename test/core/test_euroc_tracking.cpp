@@ -195,11 +195,12 @@ TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {
     max_t = std::max(max_t, kinfu.pose().translation().norm());
     max_r = std::max(max_r, Eigen::AngleAxisd(kinfu.pose().linear()).angle() * 180.0 / M_PI);
   }
-  // Levelled by the accelerometer's first half second (the vehicle stands still; the IMU gives no
-  // orientation): the floor of the fused model must come out flat, its heights' spread within 1 cm.
+  // Levelled by the accelerometer's first 2 s, as the mapping nodelet re-levels a map standing still
+  // (relevel_window; the IMU gives no orientation): the floor of the fused model must come out flat, its
+  // heights' spread within 1 cm. (From the first 0.5 s instead: tilt 0.97 deg, height std 11.3 mm.)
   std::vector<Eigen::Vector3d> still;
   for (const AslImu& s : seq.imu)
-    if (s.t_ns < seq.stamps_ns.front() + 500000000LL) still.push_back(s.linear_acceleration);
+    if (s.t_ns < seq.stamps_ns.front() + 2000000000LL) still.push_back(s.linear_acceleration);
   const GravityEstimate g = estimateGravity(still);
   ASSERT_TRUE(g.ok) << g.samples << " samples, norm " << g.norm_m_s2 << ", spread " << g.spread_m_s2;
   const Eigen::Matrix3d R_level_cam =
@@ -240,16 +241,24 @@ TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {
   std::printf("EuRoC V1_01, %zu frames: %d tracked, the still camera moved at most %.2f mm and %.3f deg; gravity from "
               "%zu samples (spread %.3f m/s^2); floor: %d model points, height std %.1f mm\n",
               seq.stamps_ns.size(), tracked, 1000 * max_t, max_r, g.samples, g.spread_m_s2, n_floor, 1000 * floor_std);
-  // The accelerometer's bias limits the levelling (0.1 m/s^2 is 0.6 deg): measured 1.0 deg here, which over
-  // the floor's extent is most of its 11 mm spread; the plane's own residual is the stereo noise (6 mm).
-  EXPECT_LT(tilt_deg, 1.5);
+  // The accelerometer's bias limits the levelling (0.1 m/s^2 is 0.6 deg): measured 0.74 deg here, which
+  // over the floor's extent is most of its 9.5 mm spread; the plane's own residual is the stereo noise
+  // (5.9 mm).
+  EXPECT_LT(tilt_deg, 1.0);
   EXPECT_LT(plane_std, 0.008);
-  EXPECT_LT(floor_std, 0.015);
+  EXPECT_LT(floor_std, 0.0105);
   EXPECT_EQ(tracked, static_cast<int>(seq.stamps_ns.size())) << first_failure;
   // The goal is 3 mm and 0.2 deg. Measured: 5.3 mm and 0.14 deg over the 95 frames, with each
   // measurement updating the volume up to 3 of its noise sigmas behind it (integration_noise_sigmas; one
   // 3 cm truncation: 8.9 mm and 0.23 deg; unweighted ICP: 10.3 mm; before the model-overlap test: 4 of 95
   // frames tracked).
+  // Where the 5.3 mm comes from (traced frame by frame). The early peaks (frame 15: 4 mm along the optical
+  // axis, back the next frame) follow the pair's disparity, which moved by up to 0.06 px from frame to frame
+  // (the median over 260k pixels; its depth change grew as z^2, so no motion), correlated -0.89 with the
+  // acceleration along the baseline (the motors idling). Solving a per-frame disparity offset in ICP as a
+  // 7th unknown removed those peaks but cost the moving synthetic replays (stairs ATE 0.8 -> 2.4 mm, 0.6 ->
+  // 12 mm without a gyro): not done. The last 40 frames' 3-3.6 mm upwards (in the levelled frame) look like
+  // the vehicle itself rising: the floor's depths grew by 6-11 mm, the walls' by 1-3 mm, as a rise does.
   EXPECT_LT(max_t, 0.007);
   EXPECT_LT(max_r, 0.2);
 }

@@ -44,6 +44,24 @@ TEST(ImuAttitudeBuffer, FallsBackToTheAccelerometerAndWaitsForAFullWindow) {
   EXPECT_EQ(a.source.rfind("accelerometer", 0), 0u);
   // Gravity fixes roll and pitch: the levelled sensor's z axis is the world's.
   EXPECT_LT((a.R_world_imu.transpose().col(2) - R_world_imu.transpose().col(2)).norm(), 1e-3);
+  EXPECT_NEAR(a.window_s, 0.5, 1e-9) << "the default 0.5 s window and 5 ms past the stamp: 0.305-0.805 s";
+}
+
+TEST(ImuAttitudeBuffer, TakesTheWindowAskedForAndSaysWhatItSpans) {
+  // 3 s of a still sensor kept; a window of 2 s spans 2 s, one longer than the data what there is.
+  ImuAttitudeBuffer buffer(3.0);
+  const Eigen::Vector3d up_imu(0.0, 0.0, 9.81);
+  for (int k = 0; k <= 400; ++k) buffer.addAcceleration(k * 0.005, up_imu);
+  const ImuAttitude two = buffer.attitudeAt(2.0, 2.0);
+  ASSERT_TRUE(two.ok);
+  EXPECT_NEAR(two.window_s, 1.995, 1e-9);
+  const ImuAttitude all = buffer.attitudeAt(2.0, 2.5);
+  ASSERT_TRUE(all.ok);
+  EXPECT_NEAR(all.window_s, 2.0, 1e-9) << "the IMU ran only 2 s";
+  EXPECT_NEAR(buffer.attitudeAt(2.0).window_s, 0.495, 1e-9) << "negative: the buffer's 0.5 s";
+  ImuAttitudeBuffer orientations;
+  orientations.addOrientation(1.0, Eigen::Quaterniond::Identity());
+  EXPECT_EQ(orientations.attitudeAt(1.0, 2.0).window_s, 0.0) << "an orientation spans no window";
 }
 
 TEST(Levelling, RemovesRollAndPitchAndKeepsTheHeading) {

@@ -152,6 +152,10 @@ TEST(EurocReplay, DepthTrackingStillnessAndLevelling) {
   EXPECT_LT(max_r, max_turn_deg);
   EXPECT_EQ(diag["map levelled by the IMU"], "yes");
   EXPECT_NE(diag["levelled from"].find("accelerometer"), std::string::npos) << diag["levelled from"];
+  // The bag's IMU starts with its camera: the map was first levelled from a fraction of a second of the
+  // accelerometer, then, the vehicle standing, restarted once levelled over the full re-levelling window.
+  EXPECT_EQ(diag["map restarts to re-level"], "1");
+  EXPECT_GE(std::atof(diag["levelling window (s)"].c_str()), 1.9) << diag["levelling window (s)"];
 }
 
 }  // namespace

@@ -30,7 +30,8 @@ void ImuAttitudeBuffer::clear() {
   accelerations_.clear();
 }
 
-ImuAttitude ImuAttitudeBuffer::attitudeAt(double t) const {
+ImuAttitude ImuAttitudeBuffer::attitudeAt(double t, double window_s) const {
+  if (window_s < 0.0) window_s = gravity_window_s_;
   ImuAttitude out;
   const std::pair<double, Eigen::Quaterniond>* best = nullptr;
   for (const auto& o : orientations_)
@@ -47,14 +48,20 @@ ImuAttitude ImuAttitudeBuffer::attitudeAt(double t) const {
     return out;
   }
   std::vector<Eigen::Vector3d> window;
+  double first = 0.0, last = 0.0;
   for (const auto& a : accelerations_)
-    if (a.first > t - gravity_window_s_ && a.first <= t + 0.005) window.push_back(a.second);
+    if (a.first > t - window_s && a.first <= t + 0.005) {
+      if (window.empty()) first = a.first;
+      last = a.first;
+      window.push_back(a.second);
+    }
   const GravityEstimate g = estimateGravity(window);
   if (!g.ok) {
-    out.wait = accelerations_.back().first < t + gravity_window_s_;  // later samples may settle it
+    out.wait = accelerations_.back().first < t + window_s;  // later samples may settle it
     return out;
   }
   out.ok = true;
+  out.window_s = last - first;
   out.R_world_imu = levelRotation(g);
   std::ostringstream what;
   what << "accelerometer (" << g.samples << " samples, spread " << g.spread_m_s2 << " m/s^2)";

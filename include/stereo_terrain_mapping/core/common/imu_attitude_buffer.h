@@ -18,6 +18,9 @@ struct ImuAttitude {
   bool wait = false;
   Eigen::Matrix3d R_world_imu = Eigen::Matrix3d::Identity();  // z up; the yaw is arbitrary from gravity
   std::string source;                                         // "IMU orientation", "accelerometer (...)"
+  // From the accelerometer: the time its samples span (s; 0 for an orientation). Shorter than the window
+  // asked for when the IMU has not been running that long.
+  double window_s = 0.0;
 };
 
 class ImuAttitudeBuffer {
@@ -33,8 +36,8 @@ class ImuAttitudeBuffer {
   void clear();
 
   // The orientation nearest t within orientation_gap_s; else gravity over the accelerometer window
-  // [t - gravity_window_s, t + 5 ms].
-  ImuAttitude attitudeAt(double t) const;
+  // [t - window_s, t + 5 ms], window_s gravity_window_s when negative (at most keep_s is kept).
+  ImuAttitude attitudeAt(double t, double window_s = -1.0) const;
 
  private:
   double keep_s_, orientation_gap_s_, gravity_window_s_;
