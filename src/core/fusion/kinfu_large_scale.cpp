@@ -99,6 +99,9 @@ std::string KinfuLargeScale::judge(const IcpResult& icp, const Eigen::Isometry3d
   } else if (icp.degenerate_directions > config_.max_degenerate_directions) {
     why << "ICP ill-conditioned: " << icp.degenerate_directions << " of 6 directions unconstrained by the depth "
         << "(smallest eigenvalue ratio " << icp.condition << "), a textureless or planar view";
+  } else if (!icp.T_world_camera.matrix().allFinite()) {
+    // NaN fails every comparison below and would pass as no jump at all, then place the volume at NaN.
+    why << "ICP's pose is not finite";
   } else {
     const Eigen::Isometry3d step = guess.inverse() * icp.T_world_camera;
     const double t = step.translation().norm();
