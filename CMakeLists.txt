@@ -53,8 +53,8 @@ add_library(stm_core
   src/core/common/gravity_levelling.cpp
   src/core/common/imu_attitude_buffer.cpp
   src/core/common/output_path.cpp
-  src/core/common/relevel_policy.cpp
   src/core/common/pfm_io.cpp
+  src/core/common/relevel_policy.cpp
   src/core/common/speckle_filter.cpp
   src/core/common/take_share_monitor.cpp
   src/core/fusion/depth_pyramid.cpp
