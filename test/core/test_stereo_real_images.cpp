@@ -7,7 +7,9 @@
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
+#include "stereo_terrain_mapping/core/stereo/edge_prefilter.h"
 #include "stereo_terrain_mapping/core/stereo/stereo_pipeline.h"
+#include "stereo_terrain_mapping/core/stereo/window_masks.h"
 #include "stereo_terrain_mapping/core/synthetic/synthetic_sequence.h"
 
 namespace stm {
@@ -102,6 +104,57 @@ TEST_F(RealImages, GainAndOffsetBetweenTheCamerasAreTolerated) {
                   nominal.bad1, s.density);
       EXPECT_LT(s.bad1, nominal.bad1 + 0.05) << "gain " << gain << " offset " << offset;
     }
+}
+
+// 255 where the disparity was cleared (NaN).
+cv::Mat clearedMask(const cv::Mat& disparity) {
+  cv::Mat mask(disparity.size(), CV_8UC1);
+  for (int y = 0; y < disparity.rows; ++y)
+    for (int x = 0; x < disparity.cols; ++x) mask.at<uint8_t>(y, x) = std::isnan(disparity.at<float>(y, x)) ? 255 : 0;
+  return mask;
+}
+
+TEST(WindowMasks, LookOnlyNearSaturatedPixelsAndClearTheSameAsOverTheWholeImage) {
+  // A textured image with a flat saturated patch (a lamp): the mask looks only at the patch's bounding box
+  // grown by half a window. It must clear exactly what it clears when the box is the whole image (lone
+  // saturated pixels in the middle of each border, whose own windows, even with the border replicated,
+  // are 5 of 81 pixels saturated and clear nothing).
+  cv::Mat left(120, 160, CV_8UC1);
+  cv::RNG rng(5);
+  rng.fill(left, cv::RNG::UNIFORM, 0, 200);
+  left(cv::Rect(60, 40, 30, 20)).setTo(255);
+  left.at<uint8_t>(60, 20) = 252;  // a lone bright pixel beside the patch: in its box, clears nothing
+  cv::Mat edges;
+  xSobelPrefilter(left, edges, 31);
+  const WindowMaskConfig config;
+  cv::Mat a, b;
+  cv::Mat near = cv::Mat(left.size(), CV_32FC1, cv::Scalar(20.0f));
+  const int cleared = maskUnreliableWindows(left, edges, config, &near, &a, &b);
+  // The patch's inside, where the window is flat (its edge image's rim is not): 20 x 10 pixels.
+  EXPECT_EQ(cleared, 200);
+  const cv::Mat cleared_mask = clearedMask(near);
+  EXPECT_EQ(cv::countNonZero(cleared_mask(cv::Rect(60, 40, 30, 20))), cleared) << "all of them in the patch";
+  cv::Mat borders = left.clone();
+  for (const cv::Point& p : {cv::Point(80, 0), cv::Point(80, 119), cv::Point(0, 60), cv::Point(159, 60)})
+    borders.at<uint8_t>(p) = 255;
+  cv::Mat wide = cv::Mat(left.size(), CV_32FC1, cv::Scalar(20.0f));
+  maskUnreliableWindows(borders, edges, config, &wide, &a, &b);
+  EXPECT_EQ(cv::countNonZero(clearedMask(wide) != cleared_mask), 0);
+  // A lower share and no flatness test: windows centred outside the patch (4 of their 9 columns in it) are
+  // cleared too, and still exactly as over the whole image.
+  WindowMaskConfig loose = config;
+  loose.max_saturated_fraction = 0.3;
+  loose.saturated_texture = 1e9;
+  cv::Mat loose_near = cv::Mat(left.size(), CV_32FC1, cv::Scalar(20.0f)), loose_wide = loose_near.clone();
+  EXPECT_GT(maskUnreliableWindows(left, edges, loose, &loose_near, &a, &b), 20 * 30);
+  maskUnreliableWindows(borders, edges, loose, &loose_wide, &a, &b);
+  EXPECT_EQ(cv::countNonZero(clearedMask(loose_wide) != clearedMask(loose_near)), 0);
+  // Nothing saturated: nothing cleared, the disparity untouched.
+  cv::Mat plain = left.clone();
+  plain.setTo(100, plain > 200);
+  cv::Mat untouched = cv::Mat(left.size(), CV_32FC1, cv::Scalar(20.0f));
+  EXPECT_EQ(maskUnreliableWindows(plain, edges, config, &untouched, &a, &b), 0);
+  EXPECT_EQ(cv::countNonZero(untouched != 20.0f), 0);
 }
 
 }  // namespace

@@ -13,36 +13,54 @@ int maskUnreliableWindows(const cv::Mat& left, const cv::Mat& left_edges, const 
   const cv::Size window(c.window_size, c.window_size);
   const float nan = std::numeric_limits<float>::quiet_NaN();
   int cleared = 0;
-  auto clearWhere = [&](const cv::Mat& reject) {
-    for (int y = 0; y < disparity->rows; ++y) {
+  // Clears the disparities in roi where reject (roi's size) is set.
+  auto clearWhere = [&](const cv::Mat& reject, const cv::Rect& roi) {
+    for (int y = 0; y < roi.height; ++y) {
       const uint8_t* r = reject.ptr<uint8_t>(y);
-      float* d = disparity->ptr<float>(y);
-      for (int x = 0; x < disparity->cols; ++x)
+      float* d = disparity->ptr<float>(roi.y + y) + roi.x;
+      for (int x = 0; x < roi.width; ++x)
         if (r[x] && std::isfinite(d[x])) d[x] = nan, ++cleared;
     }
   };
-  // The window's mean |edge response| (|value - cap| of the edge image), for both masks.
-  cv::Mat texture;
-  if ((c.saturation_level > 0 || c.texture_threshold > 0.0) && !left_edges.empty()) {
-    cv::absdiff(left_edges, cv::Scalar(c.prefilter_cap), *a);
-    cv::boxFilter(*a, texture, CV_32F, window, cv::Point(-1, -1), true, cv::BORDER_REPLICATE);
-  }
+  const cv::Rect whole(0, 0, left.cols, left.rows);
+  // Only windows within half a window of a saturated pixel can be mostly saturated: the saturation mask
+  // looks at the saturated pixels' bounding box grown by that, nothing at all without any (most frames).
+  // Its box filters over the whole image were two thirds of the stereo's filtering time (1.4 of 2.1 ms at
+  // 640x480, 2-core EPYC VM). Filters on a view read the pixels around it, so the figures are the same.
+  cv::Rect saturated;
   if (c.saturation_level > 0) {
+    cv::threshold(left, *a, c.saturation_level - 1, 255, cv::THRESH_BINARY);
+    const cv::Rect box = cv::boundingRect(*a);
+    const int r = c.window_size / 2;
+    if (!box.empty()) saturated = cv::Rect(box.x - r, box.y - r, box.width + 2 * r, box.height + 2 * r) & whole;
+  }
+  const bool texture_mask = c.texture_threshold > 0.0 && !left_edges.empty();
+  if (saturated.empty() && !texture_mask) return 0;
+  // The window's mean |edge response| (|value - cap| of the edge image), for both masks, where they look.
+  const cv::Rect texture_roi = texture_mask ? whole : saturated;
+  cv::Mat texture;
+  if (!left_edges.empty()) {
+    cv::absdiff(left_edges, cv::Scalar(c.prefilter_cap), *b);
+    cv::boxFilter((*b)(texture_roi), texture, CV_32F, window, cv::Point(-1, -1), true, cv::BORDER_REPLICATE);
+  }
+  if (!saturated.empty()) {
     // The saturated share of each window (a box mean of the 0/255 mask, in grey levels); a mostly saturated
     // window is cleared only where it is also flat: at the rim of a blown-out region the unsaturated part's
     // edges still match (on KITTI, clearing those cost 1-2 points of bad-1.0).
-    cv::threshold(left, *a, c.saturation_level - 1, 255, cv::THRESH_BINARY);
-    cv::boxFilter(*a, *b, CV_8U, window, cv::Point(-1, -1), true, cv::BORDER_REPLICATE);
-    cv::threshold(*b, *a, 255.0 * c.max_saturated_fraction, 255, cv::THRESH_BINARY);
+    cv::Mat share, reject;
+    cv::boxFilter((*a)(saturated), share, CV_8U, window, cv::Point(-1, -1), true, cv::BORDER_REPLICATE);
+    cv::threshold(share, reject, 255.0 * c.max_saturated_fraction, 255, cv::THRESH_BINARY);
     if (!texture.empty()) {
-      cv::compare(texture, c.saturated_texture, *b, cv::CMP_LT);
-      cv::bitwise_and(*a, *b, *a);
+      const cv::Mat flat_texture = texture_mask ? texture(saturated) : texture;
+      cv::Mat flat;
+      cv::compare(flat_texture, c.saturated_texture, flat, cv::CMP_LT);
+      cv::bitwise_and(reject, flat, reject);
     }
-    clearWhere(*a);
+    clearWhere(reject, saturated);
   }
-  if (c.texture_threshold > 0.0 && !texture.empty()) {
+  if (texture_mask) {
     cv::compare(texture, c.texture_threshold, *a, cv::CMP_LT);
-    clearWhere(*a);
+    clearWhere(*a, whole);
   }
   return cleared;
 }
