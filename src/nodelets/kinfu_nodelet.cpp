@@ -159,14 +159,20 @@ void KinfuNodelet::imuCbUnguarded(const sensor_msgs::ImuConstPtr& imu) {
 
 bool KinfuNodelet::levelling(const ros::Time& stamp, double window_s, Eigen::Matrix3d* L, bool* wait) {
   ImuAttitude attitude;
+  {
+    std::lock_guard<std::mutex> lock(imu_mutex_);
+    attitude = attitude_.attitudeAt(stamp.toSec(), window_s);
+  }
+  *wait = attitude.wait;
+  return attitude.ok && levellingFrom(attitude, stamp, L);
+}
+
+bool KinfuNodelet::levellingFrom(const ImuAttitude& attitude, const ros::Time& stamp, Eigen::Matrix3d* L) {
   std::string imu_frame;
   {
     std::lock_guard<std::mutex> lock(imu_mutex_);
     imu_frame = imu_frame_;
-    attitude = attitude_.attitudeAt(stamp.toSec(), window_s);
   }
-  *wait = attitude.wait;
-  if (!attitude.ok) return false;
   Eigen::Isometry3d T_imu_anchor = Eigen::Isometry3d::Identity();
   if (!imu_frame.empty() && imu_frame != anchor_frame_ && !lookup(imu_frame, anchor_frame_, stamp, &T_imu_anchor))
     return false;
@@ -196,9 +202,8 @@ void KinfuNodelet::relevelIfStill(const ros::Time& stamp) {
       break;
   }
   Eigen::Matrix3d L;
-  bool wait = false;
   const double window_s = level_window_s_;
-  if (!levelling(stamp, relevel_.window(), &L, &wait)) return;
+  if (!levellingFrom(over_window, stamp, &L)) return;
   // Within 0.01 deg (half a millimetre across the 3 m volume) the map is as levelled as the window makes
   // it: no restart; diagnostics then name the window, which the start's levelling agrees with.
   const double change_deg = Eigen::AngleAxisd(L * level_L_.transpose()).angle() * 180.0 / M_PI;

@@ -107,6 +107,8 @@ class KinfuNodelet : public nodelet::Nodelet {
   // accelerometer's window is still filling.
   // window_s: the accelerometer window (s; negative: the buffer's 0.5 s).
   bool levelling(const ros::Time& stamp, double window_s, Eigen::Matrix3d* L, bool* wait);
+  // The same from an attitude already taken from the buffer (ok): the IMU frame moved onto the anchor.
+  bool levellingFrom(const ImuAttitude& attitude, const ros::Time& stamp, Eigen::Matrix3d* L);
   // While relevel_ is pending: ends it if the camera moved, or restarts the map levelled over its window
   // of accelerometer once that is in (the next start() takes start_window_s_).
   void relevelIfStill(const ros::Time& stamp);
