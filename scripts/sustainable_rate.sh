@@ -25,7 +25,11 @@ stm_source_ws
 mkdir -p "$out"
 out="$(cd "$out" && pwd)"
 echo "== machine: $(lscpu | sed -n 's/^Model name: *//p' | head -1), $(nproc) cores"
-bm=$(rosrun stereo_terrain_mapping stm_stereo_benchmark --runs 5 2>/dev/null | awk '/^synthetic 640x480/ {print $5; exit}')
+# The whole output first, then the BM column by its header: an awk that exits at its match closes the pipe
+# under the benchmark, and with pipefail that SIGPIPE ended this script before any replay.
+rosrun stereo_terrain_mapping stm_stereo_benchmark --runs 5 > "$out/stereo_benchmark.txt" 2>/dev/null || true
+bm=$(awk '$1 == "input" { for (i = 1; i <= NF; ++i) if ($i == "BM") col = i + 1 }  # rows name the input in two words
+          col && /^synthetic 640x480/ { print $col; exit }' "$out/stereo_benchmark.txt")
 echo "== StereoBM at 640x480, 64 disparities, on this machine: ${bm} ms"
 echo "== rendering $scene, $frames frames"
 rosrun stereo_terrain_mapping stm_synth --out "$out/sequence" --scene "$scene" --frames "$frames" --no-frame-files > /dev/null
