@@ -62,6 +62,7 @@ add_library(stm_core
   src/core/fusion/fusion_kernels.cpp
   src/core/fusion/gyro_integrator.cpp
   src/core/fusion/kinfu_large_scale.cpp
+  src/core/fusion/model_update_policy.cpp
   src/core/fusion/motion_prior.cpp
   src/core/fusion/odometry_estimate.cpp
   src/core/fusion/projective_icp.cpp
