@@ -79,8 +79,11 @@ TEST(DownstreamPacer, DoesNotHoldWhileDownstreamKeepsUpWithTheInputs) {
 }
 
 TEST(DownstreamPacer, WaitsForTheAnswerToItsLastOutput) {
-  // The signal before the hand-over is old news: the stage waits for downstream to take the new output.
-  DownstreamPacer pacer;
+  // The signal before the hand-over is old news: the stage waits for downstream to take the new output,
+  // here 40 ms late (within the answer's slack).
+  DownstreamPacerConfig c;
+  c.answer_slack_ms = 100.0;
+  DownstreamPacer pacer(c);
   pacer.readyAt(Clock::now());
   pacer.handedOver(10.0);
   const Clock::time_point t0 = Clock::now();
@@ -99,6 +102,7 @@ TEST(DownstreamPacer, WaitsForTheAnswerToItsLastOutput) {
 TEST(DownstreamPacer, AnAnswerThatDoesNotComeHoldsAtMostMaxWait) {
   DownstreamPacerConfig c;
   c.max_wait_s = 0.05;
+  c.answer_slack_ms = 1000.0;  // max_wait the tighter bound
   DownstreamPacer pacer(c);
   pacer.readyAt(Clock::now());
   pacer.handedOver(10.0);  // downstream never takes it (it dropped the frame, or is gone)
@@ -108,6 +112,47 @@ TEST(DownstreamPacer, AnAnswerThatDoesNotComeHoldsAtMostMaxWait) {
   EXPECT_GE(waited, 49.0);
   EXPECT_LT(waited, 250.0);
   EXPECT_EQ(pacer.stats().signal_timeouts, 1u);
+}
+
+TEST(DownstreamPacer, AnAnswerIsGivenUpSoonAfterDownstreamShouldHaveTakenTheOutput) {
+  DownstreamPacerConfig c;
+  c.answer_slack_ms = 30.0;  // max_wait 0.25 s
+  DownstreamPacer pacer(c);
+  const Clock::time_point t0 = Clock::now();
+  pacer.readyAt(t0 + std::chrono::milliseconds(40));  // downstream's next take in 40 ms
+  pacer.handedOver(10.0);                              // ... which never comes (the frame was lost)
+  pacer.waitForStart();
+  const double waited = msSince(t0);
+  EXPECT_GE(waited, 40.0 + 30.0 - 1.0);
+  EXPECT_LT(waited, 200.0);  // not max_wait's 250
+  EXPECT_EQ(pacer.stats().signal_timeouts, 1u);
+}
+
+TEST(DownstreamPacer, ReleaseEndsPacingAndTheAwaitedAnswer) {
+  DownstreamPacerConfig c;
+  c.answer_slack_ms = 1000.0;  // released below, never given up
+  DownstreamPacer pacer(c);    // max_wait 0.25 s, idle 1 s
+  pacer.handedOver(10.0);
+  pacer.readyAt(Clock::now() + std::chrono::milliseconds(100));
+  EXPECT_TRUE(pacer.stats().active);
+  // Downstream takes the next output and says it needs no pacing: neither the answer nor its ready time
+  // holds the next start, although its last signal is within idle_s.
+  pacer.handedOver(10.0);
+  pacer.release();
+  const Clock::time_point t0 = Clock::now();
+  EXPECT_FALSE(pacer.waitForStart());
+  EXPECT_LT(msSince(t0), 20.0);
+  EXPECT_FALSE(pacer.stats().active);
+  EXPECT_EQ(pacer.stats().signal_timeouts, 0u);
+  // A release while the stage already waits for the answer lets it go at once.
+  pacer.readyAt(Clock::now());
+  pacer.handedOver(10.0);
+  const Clock::time_point t1 = Clock::now();
+  std::thread downstream([&] { pacer.release(); });
+  pacer.waitForStart();
+  downstream.join();
+  EXPECT_LT(msSince(t1), 240.0);  // released, not timed out
+  EXPECT_EQ(pacer.stats().signal_timeouts, 0u);
 }
 
 TEST(DownstreamPacer, ADistantReadyTimeHoldsAtMostMaxWaitAndCloseReleases) {

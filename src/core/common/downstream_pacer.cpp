@@ -23,10 +23,20 @@ void DownstreamPacer::readyAt(Clock::time_point t) {
   changed_.notify_all();
 }
 
+void DownstreamPacer::release() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    have_signal_ = false;
+    awaiting_signal_ = false;
+  }
+  changed_.notify_all();
+}
+
 void DownstreamPacer::handedOver(double duration_ms) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (duration_ms >= 0.0) durations_ms_.add(duration_ms);
   awaiting_signal_ = true;
+  handed_over_at_ = Clock::now();
 }
 
 void DownstreamPacer::inputArrived() {
@@ -52,11 +62,14 @@ bool DownstreamPacer::waitForStart() {
   if (closed_ || !activeLocked(start)) return false;
   const Clock::time_point give_up = start + fromMs(1e3 * config_.max_wait_s);
   // The answer to the last output: downstream's next take after it took that one.
-  if (awaiting_signal_ && !changed_.wait_until(lock, give_up, [this] { return closed_ || !awaiting_signal_; })) {
+  const double slack_ms = std::max(config_.answer_slack_ms, input_period_ms_.empty() ? 0.0 : 2.0 * input_period_ms_.median());
+  const Clock::time_point answer_by = std::min(give_up, std::max(ready_at_, handed_over_at_) + fromMs(slack_ms));
+  if (awaiting_signal_ && !changed_.wait_until(lock, answer_by, [this] { return closed_ || !awaiting_signal_; })) {
     ++stats_.signal_timeouts;
     stats_.last_wait_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
     return false;
   }
+  if (closed_ || !have_signal_) return false;  // released while the answer was awaited
   // Downstream keeps up with the inputs (its frame is shorter than their period): it is not the
   // bottleneck, and starting on each input as it comes is what keeps every one.
   const double downstream_ms = std::chrono::duration<double, std::milli>(ready_at_ - last_signal_).count();

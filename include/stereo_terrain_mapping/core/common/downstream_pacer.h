@@ -26,6 +26,11 @@ struct DownstreamPacerConfig {
   double idle_s = 1.0;        // no downstream signal for this long: pacing off
   double max_wait_s = 0.25;   // at most this long waiting for one start
   double margin_ms = 3.0;     // started this much earlier than the estimate says, for the hand-over itself
+  // An awaited answer is given up this long (or two input periods, if longer) after downstream should have
+  // taken the output: when it took its next input, or at the hand-over if that came later. A frame lost on
+  // the way (a sync that dropped it) then costs a period or two, not max_wait_s: at a 4x replay two such
+  // waits of 0.25 s were a second of walking each, and tracking across them slid 0.3 m.
+  double answer_slack_ms = 20.0;
   // How much of its own duration the stage starts ahead of downstream's next take: 1 overlaps the two
   // (just in time: downstream never idles), 0 starts when downstream is expected free (they run one after
   // the other). Overlap pays only with cores to spare: stereo and the mapping each spread over all cores,
@@ -52,6 +57,10 @@ class DownstreamPacer {
 
   // Downstream took an input and expects to take the next at t.
   void readyAt(Clock::time_point t);
+  // Downstream took an input and needs no pacing now (it keeps up, or skipping work will): pacing is off,
+  // and no answer is awaited, until its next readyAt. Without this a downstream stage that stops
+  // announcing leaves each start waiting max_wait_s for an answer until idle_s has passed.
+  void release();
   // This stage hands an output over (downstream will answer with readyAt when it takes it) after working
   // duration_ms on it. Call it before the hand-over itself: the answer may come before that returns.
   void handedOver(double duration_ms);
@@ -77,7 +86,7 @@ class DownstreamPacer {
   bool closed_ = false;
   bool have_signal_ = false;
   bool awaiting_signal_ = false;   // an output was handed over after the last signal
-  Clock::time_point last_signal_, ready_at_;
+  Clock::time_point last_signal_, ready_at_, handed_over_at_;
   RunningMedian durations_ms_;
   RunningMedian input_period_ms_{15};
   bool have_input_ = false;
