@@ -27,13 +27,42 @@ const char* toString(TrackingState state) {
 
 KinfuLargeScale::KinfuLargeScale(const FusionConfig& config, const PinholeCamera& camera,
                                  const Eigen::Isometry3d& T_world_camera0)
+    : KinfuLargeScale(config, camera, T_world_camera0, nullptr) {}
+
+KinfuLargeScale::KinfuLargeScale(const FusionConfig& config, const PinholeCamera& camera,
+                                 const Eigen::Isometry3d& T_world_camera0, std::unique_ptr<TsdfVolume> volume)
     : config_(config), camera_(camera), icp_(config), T_world_camera_(T_world_camera0) {
   repairFusionConfig(&config_);
   icp_.setConfig(config_);
-  volume_.reset(new TsdfVolume(config_.volume_resolution, config_.volume_size_m, config_.truncation_m,
-                               config_.max_weight));
+  const bool fits = volume && volume->resolution() == config_.volume_resolution &&
+                    std::fabs(volume->sizeM() - config_.volume_size_m) < 1e-9 && volume->truncationM() == config_.truncation_m &&
+                    volume->maxWeight() == std::min(255, std::max(1, config_.max_weight)) &&
+                    volume->allocatedBricks() == 0;
+  volume_ = fits ? std::move(volume) : prepareVolume(config_);
   world_.reset(new WorldModel(config_.world_resolution_m));
   placeVolume(T_world_camera0);
+  warmUp();
+}
+
+std::unique_ptr<TsdfVolume> KinfuLargeScale::prepareVolume(const FusionConfig& config) {
+  FusionConfig c = config;
+  repairFusionConfig(&c);
+  auto volume = std::make_unique<TsdfVolume>(c.volume_resolution, c.volume_size_m, c.truncation_m, c.max_weight);
+  const int64_t bricks = static_cast<int64_t>(volume->bricksPerSide()) * volume->bricksPerSide() * volume->bricksPerSide();
+  volume->reserveBricks(static_cast<int>(std::min<int64_t>(kWarmBricks, bricks / 4)));
+  return volume;
+}
+
+void KinfuLargeScale::warmUp() {
+  // A map's first frame cost twice a later one (7-Scenes: 73-76 ms against 32-38, on the 2-core EPYC VM):
+  // fresh memory for its bricks and the pyramid's images. Under overload that first frame is the gap to
+  // the second, tracked from the gyro alone (no velocity yet): at 4x the replay's second frame came 0.67 s
+  // of walking after the first and ICP settled 12 cm off. Here, at construction, it is out of the frame's
+  // way; the bricks, most of it, are prepareVolume()'s, which a caller may run ahead of the first frame.
+  pyramid_.build(cv::Mat::zeros(camera_.height, camera_.width, CV_32FC1), camera_, config_);
+  const PinholeCamera ray_camera = pyramid_.level(config_.raycast_level).camera;
+  ray_vertices_.create(ray_camera.height, ray_camera.width, CV_32FC3);
+  ray_normals_.create(ray_camera.height, ray_camera.width, CV_32FC3);
 }
 
 void KinfuLargeScale::setConfig(const FusionConfig& config) {

@@ -43,11 +43,23 @@ void TsdfVolume::reset(const Eigen::Vector3i& origin) {
   origin_ = origin;
 }
 
-TsdfVolume::Brick* TsdfVolume::allocateBrick() {
-  if (free_bricks_.empty()) {
-    chunks_.emplace_back(new Brick[1 << kChunkBits]);
-    for (int i = (1 << kChunkBits) - 1; i >= 0; --i) free_bricks_.push_back(&chunks_.back()[i]);
+void TsdfVolume::addChunk() {
+  chunks_.emplace_back(new Brick[1 << kChunkBits]);
+  for (int i = (1 << kChunkBits) - 1; i >= 0; --i) {
+    Brick& b = chunks_.back()[i];
+    // Written now, so that the pages are mapped before a frame needs them (allocateBrick writes them again).
+    std::fill(std::begin(b.tsdf), std::end(b.tsdf), kUnobserved);
+    std::fill(std::begin(b.weight), std::end(b.weight), uint8_t{0});
+    free_bricks_.push_back(&b);
   }
+}
+
+void TsdfVolume::reserveBricks(int bricks) {
+  while (static_cast<int>(free_bricks_.size()) < bricks) addChunk();
+}
+
+TsdfVolume::Brick* TsdfVolume::allocateBrick() {
+  if (free_bricks_.empty()) addChunk();
   Brick* b = free_bricks_.back();
   free_bricks_.pop_back();
   std::fill(std::begin(b->tsdf), std::end(b->tsdf), kUnobserved);

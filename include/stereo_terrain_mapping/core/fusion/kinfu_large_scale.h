@@ -62,6 +62,14 @@ class KinfuLargeScale {
   // target point.
   KinfuLargeScale(const FusionConfig& config, const PinholeCamera& camera,
                   const Eigen::Isometry3d& T_world_camera0 = Eigen::Isometry3d::Identity());
+  // The same, adopting `volume` when prepareVolume() made it for the same volume parameters (else it is
+  // dropped and a volume built as above).
+  KinfuLargeScale(const FusionConfig& config, const PinholeCamera& camera, const Eigen::Isometry3d& T_world_camera0,
+                  std::unique_ptr<TsdfVolume> volume);
+  // A volume for config with the bricks of a first frame allocated (most of a map's warm-up, see
+  // warmUp()): for a caller that builds it ahead of the first frame, on another thread (the mapping
+  // nodelet, at its start).
+  static std::unique_ptr<TsdfVolume> prepareVolume(const FusionConfig& config);
 
   // depth_m: CV_32FC1 metres (0, NaN or out of range = missing) of the camera's size. processFrame() is
   // track() and then updateModel().
@@ -124,6 +132,10 @@ class KinfuLargeScale {
   Eigen::Vector3d pruned_at_ = Eigen::Vector3d::Zero();  // the volume's centre at the last pruning
   bool pruned_at_valid_ = false;
   ProjectiveIcp icp_;
+  // Memory a first frame would otherwise allocate: bricks for a frame's worth of surface (7-Scenes and the
+  // synthetic stairs touch 8-11k a frame at 512^3 over 3 m), the pyramid's and the ray cast's images.
+  static constexpr int kWarmBricks = 8192;
+  void warmUp();
   DepthPyramid pyramid_;
   ModelPyramid model_;
   cv::Mat ray_vertices_, ray_normals_;

@@ -44,6 +44,7 @@ class TsdfVolume {
   double sizeM() const { return n_ * voxel_m_; }
   double voxelSizeM() const { return voxel_m_; }
   double truncationM() const { return truncation_m_; }
+  int maxWeight() const { return max_weight_; }
 
   // Global voxel index of the window's minimum corner. The window covers [origin, origin + N) per axis.
   const Eigen::Vector3i& origin() const { return origin_; }
@@ -91,6 +92,9 @@ class TsdfVolume {
   }
 
   size_t allocatedBricks() const { return allocated_; }
+  // Allocates (and touches) chunks until at least `bricks` bricks are free, so that the first frames do not
+  // pay for fresh memory (see KinfuLargeScale's constructor).
+  void reserveBricks(int bricks);
   // Bytes held: the brick chunks (never returned: a shift frees bricks into the pool it allocates from, so
   // this is the peak of the window's bricks) and the tables, fixed by the volume's size.
   size_t memoryBytes() const {
@@ -113,6 +117,7 @@ class TsdfVolume {
     return (((g.z() & mask_) >> 3) * nb_ + ((g.y() & mask_) >> 3)) * nb_ + ((g.x() & mask_) >> 3);
   }
   Brick* allocateBrick();
+  void addChunk();  // 1 << kChunkBits bricks more, never observed, in the free list
   void setBrick(int table_index, Brick* b);  // keeps brick_offset_ in step with table_
   void freeBrick(int table_index);
   // Global index of the voxel stored at storage index p (0 <= p < N) for the current origin.
