@@ -38,14 +38,36 @@ void KinfuNodelet::onInit() {
   // The accelerometer kept: the re-levelling's window and a little more.
   attitude_ = ImuAttitudeBuffer(std::max(2.0, relevel_window_s + 0.5));
   // Under overload a tracked frame may skip integration and the ray cast (FusionConfig::
-  // max_skipped_model_updates in a row) when a newer frame already waits: tracking keeps every frame it can.
+  // max_skipped_model_updates in a row) when a newer frame already waits or camera frames were missed
+  // (core/fusion/model_update_policy.h): tracking keeps every frame it can.
   pnh.param("skip_model_updates_when_behind", skip_updates_when_behind_, true);
+  ModelUpdatePolicyConfig update_policy;
+  pnh.param("skip_calm_s", update_policy.calm_s, update_policy.calm_s);
+  pnh.param("skip_max_model_age_periods", update_policy.max_model_age_periods, update_policy.max_model_age_periods);
+  if (!(update_policy.calm_s > 0.0) || !(update_policy.max_model_age_periods >= 1.0)) {
+    NODELET_WARN("kinfu: ~skip_calm_s must be > 0 and ~skip_max_model_age_periods >= 1: %.1f s and %.1f",
+                 ModelUpdatePolicyConfig().calm_s, ModelUpdatePolicyConfig().max_model_age_periods);
+    update_policy = ModelUpdatePolicyConfig();
+  }
+  update_policy_.setConfig(update_policy);
 
   tf_buffer_ = std::make_unique<tf2_ros::Buffer>(ros::Duration(30.0));
   tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh);
 
   reconfigure_ = std::make_unique<dynamic_reconfigure::Server<stereo_terrain_mapping::KinfuConfig>>(pnh);
   reconfigure_->setCallback([this](stereo_terrain_mapping::KinfuConfig& c, uint32_t level) { reconfigureCb(c, level); });
+  // The first map's volume, built ahead on a thread of its own while the first images come: its bricks are
+  // most of a map's warm-up (KinfuLargeScale::warmUp), and the first frame's time is the gap to the second.
+  FusionConfig volume_config;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    volume_config = config_;
+  }
+  volume_preparer_ = std::thread([this, volume_config] {
+    std::unique_ptr<TsdfVolume> volume = KinfuLargeScale::prepareVolume(volume_config);
+    std::lock_guard<std::mutex> lock(prepared_mutex_);
+    prepared_volume_ = std::move(volume);
+  });
 
   diagnostics_ = std::make_unique<StageDiagnostics>(nh, pnh, getName(), "mapping", &mutex_);
   diagnostics_->add("mapping", this, &KinfuNodelet::diagnose);
@@ -251,9 +273,12 @@ bool KinfuNodelet::lookup(const std::string& target, const std::string& source, 
 
 bool KinfuNodelet::start(const PinholeCamera& camera, const std::string& camera_frame, const ros::Time& stamp) {
   Eigen::Isometry3d T_anchor_camera = Eigen::Isometry3d::Identity();
+  // An odom frame tf never heard of is not waited for: on a robot without odometry that wait (tf_timeout)
+  // was a third of the first frame at a 4x replay.
+  const bool odom_known = !odom_frame_.empty() && tf_buffer_->_frameExists(odom_frame_);
   if (base_frame_.empty()) {
     anchor_frame_ = camera_frame;
-  } else if (!odom_frame_.empty() && lookup(odom_frame_, camera_frame, stamp, &T_anchor_camera)) {
+  } else if (odom_known && lookup(odom_frame_, camera_frame, stamp, &T_anchor_camera)) {
     anchor_frame_ = odom_frame_;
   } else if (lookup(base_frame_, camera_frame, stamp, &T_anchor_camera)) {
     anchor_frame_ = base_frame_;
@@ -298,11 +323,18 @@ bool KinfuNodelet::start(const PinholeCamera& camera, const std::string& camera_
   }
   camera_ = camera;
   camera_frame_ = camera_frame;
-  kinfu_ = std::make_unique<KinfuLargeScale>(config_, camera, T_map_camera0);
+  std::unique_ptr<TsdfVolume> prepared;  // null while the preparer still runs: the map builds its own
+  {
+    std::lock_guard<std::mutex> lock(prepared_mutex_);
+    prepared = std::move(prepared_volume_);
+  }
+  kinfu_ = std::make_unique<KinfuLargeScale>(config_, camera, T_map_camera0, std::move(prepared));
   // Levelled from less accelerometer than the re-levelling's window (the IMU started with the camera): the
   // map restarts levelled over the full window once it is in, if the robot stood still so far. Once: not
   // again after that restart.
   relevel_.start(map_levelled_ && start_window_s_ < 0.0 ? level_window_s_ : 0.0, T_map_camera0, T_anchor_camera);
+  update_policy_.reset();  // a new map: no model to skip against, and the load is measured again
+  frames_since_start_ = 0;
   start_window_s_ = -1.0;
   world_cells_ = 0;
   {
@@ -365,11 +397,34 @@ void KinfuNodelet::infoCb(const CameraInfoConstPtr& info) {
   const double dt = (info->header.stamp - last_info_stamp_).toSec();
   if (!last_info_stamp_.isZero() && dt > 0.0 && dt < 1.0) camera_period_s_.add(dt);
   last_info_stamp_ = info->header.stamp;
+  const ros::WallTime now = ros::WallTime::now();
+  const double wall_dt = (now - last_info_wall_).toSec();
+  if (!last_info_wall_.isZero() && wall_dt > 0.0 && wall_dt < 1.0) camera_wall_period_s_.add(wall_dt);
+  last_info_wall_ = now;
 }
 
 double KinfuNodelet::cameraPeriod() {
   std::lock_guard<std::mutex> lock(period_mutex_);
   return camera_period_s_.median();
+}
+
+bool KinfuNodelet::mappingShortOfTime() {
+  // Stereo is paced (mapping/ready_at) only when the mapping cannot keep up even skipping the updates the
+  // policy lets it: its time per frame over one update and `level` skips longer than the camera's wall-clock
+  // period. Paced, stereo starts each pair when the mapping is expected free and the two run one after the
+  // other, which pays only when the mapping cannot take every frame anyway. With the policy but pacing by
+  // the share of frames taken alone, on the 2-core EPYC VM at rate 2.0 (stairs, 150 frames) stereo lost
+  // 55-59 of the 150 pairs and the mapping took 88-91 frames; with pacing off, 139-145.
+  double wall_period_s = 0.0;
+  {
+    std::lock_guard<std::mutex> lock(period_mutex_);
+    wall_period_s = camera_wall_period_s_.median();
+  }
+  if (full_frame_ms_.empty() || !(wall_period_s > 0.0)) return true;  // nothing to judge by: as before
+  const int level = update_policy_.stats().level;
+  double cycle_ms = full_frame_ms_.median();
+  if (level > 0 && !tracked_only_ms_.empty()) cycle_ms = (cycle_ms + level * tracked_only_ms_.median()) / (level + 1);
+  return cycle_ms > 1000.0 * wall_period_s;
 }
 
 void KinfuNodelet::takeFrame(const ImageConstPtr& depth_msg, const CameraInfoConstPtr& info) {
@@ -380,27 +435,32 @@ void KinfuNodelet::takeFrame(const ImageConstPtr& depth_msg, const CameraInfoCon
     std::lock_guard<std::mutex> lock(mutex_);  // the diagnostics read the share
     overloaded = take_share_.addTaken(stamp_s, period);
   }
-  // This frame will most likely be tracked only when the last one found the mapping behind and the skips
-  // in a row allow another: announce the next take after that much work.
-  const bool expect_skip = skip_updates_when_behind_ && was_behind_ && skips_in_row_ < config_.max_skipped_model_updates &&
-                           !tracked_only_ms_.empty();
+  // This frame will most likely be tracked only when the update policy allows another skip: announce the
+  // next take after that much work.
+  const bool expect_skip = skip_updates_when_behind_ && update_policy_.expectSkipNext(period) && !tracked_only_ms_.empty();
   const RunningMedian& expected = expect_skip ? tracked_only_ms_ : full_frame_ms_;
-  if (!expected.empty() && overloaded && pub_ready_at_.getNumSubscribers() > 0) {
+  const bool pace = !expected.empty() && overloaded && mappingShortOfTime();
+  if ((pace || pacing_announced_) && pub_ready_at_.getNumSubscribers() > 0) {
+    // Paced, stereo awaits the answer to each pair it hands over: when pacing ends, one zero time says
+    // so, rather than silence that holds each of its starts for its ~max wait until the pacing times out.
     auto ready = boost::make_shared<std_msgs::Time>();
-    const ros::WallTime at = t0 + ros::WallDuration(expected.median() / 1000.0);
-    ready->data = ros::Time(at.sec, at.nsec);
+    if (pace) {
+      const ros::WallTime at = t0 + ros::WallDuration(expected.median() / 1000.0);
+      ready->data = ros::Time(at.sec, at.nsec);
+    }
     pub_ready_at_.publish(ready);
+    pacing_announced_ = pace;
   }
   const uint64_t skipped_before = model_updates_skipped_;
   processFrame(depth_msg, info);
   const double ms = (ros::WallTime::now() - t0).toSec() * 1000.0;
-  if (model_updates_skipped_ > skipped_before) {
-    tracked_only_ms_.add(ms);
-    ++skips_in_row_;
-  } else if (last_.model_updated) {
-    full_frame_ms_.add(ms);
-    skips_in_row_ = 0;
-  }
+  // A map's first frames carry its warm-up (the volume's first bricks, first-touch page faults): 154 and
+  // 68 ms for the first two on the 2-core EPYC VM at 4x, 25-50 ms after. Announced from them, the next take
+  // held stereo back 130 ms at the start of that replay: a gap of a second of walking, and tracking slid 6 cm.
+  constexpr int kWarmUpFrames = 3;
+  if (frames_since_start_ <= kWarmUpFrames) return;
+  if (model_updates_skipped_ > skipped_before) tracked_only_ms_.add(ms);
+  else if (last_.model_updated) full_frame_ms_.add(ms);
 }
 
 void KinfuNodelet::processFrame(const ImageConstPtr& depth_msg, const CameraInfoConstPtr& info) {
@@ -461,6 +521,7 @@ void KinfuNodelet::processFrame(const ImageConstPtr& depth_msg, const CameraInfo
   if (kinfu_ && relevel_.pending()) relevelIfStill(stamp);
   const bool starting = !kinfu_;
   if (starting && !start(camera, depth_msg->header.frame_id, stamp)) return;
+  ++frames_since_start_;
 
   FusionConfig frame_config = config_;
   double fb = 0.0;
@@ -472,15 +533,17 @@ void KinfuNodelet::processFrame(const ImageConstPtr& depth_msg, const CameraInfo
   kinfu_->setConfig(frame_config);
   const MotionPrior prior = motionPrior(stamp);  // just the stamp at a start (prev_stamp_ is cleared)
   last_ = kinfu_->track(depth, prior);
-  // What must run every frame has run; the model update may wait while a newer frame is already there.
-  // (Not when camera frames were merely missed since the last one taken, as under the stereo nodelet's
-  // pacing: on the stairs at 3x that left the model several strides old and the ATE at 16-316 mm.)
-  was_behind_ = worker_.behind();
-  if (skip_updates_when_behind_ && was_behind_ && kinfu_->modelUpdateMaySkip()) {
+  // What must run every frame has run; the model update may wait while the pipeline is behind the camera
+  // (a newer frame waits, or camera frames were missed), within the policy's bound on the model's age.
+  ModelUpdatePolicyConfig policy = update_policy_.config();
+  policy.max_skips_in_row = skip_updates_when_behind_ ? config_.max_skipped_model_updates : 0;
+  update_policy_.setConfig(policy);
+  if (update_policy_.skip(stamp.toSec(), cameraPeriod(), worker_.behind(), kinfu_->modelUpdateMaySkip())) {
     kinfu_->skipModelUpdate();
     ++model_updates_skipped_;
   } else {
     kinfu_->updateModel(&last_);
+    if (last_.model_updated) update_policy_.modelUpdated(stamp.toSec());
   }
   prev_stamp_ = stamp;
   tracked_ += last_.tracked;

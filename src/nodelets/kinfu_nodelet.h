@@ -15,6 +15,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <thread>
 
 #include <boost/make_shared.hpp>
 #include <cv_bridge/cv_bridge.h>
@@ -52,6 +53,7 @@
 #include "stereo_terrain_mapping/core/common/take_share_monitor.h"
 #include "stereo_terrain_mapping/core/fusion/gyro_integrator.h"
 #include "stereo_terrain_mapping/core/fusion/kinfu_large_scale.h"
+#include "stereo_terrain_mapping/core/fusion/model_update_policy.h"
 #include "stereo_terrain_mapping/core/fusion/odometry_estimate.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
 #include "stereo_terrain_mapping/ros/guarded_callback.h"
@@ -80,7 +82,10 @@ class KinfuNodelet : public nodelet::Nodelet {
   };
 
  public:
-  ~KinfuNodelet() override { worker_.stop(); }
+  ~KinfuNodelet() override {
+    worker_.stop();
+    if (volume_preparer_.joinable()) volume_preparer_.join();
+  }
 
  private:
   void onInit() override;
@@ -168,22 +173,33 @@ class KinfuNodelet : public nodelet::Nodelet {
   // mapping/ready_at (std_msgs/Time, wall clock): when a frame is taken, when the next will be, from the
   // median of the last frames' times. The stereo nodelet's ~pace_to_mapping starts its next pair by it.
   ros::Publisher pub_ready_at_;
-  // Worker thread only: the wall time of the last frames that updated the model and of those tracked only,
-  // whether the last frame found the mapping behind, and the updates skipped in a row since.
+  // Worker thread only: the wall time of the last frames that updated the model and of those tracked only.
   RunningMedian full_frame_ms_{9}, tracked_only_ms_{9};
-  bool was_behind_ = false;
-  int skips_in_row_ = 0;
+  // The first map's volume, prepared at onInit on volume_preparer_ (start() takes it when it is ready).
+  std::mutex prepared_mutex_;
+  std::unique_ptr<TsdfVolume> prepared_volume_;
+  std::thread volume_preparer_;
+  bool pacing_announced_ = false;  // the last take announced the next on mapping/ready_at
+  int frames_since_start_ = 0;     // frames processed since the map (re)started, under mutex_
+  // Which tracked frames skip the model update under overload (~skip_model_updates_when_behind,
+  // ~skip_calm_s, ~skip_max_model_age_periods); written by the worker under mutex_.
+  ModelUpdatePolicy update_policy_;
   // mapping/ready_at goes out only while the mapping is overloaded: over the last 2 s of stamps it took
   // fewer than 70 % of the camera's frames. A mapping that keeps up (or nearly: the odd frame missed) has
   // nothing to pace, and stereo then starts each pair as it comes; paced, on the 2-core VM at rate 1.0
   // where the mapping misses a frame now and then, it took 128-136 of 150 frames instead of 148-150.
   TakeShareMonitor take_share_;  // 2 s window, 70 %; under mutex_
-  // The camera's period from the left camera_info's stamps, every one (not only the frames taken).
+  // The camera's period from the left camera_info's stamps, every one (not only the frames taken), and
+  // from their arrival on the wall clock (a replay at rate r: the stamps' period / r).
   std::mutex period_mutex_;
-  RunningMedian camera_period_s_{15};
+  RunningMedian camera_period_s_{15}, camera_wall_period_s_{15};
   ros::Time last_info_stamp_;
+  ros::WallTime last_info_wall_;
   void infoCb(const CameraInfoConstPtr& info);
   double cameraPeriod();
+  // Worker thread: whether the mapping takes longer per frame than the camera's wall-clock period even with
+  // the update policy's skips (then stereo is paced to it).
+  bool mappingShortOfTime();
 
   ros::ServiceServer srv_reset_, srv_save_;
   std::unique_ptr<dynamic_reconfigure::Server<stereo_terrain_mapping::KinfuConfig>> reconfigure_;

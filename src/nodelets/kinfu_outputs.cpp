@@ -176,7 +176,10 @@ void KinfuNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   addHandOverDiagnostics(worker_.stats(), worker_.errors(), stat);
   stat.add("callback errors", callback_errors_.load());
   stat.add("frame age at its pose (ms, ROS time)", last_frame_age_ms_);
+  const ModelUpdatePolicyStats skips = update_policy_.stats();
   stat.add("model updates skipped (behind)", model_updates_skipped_);
+  stat.add("model update skips allowed in a row now (overload level)", skips.level);
+  stat.add("camera frames missed (gaps between frames taken)", skips.missed);
   stat.add("share of camera frames taken (last 2 s)", take_share_.share());
   stat.add("last failure", last_failure_);
   stat.add("icp inliers", last_.icp.inliers);

@@ -19,6 +19,7 @@
 #include <message_filters/synchronizer.h>
 #include <boost/make_shared.hpp>
 #include <nodelet/nodelet.h>
+#include <opencv2/core/utility.hpp>
 #include <pluginlib/class_list_macros.hpp>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
@@ -154,6 +155,13 @@ void StereoNodelet::onInit() {
                           std::chrono::duration<double, std::milli>(period_ms));
     });
     sub_mapping_ready_ = nh.subscribe<std_msgs::Time>("mapping/ready_at", 2, &StereoNodelet::mappingReadyCb, this);
+  }
+  if (worker_nice != 0) {
+    // Threads inherit their creator's niceness, and OpenCV's pool (TBB) starts its workers at the first
+    // parallel_for_, on whichever thread calls it. From the niced stereo worker, the pool's worker then ran
+    // the mapping's and the terrain's parallel halves at nice 10 as well (ps -L on the 2-core VM), and the
+    // mapping slowed whenever stereo had work. Started here, on the manager's thread, they stay at its nice.
+    cv::parallel_for_(cv::Range(0, 8 * std::max(1, cv::getNumThreads())), [](const cv::Range&) {});
   }
   worker_.start([this](Pair& p) { processPair(p.l_img, p.l_info, p.r_img, p.r_info); },
                 [this](const std::string& what) {
@@ -406,6 +414,10 @@ void StereoNodelet::checkSync(const ros::TimerEvent&) {
 }
 
 void StereoNodelet::mappingReadyCb(const std_msgs::TimeConstPtr& msg) {
+  if (msg->data.isZero()) {  // the mapping took a frame and needs no pacing now
+    pacer_->release();
+    return;
+  }
   // The mapping's wall clock (same machine) into this process' steady clock.
   const double ahead_s = msg->data.toSec() - ros::WallTime::now().toSec();
   if (!std::isfinite(ahead_s) || std::fabs(ahead_s) > 10.0) return;  // not a time of this machine's clock
