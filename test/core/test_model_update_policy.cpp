@@ -108,16 +108,23 @@ TEST(ModelUpdatePolicy, CalmLowersTheLevel) {
 
 TEST(ModelUpdatePolicy, StridedFramesKeepTheModelFresh) {
   // Every 4th frame taken (a 4x overload): the level rises, but a skip would leave the model 8 periods old
-  // at the next frame, over the 4 allowed.
+  // at the next frame, over the 6 allowed.
   ModelUpdatePolicy every4th;
   EXPECT_EQ(count(feed(&every4th, range(0, 200, 4))), 0);
   EXPECT_EQ(every4th.stats().level, 2);
   EXPECT_FALSE(every4th.expectSkipNext(kPeriod));
-  // Every 2nd: one skip between updates at most (the model 4 periods old at the next frame).
-  ModelUpdatePolicy every2nd;
-  const std::vector<bool> s = feed(&every2nd, range(0, 200, 2));
-  for (size_t i = 1; i < s.size(); ++i) EXPECT_FALSE(s[i] && s[i - 1]) << "two skips in a row at frame " << 2 * i;
+  // Every 3rd: one skip between updates at most (the model 6 periods old at the next frame).
+  ModelUpdatePolicy every3rd;
+  const std::vector<bool> s = feed(&every3rd, range(0, 300, 3));
+  for (size_t i = 1; i < s.size(); ++i) EXPECT_FALSE(s[i] && s[i - 1]) << "two skips in a row at frame " << 3 * i;
   EXPECT_GT(count(s), 40);
+  // With a limit of 4 periods, every 2nd frame gets that one skip.
+  ModelUpdatePolicyConfig c;
+  c.max_model_age_periods = 4.0;
+  ModelUpdatePolicy every2nd(c);
+  const std::vector<bool> s2 = feed(&every2nd, range(0, 200, 2));
+  for (size_t i = 1; i < s2.size(); ++i) EXPECT_FALSE(s2[i] && s2[i - 1]) << "two skips in a row at frame " << 2 * i;
+  EXPECT_GT(count(s2), 40);
 }
 
 TEST(ModelUpdatePolicy, IrregularGapsKeepTheModelFresh) {

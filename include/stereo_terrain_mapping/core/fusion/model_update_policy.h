@@ -31,7 +31,10 @@ struct ModelUpdatePolicyConfig {
   int max_skips_in_row = 2;            // FusionConfig::max_skipped_model_updates; 0: never skip
   double miss_gap_periods = 1.5;       // a longer gap between frames taken: frames were missed
   double calm_s = 10.0;                // this long without a missed frame: the level goes down by one
-  double max_model_age_periods = 4.0;  // the model's age at the next frame after a skip, at most
+  // The model's age at the next frame after a skip, at most. 4 kept a mapping that had fallen to every 2nd
+  // frame there whenever a gap of 3 came in (2-core VM, rate 2.0, slow phase: 76-120 of 150 frames taken
+  // over three runs; 107-122 with 6, interleaved); strides up to 8 track against a model updated at each.
+  double max_model_age_periods = 6.0;
   int recent_gaps = 8;                 // the next frame's gap is taken as the longest of this many last ones
 };
 
