@@ -452,7 +452,7 @@ void KinfuNodelet::takeFrame(const ImageConstPtr& depth_msg, const CameraInfoCon
     pacing_announced_ = pace;
   }
   const uint64_t skipped_before = model_updates_skipped_;
-  processFrame(depth_msg, info);
+  processFrame(depth_msg, info, period);
   const double ms = (ros::WallTime::now() - t0).toSec() * 1000.0;
   // A map's first frames carry its warm-up (the volume's first bricks, first-touch page faults): 154 and
   // 68 ms for the first two on the 2-core EPYC VM at 4x, 25-50 ms after. Announced from them, the next take
@@ -463,7 +463,7 @@ void KinfuNodelet::takeFrame(const ImageConstPtr& depth_msg, const CameraInfoCon
   else if (last_.model_updated) full_frame_ms_.add(ms);
 }
 
-void KinfuNodelet::processFrame(const ImageConstPtr& depth_msg, const CameraInfoConstPtr& info) {
+void KinfuNodelet::processFrame(const ImageConstPtr& depth_msg, const CameraInfoConstPtr& info, double period_s) {
   std::lock_guard<std::mutex> lock(mutex_);
   ++frames_;
   if (wasPublishedInThisProcess(depth_msg.get(), depth_msg->header.stamp)) ++zero_copy_frames_;
@@ -538,7 +538,7 @@ void KinfuNodelet::processFrame(const ImageConstPtr& depth_msg, const CameraInfo
   ModelUpdatePolicyConfig policy = update_policy_.config();
   policy.max_skips_in_row = skip_updates_when_behind_ ? config_.max_skipped_model_updates : 0;
   update_policy_.setConfig(policy);
-  if (update_policy_.skip(stamp.toSec(), cameraPeriod(), worker_.behind(), kinfu_->modelUpdateMaySkip())) {
+  if (update_policy_.skip(stamp.toSec(), period_s, worker_.behind(), kinfu_->modelUpdateMaySkip())) {
     kinfu_->skipModelUpdate();
     ++model_updates_skipped_;
   } else {

@@ -91,7 +91,8 @@ class KinfuNodelet : public nodelet::Nodelet {
   void onInit() override;
   // Hands the frame to the worker (latest wins: a frame still waiting when a newer one comes is dropped).
   void frameCb(const ImageConstPtr& depth_msg, const CameraInfoConstPtr& info);
-  void processFrame(const ImageConstPtr& depth_msg, const CameraInfoConstPtr& info);
+  // period_s: the camera's period (cameraPeriod(), as takeFrame read it).
+  void processFrame(const ImageConstPtr& depth_msg, const CameraInfoConstPtr& info, double period_s);
   // processFrame between the announcement of the next take (mapping/ready_at) and its own timing.
   void takeFrame(const ImageConstPtr& depth_msg, const CameraInfoConstPtr& info);
   // What tf and the IMU say of the camera's motion since the previous frame processed.
