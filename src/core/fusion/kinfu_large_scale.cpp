@@ -36,7 +36,7 @@ KinfuLargeScale::KinfuLargeScale(const FusionConfig& config, const PinholeCamera
   icp_.setConfig(config_);
   const bool fits = volume && volume->resolution() == config_.volume_resolution &&
                     std::fabs(volume->sizeM() - config_.volume_size_m) < 1e-9 && volume->truncationM() == config_.truncation_m &&
-                    volume->maxWeight() == std::min(255, std::max(1, config_.max_weight)) &&
+                    volume->maxWeight() == TsdfVolume::clampedMaxWeight(config_.max_weight) &&
                     volume->allocatedBricks() == 0;
   volume_ = fits ? std::move(volume) : prepareVolume(config_);
   world_.reset(new WorldModel(config_.world_resolution_m));

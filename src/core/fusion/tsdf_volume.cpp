@@ -18,7 +18,7 @@ TsdfVolume::TsdfVolume(int resolution, double size_m, double truncation_m, int m
       mask_(resolution - 1),
       voxel_m_(size_m / resolution),
       truncation_m_(truncation_m),
-      max_weight_(std::min(255, std::max(1, max_weight))) {
+      max_weight_(clampedMaxWeight(max_weight)) {
   if (resolution < kBrickSide || (resolution & (resolution - 1)) != 0)
     throw std::invalid_argument("TsdfVolume: resolution must be a power of two >= 8");
   if (!(size_m > 0.0) || !(truncation_m > 0.0)) throw std::invalid_argument("TsdfVolume: sizes must be > 0");

@@ -45,6 +45,8 @@ class TsdfVolume {
   double voxelSizeM() const { return voxel_m_; }
   double truncationM() const { return truncation_m_; }
   int maxWeight() const { return max_weight_; }
+  // The weight cap a volume built with max_weight holds (weights are 8-bit).
+  static int clampedMaxWeight(int max_weight) { return max_weight < 1 ? 1 : (max_weight > 255 ? 255 : max_weight); }
 
   // Global voxel index of the window's minimum corner. The window covers [origin, origin + N) per axis.
   const Eigen::Vector3i& origin() const { return origin_; }
