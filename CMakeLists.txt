@@ -103,6 +103,11 @@ target_link_libraries(stm_core PUBLIC ${OpenCV_LIBS} Eigen3::Eigen Threads::Thre
 # Calls between the core's own functions go direct, not through the PLT (nothing interposes them): the
 # ray caster's trilinear lookups spent 5 % of a mapping frame in TsdfVolume::voxel via its PLT stub.
 target_compile_options(stm_core PRIVATE -fno-semantic-interposition)
+# The core reads neither floating-point traps nor errno after a math call. Under the defaults GCC may not
+# if-convert a loop whose float compares could trap, nor vectorise std::sqrt (errno): each cell's test of
+# an unknown (NaN) height then stayed a branch (the terrain's edge-raising pass, 0.20 ms at 400x400). The
+# values are the same; only what the compiler may assume about flags changes.
+target_compile_options(stm_core PRIVATE -fno-trapping-math -fno-math-errno)
 
 # Evaluation, ROS-free as well: the synthetic scenes and their renderer, dataset loaders, metrics, the OpenCV
 # baseline matchers, the PTU simulator. Tools, tests and benchmarks link it; the nodelets do not.

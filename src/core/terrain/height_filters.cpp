@@ -11,6 +11,7 @@
 
 #include "stereo_terrain_mapping/core/common/bilateral_filter.h"
 #include "stereo_terrain_mapping/core/common/fast_math.h"
+#include "stereo_terrain_mapping/core/common/target_clones.h"
 
 namespace stm {
 
@@ -182,6 +183,36 @@ int fillStepGaps(cv::Mat* heights, const cv::Mat& riser, int max_gap, float min_
   return filled;
 }
 
+namespace {
+
+// One row of raiseCellsBelowSteps. Branch-free, so that GCC vectorises it (NaN compares false: an
+// unknown neighbour is passed over, an unknown cell is left alone); the border's missing neighbours are
+// the cell itself. 0.20 ms at 400x400 cells with a branch a cell.
+STM_CLONES_X86_64_V3
+int raiseRow(const float* in, const float* up, const float* down, const float* seen, int cols, float fraction,
+             float min_step_m, float* out) {
+  if (!up) up = in;
+  if (!down) down = in;
+  auto cell = [&](int x, float left, float right) {
+    const float h = in[x];
+    float highest = h;
+    highest = left > highest ? left : highest;
+    highest = right > highest ? right : highest;
+    highest = up[x] > highest ? up[x] : highest;
+    highest = down[x] > highest ? down[x] : highest;
+    const float lifted = h + fraction * (highest - h), current = out[x];
+    const bool raise = (seen[x] == seen[x]) & (highest - h > min_step_m);  // false for an unknown h
+    out[x] = raise ? lifted : current;
+    return static_cast<int>(raise);
+  };
+  if (cols < 2) return cols == 1 ? cell(0, in[0], in[0]) : 0;
+  int raised = cell(0, in[0], in[1]) + cell(cols - 1, in[cols - 2], in[cols - 1]);
+  for (int x = 1; x + 1 < cols; ++x) raised += cell(x, in[x - 1], in[x + 1]);
+  return raised;
+}
+
+}  // namespace
+
 int raiseCellsBelowSteps(cv::Mat* heights, const cv::Mat& observed, float fraction, float min_step_m,
                          cv::Mat* scratch) {
   CV_Assert(heights->type() == CV_32FC1);
@@ -191,26 +222,10 @@ int raiseCellsBelowSteps(cv::Mat* heights, const cv::Mat& observed, float fracti
   const int rows = heights->rows, cols = heights->cols;
   std::vector<int> raised_in(rows, 0);
   cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& r) {
-    for (int y = r.start; y < r.end; ++y) {
-      const float* in = scratch->ptr<float>(y);
-      const float* up = y > 0 ? scratch->ptr<float>(y - 1) : nullptr;
-      const float* down = y + 1 < rows ? scratch->ptr<float>(y + 1) : nullptr;
-      const float* seen = observed.ptr<float>(y);
-      float* out = heights->ptr<float>(y);
-      for (int x = 0; x < cols; ++x) {
-        const float h = in[x];
-        if (std::isnan(h) || std::isnan(seen[x])) continue;
-        float highest = h;  // NaN neighbours compare false and are passed over
-        if (x > 0 && in[x - 1] > highest) highest = in[x - 1];
-        if (x + 1 < cols && in[x + 1] > highest) highest = in[x + 1];
-        if (up && up[x] > highest) highest = up[x];
-        if (down && down[x] > highest) highest = down[x];
-        if (highest - h > min_step_m) {
-          out[x] = h + fraction * (highest - h);
-          ++raised_in[y];
-        }
-      }
-    }
+    for (int y = r.start; y < r.end; ++y)
+      raised_in[y] = raiseRow(scratch->ptr<float>(y), y > 0 ? scratch->ptr<float>(y - 1) : nullptr,
+                              y + 1 < rows ? scratch->ptr<float>(y + 1) : nullptr, observed.ptr<float>(y), cols,
+                              fraction, min_step_m, heights->ptr<float>(y));
   });
   int raised = 0;
   for (int n : raised_in) raised += n;
