@@ -85,6 +85,7 @@ add_library(stm_core
   src/core/stereo/stereo_pipeline.cpp
   src/core/stereo/stereo_rectifier.cpp
   src/core/stereo/window_masks.cpp
+  src/core/terrain/cost_kernels.cpp
   src/core/terrain/cost_map.cpp
   src/core/terrain/foothold_selection.cpp
   src/core/terrain/height_filters.cpp

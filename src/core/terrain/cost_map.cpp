@@ -7,6 +7,8 @@
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "src/core/terrain/cost_kernels.h"
+
 namespace stm {
 
 CostMapConfig repairCostMapConfig(CostMapConfig c) {
@@ -24,58 +26,83 @@ CostMapConfig repairCostMapConfig(CostMapConfig c) {
   return c;
 }
 
+namespace {
+
+const float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+// One difference along an axis over +-k cells: central where both ends are known, one-sided next to an
+// unknown cell or the border, none (zero) when neither end is known (cost_kernels' AxisDiff, one cell).
+float axisDiff(float prev, float centre, float next, const cost_kernels::EdgeTerms& t) {
+  const bool p = prev == prev, n = next == next;
+  if (p && n) return (next - prev) * t.half;
+  if (n) return (next - centre) * t.one;
+  if (p) return (centre - prev) * t.one;
+  return 0.0f;
+}
+
+// The edge cost of one cell from its neighbours' heights (NaN: unknown). The frontier test reads a
+// neighbour beyond the border as known (the border is no frontier), the differences as unknown.
+float edgeCell(float h, float prev_x, float next_x, float prev_y, float next_y, float left, float right, float above,
+               float below, const cost_kernels::EdgeTerms& t) {
+  if (h != h) return 0.0f;
+  const float gx = axisDiff(prev_x, h, next_x, t), gy = axisDiff(prev_y, h, next_y, t);
+  const float slope = std::sqrt(std::max(0.0f, t.qa * gx * gx + 2.0f * t.qb * gx * gy + t.qc * gy * gy));
+  float e = std::min(100.0f, std::max(0.0f, (slope - t.free_slope) * t.gain));
+  const bool frontier = left != left || right != right || above != above || below != below;
+  return frontier ? std::max(e, t.frontier_cost) : e;
+}
+
+// Row y of edgeCost: the interior a vector at a time, the border columns and rows one cell at a time.
+void edgeCostRow(const cv::Mat& heights, int y, int k, const cost_kernels::EdgeTerms& t, float* out) {
+  const int rows = heights.rows, cols = heights.cols;
+  const float* row = heights.ptr<float>(y);
+  const float* up = y > 0 ? heights.ptr<float>(y - 1) : nullptr;
+  const float* down = y + 1 < rows ? heights.ptr<float>(y + 1) : nullptr;
+  const float* up_k = y - k >= 0 ? heights.ptr<float>(y - k) : nullptr;
+  const float* down_k = y + k < rows ? heights.ptr<float>(y + k) : nullptr;
+  auto general = [&](int x) {
+    return edgeCell(row[x], x - k >= 0 ? row[x - k] : kNaN, x + k < cols ? row[x + k] : kNaN, up_k ? up_k[x] : kNaN,
+                    down_k ? down_k[x] : kNaN, x > 0 ? row[x - 1] : 0.0f, x + 1 < cols ? row[x + 1] : 0.0f,
+                    up ? up[x] : 0.0f, down ? down[x] : 0.0f, t);
+  };
+  if (!(up && down && up_k && down_k)) {
+    for (int x = 0; x < cols; ++x) out[x] = general(x);
+    return;
+  }
+  const int lo = std::min(cols, k), hi = std::max(lo, cols - k);
+  for (int x = 0; x < lo; ++x) out[x] = general(x);
+  int x = cost_kernels::edgeCostInterior(row, up, down, up_k, down_k, k, lo, hi, t, out);
+  for (; x < cols; ++x) out[x] = general(x);
+}
+
+float costCell(float h, float edge, const cost_kernels::CostTerms& t) {
+  return h == h ? std::min(100.0f, t.edge_weight * edge + t.height_weight * std::fabs(h - t.ground)) : t.unknown;
+}
+
+}  // namespace
+
 void edgeCost(const cv::Mat& heights, double resolution_m, double heading_rad, const CostMapConfig& config,
               cv::Mat* edge) {
   CV_Assert(heights.type() == CV_32FC1);
   edge->create(heights.size(), CV_32FC1);
-  const int rows = heights.rows, cols = heights.cols;
   // The gradient in the robot's axes: g_along = gx cos + gy sin, g_across = -gx sin + gy cos, then the
   // weighted magnitude. Folded into one quadratic form a gx^2 + 2 b gx gy + c gy^2.
   const double ca = std::cos(heading_rad), sa = std::sin(heading_rad);
   const double wa2 = config.along_weight * config.along_weight, wc2 = config.across_weight * config.across_weight;
-  const float qa = static_cast<float>(wa2 * ca * ca + wc2 * sa * sa);
-  const float qb = static_cast<float>((wa2 - wc2) * ca * sa);
-  const float qc = static_cast<float>(wa2 * sa * sa + wc2 * ca * ca);
-  const float inv_res = static_cast<float>(1.0 / resolution_m);
-  const float s0 = static_cast<float>(config.free_slope);
-  const float gain = static_cast<float>(100.0 / (config.max_slope - config.free_slope));
-  const float frontier_cost = static_cast<float>(config.frontier_cost);
-  // One difference per axis over +-k cells: central where both ends are known, one-sided next to an
-  // unknown cell or the border, none (zero) when neither end is known.
+  // One difference per axis over +-k cells.
   const int k = std::max(1, static_cast<int>(std::lround(config.gradient_step_m / resolution_m)));
-  const float inv_k = 1.0f / static_cast<float>(k);
-  auto diff = [inv_res, inv_k](float prev, float centre, float next) {
-    const bool p = !std::isnan(prev), n = !std::isnan(next);
-    if (p && n) return 0.5f * (next - prev) * inv_res * inv_k;
-    if (n) return (next - centre) * inv_res * inv_k;
-    if (p) return (centre - prev) * inv_res * inv_k;
-    return 0.0f;
-  };
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
-  for (int y = band.start; y < band.end; ++y) {
-    const float* up = y > 0 ? heights.ptr<float>(y - 1) : nullptr;
-    const float* row = heights.ptr<float>(y);
-    const float* down = y + 1 < rows ? heights.ptr<float>(y + 1) : nullptr;
-    const float* up_k = y - k >= 0 ? heights.ptr<float>(y - k) : nullptr;
-    const float* down_k = y + k < rows ? heights.ptr<float>(y + k) : nullptr;
-    float* out = edge->ptr<float>(y);
-    for (int x = 0; x < cols; ++x) {
-      const float h = row[x];
-      if (std::isnan(h)) {
-        out[x] = 0.0f;
-        continue;
-      }
-      const float gx = diff(x - k >= 0 ? row[x - k] : nan, h, x + k < cols ? row[x + k] : nan);
-      const float gy = diff(up_k ? up_k[x] : nan, h, down_k ? down_k[x] : nan);
-      const float slope = std::sqrt(std::max(0.0f, qa * gx * gx + 2.0f * qb * gx * gy + qc * gy * gy));
-      float e = std::min(100.0f, std::max(0.0f, (slope - s0) * gain));
-      const bool frontier = (x > 0 && std::isnan(row[x - 1])) || (x + 1 < cols && std::isnan(row[x + 1])) ||
-                            (up && std::isnan(up[x])) || (down && std::isnan(down[x]));
-      if (frontier) e = std::max(e, frontier_cost);
-      out[x] = e;
-    }
-  }
+  const float one = static_cast<float>(1.0 / (resolution_m * k));
+  cost_kernels::EdgeTerms t;
+  t.half = 0.5f * one;
+  t.one = one;
+  t.qa = static_cast<float>(wa2 * ca * ca + wc2 * sa * sa);
+  t.qb = static_cast<float>((wa2 - wc2) * ca * sa);
+  t.qc = static_cast<float>(wa2 * sa * sa + wc2 * ca * ca);
+  t.free_slope = static_cast<float>(config.free_slope);
+  t.gain = static_cast<float>(100.0 / (config.max_slope - config.free_slope));
+  t.frontier_cost = static_cast<float>(config.frontier_cost);
+  cv::parallel_for_(cv::Range(0, heights.rows), [&](const cv::Range& band) {
+    for (int y = band.start; y < band.end; ++y) edgeCostRow(heights, y, k, t, edge->ptr<float>(y));
   });
 }
 
@@ -124,29 +151,19 @@ void computeCostMap(const cv::Mat& heights, double resolution_m, double heading_
     cv::max(b->blurred, *edges, b->blurred);
     edges = &b->blurred;
   }
-  if (coarse) {
-    b->spread.create(heights.size(), CV_32FC1);
-    const cv::Mat* spread_from = edges;
-    cv::parallel_for_(cv::Range(0, heights.rows), [&](const cv::Range& band) {
-      for (int y = band.start; y < band.end; ++y) {
-        const float* c = spread_from->ptr<float>(y / 2);
-        const float* e = b->edge.ptr<float>(y);
-        float* out = b->spread.ptr<float>(y);
-        for (int x = 0; x < heights.cols; ++x) out[x] = std::max(c[x / 2], e[x]);
-      }
-    });
-    edges = &b->spread;
-  }
+  // The cost, and on the coarse grid its way back in the same pass: the larger of the spread coarse cost
+  // (nearest neighbour) and the cell's own edge cost.
   cost->create(heights.size(), CV_32FC1);
-  const float we = static_cast<float>(config.edge_weight), wh = static_cast<float>(config.height_weight);
-  const float ground = static_cast<float>(ground_level_m), unknown = static_cast<float>(config.unknown_cost);
+  const cost_kernels::CostTerms terms{static_cast<float>(config.edge_weight), static_cast<float>(config.height_weight),
+                                      static_cast<float>(ground_level_m), static_cast<float>(config.unknown_cost)};
   cv::parallel_for_(cv::Range(0, heights.rows), [&](const cv::Range& band) {
     for (int y = band.start; y < band.end; ++y) {
       const float* h = heights.ptr<float>(y);
-      const float* e = edges->ptr<float>(y);
-      float* c = cost->ptr<float>(y);
-      for (int x = 0; x < heights.cols; ++x)
-        c[x] = std::isnan(h[x]) ? unknown : std::min(100.0f, we * e[x] + wh * std::fabs(h[x] - ground));
+      const float* e = coarse ? b->edge.ptr<float>(y) : edges->ptr<float>(y);
+      const float* spread = coarse ? edges->ptr<float>(y / 2) : nullptr;
+      float* out = cost->ptr<float>(y);
+      for (int x = cost_kernels::costRow(h, e, spread, heights.cols, terms, out); x < heights.cols; ++x)
+        out[x] = costCell(h[x], spread ? std::max(spread[x / 2], e[x]) : e[x], terms);
     }
   });
 }

@@ -43,7 +43,7 @@ CostMapConfig repairCostMapConfig(CostMapConfig c);
 
 // Scratch images reused between calls (sized on first use).
 struct CostMapBuffers {
-  cv::Mat edge, coarse, dilated, blurred, spread, kernel;
+  cv::Mat edge, coarse, dilated, blurred, kernel;
   int kernel_radius = -1;
 };
 
