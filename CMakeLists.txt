@@ -49,6 +49,7 @@ add_library(stm_core
   src/core/capture/clock_mapper.cpp
   src/core/common/attitude_filter.cpp
   src/core/common/bilateral_filter.cpp
+  src/core/common/bilateral_kernels.cpp
   src/core/common/downstream_pacer.cpp
   src/core/common/gravity_levelling.cpp
   src/core/common/imu_attitude_buffer.cpp

@@ -6,43 +6,16 @@
 
 #include <opencv2/core/utility.hpp>
 
-#include "stereo_terrain_mapping/core/common/target_clones.h"
+#include "src/core/common/bilateral_kernels.h"
 
 namespace stm {
 
 namespace {
 
 // Missing pixels hold this far sentinel: their difference to any value is beyond three sigmas, so the
-// biweight gives them exactly 0 and 0 * sentinel stays 0 (a NaN would poison the sums). The tap loop then
-// has no test at all and vectorises.
+// biweight gives them exactly 0 and 0 * sentinel stays 0 (a NaN would poison the sums). The padding
+// around the image holds it too, so the window loop has no test at all.
 constexpr float kFar = 1e18f;
-
-// Sums and weights of row y over [xa, xb). Taps in the outer loops, pixels of the row innermost:
-// contiguous loads, one vector lane a pixel. Compiled twice, for AVX2 + FMA and for the baseline, and
-// picked at load time: 8 lanes instead of SSE2's 4 where the CPU has them, with a portable binary.
-STM_CLONES_X86_64_V3 void filterRow(const cv::Mat& clean, int y, int xa, int xb, int r, const float* space_weights,
-                                    float inv_c2, float* sum, float* weight) {
-  const int rows = clean.rows, cols = clean.cols;
-  const float* c = clean.ptr<float>(y);
-  std::fill(sum + xa, sum + xb, 0.0f);
-  std::fill(weight + xa, weight + xb, 0.0f);
-  for (int dy = -r; dy <= r; ++dy) {
-    if (y + dy < 0 || y + dy >= rows) continue;
-    const float* row = clean.ptr<float>(y + dy);
-    for (int dx = -r; dx <= r; ++dx) {
-      const float ws = space_weights[(dy + r) * (2 * r + 1) + dx + r];
-      const int x0 = std::max(xa, -dx), x1 = std::min(xb, cols - dx);
-      const float* nb = row + dx;
-      for (int x = x0; x < x1; ++x) {
-        const float d = nb[x] - c[x];
-        const float t = std::max(0.0f, 1.0f - d * d * inv_c2);
-        const float w = ws * t * t;
-        sum[x] += w * nb[x];
-        weight[x] += w;
-      }
-    }
-  }
-}
 
 }  // namespace
 
@@ -54,21 +27,29 @@ void bilateralFilterMissing(const cv::Mat& src, float missing, int radius_px, do
   const int rows = src.rows, cols = src.cols;
   const bool nan_missing = std::isnan(missing);
   auto valid = [missing, nan_missing](float v) { return nan_missing ? v == v : v != missing; };
-  // Missing pixels become the far sentinel kFar.
+  // The image with missing pixels as kFar, inside a border of r sentinel pixels.
   // Kept between calls (per thread): allocating a frame-sized buffer each call costs page faults.
   // (References taken here: inside the parallel lambda a thread_local name would be the worker's own.)
-  thread_local cv::Mat clean_buffer;
+  thread_local cv::Mat padded_buffer;
   thread_local std::vector<int> first_buffer, last_buffer;
-  cv::Mat& clean = clean_buffer;
+  cv::Mat& padded = padded_buffer;
   std::vector<int>& first = first_buffer;
   std::vector<int>& last = last_buffer;
-  clean.create(src.size(), CV_32FC1);
+  padded.create(rows + 2 * r, cols + 2 * r, CV_32FC1);
+  const cv::Mat clean = padded(cv::Rect(r, r, cols, rows));
+  for (int y = 0; y < r; ++y) {
+    std::fill(padded.ptr<float>(y), padded.ptr<float>(y) + padded.cols, kFar);
+    std::fill(padded.ptr<float>(rows + r + y), padded.ptr<float>(rows + r + y) + padded.cols, kFar);
+  }
   first.assign(rows, cols);
   last.assign(rows, -1);
   cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
     for (int y = band.start; y < band.end; ++y) {
       const float* in = src.ptr<float>(y);
-      float* out = clean.ptr<float>(y);
+      float* out = padded.ptr<float>(y + r);
+      std::fill(out, out + r, kFar);
+      std::fill(out + r + cols, out + 2 * r + cols, kFar);
+      out += r;
       for (int x = 0; x < cols; ++x) out[x] = valid(in[x]) ? in[x] : kFar;
       int a = 0, b = cols - 1;
       while (a < cols && out[a] == kFar) ++a;
@@ -77,13 +58,19 @@ void bilateralFilterMissing(const cv::Mat& src, float missing, int radius_px, do
       last[y] = a < cols ? b : -1;
     }
   });
-  const float inv_c2 = static_cast<float>(1.0 / (9.0 * sigma_range * sigma_range));
   std::vector<float> space_weights;
   for (int dy = -r; dy <= r; ++dy)
     for (int dx = -r; dx <= r; ++dx)
       space_weights.push_back(static_cast<float>(std::exp(-(dx * dx + dy * dy) / (2.0 * sigma_space_px * sigma_space_px))));
+  bilateral_kernels::Window window;
+  window.stride = static_cast<ptrdiff_t>(padded.step / sizeof(float));
+  window.radius = r;
+  window.space_weights = space_weights.data();
+  window.inv_c2 = static_cast<float>(1.0 / (9.0 * sigma_range * sigma_range));
+  window.far = kFar;
+  window.missing = missing;
   cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
-    std::vector<float> sum(cols), weight(cols);
+    bilateral_kernels::Window w = window;
     for (int y = band.start; y < band.end; ++y) {
       float* out = dst->ptr<float>(y);
       // Only the span of this row's valid pixels needs sums (a height map is mostly unknown rows and row
@@ -93,11 +80,10 @@ void bilateralFilterMissing(const cv::Mat& src, float missing, int radius_px, do
         std::fill(out, out + cols, missing);
         continue;
       }
-      filterRow(clean, y, xa, xb, r, space_weights.data(), inv_c2, sum.data(), weight.data());
-      const float* c = clean.ptr<float>(y);
+      w.centre = clean.ptr<float>(y);
       std::fill(out, out + xa, missing);
       std::fill(out + xb, out + cols, missing);
-      for (int x = xa; x < xb; ++x) out[x] = c[x] != kFar ? sum[x] / weight[x] : missing;  // weight >= 1: centre tap
+      for (int x = bilateral_kernels::filterRow(w, xa, xb, out); x < xb; ++x) out[x] = bilateral_kernels::filterPixel(w, x);
     }
   });
 }
