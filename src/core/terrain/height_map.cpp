@@ -5,6 +5,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include <opencv2/core/utility.hpp>
+
 #include "stereo_terrain_mapping/core/common/fast_math.h"
 
 namespace stm {
@@ -102,18 +104,21 @@ int HeightMap::addPoints(const std::vector<Eigen::Vector3f>& points, const Eigen
 }
 
 // Logical row iy is storage row wrap(iy + corner.y); within it, logical columns start at storage column
-// wrap(corner.x): two contiguous spans per row.
+// wrap(corner.x): two contiguous spans per row. Rows on all cores: at 400x400 cells one core took 0.18 ms
+// for the heights (a strided read out of the 12-byte cells), a tenth of the whole filtering.
 template <typename Get>
 void HeightMap::copyLayer(const Get& get, cv::Mat* image) const {
   const int nx = config_.cells_x, ny = config_.cells_y;
   image->create(ny, nx, CV_32FC1);
   const int sx0 = wrap(corner_.x(), nx);
-  for (int iy = 0; iy < ny; ++iy) {
-    const size_t base = static_cast<size_t>(wrap(iy + corner_.y(), ny)) * nx;
-    float* dst = image->ptr<float>(iy);
-    for (int sx = sx0; sx < nx; ++sx) *dst++ = get(base + sx);
-    for (int sx = 0; sx < sx0; ++sx) *dst++ = get(base + sx);
-  }
+  cv::parallel_for_(cv::Range(0, ny), [&](const cv::Range& rows) {
+    for (int iy = rows.start; iy < rows.end; ++iy) {
+      const size_t base = static_cast<size_t>(wrap(iy + corner_.y(), ny)) * nx;
+      float* dst = image->ptr<float>(iy);
+      for (int sx = sx0; sx < nx; ++sx) *dst++ = get(base + sx);
+      for (int sx = 0; sx < sx0; ++sx) *dst++ = get(base + sx);
+    }
+  });
 }
 
 void HeightMap::copyHeights(cv::Mat* heights) const {
@@ -130,12 +135,14 @@ void HeightMap::storeFiltered(const cv::Mat& filtered) {
   const int nx = config_.cells_x, ny = config_.cells_y;
   CV_Assert(filtered.type() == CV_32FC1 && filtered.rows == ny && filtered.cols == nx);
   const int sx0 = wrap(corner_.x(), nx);
-  for (int iy = 0; iy < ny; ++iy) {
-    float* dst = filtered_.data() + static_cast<size_t>(wrap(iy + corner_.y(), ny)) * nx;
-    const float* src = filtered.ptr<float>(iy);
-    std::copy(src, src + (nx - sx0), dst + sx0);
-    std::copy(src + (nx - sx0), src + nx, dst);
-  }
+  cv::parallel_for_(cv::Range(0, ny), [&](const cv::Range& rows) {
+    for (int iy = rows.start; iy < rows.end; ++iy) {
+      float* dst = filtered_.data() + static_cast<size_t>(wrap(iy + corner_.y(), ny)) * nx;
+      const float* src = filtered.ptr<float>(iy);
+      std::copy(src, src + (nx - sx0), dst + sx0);
+      std::copy(src + (nx - sx0), src + nx, dst);
+    }
+  });
 }
 
 }  // namespace stm

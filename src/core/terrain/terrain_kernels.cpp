@@ -78,11 +78,14 @@ size_t BucketBlock(const uint8_t* xyz, const uint8_t* normals, const uint8_t* dr
   for (int b = 0; b < p.bands; ++b) {
     const auto m = p.bands == 1 ? valid : hn::And(valid, hn::Eq(band, hn::Set(di, b)));
     BandBucket& out = buckets[b];
-    // CompressStore may write a whole vector: the buckets have room for one more.
-    const size_t n = hn::CompressStore(cell, m, di, out.cell + out.count);
-    hn::CompressStore(qz, hn::RebindMask(df, m), df, out.z + out.count);
-    hn::CompressStore(var, hn::RebindMask(df, m), df, out.var + out.count);
-    out.count += n;
+    // Compressed in registers and stored as whole vectors (the buckets have room for one more). With
+    // AVX-512, CompressStore is a compress to memory, which is slow on Intel's cores: the bucketing pass of
+    // stm_terrain_benchmark took 0.64 ms with it, 0.60 with this (2-core Xeon VM).
+    const auto mf = hn::RebindMask(df, m);
+    hn::StoreU(hn::Compress(cell, m), di, out.cell + out.count);
+    hn::StoreU(hn::Compress(qz, mf), df, out.z + out.count);
+    hn::StoreU(hn::Compress(var, mf), df, out.var + out.count);
+    out.count += hn::CountTrue(di, m);
   }
   return steep;
 }
