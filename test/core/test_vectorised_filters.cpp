@@ -1,0 +1,195 @@
+// The vectorised filters (Highway kernels and loops written for GCC's vectoriser) against plain one-pixel
+// evaluations of their definitions, on random images with missing pixels, at sizes that are no multiple of
+// any vector width, so that every image has interior vectors, a scalar tail and borders. Each test runs
+// once per instruction set this CPU has (Highway's dispatch, narrowed for the test): another machine's
+// widest one is checked here too.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include <gtest/gtest.h>
+#include <hwy/targets.h>
+#include <opencv2/core.hpp>
+
+#include "stereo_terrain_mapping/core/common/bilateral_filter.h"
+#include "stereo_terrain_mapping/core/terrain/cost_map.h"
+#include "stereo_terrain_mapping/core/terrain/height_filters.h"
+
+namespace stm {
+namespace {
+
+const float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+// Values around `base` (spread `spread`), a share `holes` of them `missing`; a few steps so that the
+// range weights and the edge costs see both small and large differences.
+cv::Mat randomImage(int rows, int cols, float base, float spread, double holes, float missing, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> value(-spread, spread);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  cv::Mat m(rows, cols, CV_32FC1);
+  for (int y = 0; y < rows; ++y)
+    for (int x = 0; x < cols; ++x)
+      m.at<float>(y, x) = u(rng) < holes ? missing : base + value(rng) + (x > cols / 2 ? 10.0f * spread : 0.0f);
+  return m;
+}
+
+// body() once per Highway target the CPU supports, then the dispatch as it was.
+template <typename Body>
+void forEachTarget(const Body& body) {
+  const int64_t supported = hwy::SupportedTargets();
+  int runs = 0;
+  for (int64_t bit = 1; bit != 0 && bit <= supported; bit <<= 1) {
+    if (!(supported & bit)) continue;
+    hwy::SetSupportedTargetsForTest(bit);
+    SCOPED_TRACE(hwy::TargetName(bit));
+    body();
+    ++runs;
+  }
+  hwy::SetSupportedTargetsForTest(0);
+  EXPECT_GE(runs, 1);
+}
+
+bool sameOrBothMissing(float a, float b, float tolerance) {
+  if (std::isnan(a) || std::isnan(b)) return std::isnan(a) && std::isnan(b);
+  return std::fabs(a - b) <= tolerance;
+}
+
+// The bilateral filter's definition (bilateral_filter.h), one pixel at a time.
+float bilateralAt(const cv::Mat& src, float missing, int x, int y, int r, double sigma_space, double sigma_range) {
+  auto valid = [&](float v) { return std::isnan(missing) ? !std::isnan(v) : v != missing; };
+  const float c = src.at<float>(y, x);
+  if (!valid(c)) return missing;
+  double sum = 0.0, weight = 0.0;
+  for (int dy = -r; dy <= r; ++dy)
+    for (int dx = -r; dx <= r; ++dx) {
+      if (y + dy < 0 || y + dy >= src.rows || x + dx < 0 || x + dx >= src.cols) continue;
+      const float v = src.at<float>(y + dy, x + dx);
+      if (!valid(v)) continue;
+      const double t = std::max(0.0, 1.0 - (v - c) * (v - c) / (9.0 * sigma_range * sigma_range));
+      const double w = std::exp(-(dx * dx + dy * dy) / (2.0 * sigma_space * sigma_space)) * t * t;
+      sum += w * v;
+      weight += w;
+    }
+  return static_cast<float>(sum / weight);
+}
+
+TEST(VectorisedFilters, BilateralMatchesItsDefinitionForDepthAndHeights) {
+  forEachTarget([&] {
+    struct Case {
+      float missing, base, spread, sigma_range;
+    };
+    // Depth in metres with 0 missing (the fusion's), heights with NaN missing (the terrain's).
+    for (const Case& k : {Case{0.0f, 2.0f, 0.01f, 0.01f}, Case{kNaN, 0.1f, 0.004f, 0.01f}}) {
+      for (int r : {1, 2, 3}) {
+        for (const cv::Size size : {cv::Size(37, 23), cv::Size(67, 19), cv::Size(5, 3)}) {
+          const cv::Mat src = randomImage(size.height, size.width, k.base, k.spread, 0.2, k.missing, 7u + r);
+          cv::Mat dst;
+          bilateralFilterMissing(src, k.missing, r, 1.5, k.sigma_range, &dst);
+          int compared = 0;
+          for (int y = 0; y < src.rows; ++y)
+            for (int x = 0; x < src.cols; ++x) {
+              const float want = bilateralAt(src, k.missing, x, y, r, 1.5, k.sigma_range);
+              ASSERT_TRUE(sameOrBothMissing(dst.at<float>(y, x), want, 1e-5f * std::max(1.0f, std::fabs(want))))
+                  << "pixel (" << x << ", " << y << ") radius " << r << " size " << size << ": " << dst.at<float>(y, x)
+                  << " against " << want;
+              compared += std::isnan(k.missing) ? !std::isnan(want) : want != k.missing;
+            }
+          EXPECT_GT(compared, size.area() / 2);  // most pixels had a value: not a comparison of empty images
+        }
+      }
+    }
+  });
+}
+
+// cost_map.h's edge term, one cell at a time: differences over +-k cells, central, one-sided or none;
+// the weighted slope in the robot's axes; the frontier next to an unknown 4-neighbour (the border is none).
+float edgeAt(const cv::Mat& h, int x, int y, int k, double res, double heading, const CostMapConfig& c) {
+  auto at = [&](int xx, int yy) {
+    return xx < 0 || yy < 0 || xx >= h.cols || yy >= h.rows ? kNaN : h.at<float>(yy, xx);
+  };
+  const float z = h.at<float>(y, x);
+  if (std::isnan(z)) return 0.0f;
+  auto diff = [&](float prev, float next) {
+    if (!std::isnan(prev) && !std::isnan(next)) return 0.5 * (next - prev) / (res * k);
+    if (!std::isnan(next)) return (next - z) / (res * k);
+    if (!std::isnan(prev)) return (z - prev) / (res * k);
+    return 0.0;
+  };
+  const double gx = diff(at(x - k, y), at(x + k, y)), gy = diff(at(x, y - k), at(x, y + k));
+  const double along = gx * std::cos(heading) + gy * std::sin(heading);
+  const double across = -gx * std::sin(heading) + gy * std::cos(heading);
+  const double slope = std::hypot(c.along_weight * along, c.across_weight * across);
+  double e = std::min(100.0, std::max(0.0, (slope - c.free_slope) * 100.0 / (c.max_slope - c.free_slope)));
+  auto unknown = [&](int xx, int yy) {
+    return xx >= 0 && yy >= 0 && xx < h.cols && yy < h.rows && std::isnan(h.at<float>(yy, xx));
+  };
+  if (unknown(x - 1, y) || unknown(x + 1, y) || unknown(x, y - 1) || unknown(x, y + 1)) e = std::max(e, c.frontier_cost);
+  return static_cast<float>(e);
+}
+
+TEST(VectorisedFilters, EdgeCostMatchesItsDefinitionInsideAndAtTheBorders) {
+  forEachTarget([&] {
+    const double res = 0.005;
+    for (const double step_m : {0.005, 0.01, 0.015}) {  // k = 1, 2, 3
+      CostMapConfig c;
+      c.gradient_step_m = step_m;
+      c.along_weight = 1.0;
+      c.across_weight = 0.6;
+      const int k = static_cast<int>(std::lround(step_m / res));
+      for (const cv::Size size : {cv::Size(53, 29), cv::Size(6, 5)}) {
+        const cv::Mat h = randomImage(size.height, size.width, 0.0f, 0.01f, 0.15, kNaN, 11u + k);
+        for (const double heading : {0.0, 0.7}) {
+          cv::Mat edge;
+          edgeCost(h, res, heading, c, &edge);
+          for (int y = 0; y < h.rows; ++y)
+            for (int x = 0; x < h.cols; ++x) {
+              const float want = edgeAt(h, x, y, k, res, heading, c);
+              ASSERT_NEAR(edge.at<float>(y, x), want, 1e-3f)
+                  << "cell (" << x << ", " << y << ") k " << k << " heading " << heading << " size " << size;
+            }
+          EXPECT_GT(cv::countNonZero(edge > 0.0f), size.area() / 4);  // steps and frontiers: not all zero
+        }
+      }
+    }
+  });
+}
+
+TEST(VectorisedFilters, RaisingBelowStepsMatchesItsDefinition) {
+  forEachTarget([&] {
+    const float fraction = 0.5f, min_step = 0.02f;
+    for (const cv::Size size : {cv::Size(41, 17), cv::Size(3, 2), cv::Size(1, 4)}) {
+      const cv::Mat in = randomImage(size.height, size.width, 0.0f, 0.03f, 0.2, kNaN, 5u);
+      cv::Mat observed = randomImage(size.height, size.width, 0.0f, 0.03f, 0.2, kNaN, 6u), out = in.clone(), scratch;
+      const int raised = raiseCellsBelowSteps(&out, observed, fraction, min_step, &scratch);
+      int want_raised = 0;
+      for (int y = 0; y < in.rows; ++y)
+        for (int x = 0; x < in.cols; ++x) {
+          const float h = in.at<float>(y, x);
+          float want = h;
+          if (!std::isnan(h) && !std::isnan(observed.at<float>(y, x))) {
+            float highest = h;
+            const int nb[4][2] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}};
+            for (const auto& d : nb) {
+              const int xx = x + d[0], yy = y + d[1];
+              if (xx < 0 || yy < 0 || xx >= in.cols || yy >= in.rows) continue;
+              const float v = in.at<float>(yy, xx);
+              if (!std::isnan(v)) highest = std::max(highest, v);
+            }
+            if (highest - h > min_step) {
+              want = h + fraction * (highest - h);
+              ++want_raised;
+            }
+          }
+          ASSERT_TRUE(sameOrBothMissing(out.at<float>(y, x), want, 1e-6f)) << "cell (" << x << ", " << y << ") size " << size;
+        }
+      EXPECT_EQ(raised, want_raised);
+      if (size.area() > 100) {
+        EXPECT_GT(raised, 0);  // the random steps raise some cells: the test can fail
+      }
+    }
+  });
+}
+
+}  // namespace
+}  // namespace stm
