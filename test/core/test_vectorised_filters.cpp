@@ -7,12 +7,16 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <set>
+#include <tuple>
 
 #include <gtest/gtest.h>
 #include <hwy/targets.h>
 #include <opencv2/core.hpp>
 
 #include "stereo_terrain_mapping/core/common/bilateral_filter.h"
+#include "stereo_terrain_mapping/core/common/pinhole_camera.h"
+#include "stereo_terrain_mapping/core/fusion/tsdf_volume.h"
 #include "stereo_terrain_mapping/core/terrain/cost_map.h"
 #include "stereo_terrain_mapping/core/terrain/height_filters.h"
 
@@ -188,6 +192,57 @@ TEST(VectorisedFilters, RaisingBelowStepsMatchesItsDefinition) {
         EXPECT_GT(raised, 0);  // the random steps raise some cells: the test can fail
       }
     }
+  });
+}
+
+// TsdfVolume::integrate's first step (fusion_kernels::claimBricksRow): the bricks its rule names, every
+// second pixel and row, samples from a truncation in front to the band behind no farther apart than half
+// a brick, counted here one sample at a time. The kernel's multiply-adds round a few samples on a brick's
+// face differently: the counts agree within half a percent.
+TEST(VectorisedFilters, IntegrationClaimsTheBricksItsSamplingRuleNames) {
+  PinholeCamera cam;
+  cam.width = 203;
+  cam.height = 97;
+  cam.fx = cam.fy = 150.0;
+  cam.cx = 101.0;
+  cam.cy = 48.5;
+  // A slanted floor with holes, 0.8-3.5 m, seen from a turned camera.
+  cv::Mat depth(cam.height, cam.width, CV_32FC1);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int y = 0; y < depth.rows; ++y)
+    for (int x = 0; x < depth.cols; ++x)
+      depth.at<float>(y, x) = u(rng) < 0.1 ? 0.0f : static_cast<float>(0.8 + 2.7 * x / depth.cols + 0.3 * u(rng));
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = (Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(-0.2, Eigen::Vector3d::UnitX()))
+                   .toRotationMatrix();
+  T.translation() = Eigen::Vector3d(0.1, -0.2, 0.05);
+  const double behind_k = 0.01;  // a band behind wider than the truncation from about 1.7 m on
+  forEachTarget([&] {
+    TsdfVolume volume(256, 6.0, 0.05, 128);
+    volume.reset(volume.originCentredAt(Eigen::Vector3d(0.5, -0.2, 2.0)));
+    const int claimed = volume.integrate(depth, cam, T, behind_k);
+    const double voxel = volume.voxelSizeM(), brick = TsdfVolume::kBrickSide * voxel, trunc = volume.truncationM();
+    const Eigen::Vector3i o = volume.origin();
+    std::set<std::tuple<int, int, int>> bricks;
+    for (int v = 0; v < depth.rows; v += 2)
+      for (int x = 0; x < depth.cols; x += 2) {
+        const double d = depth.at<float>(v, x);
+        if (!(d > 0.0)) continue;
+        const Eigen::Vector3d ray = T.linear() * Eigen::Vector3d((x - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
+        const double band = trunc + std::max(trunc, behind_k * d * d);
+        const int samples = static_cast<int>(band * ray.norm() / (0.5 * brick)) + 2;
+        for (int s = 0; s < samples; ++s) {
+          const Eigen::Vector3d p = (T.translation() + ray * (d - trunc + s * band / (samples - 1))) / voxel;
+          const Eigen::Vector3i g(static_cast<int>(std::floor(p.x())), static_cast<int>(std::floor(p.y())),
+                                  static_cast<int>(std::floor(p.z())));
+          if (((g - o).array() < 0).any() || ((g - o).array() >= volume.resolution()).any()) continue;
+          bricks.emplace(g.x() >> 3, g.y() >> 3, g.z() >> 3);
+        }
+      }
+    ASSERT_GT(bricks.size(), 200u);  // the floor crosses many bricks: not an empty comparison
+    EXPECT_NEAR(claimed, static_cast<double>(bricks.size()), 0.005 * bricks.size() + 2.0);
+    EXPECT_EQ(volume.allocatedBricks(), static_cast<size_t>(claimed));
   });
 }
 

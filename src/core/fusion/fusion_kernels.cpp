@@ -20,59 +20,131 @@ constexpr float kMinDrop = 1e-3f;  // raycaster.cpp's Marcher::refine: the least
 
 // Up to 8 lanes: one brick row a vector (SSE's 4 lanes take it in two halves).
 using DF = hn::CappedTag<float, kSide>;
+// Up to 16 lanes: two brick rows of a z slice a vector.
+using DFSlice = hn::CappedTag<float, 2 * kSide>;
 
 void UpdateBrick(const BrickUpdate& p, const float* wx, const float* wy, const float* wz, float* tsdf,
                  uint8_t* weight) {
-  const DF df;
-  const hn::RebindToSigned<DF> di;
-  const hn::Rebind<uint8_t, DF> d8;
+  // A z slice of the brick (8 rows of 8 voxels, contiguous) a few whole vectors at a time: 16 voxels (two
+  // rows) with AVX-512, 8 with AVX2, 4 with SSE4. The voxels' x and y are read from two tiles of the slice,
+  // the same for every slice. (One row a vector left half of AVX-512's lanes idle: integration on a
+  // 2-core Xeon VM took 5.0 ms a 7-Scenes frame that way.)
+  const DFSlice df;
+  const hn::RebindToSigned<DFSlice> di;
+  const hn::Rebind<uint8_t, DFSlice> d8;
   const int n = static_cast<int>(hn::Lanes(df));
+  constexpr int kSlice = kSide * kSide;
+  HWY_ALIGN float tile_x[kSlice], tile_y[kSlice];
+  for (int j = 0; j < kSide; ++j)
+    for (int i = 0; i < kSide; ++i) {
+      tile_x[j * kSide + i] = wx[i];
+      tile_y[j * kSide + i] = wy[j];
+    }
   const auto zero = hn::Zero(df), one = hn::Set(df, 1.0f), half = hn::Set(df, 0.5f);
   const auto near = hn::Set(df, 0.05f), inv_trunc = hn::Set(df, p.inv_trunc);
   const auto fx = hn::Set(df, p.fx), fy = hn::Set(df, p.fy), cx = hn::Set(df, p.cx), cy = hn::Set(df, p.cy);
   const auto cols = hn::Set(di, p.cols), rows = hn::Set(di, p.rows), stride = hn::Set(di, p.stride);
   const auto minus1 = hn::Set(di, -1);
   const auto max_w = hn::Set(df, p.max_weight);
-  for (int k = 0; k < kSide; ++k)
-    for (int j = 0; j < kSide; ++j) {
-      const float bx = p.R[1] * wy[j] + p.R[2] * wz[k] + p.t[0];
-      const float by = p.R[4] * wy[j] + p.R[5] * wz[k] + p.t[1];
-      const float bz = p.R[7] * wy[j] + p.R[8] * wz[k] + p.t[2];
-      const int row0 = (k * kSide + j) * kSide;
-      for (int i = 0; i < kSide; i += n) {
-        const auto x = hn::LoadU(df, wx + i);
-        const auto pcx = hn::MulAdd(hn::Set(df, p.R[0]), x, hn::Set(df, bx));
-        const auto pcy = hn::MulAdd(hn::Set(df, p.R[3]), x, hn::Set(df, by));
-        const auto pcz = hn::MulAdd(hn::Set(df, p.R[6]), x, hn::Set(df, bz));
-        auto m = hn::Gt(pcz, near);
-        if (hn::AllFalse(df, m)) continue;
-        const auto iz = hn::Div(one, hn::IfThenElse(m, pcz, one));
-        const auto xn = hn::Mul(pcx, iz), yn = hn::Mul(pcy, iz);
-        // Truncation towards zero, as the scalar static_cast<int> the projection was written with.
-        const auto u = hn::ConvertTo(di, hn::MulAdd(fx, xn, hn::Add(cx, half)));
-        const auto v = hn::ConvertTo(di, hn::MulAdd(fy, yn, hn::Add(cy, half)));
-        auto mi = hn::And(hn::RebindMask(di, m), hn::And(hn::And(hn::Gt(u, minus1), hn::Lt(u, cols)),
-                                                         hn::And(hn::Gt(v, minus1), hn::Lt(v, rows))));
-        if (hn::AllFalse(di, mi)) continue;
-        const auto index = hn::IfThenElseZero(mi, hn::Add(hn::Mul(v, stride), u));
-        const auto d = hn::GatherIndex(df, p.depth, index);
-        m = hn::And(hn::RebindMask(df, mi), hn::Gt(d, zero));  // NaN fails the test
-        const auto sdf = hn::Mul(hn::Sub(d, pcz), hn::Sqrt(hn::MulAdd(xn, xn, hn::MulAdd(yn, yn, one))));
-        const auto behind = hn::Max(hn::Set(df, p.trunc), hn::Mul(hn::Set(df, p.behind_k), hn::Mul(d, d)));
-        m = hn::And(m, hn::Ge(sdf, hn::Neg(behind)));
-        if (hn::AllFalse(df, m)) continue;
-        const auto t_new = hn::Max(hn::Neg(one), hn::Min(one, hn::Mul(sdf, inv_trunc)));
-        float* t_ptr = tsdf + row0 + i;
-        uint8_t* w_ptr = weight + row0 + i;
-        const auto t_old = hn::LoadU(df, t_ptr);
-        const auto w_old = hn::ConvertTo(df, hn::PromoteTo(di, hn::LoadU(d8, w_ptr)));
-        // With w_old = 0 the never-observed value (finite) drops out: the first measurement is taken as is.
-        const auto t_avg = hn::Div(hn::MulAdd(t_old, w_old, t_new), hn::Add(w_old, one));
-        const auto w_new = hn::Min(max_w, hn::Add(w_old, one));
-        hn::StoreU(hn::IfThenElse(m, t_avg, t_old), df, t_ptr);
-        hn::StoreU(hn::DemoteTo(d8, hn::ConvertTo(di, hn::IfThenElse(m, w_new, w_old))), d8, w_ptr);
+  const auto r0 = hn::Set(df, p.R[0]), r1 = hn::Set(df, p.R[1]), r3 = hn::Set(df, p.R[3]), r4 = hn::Set(df, p.R[4]),
+             r6 = hn::Set(df, p.R[6]), r7 = hn::Set(df, p.R[7]);
+  for (int k = 0; k < kSide; ++k) {
+    const auto bx = hn::Set(df, p.R[2] * wz[k] + p.t[0]);
+    const auto by = hn::Set(df, p.R[5] * wz[k] + p.t[1]);
+    const auto bz = hn::Set(df, p.R[8] * wz[k] + p.t[2]);
+    for (int c = 0; c < kSlice; c += n) {
+      const auto x = hn::Load(df, tile_x + c), y = hn::Load(df, tile_y + c);
+      const auto pcx = hn::MulAdd(r0, x, hn::MulAdd(r1, y, bx));
+      const auto pcy = hn::MulAdd(r3, x, hn::MulAdd(r4, y, by));
+      const auto pcz = hn::MulAdd(r6, x, hn::MulAdd(r7, y, bz));
+      auto m = hn::Gt(pcz, near);
+      if (hn::AllFalse(df, m)) continue;
+      const auto iz = hn::Div(one, hn::IfThenElse(m, pcz, one));
+      const auto xn = hn::Mul(pcx, iz), yn = hn::Mul(pcy, iz);
+      // Truncation towards zero, as the scalar static_cast<int> the projection was written with.
+      const auto u = hn::ConvertTo(di, hn::MulAdd(fx, xn, hn::Add(cx, half)));
+      const auto v = hn::ConvertTo(di, hn::MulAdd(fy, yn, hn::Add(cy, half)));
+      auto mi = hn::And(hn::RebindMask(di, m), hn::And(hn::And(hn::Gt(u, minus1), hn::Lt(u, cols)),
+                                                       hn::And(hn::Gt(v, minus1), hn::Lt(v, rows))));
+      if (hn::AllFalse(di, mi)) continue;
+      const auto index = hn::IfThenElseZero(mi, hn::Add(hn::Mul(v, stride), u));
+      const auto d = hn::GatherIndex(df, p.depth, index);
+      m = hn::And(hn::RebindMask(df, mi), hn::Gt(d, zero));  // NaN fails the test
+      const auto sdf = hn::Mul(hn::Sub(d, pcz), hn::Sqrt(hn::MulAdd(xn, xn, hn::MulAdd(yn, yn, one))));
+      const auto behind = hn::Max(hn::Set(df, p.trunc), hn::Mul(hn::Set(df, p.behind_k), hn::Mul(d, d)));
+      m = hn::And(m, hn::Ge(sdf, hn::Neg(behind)));
+      if (hn::AllFalse(df, m)) continue;
+      const auto t_new = hn::Max(hn::Neg(one), hn::Min(one, hn::Mul(sdf, inv_trunc)));
+      float* t_ptr = tsdf + k * kSlice + c;
+      uint8_t* w_ptr = weight + k * kSlice + c;
+      const auto t_old = hn::LoadU(df, t_ptr);
+      const auto w_old = hn::ConvertTo(df, hn::PromoteTo(di, hn::LoadU(d8, w_ptr)));
+      // With w_old = 0 the never-observed value (finite) drops out: the first measurement is taken as is.
+      const auto t_avg = hn::Div(hn::MulAdd(t_old, w_old, t_new), hn::Add(w_old, one));
+      const auto w_new = hn::Min(max_w, hn::Add(w_old, one));
+      hn::StoreU(hn::IfThenElse(m, t_avg, t_old), df, t_ptr);
+      hn::StoreU(hn::DemoteTo(d8, hn::ConvertTo(di, hn::IfThenElse(m, w_new, w_old))), d8, w_ptr);
+    }
+  }
+}
+
+void ClaimBricksRow(const BrickClaim& c, const float* depth_row, int v, int cols, std::vector<int>* claimed) {
+  const hn::ScalableTag<float> df;
+  const hn::RebindToSigned<decltype(df)> di;
+  const int n = static_cast<int>(hn::Lanes(df));
+  const auto zero = hn::Zero(df), one = hn::Set(df, 1.0f);
+  const auto trunc = hn::Set(df, c.trunc), inv_voxel = hn::Set(df, c.inv_voxel);
+  const float yn = (static_cast<float>(v) - c.cy) * c.ify;
+  // The ray (camera frame (xn, yn, 1)) in the world: R (xn, yn, 1), its y and z parts fixed for the row.
+  const auto ray_bx = hn::Set(df, c.R[1] * yn + c.R[2]), ray_by = hn::Set(df, c.R[4] * yn + c.R[5]),
+             ray_bz = hn::Set(df, c.R[7] * yn + c.R[8]);
+  const auto lane = hn::Iota(di, 0);
+  const int32_t* touched = reinterpret_cast<const int32_t*>(c.touched);
+  const auto stamp = hn::Set(di, static_cast<int32_t>(c.stamp));
+  const auto window = hn::Set(di, c.n), mask = hn::Set(di, c.mask), nb = hn::Set(di, c.nb);
+  HWY_ALIGN int32_t found[hn::MaxLanes(di)];
+  const int span = n * c.pixel_step;
+  for (int u0 = 0; u0 < cols; u0 += span) {
+    const auto u = hn::Add(hn::Set(di, u0), hn::Mul(lane, hn::Set(di, c.pixel_step)));
+    const auto in_row = hn::Lt(u, hn::Set(di, cols));
+    const auto d = hn::GatherIndex(df, depth_row, hn::IfThenElseZero(in_row, u));  // pixel 0 past the row
+    auto valid = hn::And(hn::RebindMask(df, in_row), hn::Gt(d, zero));  // NaN and missing (0) fail
+    if (hn::AllFalse(df, valid)) continue;
+    const auto xn = hn::Mul(hn::Sub(hn::ConvertTo(df, u), hn::Set(df, c.cx)), hn::Set(df, c.ifx));
+    const auto rx = hn::MulAdd(hn::Set(df, c.R[0]), xn, ray_bx), ry = hn::MulAdd(hn::Set(df, c.R[3]), xn, ray_by),
+               rz = hn::MulAdd(hn::Set(df, c.R[6]), xn, ray_bz);
+    const auto behind = hn::Max(trunc, hn::Mul(hn::Set(df, c.behind_k), hn::Mul(d, d)));
+    const auto band = hn::Add(trunc, behind);
+    const auto length = hn::Mul(band, hn::Sqrt(hn::MulAdd(xn, xn, hn::Set(df, yn * yn + 1.0f))));
+    const auto samples = hn::Add(hn::ConvertTo(di, hn::Div(length, hn::Set(df, c.half_brick_m))), hn::Set(di, 2));
+    const auto dz = hn::Div(band, hn::ConvertTo(df, hn::Sub(samples, hn::Set(di, 1))));
+    const auto start = hn::Sub(d, trunc);
+    const int most = hn::GetLane(hn::MaxOfLanes(di, hn::IfThenElseZero(hn::RebindMask(di, valid), samples)));
+    for (int s = 0; s < most; ++s) {
+      const auto active = hn::And(hn::RebindMask(di, valid), hn::Lt(hn::Set(di, s), samples));
+      const auto along = hn::MulAdd(hn::Set(df, static_cast<float>(s)), dz, start);
+      const auto gx = hn::ConvertTo(di, hn::Floor(hn::Mul(hn::MulAdd(rx, along, hn::Set(df, c.C[0])), inv_voxel)));
+      const auto gy = hn::ConvertTo(di, hn::Floor(hn::Mul(hn::MulAdd(ry, along, hn::Set(df, c.C[1])), inv_voxel)));
+      const auto gz = hn::ConvertTo(di, hn::Floor(hn::Mul(hn::MulAdd(rz, along, hn::Set(df, c.C[2])), inv_voxel)));
+      // Inside the window: 0 <= g - origin < n per axis, as one unsigned compare each (TsdfVolume::inWindow).
+      auto inside = [&](hn::Vec<decltype(di)> g, int32_t o) {
+        const auto rel = hn::Sub(g, hn::Set(di, o));
+        return hn::And(hn::Gt(rel, hn::Set(di, -1)), hn::Lt(rel, window));
+      };
+      const auto ok = hn::And(active, hn::And(inside(gx, c.origin[0]), hn::And(inside(gy, c.origin[1]), inside(gz, c.origin[2]))));
+      if (hn::AllFalse(di, ok)) continue;
+      auto brick = [&](hn::Vec<decltype(di)> g) { return hn::ShiftRight<3>(hn::And(g, mask)); };
+      const auto ti = hn::IfThenElseZero(ok, hn::Add(hn::Mul(hn::Add(hn::Mul(brick(gz), nb), brick(gy)), nb), brick(gx)));
+      const auto seen = hn::GatherIndex(di, touched, ti);  // entry 0 where not ok
+      const auto fresh = hn::And(ok, hn::Ne(seen, stamp));
+      if (hn::AllFalse(di, fresh)) continue;
+      const size_t k = hn::CompressStore(ti, fresh, di, found);
+      for (size_t i = 0; i < k; ++i) {
+        uint32_t* entry = c.touched + found[i];
+        if (__atomic_exchange_n(entry, c.stamp, __ATOMIC_RELAXED) != c.stamp) claimed->push_back(found[i]);
       }
     }
+  }
 }
 
 int AccumulateIcpBatch(const IcpBatch& r, float* sums, int* overlap) {
@@ -395,6 +467,7 @@ namespace stm {
 namespace fusion_kernels {
 
 HWY_EXPORT(UpdateBrick);
+HWY_EXPORT(ClaimBricksRow);
 HWY_EXPORT(AccumulateIcpBatch);
 HWY_EXPORT(MarchRow);
 HWY_EXPORT(NormalRow);
@@ -405,6 +478,10 @@ int accumulateIcpBatch(const IcpBatch& batch, float* sums, int* overlap) {
 
 int marchRow(const RayMarch& m, const RayRow& row, const float* hint, int width, float* t, float* xyz) {
   return HWY_DYNAMIC_DISPATCH(MarchRow)(m, row, hint, width, t, xyz);
+}
+
+void claimBricksRow(const BrickClaim& c, const float* depth_row, int v, int cols, std::vector<int>* claimed) {
+  HWY_DYNAMIC_DISPATCH(ClaimBricksRow)(c, depth_row, v, cols, claimed);
 }
 
 void updateBrick(const BrickUpdate& p, const float* wx, const float* wy, const float* wz, float* tsdf,

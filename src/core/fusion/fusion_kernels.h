@@ -1,9 +1,11 @@
-// The TSDF integration's voxel update, vectorised with Highway over one brick row (8 voxels a vector) and
-// picked at run time, like the SAD matcher's kernels (sad_kernels.h). Private to tsdf_volume.cpp.
+// The TSDF integration's brick claims and voxel update (a z slice of a brick, whole vectors at a time), the
+// ICP sums, the ray march and the normals, vectorised with Highway and picked at run time, like the SAD
+// matcher's kernels (sad_kernels.h). Private to the fusion's sources.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 namespace stm {
 namespace fusion_kernels {
@@ -19,6 +21,23 @@ struct BrickUpdate {
   // at -1): behind_k = the noise model's k times the sigmas kept (0: trunc alone, KinFu's).
   float behind_k = 0.0f;
 };
+
+// TsdfVolume::integrate's first step for one image row: the bricks along each measurement's band, from a
+// truncation in front to the band behind (behind_k as BrickUpdate's), sampled no farther apart along the
+// ray than half a brick, every `pixel_step`-th pixel. A brick whose touched[] entry is not yet `stamp` is
+// claimed (the entry swapped to stamp, atomically: rows run on several threads) and its table index
+// appended to *claimed. A vector of pixels at a time: the scalar loop took a third of the integration.
+struct BrickClaim {
+  float R[9], C[3];             // world <- camera rotation (row major), camera centre in the world
+  float ifx, ify, cx, cy;       // the depth image's camera: 1 / fx, 1 / fy, principal point
+  float inv_voxel, trunc, behind_k, half_brick_m;
+  int32_t origin[3];            // the window's first global voxel index per axis
+  int32_t n, mask, nb;          // voxels per side of the window, n - 1 (n a power of two), bricks per side
+  uint32_t* touched;            // per table index: the frame stamp of the last claim
+  uint32_t stamp;
+  int pixel_step;
+};
+void claimBricksRow(const BrickClaim& c, const float* depth_row, int v, int cols, std::vector<int>* claimed);
 
 // One 8^3 brick: voxel centres wx[i], wy[j], wz[k] (world, m), tsdf and weight in x-fastest order. Each
 // voxel that sees a measurement in front of it (or less than the band behind it) takes the projective

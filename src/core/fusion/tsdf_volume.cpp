@@ -144,40 +144,37 @@ int TsdfVolume::integrate(const cv::Mat& depth_m, const PinholeCamera& camera,
   const float trunc = static_cast<float>(truncation_m_);
   const float brick_m = static_cast<float>(kBrickSide * voxel_m_);
 
-  // 1. Bricks along each measurement's truncation band. Every second pixel and row: at 3.5 m a pixel step
-  // of two is about 1 cm, far below a brick's 4.7 cm. Rows are split over threads; a brick is claimed once
-  // by whichever thread swaps this frame's stamp in first, and only new bricks are allocated serially.
+  // 1. Bricks along each measurement's truncation band (fusion_kernels::claimBricksRow). Every second
+  // pixel and row: at 3.5 m a pixel step of two is about 1 cm, far below a brick's 4.7 cm. Rows are split
+  // over threads; a brick is claimed once by whichever thread swaps this frame's stamp in first, and only
+  // new bricks are allocated serially.
   const int stripes = std::max(1, cv::getNumThreads()) * 4;
   std::vector<std::vector<int>> claimed(stripes);
-  const float ifx = static_cast<float>(1.0 / camera.fx), ify = static_cast<float>(1.0 / camera.fy);
-  const float cx = static_cast<float>(camera.cx), cy = static_cast<float>(camera.cy);
-  const uint32_t stamp = frame_stamp_;
+  fusion_kernels::BrickClaim claim;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) claim.R[3 * r + c] = R_wc(r, c);
+    claim.C[r] = C_w[r];
+    claim.origin[r] = origin_[r];
+  }
+  claim.ifx = static_cast<float>(1.0 / camera.fx);
+  claim.ify = static_cast<float>(1.0 / camera.fy);
+  claim.cx = static_cast<float>(camera.cx);
+  claim.cy = static_cast<float>(camera.cy);
+  claim.inv_voxel = inv_voxel;
+  claim.trunc = trunc;
+  claim.behind_k = static_cast<float>(behind_k);
+  claim.half_brick_m = 0.5f * brick_m;
+  claim.n = n_;
+  claim.mask = mask_;
+  claim.nb = nb_;
+  claim.touched = touched_.data();
+  claim.stamp = frame_stamp_;
+  claim.pixel_step = 2;
   cv::parallel_for_(cv::Range(0, stripes), [&](const cv::Range& range) {
     for (int stripe = range.start; stripe < range.end; ++stripe) {
-      std::vector<int>& mine = claimed[stripe];
       const int v0 = (depth_m.rows * stripe / stripes) & ~1, v1 = depth_m.rows * (stripe + 1) / stripes;
-      for (int v = v0; v < v1; v += 2) {
-        const float* d_row = depth_m.ptr<float>(v);
-        for (int u = 0; u < depth_m.cols; u += 2) {
-          const float d = d_row[u];
-          if (!(d > 0.0f)) continue;
-          const Eigen::Vector3f ray_w = R_wc * Eigen::Vector3f((u - cx) * ifx, (v - cy) * ify, 1.0f);
-          // From a truncation in front to the band behind, samples no farther apart along the ray than half
-          // a brick.
-          const float behind = std::max(trunc, static_cast<float>(behind_k) * d * d);
-          const float band_length = (trunc + behind) * ray_w.norm();
-          const int samples = static_cast<int>(band_length / (0.5f * brick_m)) + 2;
-          const float dz = (trunc + behind) / (samples - 1);
-          for (int s = 0; s < samples; ++s) {
-            const Eigen::Vector3f p = (C_w + ray_w * (d - trunc + s * dz)) * inv_voxel;
-            const Eigen::Vector3i g(fastFloor(p.x()), fastFloor(p.y()), fastFloor(p.z()));
-            if (!inWindow(g)) continue;
-            const int ti = tableIndex(g);
-            if (__atomic_load_n(&touched_[ti], __ATOMIC_RELAXED) == stamp) continue;
-            if (__atomic_exchange_n(&touched_[ti], stamp, __ATOMIC_RELAXED) != stamp) mine.push_back(ti);
-          }
-        }
-      }
+      for (int v = v0; v < v1; v += 2)
+        fusion_kernels::claimBricksRow(claim, depth_m.ptr<float>(v), v, depth_m.cols, &claimed[stripe]);
     }
   });
   for (const std::vector<int>& list : claimed)
@@ -201,8 +198,8 @@ int TsdfVolume::integrate(const cv::Mat& depth_m, const PinholeCamera& camera,
   }
   update.fx = fx;
   update.fy = fy;
-  update.cx = cx;
-  update.cy = cy;
+  update.cx = claim.cx;
+  update.cy = claim.cy;
   update.depth = depth_m.ptr<float>(0);
   update.cols = cols;
   update.rows = rows;
