@@ -18,6 +18,15 @@ const float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 inline bool isValidVertex(const cv::Vec3f& v) { return !std::isnan(v[0]); }
 
+// body(y) for rows 0..rows-1 on all cores (OpenCV's pool). The pyramid's passes are each 0.1-0.4 ms of
+// memory-bound work a 640x480 frame; together on one core they were a third of the preprocessing.
+template <typename Body>
+void parallelRows(int rows, const Body& body) {
+  cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
+    for (int y = band.start; y < band.end; ++y) body(y);
+  });
+}
+
 // The difference along one image axis at c: central (next - previous) where both neighbours are within the
 // edge length and neither is more than twice as far as the other, else one-sided towards the nearer one
 // (across a depth edge, the neighbour on c's own surface); false when neither qualifies.
@@ -52,12 +61,12 @@ void sanitizeDepth(const cv::Mat& depth_m, double min_depth_m, double max_depth_
   CV_Assert(depth_m.type() == CV_32FC1);
   clean_m->create(depth_m.size(), CV_32FC1);
   const float lo = static_cast<float>(min_depth_m), hi = static_cast<float>(max_depth_m);
-  for (int y = 0; y < depth_m.rows; ++y) {
+  parallelRows(depth_m.rows, [&](int y) {
     const float* in = depth_m.ptr<float>(y);
     float* out = clean_m->ptr<float>(y);
     // NaN fails both comparisons, so it lands on 0 too.
     for (int x = 0; x < depth_m.cols; ++x) out[x] = (in[x] >= lo && in[x] <= hi) ? in[x] : 0.0f;
-  }
+  });
 }
 
 void bilateralFilterDepth(const cv::Mat& depth_m, int radius_px, double sigma_space_px, double sigma_depth_m,
@@ -71,7 +80,7 @@ void downsampleDepth(const cv::Mat& depth_m, double sigma_depth_m, cv::Mat* half
   CV_Assert(depth_m.type() == CV_32FC1);
   half_m->create(depth_m.rows / 2, depth_m.cols / 2, CV_32FC1);
   const float gate = static_cast<float>(3.0 * sigma_depth_m);
-  for (int y = 0; y < half_m->rows; ++y) {
+  parallelRows(half_m->rows, [&](int y) {
     const float* r0 = depth_m.ptr<float>(2 * y);
     const float* r1 = depth_m.ptr<float>(2 * y + 1);
     float* out = half_m->ptr<float>(y);
@@ -88,14 +97,14 @@ void downsampleDepth(const cv::Mat& depth_m, double sigma_depth_m, cv::Mat* half
       }
       out[x] = n ? sum / n : 0.0f;
     }
-  }
+  });
 }
 
 void computeVertexMap(const cv::Mat& depth_m, const PinholeCamera& camera, cv::Mat* vertices) {
   vertices->create(depth_m.size(), CV_32FC3);
   const float ifx = static_cast<float>(1.0 / camera.fx), ify = static_cast<float>(1.0 / camera.fy);
   const float cx = static_cast<float>(camera.cx), cy = static_cast<float>(camera.cy);
-  for (int y = 0; y < depth_m.rows; ++y) {
+  parallelRows(depth_m.rows, [&](int y) {
     const float* d = depth_m.ptr<float>(y);
     cv::Vec3f* v = vertices->ptr<cv::Vec3f>(y);
     const float ry = (y - cy) * ify;
@@ -105,7 +114,7 @@ void computeVertexMap(const cv::Mat& depth_m, const PinholeCamera& camera, cv::M
       else
         v[x] = cv::Vec3f(kNaN, kNaN, kNaN);
     }
-  }
+  });
 }
 
 
@@ -176,10 +185,21 @@ void packSurface(const SurfaceLevel& level, int stride, PackedSurface* out) {
   out->data.resize(static_cast<size_t>(6) * out->padded);
   float* p[6];
   for (int i = 0; i < 6; ++i) p[i] = out->data.data() + static_cast<size_t>(i) * out->padded;
-  int n = 0;
-  for (int y = 0; y < rows; y += stride) {
-    const cv::Vec3f* v = level.vertices.ptr<cv::Vec3f>(y);
-    const cv::Vec3f* nn = level.normals.ptr<cv::Vec3f>(y);
+  // Two passes on all cores: each sampled row's count of pixels with a normal, then each row writes from
+  // the sum of the counts before it (the same order as one pass row by row).
+  const int sampled_rows = (rows + stride - 1) / stride;
+  std::vector<int> start(sampled_rows + 1, 0);
+  parallelRows(sampled_rows, [&](int r) {
+    const cv::Vec3f* nn = level.normals.ptr<cv::Vec3f>(r * stride);
+    int count = 0;
+    for (int x = 0; x < cols; x += stride) count += !std::isnan(nn[x][0]);
+    start[r + 1] = count;
+  });
+  for (int r = 0; r < sampled_rows; ++r) start[r + 1] += start[r];
+  parallelRows(sampled_rows, [&](int r) {
+    const cv::Vec3f* v = level.vertices.ptr<cv::Vec3f>(r * stride);
+    const cv::Vec3f* nn = level.normals.ptr<cv::Vec3f>(r * stride);
+    int n = start[r];
     for (int x = 0; x < cols; x += stride) {
       if (std::isnan(nn[x][0])) continue;
       for (int c = 0; c < 3; ++c) {
@@ -188,7 +208,8 @@ void packSurface(const SurfaceLevel& level, int stride, PackedSurface* out) {
       }
       ++n;
     }
-  }
+  });
+  const int n = start[sampled_rows];
   out->count = n;
   for (int i = n; i < n + fusion_kernels::kIcpBatchPadding; ++i)
     for (int c = 0; c < 6; ++c) p[c][i] = c == 3 ? kNaN : 0.0f;
@@ -210,10 +231,14 @@ void DepthPyramid::build(const cv::Mat& depth_m, const PinholeCamera& camera, co
   // FusionConfig::icp_vertices_from_raw_depth: ICP's finest points unfiltered, their normals filtered.
   if (config.icp_vertices_from_raw_depth) computeVertexMap(raw_, levels_[0].camera, &levels_[0].vertices);
   const cv::Mat& n0 = levels_[0].normals;
-  for (int y = 0; y < n0.rows; ++y) {
+  std::vector<int> valid_in(n0.rows, 0);
+  parallelRows(n0.rows, [&](int y) {
     const cv::Vec3f* n = n0.ptr<cv::Vec3f>(y);
-    for (int x = 0; x < n0.cols; ++x) valid_count_ += isValidVertex(n[x]);
-  }
+    int count = 0;
+    for (int x = 0; x < n0.cols; ++x) count += isValidVertex(n[x]);
+    valid_in[y] = count;
+  });
+  for (int c : valid_in) valid_count_ += c;
   for (int i = 0; i < kPyramidLevels; ++i) packSurface(levels_[i], i == 0 ? config.icp_fine_stride : 1, &packed_[i]);
 }
 
