@@ -9,9 +9,9 @@
 // to cyan (hues 60-180), so many such pixels appear only if a cloud is drawn (the background is dark grey,
 // the images grey); the head's RobotModel (its URDF, the tf from robot_state_publisher on the bag's joint
 // states) has an azure camera bar (hue 213), a hue nothing else in the view has.
-#include <sys/stat.h>
 
 #include <cstdlib>
+#include <filesystem>
 #include <string>
 
 #include <set>
@@ -65,7 +65,10 @@ std::string resultsDir() {
   const char* env = std::getenv("ROS_TEST_RESULTS_DIR");
   std::string base = env ? env : std::string(std::getenv("HOME") ? std::getenv("HOME") : "/tmp") + "/.ros/test_results";
   base += "/stereo_terrain_mapping";
-  ::mkdir(base.c_str(), 0755);
+  // With its parents: on a fresh machine under catkin's run_tests nothing has made ~/.ros/test_results
+  // yet, and import could not write the screenshot there (every attempt failed, the test with it).
+  std::error_code ignored;
+  std::filesystem::create_directories(base, ignored);
   return base;
 }
 
