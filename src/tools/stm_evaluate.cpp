@@ -97,8 +97,12 @@ class Evaluator {
                                                                [this](const diagnostic_msgs::DiagnosticArrayConstPtr& m) {
       for (const auto& s : m->status)
         for (const auto& kv : s.values)
-          if (kv.key == "last frame ms" || kv.key == "last update ms")
-            timings_[s.name].push_back(std::atof(kv.value.c_str()));
+          if (kv.key == "last frame ms" || kv.key == "last update ms") {
+            // 0 until a stage has done its first frame: at a fast replay the first diagnostics came
+            // before the terrain's first map and pulled its median to 0 ms.
+            const double ms = std::atof(kv.value.c_str());
+            if (ms > 0.0) timings_[s.name].push_back(ms);
+          }
     });
   }
 
