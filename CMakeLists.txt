@@ -115,6 +115,7 @@ target_compile_options(stm_core PRIVATE -fno-trapping-math -fno-math-errno)
 # baseline matchers, the PTU simulator. Tools, tests and benchmarks link it; the nodelets do not.
 add_library(stm_eval
   src/core/calibration/calibration_scene.cpp
+  src/core/common/simd_targets.cpp
   src/core/common/trajectory_io.cpp
   src/core/fusion/depth_sequence.cpp
   src/core/ptu/compensation_simulation.cpp
@@ -133,7 +134,7 @@ add_library(stm_eval
   src/core/synthetic/value_noise.cpp
   src/core/terrain/terrain_metrics.cpp
 )
-target_link_libraries(stm_eval PUBLIC stm_core PRIVATE yaml-cpp)
+target_link_libraries(stm_eval PUBLIC stm_core PRIVATE hwy::hwy yaml-cpp)
 target_compile_options(stm_eval PRIVATE -fno-semantic-interposition)
 
 # The Aravis camera wrapper: ROS-free too, in its own library so that only capture links glib and Aravis.

@@ -3,7 +3,7 @@
 // run on the same depth frames of 7-Scenes redkitchen 0-99: time per frame, and ATE against the dataset's
 // poses (first pose aligned). Prints both and their ratio.
 //
-//   stm_fusion_benchmark [--data DIR] [--frames N] [--repeat R] [--raycast-level L]
+//   stm_fusion_benchmark [--data DIR] [--frames N] [--repeat R] [--raycast-level L] [--simd avx2|sse4|...]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -16,6 +16,7 @@
 #include <opencv2/core/eigen.hpp>
 #include <opencv2/rgbd.hpp>
 
+#include "stereo_terrain_mapping/core/common/simd_targets.h"
 #include "stereo_terrain_mapping/core/fusion/depth_sequence.h"
 #include "stereo_terrain_mapping/core/fusion/kinfu_large_scale.h"
 
@@ -39,17 +40,21 @@ int main(int argc, char** argv) {
   const char* env_data = std::getenv("STM_DATA_DIR");
   std::string data = env_data && *env_data ? env_data : STM_DEFAULT_DATA_DIR;
   int frames = 100, repeat = 1, raycast_level = stm::FusionConfig().raycast_level;
+  std::string simd;  // --simd: our kernels on this target at most (simd_targets.h)
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--data") data = argv[i + 1];
     else if (a == "--frames") frames = std::stoi(argv[i + 1]);
     else if (a == "--repeat") repeat = std::stoi(argv[i + 1]);
     else if (a == "--raycast-level") raycast_level = std::stoi(argv[i + 1]);
+    else if (a == "--simd") simd = argv[i + 1];
     else {
-      std::fprintf(stderr, "usage: stm_fusion_benchmark [--data DIR] [--frames N] [--repeat R] [--raycast-level L]\n");
+      std::fprintf(stderr, "usage: stm_fusion_benchmark [--data DIR] [--frames N] [--repeat R] [--raycast-level L] "
+                   "[--simd TARGET]\n");
       return 2;
     }
   }
+  if (!stm::applySimdOption("stm_fusion_benchmark", simd)) return 2;
   const std::string sequence = data + "/7scenes_redkitchen_0-99";
   if (!std::ifstream(sequence + "/frame-000000.depth.png")) {
     std::fprintf(stderr, "stm_fusion_benchmark: no 7-Scenes sequence at %s: pass --data DIR (or set STM_DATA_DIR) "
@@ -62,8 +67,8 @@ int main(int argc, char** argv) {
   for (int i = 0; i < frames; ++i) depth.push_back(seq.depth(i));
   const std::vector<stm::StampedPose> truth(seq.truth().begin(), seq.truth().begin() + frames);
   const stm::PinholeCamera& cam = seq.camera();
-  std::printf("stm_fusion_benchmark: 7-Scenes redkitchen, %d frames of %dx%d, %d threads\n", frames, cam.width,
-              cam.height, cv::getNumThreads());
+  std::printf("stm_fusion_benchmark: 7-Scenes redkitchen, %d frames of %dx%d, %d threads, our kernels on %s\n",
+              frames, cam.width, cam.height, cv::getNumThreads(), stm::widestSimd().c_str());
 
   for (int r = 0; r < repeat; ++r) {
     // Ours: the whole KinFu LS frame (pyramid, ICP, integration, ray cast), 512^3 over 3 m.

@@ -3,7 +3,7 @@
 // run, on the same inputs, with the same thread count. Prints the median time of each and the ratios to
 // StereoBM, then the accuracy table on the real pairs.
 //
-//   stm_stereo_benchmark [--data ../shared/data] [--runs 30] [--threads N]
+//   stm_stereo_benchmark [--data ../shared/data] [--runs 30] [--threads N] [--simd avx2|sse4|...]
 //                        [--sgm-paths 3|4|8] [--sgm-cost sad|census] [--sgm-p1 COST] [--sgm-p2 COST]
 //                        [--sgm-p2-edge GREY] [--census WxH] [--sgm-subpixel parabola|equiangular]
 #include <algorithm>
@@ -14,6 +14,7 @@
 
 #include <opencv2/core/utility.hpp>
 
+#include "stereo_terrain_mapping/core/common/simd_targets.h"
 #include "stereo_terrain_mapping/core/stereo/disparity_filters.h"
 #include "stereo_terrain_mapping/core/stereo/disparity_metrics.h"
 #include "stereo_terrain_mapping/core/stereo/opencv_matchers.h"
@@ -77,6 +78,7 @@ Pair syntheticPair(int width, int height, double focal) {
 int main(int argc, char** argv) {
   std::string data = "../shared/data";
   int runs = 30, threads = -1;
+  std::string simd;                 // --simd: our kernels on this target at most (simd_targets.h)
   stm::StereoConfig sgm_defaults;  // the semi-global mode's settings, defaults unless asked otherwise
   bool sgm_paths_asked = false;     // else every path count
   for (int i = 1; i + 1 < argc; i += 2) {
@@ -94,9 +96,12 @@ int main(int argc, char** argv) {
     else if (a == "--census") std::sscanf(argv[i + 1], "%dx%d", &sgm_defaults.census_width, &sgm_defaults.census_height);
     else if (a == "--runs") runs = std::stoi(argv[i + 1]);
     else if (a == "--threads") threads = std::stoi(argv[i + 1]);
+    else if (a == "--simd") simd = argv[i + 1];
   }
+  if (!stm::applySimdOption("stm_stereo_benchmark", simd)) return 2;
   if (threads > 0) cv::setNumThreads(threads);
-  std::printf("stereo benchmark: %d threads, median of %d runs\n\n", cv::getNumThreads(), runs);
+  std::printf("stereo benchmark: %d threads, median of %d runs, our kernels on %s\n\n", cv::getNumThreads(), runs,
+              stm::widestSimd().c_str());
 
   std::vector<Pair> pairs = {syntheticPair(640, 480, 400.0), syntheticPair(1024, 768, 640.0)};
   try {

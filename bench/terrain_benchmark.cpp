@@ -4,7 +4,8 @@
 // 5 mm x 5 mm (one voxel column per cell, the centroid's z as the height), then cv::bilateralFilter,
 // cv::Sobel, cv::dilate and cv::GaussianBlur on the height image. Prints both medians and their ratio.
 //
-//   stm_terrain_benchmark [--repeat N] [--threads N]   (threads: OpenCV's pool, both sides)
+//   stm_terrain_benchmark [--repeat N] [--threads N] [--simd avx2|sse4|...]
+//   (threads: OpenCV's pool, both sides; simd: our kernels on that target at most, simd_targets.h)
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -16,6 +17,7 @@
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/point_types.h>
 
+#include "stereo_terrain_mapping/core/common/simd_targets.h"
 #include "stereo_terrain_mapping/core/synthetic/synthetic_sequence.h"
 #include "stereo_terrain_mapping/core/terrain/terrain_mapper.h"
 
@@ -71,8 +73,10 @@ int main(int argc, char** argv) {
       repeat = std::max(1, std::stoi(argv[i + 1]));
     } else if (std::string(argv[i]) == "--threads") {
       cv::setNumThreads(std::max(1, std::stoi(argv[i + 1])));
+    } else if (std::string(argv[i]) == "--simd") {
+      if (!stm::applySimdOption("stm_terrain_benchmark", argv[i + 1])) return 2;
     } else {
-      std::fprintf(stderr, "usage: stm_terrain_benchmark [--repeat N] [--threads N]\n");
+      std::fprintf(stderr, "usage: stm_terrain_benchmark [--repeat N] [--threads N] [--simd TARGET]\n");
       return 2;
     }
   }
@@ -95,9 +99,9 @@ int main(int argc, char** argv) {
     }
   stm::TerrainMapper mapper;
   std::printf("stm_terrain_benchmark: %zu points (stairs, frame %d, 640x480 ground-truth depth) -> %dx%d cells at "
-              "%.0f mm, %d OpenCV threads, median of %d\n",
+              "%.0f mm, %d OpenCV threads, median of %d, our kernels on %s\n",
               points.size(), k, mapper.map().cellsX(), mapper.map().cellsY(), 1000 * mapper.resolutionM(),
-              cv::getNumThreads(), repeat);
+              cv::getNumThreads(), repeat, stm::widestSimd().c_str());
   std::vector<double> ours, fuse, filter, cost, theirs;
   cv::Mat h, c;
   for (int r = 0; r < repeat; ++r) {

@@ -59,7 +59,7 @@ target_link_libraries(test_terrain_ground_truth stm_core)
 stm_add_gtest(test_terrain_cost test/core/test_terrain_cost.cpp)
 target_link_libraries(test_terrain_cost stm_core)
 stm_add_gtest(test_vectorised_filters test/core/test_vectorised_filters.cpp)
-target_link_libraries(test_vectorised_filters stm_core hwy::hwy)  # its dispatch, narrowed per target
+target_link_libraries(test_vectorised_filters stm_core)
 stm_add_gtest(test_ptu_protocol test/core/test_ptu_protocol.cpp)
 target_link_libraries(test_ptu_protocol stm_core)
 stm_add_gtest(test_ptu_compensation test/core/test_ptu_compensation.cpp)

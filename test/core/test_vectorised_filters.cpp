@@ -1,24 +1,27 @@
 // The vectorised filters (Highway kernels and loops written for GCC's vectoriser) against plain one-pixel
 // evaluations of their definitions, on random images with missing pixels, at sizes that are no multiple of
 // any vector width, so that every image has interior vectors, a scalar tail and borders. Each test runs
-// once per instruction set this CPU has (Highway's dispatch, narrowed for the test): another machine's
-// widest one is checked here too.
+// once per instruction set this CPU has (simd_targets.h narrows Highway's dispatch): the code another
+// machine's widest one runs is checked here too.
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
 #include <set>
+#include <string>
 #include <tuple>
+#include <vector>
 
 #include <gtest/gtest.h>
-#include <hwy/targets.h>
 #include <opencv2/core.hpp>
 
 #include "stereo_terrain_mapping/core/common/bilateral_filter.h"
 #include "stereo_terrain_mapping/core/common/pinhole_camera.h"
+#include "stereo_terrain_mapping/core/common/simd_targets.h"
 #include "stereo_terrain_mapping/core/fusion/tsdf_volume.h"
 #include "stereo_terrain_mapping/core/terrain/cost_map.h"
 #include "stereo_terrain_mapping/core/terrain/height_filters.h"
+#include "stereo_terrain_mapping/core/terrain/terrain_mapper.h"
 
 namespace stm {
 namespace {
@@ -41,17 +44,15 @@ cv::Mat randomImage(int rows, int cols, float base, float spread, double holes, 
 // body() once per Highway target the CPU supports, then the dispatch as it was.
 template <typename Body>
 void forEachTarget(const Body& body) {
-  const int64_t supported = hwy::SupportedTargets();
-  int runs = 0;
-  for (int64_t bit = 1; bit != 0 && bit <= supported; bit <<= 1) {
-    if (!(supported & bit)) continue;
-    hwy::SetSupportedTargetsForTest(bit);
-    SCOPED_TRACE(hwy::TargetName(bit));
+  const std::vector<std::string> targets = simdTargets();
+  for (const std::string& name : targets) {
+    ASSERT_TRUE(limitSimd(name));
+    ASSERT_EQ(widestSimd(), name);
+    SCOPED_TRACE(name);
     body();
-    ++runs;
   }
-  hwy::SetSupportedTargetsForTest(0);
-  EXPECT_GE(runs, 1);
+  resetSimd();
+  EXPECT_GE(targets.size(), 1u);
 }
 
 bool sameOrBothMissing(float a, float b, float tolerance) {
@@ -243,6 +244,54 @@ TEST(VectorisedFilters, IntegrationClaimsTheBricksItsSamplingRuleNames) {
     ASSERT_GT(bricks.size(), 200u);  // the floor crosses many bricks: not an empty comparison
     EXPECT_NEAR(claimed, static_cast<double>(bricks.size()), 0.005 * bricks.size() + 2.0);
     EXPECT_EQ(volume.allocatedBricks(), static_cast<size_t>(claimed));
+  });
+}
+
+// The terrain's point kernel (terrain_kernels: transform, cell, noise, buckets compressed per band) gives
+// the same fused heights on every target, and those heights are the plane's: a cloud of 16-byte points
+// (xyz and padding, PCL's layout) on a gentle slope, its count no multiple of a vector.
+TEST(VectorisedFilters, TerrainBucketingFusesTheSameHeightsOnEveryTarget) {
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<float> across(-0.9f, 0.9f), noise(-0.0005f, 0.0005f);
+  const int n = 50003;
+  std::vector<float> cloud(4 * static_cast<size_t>(n));
+  auto plane = [](float x, float y) { return 0.1f * x - 0.05f * y; };
+  for (int i = 0; i < n; ++i) {
+    const float x = 0.5f + across(rng), y = across(rng);
+    cloud[4 * i] = x;
+    cloud[4 * i + 1] = y;
+    cloud[4 * i + 2] = plane(x, y) + noise(rng);
+    cloud[4 * i + 3] = 0.0f;
+  }
+  const Eigen::Isometry3d identity = Eigen::Isometry3d::Identity();
+  cv::Mat first;
+  forEachTarget([&] {
+    TerrainMapper mapper;
+    mapper.update(reinterpret_cast<const uint8_t*>(cloud.data()), n, 4 * sizeof(float), identity,
+                  Eigen::Vector3d(0.0, 0.0, 1.0), identity);
+    const cv::Mat heights = mapper.rawHeights().clone();
+    const int known = cv::countNonZero(heights == heights);
+    ASSERT_GT(known, 40000);  // most of the 360x360 cells the cloud covers
+    double worst_plane = 0.0;
+    for (int y = 0; y < heights.rows; ++y)
+      for (int x = 0; x < heights.cols; ++x) {
+        const float h = heights.at<float>(y, x);
+        if (std::isnan(h)) continue;
+        const Eigen::Vector2d c =
+            mapper.origin() + (Eigen::Vector2d(x, y) + Eigen::Vector2d::Constant(0.5)) * mapper.resolutionM();
+        const float want = plane(static_cast<float>(c.x()), static_cast<float>(c.y()));
+        worst_plane = std::max(worst_plane, static_cast<double>(std::fabs(h - want)));
+      }
+    EXPECT_LT(worst_plane, 0.0015);  // the slope within a 5 mm cell (0.35 mm) and the noise
+    if (first.empty()) {
+      first = heights;
+      return;
+    }
+    int differ = 0;
+    for (int y = 0; y < heights.rows; ++y)
+      for (int x = 0; x < heights.cols; ++x)
+        differ += !sameOrBothMissing(heights.at<float>(y, x), first.at<float>(y, x), 1e-5f);
+    EXPECT_EQ(differ, 0) << "cells fused differently from the widest target's";
   });
 }
 
