@@ -6,16 +6,59 @@
 #include <hwy/highway.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 
 #include "src/core/terrain/terrain_kernels.h"
+
+// Once per translation unit, not per target: the lane indices of a compress of up to 8 lanes, by mask.
+#ifndef STM_TERRAIN_COMPRESS_TABLE_
+#define STM_TERRAIN_COMPRESS_TABLE_
+namespace stm {
+namespace terrain_kernels {
+namespace {
+// Highway 1.0.3's Compress of 8 (or 4) 32-bit lanes builds its 1 KB index table on the stack at every
+// call (a constexpr array without static): with AVX2 the three compresses of each band and block were
+// most of the bucketing, which took 3.4 ms a 300k-point cloud against 1.0 with AVX-512's native compress
+// (stm_terrain_benchmark --simd avx2, 2-core Xeon VM). This one is built once.
+struct CompressTable {
+  alignas(64) int32_t lanes[256][8];
+  CompressTable() {
+    for (int m = 0; m < 256; ++m) {
+      int n = 0;
+      for (int k = 0; k < 8; ++k)
+        if (m & (1 << k)) lanes[m][n++] = k;
+      while (n < 8) lanes[m][n++] = 0;
+    }
+  }
+};
+const CompressTable& compressTable() {
+  static const CompressTable table;
+  return table;
+}
+}  // namespace
+}  // namespace terrain_kernels
+}  // namespace stm
+#endif
 
 HWY_BEFORE_NAMESPACE();
 namespace stm {
 namespace terrain_kernels {
 namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
+
+// The lanes of v where m is set, first, as Compress; for 4 or 8 lanes through compressTable().
+template <class D>
+HWY_INLINE hn::Vec<D> CompressLanes(D d, hn::Vec<D> v, hn::Mask<D> m) {
+  if constexpr (sizeof(hn::TFromD<D>) == 4 && hn::MaxLanes(D()) >= 4 && hn::MaxLanes(D()) <= 8) {
+    uint8_t bits[8] = {0};
+    hn::StoreMaskBits(d, m, bits);
+    return hn::TableLookupLanes(v, hn::SetTableIndices(d, compressTable().lanes[bits[0]]));
+  } else {
+    return hn::Compress(v, m);
+  }
+}
 
 // One vector of points from `base` (lane k at base + k * step bytes).
 template <class DF, class VI>
@@ -82,9 +125,9 @@ size_t BucketBlock(const uint8_t* xyz, const uint8_t* normals, const uint8_t* dr
     // AVX-512, CompressStore is a compress to memory, which is slow on Intel's cores: the bucketing pass of
     // stm_terrain_benchmark took 0.64 ms with it, 0.60 with this (2-core Xeon VM).
     const auto mf = hn::RebindMask(df, m);
-    hn::StoreU(hn::Compress(cell, m), di, out.cell + out.count);
-    hn::StoreU(hn::Compress(qz, mf), df, out.z + out.count);
-    hn::StoreU(hn::Compress(var, mf), df, out.var + out.count);
+    hn::StoreU(CompressLanes(di, cell, m), di, out.cell + out.count);
+    hn::StoreU(CompressLanes(df, qz, mf), df, out.z + out.count);
+    hn::StoreU(CompressLanes(df, var, mf), df, out.var + out.count);
     out.count += hn::CountTrue(di, m);
   }
   return steep;
