@@ -7,6 +7,7 @@
 
 #include <limits>
 
+#include "src/core/common/compress-inl.h"
 #include "src/core/fusion/fusion_kernels.h"
 
 HWY_BEFORE_NAMESPACE();
@@ -138,7 +139,8 @@ void ClaimBricksRow(const BrickClaim& c, const float* depth_row, int v, int cols
       const auto seen = hn::GatherIndex(di, touched, ti);  // entry 0 where not ok
       const auto fresh = hn::And(ok, hn::Ne(seen, stamp));
       if (hn::AllFalse(di, fresh)) continue;
-      const size_t k = hn::CompressStore(ti, fresh, di, found);
+      hn::Store(simd::HWY_NAMESPACE::CompressLanes(di, ti, fresh), di, found);  // compress-inl.h says why
+      const size_t k = hn::CountTrue(di, fresh);
       for (size_t i = 0; i < k; ++i) {
         uint32_t* entry = c.touched + found[i];
         if (__atomic_exchange_n(entry, c.stamp, __ATOMIC_RELAXED) != c.stamp) claimed->push_back(found[i]);

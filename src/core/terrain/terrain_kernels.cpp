@@ -6,59 +6,18 @@
 #include <hwy/highway.h>
 
 #include <algorithm>
-#include <cstdint>
 #include <cstring>
 #include <limits>
 
+#include "src/core/common/compress-inl.h"
 #include "src/core/terrain/terrain_kernels.h"
-
-// Once per translation unit, not per target: the lane indices of a compress of up to 8 lanes, by mask.
-#ifndef STM_TERRAIN_COMPRESS_TABLE_
-#define STM_TERRAIN_COMPRESS_TABLE_
-namespace stm {
-namespace terrain_kernels {
-namespace {
-// Highway 1.0.3's Compress of 8 (or 4) 32-bit lanes builds its 1 KB index table on the stack at every
-// call (a constexpr array without static): with AVX2 the three compresses of each band and block were
-// most of the bucketing, which took 3.4 ms a 300k-point cloud against 1.0 with AVX-512's native compress
-// (stm_terrain_benchmark --simd avx2, 2-core Xeon VM). This one is built once.
-struct CompressTable {
-  alignas(64) int32_t lanes[256][8];
-  CompressTable() {
-    for (int m = 0; m < 256; ++m) {
-      int n = 0;
-      for (int k = 0; k < 8; ++k)
-        if (m & (1 << k)) lanes[m][n++] = k;
-      while (n < 8) lanes[m][n++] = 0;
-    }
-  }
-};
-const CompressTable& compressTable() {
-  static const CompressTable table;
-  return table;
-}
-}  // namespace
-}  // namespace terrain_kernels
-}  // namespace stm
-#endif
 
 HWY_BEFORE_NAMESPACE();
 namespace stm {
 namespace terrain_kernels {
 namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
-
-// The lanes of v where m is set, first, as Compress; for 4 or 8 lanes through compressTable().
-template <class D>
-HWY_INLINE hn::Vec<D> CompressLanes(D d, hn::Vec<D> v, hn::Mask<D> m) {
-  if constexpr (sizeof(hn::TFromD<D>) == 4 && hn::MaxLanes(D()) >= 4 && hn::MaxLanes(D()) <= 8) {
-    uint8_t bits[8] = {0};
-    hn::StoreMaskBits(d, m, bits);
-    return hn::TableLookupLanes(v, hn::SetTableIndices(d, compressTable().lanes[bits[0]]));
-  } else {
-    return hn::Compress(v, m);
-  }
-}
+using simd::HWY_NAMESPACE::CompressLanes;  // compress-inl.h: not Highway 1.0.3's per-call table
 
 // One vector of points from `base` (lane k at base + k * step bytes).
 template <class DF, class VI>
