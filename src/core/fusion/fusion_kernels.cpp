@@ -93,7 +93,7 @@ void ClaimBricksRow(const BrickClaim& c, const float* depth_row, int v, int cols
   const hn::ScalableTag<float> df;
   const hn::RebindToSigned<decltype(df)> di;
   const int n = static_cast<int>(hn::Lanes(df));
-  const auto zero = hn::Zero(df), one = hn::Set(df, 1.0f);
+  const auto zero = hn::Zero(df);
   const auto trunc = hn::Set(df, c.trunc), inv_voxel = hn::Set(df, c.inv_voxel);
   const float yn = (static_cast<float>(v) - c.cy) * c.ify;
   // The ray (camera frame (xn, yn, 1)) in the world: R (xn, yn, 1), its y and z parts fixed for the row.
