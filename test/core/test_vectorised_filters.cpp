@@ -14,11 +14,13 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
+#include <opencv2/core/utility.hpp>
 
 #include "stereo_terrain_mapping/core/common/bilateral_filter.h"
 #include "stereo_terrain_mapping/core/common/pinhole_camera.h"
 #include "stereo_terrain_mapping/core/common/simd_targets.h"
 #include "stereo_terrain_mapping/core/fusion/tsdf_volume.h"
+#include "stereo_terrain_mapping/core/stereo/sad_matcher.h"
 #include "stereo_terrain_mapping/core/terrain/cost_map.h"
 #include "stereo_terrain_mapping/core/terrain/height_filters.h"
 #include "stereo_terrain_mapping/core/terrain/terrain_mapper.h"
@@ -293,6 +295,78 @@ TEST(VectorisedFilters, TerrainBucketingFusesTheSameHeightsOnEveryTarget) {
         differ += !sameOrBothMissing(heights.at<float>(y, x), first.at<float>(y, x), 1e-5f);
     EXPECT_EQ(differ, 0) << "cells fused differently from the widest target's";
   });
+}
+
+// The SAD matcher's definition (sad_matcher.h), one pixel at a time on prefiltered images: the window's
+// sum of |L - R| with replicated borders for each disparity of the range, the largest disparity among the
+// lowest costs, none at the range's ends, none that fails the uniqueness ratio, none left of the last
+// disparity; the equiangular (V) fit between the costs on either side.
+float sadAt(const cv::Mat& l, const cv::Mat& r, const StereoConfig& c, int x, int y) {
+  const int d0 = c.min_disparity, nd = c.num_disparities, half = c.window_size / 2;
+  if (x < d0 + nd - 1) return kNaN;
+  std::vector<int> cost(nd, 0);
+  for (int k = 0; k < nd; ++k)
+    for (int dy = -half; dy <= half; ++dy)
+      for (int dx = -half; dx <= half; ++dx) {
+        const int yy = std::clamp(y + dy, 0, l.rows - 1), xx = std::clamp(x + dx, 0, l.cols - 1);
+        cost[k] += std::abs(l.at<uint8_t>(yy, xx) - r.at<uint8_t>(yy, std::clamp(xx - d0 - k, 0, l.cols - 1)));
+      }
+  int best = 0;
+  for (int k = 1; k < nd; ++k)
+    if (cost[k] <= cost[best]) best = k;
+  if (best == 0 || best == nd - 1) return kNaN;
+  if (c.uniqueness_ratio > 0)
+    for (int k = 0; k < nd; ++k)
+      if (std::abs(k - best) > 1 && cost[k] * 100 <= cost[best] * (100 + c.uniqueness_ratio)) return kNaN;
+  const float below = static_cast<float>(cost[best - 1]), above = static_cast<float>(cost[best + 1]);
+  const float rise = std::max(below, above) - static_cast<float>(cost[best]);
+  const float offset = rise > 0.0f ? 0.5f * (above - below) / rise : 0.0f;
+  return static_cast<float>(d0 + best) - offset;
+}
+
+TEST(VectorisedFilters, SadMatcherMatchesItsDefinition) {
+  // Ranges of 1 to 8 vectors on each target, windows of 5 to 11, with and without the uniqueness ratio;
+  // edge images (0..62) of a textured scene at a disparity that varies across the image.
+  const int threads = cv::getNumThreads();
+  forEachTarget([&] {
+    int compared = 0;
+    for (int trial = 0; trial < 6; ++trial) {
+      StereoConfig c;
+      c.min_disparity = 3 * trial;
+      c.num_disparities = 16 * (1 + trial + (trial > 3 ? trial : 0));
+      c.window_size = 5 + 2 * (trial % 4);
+      c.uniqueness_ratio = trial % 2 ? 5 : 0;
+      const int rows = 23 + 3 * trial, cols = c.min_disparity + c.num_disparities + 37 + 11 * trial;
+      std::mt19937 rng(40 + trial);
+      cv::Mat l(rows, cols, CV_8UC1), r(rows, cols, CV_8UC1);
+      cv::randu(l, 0, 63);
+      for (int y = 0; y < rows; ++y)
+        for (int x = 0; x < cols; ++x) {
+          const int d = c.min_disparity + 1 + (c.num_disparities - 3) * (x + y) / (rows + cols);
+          r.at<uint8_t>(y, x) = cv::saturate_cast<uint8_t>(l.at<uint8_t>(y, std::min(cols - 1, x + d)) +
+                                                           static_cast<int>(rng() % 5) - 2);
+        }
+      cv::min(r, 62, r);
+      for (const int t : {1, 2}) {
+        cv::setNumThreads(t);
+        SadMatcher matcher(c);
+        cv::Mat got;
+        matcher.compute(l, r, got);
+        int differ = 0, found = 0;
+        for (int y = 0; y < rows; ++y)
+          for (int x = 0; x < cols; ++x) {
+            const float want = sadAt(l, r, c, x, y);
+            differ += !sameOrBothMissing(got.at<float>(y, x), want, 1e-4f);
+            found += !std::isnan(want);
+          }
+        EXPECT_EQ(differ, 0) << c.num_disparities << " disparities from " << c.min_disparity << ", window "
+                             << c.window_size << ", uniqueness " << c.uniqueness_ratio << ", " << t << " threads";
+        compared += found;
+      }
+    }
+    EXPECT_GT(compared, 5000);
+  });
+  cv::setNumThreads(threads);
 }
 
 }  // namespace

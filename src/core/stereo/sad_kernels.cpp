@@ -23,32 +23,171 @@ namespace hn = hwy::HWY_NAMESPACE;
 using D16 = hn::CappedTag<uint16_t, 16>;
 using D32 = hn::CappedTag<uint16_t, 32>;
 
-// colsum[c][d'] += |la[c] - ra[c + d']| - |ls[c] - rs[c + d']| for one column c.
+#if HWY_TARGET != HWY_SCALAR  // one lane: no halves
+// The change of two vectors' column sums when a row enters and one leaves, |la - ra| - |ls - rs| (va, vs:
+// la and ls broadcast; ra, rs: the candidates' right pixels), widened into lo and hi. The change is within
+// +-126 (the edge images are 0..2 cap), so it is taken in 8-bit lanes, two vectors at once, and widened
+// once: 6 fewer operations per pair than widening each absolute difference first.
+template <class D, class V8>
+HWY_INLINE void ColumnChangePair(D d, V8 va, V8 vs, const uint8_t* ra, const uint8_t* rs, hn::Vec<D>* lo,
+                                 hn::Vec<D>* hi) {
+  const hn::Repartition<uint8_t, D> d8x2;
+  const hn::Repartition<int8_t, D> di8x2;
+  const hn::Rebind<int8_t, D> di8;
+  const hn::RebindToSigned<D> di16;
+  const auto a = hn::LoadU(d8x2, ra), s = hn::LoadU(d8x2, rs);
+  const auto change = hn::BitCast(di8x2, hn::Sub(hn::Sub(hn::Max(va, a), hn::Min(va, a)),
+                                                 hn::Sub(hn::Max(vs, s), hn::Min(vs, s))));
+  *lo = hn::BitCast(d, hn::PromoteTo(di16, hn::LowerHalf(di8, change)));
+  *hi = hn::BitCast(d, hn::PromoteTo(di16, hn::UpperHalf(di8, change)));
+}
+#endif
+
+// One vector of column c's sums (cs) updated by the rows entering (la, ra) and leaving (ls, rs); either
+// pair may be null.
+template <class D>
+HWY_INLINE hn::Vec<D> UpdateColumnVector(D d, const uint8_t* la, const uint8_t* ra, const uint8_t* ls,
+                                         const uint8_t* rs, int c, int j, uint16_t* cs) {
+  const hn::Rebind<uint8_t, D> d8;
+  auto v = hn::LoadU(d, cs + j);
+  if (la) {
+    const auto lv = hn::Set(d, static_cast<uint16_t>(la[c]));
+    const auto r = hn::PromoteTo(d, hn::LoadU(d8, ra + c + j));
+    v = hn::Add(v, hn::Sub(hn::Max(lv, r), hn::Min(lv, r)));
+  }
+  if (ls) {
+    const auto lv = hn::Set(d, static_cast<uint16_t>(ls[c]));
+    const auto r = hn::PromoteTo(d, hn::LoadU(d8, rs + c + j));
+    v = hn::Sub(v, hn::Sub(hn::Max(lv, r), hn::Min(lv, r)));
+  }
+  hn::StoreU(v, d, cs + j);
+  return v;
+}
+
+// colsum[c][d'] += |la[c] - ra[c + d']| - |ls[c] - rs[c + d']| for one column c (la/ra or ls/rs may be
+// null).
 template <class D>
 HWY_INLINE void UpdateColumn(D d, const uint8_t* la, const uint8_t* ra, const uint8_t* ls, const uint8_t* rs, int c,
                              int nd, uint16_t* cs) {
-  const hn::Rebind<uint8_t, D> d8;
   const int n = static_cast<int>(hn::Lanes(d));
-  const auto lva = hn::Set(d, static_cast<uint16_t>(la ? la[c] : 0));
-  const auto lvs = hn::Set(d, static_cast<uint16_t>(ls ? ls[c] : 0));
-  for (int j = 0; j < nd; j += n) {
-    auto v = hn::LoadU(d, cs + j);
-    if (la) {
-      const auto r = hn::PromoteTo(d, hn::LoadU(d8, ra + c + j));
-      v = hn::Add(v, hn::Sub(hn::Max(lva, r), hn::Min(lva, r)));
+  int j = 0;
+#if HWY_TARGET != HWY_SCALAR
+  if (la && ls) {
+    const hn::Repartition<uint8_t, D> d8x2;
+    const auto va = hn::Set(d8x2, la[c]), vs = hn::Set(d8x2, ls[c]);
+    for (; j + 2 * n <= nd; j += 2 * n) {
+      hn::Vec<D> lo, hi;
+      ColumnChangePair(d, va, vs, ra + c + j, rs + c + j, &lo, &hi);
+      hn::StoreU(hn::Add(hn::LoadU(d, cs + j), lo), d, cs + j);
+      hn::StoreU(hn::Add(hn::LoadU(d, cs + j + n), hi), d, cs + j + n);
     }
-    if (ls) {
-      const auto r = hn::PromoteTo(d, hn::LoadU(d8, rs + c + j));
-      v = hn::Sub(v, hn::Sub(hn::Max(lvs, r), hn::Min(lvs, r)));
-    }
-    hn::StoreU(v, d, cs + j);
   }
+#endif
+  for (; j < nd; j += n) UpdateColumnVector(d, la, ra, ls, rs, c, j, cs);
 }
 
 void UpdateColumnSums(const uint8_t* la, const uint8_t* ra, const uint8_t* ls, const uint8_t* rs, int width,
                       int nd, uint16_t* colsum) {
   for (int x = 0; x < width; ++x) UpdateColumn(D16(), la, ra, ls, rs, x, nd, colsum + static_cast<size_t>(x) * nd);
 }
+
+// One pixel's winner into the row's outputs, from its window sums buf.
+HWY_INLINE void EmitWinner(int x, int best, uint16_t best_cost, const uint16_t* buf, int nd, int first_valid,
+                           const FitCosts& fit, int32_t* best_index, uint16_t* right_cost, uint16_t* right_index) {
+  const bool ok = best >= 0;
+  // The sub-pixel fit is left to a vector pass over the row (FitRow): done here it was a scalar
+  // division on every pixel's critical path, about a third of the row's time.
+  best_index[x] = ok ? best : -1;
+  fit.minus[x] = ok ? buf[best - 1] : 0;
+  fit.centre[x] = best_cost;
+  fit.plus[x] = ok ? buf[best + 1] : 0;
+  if (right_cost) {
+    // Right-reference winner for every right pixel x + d' - base this left pixel can match.
+    uint16_t* rc = right_cost + x;
+    uint16_t* ri = right_index + x;
+    for (int j = first_valid; j < nd; ++j)
+      if (buf[j] < rc[j]) {
+        rc[j] = buf[j];
+        ri[j] = static_cast<uint16_t>(j);
+      }
+  }
+}
+
+#if !HWY_HAVE_SCALABLE && HWY_TARGET != HWY_SCALAR
+// MatchRowT's loop from column x0 on, for ranges of K vectors, where every candidate has a right pixel
+// (x0 >= base): the window sums stay in K registers, and the column that enters the window comes from the
+// registers it was just updated in. The general loop keeps the sums in buf and reloads them at every
+// pixel, a store-to-load round trip on the chain from one pixel to the next. (buf is still written: the
+// sub-pixel fit and the optional checks read it.)
+template <int K, class D>
+void MatchRowRegisters(D d16, uint16_t* cs, const RowUpdate& u, const RowParams& p, uint16_t* buf, int x0,
+                       int32_t* best_index, const FitCosts& fit, uint16_t* right_cost, uint16_t* right_index) {
+  constexpr int n = static_cast<int>(hn::MaxLanes(D()));
+  const hn::Repartition<uint8_t, D> d8x2;
+  const int w = p.width, nd = K * n, r = p.radius;
+  auto column = [&](int c) { return cs + static_cast<size_t>(c) * nd; };
+  hn::Vec<D> win[K], add[K];
+  for (int k = 0; k < K; ++k) win[k] = hn::LoadU(d16, buf + k * n);
+  for (int x = x0; x < w; ++x) {
+    const int c = x + r;
+    if (c <= w - 1) {  // UpdateColumn's work, with the new sums kept in registers
+      uint16_t* col = column(c);
+      int k = 0;
+      if (u.add_left && u.sub_left) {
+        const auto va = hn::Set(d8x2, u.add_left[c]), vs = hn::Set(d8x2, u.sub_left[c]);
+        for (; k + 1 < K; k += 2) {
+          ColumnChangePair(d16, va, vs, u.add_right + c + k * n, u.sub_right + c + k * n, &add[k], &add[k + 1]);
+          add[k] = hn::Add(hn::LoadU(d16, col + k * n), add[k]);
+          add[k + 1] = hn::Add(hn::LoadU(d16, col + (k + 1) * n), add[k + 1]);
+          hn::StoreU(add[k], d16, col + k * n);
+          hn::StoreU(add[k + 1], d16, col + (k + 1) * n);
+        }
+      }
+      for (; k < K; ++k)
+        add[k] = UpdateColumnVector(d16, u.add_left, u.add_right, u.sub_left, u.sub_right, c, k * n, col);
+    } else {  // replicated right border: the last column again
+      for (int k = 0; k < K; ++k) add[k] = hn::LoadU(d16, column(w - 1) + k * n);
+    }
+    const uint16_t* sub = column(std::max(x - r - 1, 0));
+    auto vmin = hn::Set(d16, 0xFFFF);
+    for (int k = 0; k < K; ++k) {
+      win[k] = hn::Sub(hn::Add(win[k], add[k]), hn::LoadU(d16, sub + k * n));
+      hn::StoreU(win[k], d16, buf + k * n);
+      vmin = hn::Min(vmin, win[k]);
+    }
+    const uint16_t best_cost = stereo::HWY_NAMESPACE::MinU16(d16, vmin);
+    const auto vbest = hn::Set(d16, best_cost);
+    int best = -1;
+    for (int k = K - 1; k >= 0; --k) {  // the lowest d' at the minimum: the first vector that has it wins
+      const intptr_t i = hn::FindFirstTrue(d16, hn::Eq(win[k], vbest));
+      if (i >= 0) best = k * n + static_cast<int>(i);
+    }
+    best = stereo::HWY_NAMESPACE::AcceptWinner(best, best_cost, buf, nd, 0, p.uniqueness_ratio);
+    EmitWinner(x, best, best_cost, buf, nd, 0, fit, best_index, right_cost, right_index);
+  }
+}
+
+// MatchRowRegisters for a run-time count of vectors, 1 to 8.
+template <class D>
+void MatchRowRegisters(D d16, int vectors, uint16_t* cs, const RowUpdate& u, const RowParams& p, uint16_t* buf,
+                       int x0, int32_t* best_index, const FitCosts& fit, uint16_t* right_cost,
+                       uint16_t* right_index) {
+  switch (vectors) {
+#define STM_SAD_REGISTERS(K) \
+  case K:                    \
+    return MatchRowRegisters<K>(d16, cs, u, p, buf, x0, best_index, fit, right_cost, right_index);
+    STM_SAD_REGISTERS(1)
+    STM_SAD_REGISTERS(2)
+    STM_SAD_REGISTERS(3)
+    STM_SAD_REGISTERS(4)
+    STM_SAD_REGISTERS(5)
+    STM_SAD_REGISTERS(6)
+    STM_SAD_REGISTERS(7)
+    STM_SAD_REGISTERS(8)
+#undef STM_SAD_REGISTERS
+  }
+}
+#endif
 
 template <class D>
 void MatchRowT(D d16, uint16_t* cs, const RowUpdate& u, const RowParams& p, uint16_t* buf, int32_t* best_index,
@@ -61,6 +200,27 @@ void MatchRowT(D d16, uint16_t* cs, const RowUpdate& u, const RowParams& p, uint
   // again to match), and the column that leaves the window, 2r + 1 steps later, is still in L1.
   const bool update = u.add_left || u.sub_left;
   auto column = [&](int c) { return cs + static_cast<size_t>(c) * nd; };
+  // From x = base on every candidate has a right pixel: ranges of up to 8 vectors go on in registers.
+#if !HWY_HAVE_SCALABLE && HWY_TARGET != HWY_SCALAR
+  const int vectors = nd / n;
+  const bool registers = vectors <= 8 && nd % n == 0 && base >= 1 && base < w;
+  if (registers && !right_cost) {
+    // Left of base no pixel gets a disparity (the matcher clears them: their true match may lie outside
+    // the right image), and without the left-right check nothing else reads their winners: there only the
+    // column sums move down, and the window starts at x = base - 1. (11 % of a 640x480 frame's pixels.)
+    if (update)
+      for (int c = 0; c <= std::min(base - 1 + r, w - 1); ++c)
+        UpdateColumn(d16, u.add_left, u.add_right, u.sub_left, u.sub_right, c, nd, column(c));
+    std::fill(buf, buf + nd, 0);
+    for (int k = -r; k <= r; ++k) {
+      const uint16_t* col = column(std::clamp(base - 1 + k, 0, w - 1));
+      for (int j = 0; j < nd; j += n)
+        hn::StoreU(hn::Add(hn::LoadU(d16, buf + j), hn::LoadU(d16, col + j)), d16, buf + j);
+    }
+    std::fill(best_index, best_index + base, -1);
+    return MatchRowRegisters(d16, vectors, cs, u, p, buf, base, best_index, fit, right_cost, right_index);
+  }
+#endif
   if (update)
     for (int c = 0; c <= std::min(r, w - 1); ++c)
       UpdateColumn(d16, u.add_left, u.add_right, u.sub_left, u.sub_right, c, nd, column(c));
@@ -71,7 +231,11 @@ void MatchRowT(D d16, uint16_t* cs, const RowUpdate& u, const RowParams& p, uint
     for (int j = 0; j < nd; j += n) hn::StoreU(hn::Add(hn::LoadU(d16, buf + j), hn::LoadU(d16, col + j)), d16, buf + j);
   }
   const auto invalid = hn::Set(d16, kInvalid);
-  for (int x = 0; x < w; ++x) {
+  int x_end = w;
+#if !HWY_HAVE_SCALABLE && HWY_TARGET != HWY_SCALAR
+  if (registers) x_end = base;
+#endif
+  for (int x = 0; x < x_end; ++x) {
     // Slide one column and take the minimum in the same pass.
     auto vmin = invalid;
     if (x > 0) {
@@ -104,24 +268,11 @@ void MatchRowT(D d16, uint16_t* cs, const RowUpdate& u, const RowParams& p, uint
     uint16_t best_cost = 0;
     const int best = stereo::HWY_NAMESPACE::FindWinner(d16, vmin, costs, buf, nd, first_valid, p.uniqueness_ratio,
                                                        &best_cost);
-    const bool ok = best >= 0;
-    // The sub-pixel fit is left to a vector pass over the row (FitRow): done here it was a scalar
-    // division on every pixel's critical path, about a third of the row's time.
-    best_index[x] = ok ? best : -1;
-    fit.minus[x] = ok ? buf[best - 1] : 0;
-    fit.centre[x] = best_cost;
-    fit.plus[x] = ok ? buf[best + 1] : 0;
-    if (right_cost) {
-      // Right-reference winner for every right pixel x + d' - base this left pixel can match.
-      uint16_t* rc = right_cost + x;
-      uint16_t* ri = right_index + x;
-      for (int j = first_valid; j < nd; ++j)
-        if (buf[j] < rc[j]) {
-          rc[j] = buf[j];
-          ri[j] = static_cast<uint16_t>(j);
-        }
-    }
+    EmitWinner(x, best, best_cost, buf, nd, first_valid, fit, best_index, right_cost, right_index);
   }
+#if !HWY_HAVE_SCALABLE && HWY_TARGET != HWY_SCALAR
+  if (x_end < w) MatchRowRegisters(d16, vectors, cs, u, p, buf, x_end, best_index, fit, right_cost, right_index);
+#endif
 }
 
 void MatchRow(uint16_t* cs, const RowUpdate& u, const RowParams& p, uint16_t* buf, int32_t* best_index,

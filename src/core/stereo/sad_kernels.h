@@ -33,7 +33,8 @@ struct FitCosts {
 };
 
 // Moves the column sums down by `update` as it goes, slides the SAD window along the row and writes each
-// pixel's winning reversed index d' (-1 when invalid) and the costs around it. `buf` holds num_disp window
+// pixel's winning reversed index d' (-1 when invalid) and the costs around it. Without right_cost, the
+// pixels left of x = base, which the matcher clears, may get -1 without a search. `buf` holds num_disp window
 // sums. right_cost/right_index (width + base + 16 entries, may be null) collect right-reference winners for
 // the left-right check.
 void matchRow(uint16_t* colsum, const RowUpdate& update, const RowParams& p, uint16_t* buf, int32_t* best_index,

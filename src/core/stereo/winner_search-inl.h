@@ -38,11 +38,25 @@ HWY_INLINE uint16_t MinU16(D d, hn::Vec<D> v) {
 }
 #endif
 
+// The checks on a pixel's located winner best (the lowest d' at the minimum best_cost of its costs s):
+// a minimum on the edge of the range (or of the valid candidates, from first_valid) is out of range, no
+// disparity rather than a clipped one (-1), and with a uniqueness_ratio (percent) the best must beat the
+// second best outside +-1 by that margin.
+HWY_INLINE int AcceptWinner(int best, uint16_t best_cost, const uint16_t* s, int num_disp, int first_valid,
+                            int uniqueness_ratio) {
+  if (best <= first_valid || best >= num_disp - 1) return -1;
+  if (uniqueness_ratio > 0) {
+    uint16_t second = 0xFFFF;
+    for (int j = first_valid; j < num_disp; ++j)
+      if ((j < best - 1 || j > best + 1) && s[j] < second) second = s[j];
+    if (static_cast<int>(second) * 100 <= static_cast<int>(best_cost) * (100 + uniqueness_ratio)) return -1;
+  }
+  return best;
+}
+
 // One pixel's winner among its num_disp costs s (d' order). vmin: the lanes' minimum over every vector of
 // costs(j), the costs with candidates below first_valid (no right pixel) at 0xFFFF. Returns the lowest d'
-// at the minimum, or -1 where there is none: a minimum on the edge of the range (or of the valid
-// candidates) is out of range, no disparity rather than a clipped one, and with a uniqueness_ratio
-// (percent) the best must beat the second best outside +-1 by that margin. *best_cost: the minimum.
+// at the minimum if AcceptWinner accepts it, else -1. *best_cost: the minimum.
 template <class D, class Costs>
 HWY_INLINE int FindWinner(D d, hn::Vec<D> vmin, const Costs& costs, const uint16_t* s, int num_disp, int first_valid,
                           int uniqueness_ratio, uint16_t* best_cost) {
@@ -54,14 +68,7 @@ HWY_INLINE int FindWinner(D d, hn::Vec<D> vmin, const Costs& costs, const uint16
     const intptr_t i = hn::FindFirstTrue(d, hn::Eq(costs(j), vbest));
     if (i >= 0) best = j + static_cast<int>(i);
   }
-  if (best <= first_valid || best >= num_disp - 1) return -1;
-  if (uniqueness_ratio > 0) {
-    uint16_t second = 0xFFFF;
-    for (int j = first_valid; j < num_disp; ++j)
-      if ((j < best - 1 || j > best + 1) && s[j] < second) second = s[j];
-    if (static_cast<int>(second) * 100 <= static_cast<int>(*best_cost) * (100 + uniqueness_ratio)) return -1;
-  }
-  return best;
+  return AcceptWinner(best, *best_cost, s, num_disp, first_valid, uniqueness_ratio);
 }
 
 }  // namespace HWY_NAMESPACE
