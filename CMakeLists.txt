@@ -78,6 +78,7 @@ add_library(stm_core
   src/core/ptu/serial_port.cpp
   src/core/stereo/disparity_filters.cpp
   src/core/stereo/edge_prefilter.cpp
+  src/core/stereo/hole_fill_kernels.cpp
   src/core/stereo/sad_kernels.cpp
   src/core/stereo/sad_matcher.cpp
   src/core/stereo/sgm_kernels.cpp

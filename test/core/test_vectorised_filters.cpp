@@ -20,6 +20,7 @@
 #include "stereo_terrain_mapping/core/common/pinhole_camera.h"
 #include "stereo_terrain_mapping/core/common/simd_targets.h"
 #include "stereo_terrain_mapping/core/fusion/tsdf_volume.h"
+#include "stereo_terrain_mapping/core/stereo/disparity_filters.h"
 #include "stereo_terrain_mapping/core/stereo/sad_matcher.h"
 #include "stereo_terrain_mapping/core/terrain/cost_map.h"
 #include "stereo_terrain_mapping/core/terrain/height_filters.h"
@@ -295,6 +296,57 @@ TEST(VectorisedFilters, TerrainBucketingFusesTheSameHeightsOnEveryTarget) {
         differ += !sameOrBothMissing(heights.at<float>(y, x), first.at<float>(y, x), 1e-5f);
     EXPECT_EQ(differ, 0) << "cells fused differently from the widest target's";
   });
+}
+
+// The hole filler's definition (disparity_filters.h), one pixel at a time: the previous frame's value, else
+// the median of the nine with invalid ones (and those outside) as +inf, where at least five are valid.
+float holeFillAt(const cv::Mat& d, const cv::Mat& previous, int x, int y, bool median) {
+  const float c = d.at<float>(y, x);
+  if (!std::isnan(c)) return c;
+  if (!previous.empty() && !std::isnan(previous.at<float>(y, x))) return previous.at<float>(y, x);
+  if (!median) return c;
+  std::vector<float> v;
+  for (int dy = -1; dy <= 1; ++dy)
+    for (int dx = -1; dx <= 1; ++dx) {
+      const bool inside = y + dy >= 0 && y + dy < d.rows && x + dx >= 0 && x + dx < d.cols;
+      const float value = inside ? d.at<float>(y + dy, x + dx) : kNaN;
+      v.push_back(std::isnan(value) ? std::numeric_limits<float>::infinity() : value);
+    }
+  std::sort(v.begin(), v.end());
+  return std::isinf(v[4]) ? c : v[4];
+}
+
+TEST(VectorisedFilters, HoleFillerMatchesItsDefinitionAcrossThreadBands) {
+  // Sparse and dense holes, a band of holes at the left as the matcher leaves it, the temporal fill on and
+  // off, one thread and three (the bands' seams: each band fills from its neighbours' unfilled rows).
+  const int threads = cv::getNumThreads();
+  int filled = 0;
+  forEachTarget([&] {
+    for (int trial = 0; trial < 12; ++trial) {
+      const int rows = 7 + 9 * trial, cols = 3 + 23 * trial;
+      cv::Mat d = randomImage(rows, cols, 40.0f, 5.0f, 0.1 + 0.07 * trial, kNaN, 100 + trial);
+      d.colRange(0, std::min(cols, 2 + trial)).setTo(kNaN);
+      const cv::Mat previous = trial % 3 == 0 ? cv::Mat() : randomImage(rows, cols, 41.0f, 5.0f, 0.5, kNaN, 7 + trial);
+      const bool median = trial % 4 != 1;
+      cv::Mat want(rows, cols, CV_32FC1);
+      for (int y = 0; y < rows; ++y)
+        for (int x = 0; x < cols; ++x) want.at<float>(y, x) = holeFillAt(d, previous, x, y, median);
+      for (const int t : {1, 3}) {
+        cv::setNumThreads(t);
+        cv::Mat got = d.clone();
+        fillDisparityHoles(got, previous, !previous.empty(), median);
+        int differ = 0;
+        for (int y = 0; y < rows; ++y)
+          for (int x = 0; x < cols; ++x) {
+            differ += !sameOrBothMissing(got.at<float>(y, x), want.at<float>(y, x), 0.0f);
+            filled += std::isnan(d.at<float>(y, x)) && !std::isnan(got.at<float>(y, x));
+          }
+        EXPECT_EQ(differ, 0) << rows << "x" << cols << ", " << t << " threads";
+      }
+    }
+  });
+  cv::setNumThreads(threads);
+  EXPECT_GT(filled, 10000) << "too few holes filled for the test to mean much";
 }
 
 // The SAD matcher's definition (sad_matcher.h), one pixel at a time on prefiltered images: the window's

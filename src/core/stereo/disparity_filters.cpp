@@ -1,31 +1,14 @@
 #include "stereo_terrain_mapping/core/stereo/disparity_filters.h"
 
 #include <algorithm>
-#include <cmath>
 #include <limits>
+#include <vector>
 
 #include <opencv2/core/utility.hpp>
 
+#include "src/core/stereo/hole_fill_kernels.h"
+
 namespace stm {
-
-namespace {
-
-// The median of nine by a fixed exchange network (19 min/max pairs, after Paeth's and Devillard's
-// opt_med9): branch-free, where std::nth_element on each hole cost more than the SAD search on KITTI's
-// sparse maps.
-inline float median9(float* p) {
-  auto sort2 = [p](int a, int b) {
-    const float lo = std::min(p[a], p[b]);
-    p[b] = std::max(p[a], p[b]);
-    p[a] = lo;
-  };
-  sort2(1, 2); sort2(4, 5); sort2(7, 8); sort2(0, 1); sort2(3, 4); sort2(6, 7); sort2(1, 2); sort2(4, 5);
-  sort2(7, 8); sort2(0, 3); sort2(5, 8); sort2(4, 7); sort2(3, 6); sort2(1, 4); sort2(2, 5); sort2(4, 7);
-  sort2(4, 2); sort2(6, 4); sort2(4, 2);
-  return p[4];
-}
-
-}  // namespace
 
 void fillDisparityHoles(cv::Mat& disparity, const cv::Mat& previous, bool use_previous, bool use_median) {
   CV_Assert(disparity.type() == CV_32FC1);
@@ -33,41 +16,44 @@ void fillDisparityHoles(cv::Mat& disparity, const cv::Mat& previous, bool use_pr
                          previous.type() == CV_32FC1;
   if (!have_prev && !use_median) return;
   const int w = disparity.cols, h = disparity.rows;
-  // Fill values are computed from the unfilled map (a copy), then written, so that fills do not cascade.
-  thread_local cv::Mat input_buffer;
-  cv::Mat& input = input_buffer;
-  disparity.copyTo(input);
-  const float inf = std::numeric_limits<float>::infinity();
-  cv::parallel_for_(cv::Range(0, h), [&](const cv::Range& range) {
-    for (int y = range.start; y < range.end; ++y) {
-      const float* row = input.ptr<float>(y);
-      const float* prev = have_prev ? previous.ptr<float>(y) : nullptr;
-      float* out = disparity.ptr<float>(y);
-      for (int x = 0; x < w; ++x) {
-        if (!std::isnan(row[x])) continue;
-        if (prev && !std::isnan(prev[x])) {
-          out[x] = prev[x];
-          continue;
-        }
-        if (!use_median) continue;
-        // Invalid neighbours and those outside the image count as +inf, as in the paper's pseudo-code:
-        // the median is then finite only when at least five of the nine are valid.
-        float v[9];
-        int n = 0, valid = 0;
-        for (int dy = -1; dy <= 1; ++dy) {
-          const int yy = y + dy;
-          const float* r = (yy >= 0 && yy < h) ? input.ptr<float>(yy) : nullptr;
-          for (int dx = -1; dx <= 1; ++dx, ++n) {
-            const int xx = x + dx;
-            const float value = (r && xx >= 0 && xx < w) ? r[xx] : inf;
-            v[n] = std::isnan(value) ? inf : value;
-            valid += v[n] < inf;
+  // Fill values are computed from the unfilled map, then written, so that fills do not cascade. The map is
+  // filled in place, a band of rows per thread, top down: each band keeps the unfilled copies of the row
+  // above the one it fills and of that row itself, and, taken before any band starts, of the rows on
+  // either side of it (its neighbours' to fill). A copy of the whole map cost a third of the filter.
+  const int num_bands = std::max(1, std::min(cv::getNumThreads(), h / 16));
+  std::vector<float> saved(static_cast<size_t>(num_bands) * 3 * w);
+  auto buffer = [&](int band, int k) { return saved.data() + (static_cast<size_t>(band) * 3 + k) * w; };
+  auto band_start = [&](int band) { return h * band / num_bands; };
+  for (int b = 0; b < num_bands; ++b) {  // 0: the row above the band, 1: the row below it
+    if (band_start(b) > 0) std::copy_n(disparity.ptr<float>(band_start(b) - 1), w, buffer(b, 0));
+    if (band_start(b + 1) < h) std::copy_n(disparity.ptr<float>(band_start(b + 1)), w, buffer(b, 1));
+  }
+  cv::parallel_for_(
+      cv::Range(0, num_bands),
+      [&](const cv::Range& range) {
+        for (int b = range.start; b < range.end; ++b) {
+          const int y0 = band_start(b), y1 = band_start(b + 1);
+          float* above = buffer(b, 0);  // the unfilled rows y - 1 and y, 0 and 2 in turn
+          float* row = buffer(b, 2);
+          for (int y = y0; y < y1; ++y) {
+            float* out = disparity.ptr<float>(y);
+            std::copy_n(out, w, row);
+            const float* below = y + 1 >= h   ? nullptr
+                                 : y + 1 == y1 ? buffer(b, 1)
+                                               : disparity.ptr<float>(y + 1);
+            const float* prev = have_prev ? previous.ptr<float>(y) : nullptr;
+            const hole_fill::Rows r{y > 0 ? above : nullptr, row, below, prev, out, w, use_median};
+            int x = 0;
+            if (r.above && r.below && w > 2) {  // the kernel's vectors need both neighbour rows and columns
+              hole_fill::fillPixel(r, 0);
+              x = hole_fill::fillRow(r, 1, w - 1);
+            }
+            for (; x < w; ++x) hole_fill::fillPixel(r, x);
+            std::swap(above, row);
           }
         }
-        if (valid >= 5) out[x] = median9(v);  // most holes (the band left of the search range) stop here
-      }
-    }
-  });
+      },
+      num_bands);
 }
 
 void disparityToDepth(const cv::Mat& disparity, double focal_px, double baseline_m, cv::Mat& depth,
