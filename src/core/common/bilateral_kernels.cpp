@@ -20,8 +20,7 @@ int FilterRow(const Window& w, int xa, int xb, float* out) {
   const int n = static_cast<int>(hn::Lanes(df));
   const int r = w.radius, side = 2 * r + 1;
   const auto one = hn::Set(df, 1.0f), zero = hn::Zero(df), inv_c2 = hn::Set(df, w.inv_c2);
-  int x = xa;
-  for (; x + n <= xb; x += n) {
+  auto filter = [&](int x) {
     const auto c = hn::LoadU(df, w.centre + x);
     auto sum = zero, weight = zero;
     for (int dy = -r; dy <= r; ++dy) {
@@ -39,6 +38,15 @@ int FilterRow(const Window& w, int xa, int xb, float* out) {
     // The centre tap gives every pixel with a value a weight of at least 1.
     const auto filtered = hn::Div(sum, weight);
     hn::StoreU(hn::IfThenElse(hn::Eq(c, hn::Set(df, w.far)), hn::Set(df, w.missing), filtered), df, out + x);
+  };
+  int x = xa;
+  for (; x + n <= xb; x += n) filter(x);
+  // The rest as one more vector ending at xb, over pixels already done (the same values again) or left of
+  // xa (sentinels, so `missing`, which the caller has written there): a height map's rows are short spans,
+  // and their scalar tails were half the smoothing's time.
+  if (x < xb && xb >= n) {
+    filter(xb - n);
+    x = xb;
   }
   return x;
 }

@@ -22,8 +22,10 @@ struct Window {
   float far, missing;          // the sentinel; what a pixel without a value gets in the output
 };
 
-// Pixels xa..xb-1 of the row into out (indexed like the row: out[x]). Returns the first x not done (whole
-// vectors only); the caller does the rest with filterPixel.
+// Pixels xa..xb-1 of the row into out (indexed like the row: out[x]). Returns the first x not done; the
+// caller does the rest with filterPixel. Where xb is at least a vector's width, that is none: the last
+// vector ends at xb and may write out[x] for x < xa too, `missing` where the row has no value (so the
+// caller fills out[0, xa) with `missing` first).
 int filterRow(const Window& w, int xa, int xb, float* out);
 
 // One pixel, the same sums in the same order.
