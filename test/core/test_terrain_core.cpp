@@ -238,8 +238,7 @@ TEST(HeightFilters, TheCellBelowAStepIsRaisedPartOfTheWayUpAndNothingElse) {
   // Row 7 was held from an earlier update (not observed in this one): it is not raised again.
   cv::Mat observed = h.clone();
   observed.row(7).setTo(kNaN);
-  cv::Mat scratch;
-  EXPECT_EQ(raiseCellsBelowSteps(&h, observed, 0.4f, 0.03f, &scratch), 9);
+  EXPECT_EQ(raiseCellsBelowSteps(&h, observed, 0.4f, 0.03f), 9);
   EXPECT_FLOAT_EQ(h.at<float>(7, 9), 0.0f) << "held, not observed: not raised";
   for (int y = 0; y < 10; ++y) {
     if (y != 7) {
@@ -253,7 +252,7 @@ TEST(HeightFilters, TheCellBelowAStepIsRaisedPartOfTheWayUpAndNothingElse) {
   }
   EXPECT_TRUE(std::isnan(h.at<float>(5, 8)) && std::isnan(h.at<float>(0, 0))) << "unknown cells stay unknown";
   cv::Mat off = h.clone();
-  EXPECT_EQ(raiseCellsBelowSteps(&off, observed, 0.0f, 0.03f, &scratch), 0);
+  EXPECT_EQ(raiseCellsBelowSteps(&off, observed, 0.0f, 0.03f), 0);
 }
 
 TEST(HeightFilters, OcclusionRimsGoButTheFootOfAStepUpStays) {

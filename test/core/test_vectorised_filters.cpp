@@ -166,10 +166,11 @@ TEST(VectorisedFilters, EdgeCostMatchesItsDefinitionInsideAndAtTheBorders) {
 TEST(VectorisedFilters, RaisingBelowStepsMatchesItsDefinition) {
   forEachTarget([&] {
     const float fraction = 0.5f, min_step = 0.02f;
-    for (const cv::Size size : {cv::Size(41, 17), cv::Size(3, 2), cv::Size(1, 4)}) {
+    // (53 x 70: bands of rows on two threads, each raising from its neighbours' input rows.)
+    for (const cv::Size size : {cv::Size(41, 17), cv::Size(3, 2), cv::Size(1, 4), cv::Size(53, 70)}) {
       const cv::Mat in = randomImage(size.height, size.width, 0.0f, 0.03f, 0.2, kNaN, 5u);
-      cv::Mat observed = randomImage(size.height, size.width, 0.0f, 0.03f, 0.2, kNaN, 6u), out = in.clone(), scratch;
-      const int raised = raiseCellsBelowSteps(&out, observed, fraction, min_step, &scratch);
+      cv::Mat observed = randomImage(size.height, size.width, 0.0f, 0.03f, 0.2, kNaN, 6u), out = in.clone();
+      const int raised = raiseCellsBelowSteps(&out, observed, fraction, min_step);
       int want_raised = 0;
       for (int y = 0; y < in.rows; ++y)
         for (int x = 0; x < in.cols; ++x) {

@@ -12,6 +12,7 @@
 #include "stereo_terrain_mapping/core/common/bilateral_filter.h"
 #include "stereo_terrain_mapping/core/common/fast_math.h"
 #include "stereo_terrain_mapping/core/common/target_clones.h"
+#include "src/core/common/in_place_rows.h"
 
 namespace stm {
 
@@ -213,23 +214,16 @@ int raiseRow(const float* in, const float* up, const float* down, const float* s
 
 }  // namespace
 
-int raiseCellsBelowSteps(cv::Mat* heights, const cv::Mat& observed, float fraction, float min_step_m,
-                         cv::Mat* scratch) {
+int raiseCellsBelowSteps(cv::Mat* heights, const cv::Mat& observed, float fraction, float min_step_m) {
   CV_Assert(heights->type() == CV_32FC1);
   CV_Assert(observed.type() == CV_32FC1 && observed.size() == heights->size());
   if (!(fraction > 0.0f)) return 0;
-  heights->copyTo(*scratch);  // the input as it was: a raised cell does not raise the next
-  const int rows = heights->rows, cols = heights->cols;
-  std::vector<int> raised_in(rows, 0);
-  cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& r) {
-    for (int y = r.start; y < r.end; ++y)
-      raised_in[y] = raiseRow(scratch->ptr<float>(y), y > 0 ? scratch->ptr<float>(y - 1) : nullptr,
-                              y + 1 < rows ? scratch->ptr<float>(y + 1) : nullptr, observed.ptr<float>(y), cols,
-                              fraction, min_step_m, heights->ptr<float>(y));
-  });
-  int raised = 0;
-  for (int n : raised_in) raised += n;
-  return raised;
+  // From the input as it was: a raised cell does not raise the next.
+  const int cols = heights->cols;
+  return static_cast<int>(
+      filterRowsInPlace(heights, [&](int y, const float* up, const float* in, const float* down, float* out) {
+        return raiseRow(in, up, down, observed.ptr<float>(y), cols, fraction, min_step_m, out);
+      }));
 }
 
 int erodeOcclusionRims(cv::Mat* heights, const Eigen::Vector2f& sensor_cell, int cells, int lookahead,

@@ -107,9 +107,10 @@ int HeightMap::addPoints(const std::vector<Eigen::Vector3f>& points, const Eigen
 // wrap(corner.x): two contiguous spans per row. Rows on all cores: at 400x400 cells one core took 0.18 ms
 // for the heights (a strided read out of the 12-byte cells), a tenth of the whole filtering.
 template <typename Get>
-void HeightMap::copyLayer(const Get& get, cv::Mat* image) const {
+void HeightMap::copyLayer(const Get& get, cv::Mat* image, cv::Mat* also) const {
   const int nx = config_.cells_x, ny = config_.cells_y;
   image->create(ny, nx, CV_32FC1);
+  if (also) also->create(ny, nx, CV_32FC1);
   const int sx0 = wrap(corner_.x(), nx);
   cv::parallel_for_(cv::Range(0, ny), [&](const cv::Range& rows) {
     for (int iy = rows.start; iy < rows.end; ++iy) {
@@ -117,12 +118,13 @@ void HeightMap::copyLayer(const Get& get, cv::Mat* image) const {
       float* dst = image->ptr<float>(iy);
       for (int sx = sx0; sx < nx; ++sx) *dst++ = get(base + sx);
       for (int sx = 0; sx < sx0; ++sx) *dst++ = get(base + sx);
+      if (also) std::copy_n(image->ptr<float>(iy), nx, also->ptr<float>(iy));  // the row is still in L1
     }
   });
 }
 
-void HeightMap::copyHeights(cv::Mat* heights) const {
-  copyLayer([this](size_t s) { return cells_[s].height; }, heights);
+void HeightMap::copyHeights(cv::Mat* heights, cv::Mat* also) const {
+  copyLayer([this](size_t s) { return cells_[s].height; }, heights, also);
 }
 void HeightMap::copyVariances(cv::Mat* variances) const {
   copyLayer([this](size_t s) { return cells_[s].variance; }, variances);

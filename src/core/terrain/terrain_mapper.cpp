@@ -249,8 +249,7 @@ void TerrainMapper::filterAndCost(TerrainUpdateStats* stats) {
   auto t0 = std::chrono::steady_clock::now();
   // All on member buffers, allocated once: the fused heights are copied out of the rolling storage into
   // raw_ (logical order), which keeps them, and filled_, filled in place.
-  map_.copyHeights(&raw_);
-  raw_.copyTo(filled_);
+  map_.copyHeights(&raw_, &filled_);
   // The step gaps first, on this cloud's risers: the hole filler's previous values would otherwise hold
   // the first fill of a gap for good.
   // (None without risers: a cloud without normals, or none steep; nor after the grid was rebuilt.)
@@ -270,7 +269,7 @@ void TerrainMapper::filterAndCost(TerrainUpdateStats* stats) {
   // Raised: this update's own cells (fused, or filled from this cloud's risers: the hole filler's input,
   // which it keeps in hole_scratch_), not those held from the last filtered map, which were raised then.
   stats->cells_raised = raiseCellsBelowSteps(&filled_, hole_scratch_, static_cast<float>(config_.edge_raise),
-                                             static_cast<float>(config_.step_gap_min_step_m), &raise_scratch_);
+                                             static_cast<float>(config_.step_gap_min_step_m));
   if (config_.smooth_radius_cells > 0)
     smoothHeights(filled_, config_.smooth_radius_cells, config_.smooth_sigma_space_cells, config_.smooth_sigma_height_m,
                   &filtered_);

@@ -34,10 +34,9 @@ int fillStepGaps(cv::Mat* heights, const cv::Mat& riser, int max_gap, float min_
 // below the step may hold its edge, and part of the way up is its expected height. With sharp input
 // (points fused straight into the cells: the highest wins) fraction 0 is right. Only cells known in
 // `observed` (CV_32FC1, NaN elsewhere: this update's own heights) are raised, so that a cell held from
-// an earlier update is not raised again and again. Judged on the input as it was (no cascade);
-// `scratch` reused between calls. Returns the cells raised.
-int raiseCellsBelowSteps(cv::Mat* heights, const cv::Mat& observed, float fraction, float min_step_m,
-                         cv::Mat* scratch);
+// an earlier update is not raised again and again. Judged on the input as it was (no cascade). Returns
+// the cells raised.
+int raiseCellsBelowSteps(cv::Mat* heights, const cv::Mat& observed, float fraction, float min_step_m);
 
 // The speckle part of the paper's filter is core/common/speckle_filter.h, shared with the disparities.
 

@@ -88,8 +88,9 @@ class HeightMap {
   uint16_t count(int ix, int iy) const { return cells_[storage(ix, iy)].count; }
 
   // The grid in logical order as images (row = iy, column = ix), written into caller buffers that are
-  // reused from call to call: CV_32FC1 heights (NaN unknown) and variances.
-  void copyHeights(cv::Mat* heights) const;
+  // reused from call to call: CV_32FC1 heights (NaN unknown) and variances. `also` (may be null) gets the
+  // heights too, from the same pass (cheaper than copying the first image).
+  void copyHeights(cv::Mat* heights, cv::Mat* also = nullptr) const;
   void copyVariances(cv::Mat* variances) const;
 
   // A second layer rolled with the map: the last filtered heights, which the hole filler reads as its
@@ -111,7 +112,7 @@ class HeightMap {
   static int wrap(int i, int n) { return ((i % n) + n) % n; }
   void clearCell(size_t s);
   template <typename Get>
-  void copyLayer(const Get& get, cv::Mat* image) const;
+  void copyLayer(const Get& get, cv::Mat* image, cv::Mat* also = nullptr) const;
 
   HeightMapConfig config_;
   Eigen::Vector2i corner_ = Eigen::Vector2i::Zero();  // global cell index of logical cell (0, 0)
