@@ -1,5 +1,6 @@
 // The terrain core's height map and filters: the rolling grid, per-cell fusion, the paper's hole filler
 // and the edge-preserving smoothing, against exact values and the synthetic scene's true heights.
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -155,6 +156,53 @@ TEST(HeightMap, GroundTruthDepthOfTheStairsGivesTheTrueHeightsWithinAMillimetre)
   EXPECT_LT(std::sqrt(sum2 / n), 0.001) << "height RMSE over " << n << " observed cells, m";
 }
 
+TEST(HeightFilters, HoleFillingMatchesItsDefinitionOverBandsOfRows) {
+  // A 70 x 90 map, half unknown, with a previous map known in a third of its cells: filled in place by
+  // bands of rows (two threads), each from the unfilled rows at its seams. Against the rule cell by cell.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  cv::Mat h(70, 90, CV_32FC1), previous(70, 90, CV_32FC1);
+  for (int y = 0; y < h.rows; ++y)
+    for (int x = 0; x < h.cols; ++x) {
+      h.at<float>(y, x) = u(rng) < 0.5f ? kNaN : 0.1f * u(rng);
+      previous.at<float>(y, x) = u(rng) < 0.67f ? kNaN : 0.2f + 0.1f * u(rng);
+    }
+  for (const bool with_previous : {false, true}) {
+    cv::Mat want = h.clone();
+    int want_filled = 0;
+    for (int y = 0; y < h.rows; ++y)
+      for (int x = 0; x < h.cols; ++x) {
+        if (!std::isnan(h.at<float>(y, x))) continue;
+        if (with_previous && !std::isnan(previous.at<float>(y, x))) {
+          want.at<float>(y, x) = previous.at<float>(y, x);
+          ++want_filled;
+          continue;
+        }
+        std::vector<float> known;
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int yy = y + dy, xx = x + dx;
+            if (yy >= 0 && xx >= 0 && yy < h.rows && xx < h.cols && !std::isnan(h.at<float>(yy, xx)))
+              known.push_back(h.at<float>(yy, xx));
+          }
+        if (known.size() < 3) continue;
+        std::nth_element(known.begin(), known.begin() + known.size() / 2, known.end());
+        want.at<float>(y, x) = known[known.size() / 2];
+        ++want_filled;
+      }
+    cv::Mat got = h.clone();
+    EXPECT_EQ(fillHeightHoles(&got, with_previous ? previous : cv::Mat(), 3), want_filled);
+    ASSERT_GT(want_filled, 1000);
+    int differ = 0;
+    for (int y = 0; y < h.rows; ++y)
+      for (int x = 0; x < h.cols; ++x) {
+        const float a = got.at<float>(y, x), b = want.at<float>(y, x);
+        differ += !(a == b || (std::isnan(a) && std::isnan(b)));
+      }
+    EXPECT_EQ(differ, 0) << (with_previous ? "with" : "without") << " the previous map";
+  }
+}
+
 TEST(HeightFilters, HolesTakeThePreviousValueElseTheMedianOfTheirNeighbours) {
   cv::Mat h(5, 5, CV_32FC1, cv::Scalar(0.1f));
   h.at<float>(1, 1) = 0.5f;
@@ -162,14 +210,13 @@ TEST(HeightFilters, HolesTakeThePreviousValueElseTheMedianOfTheirNeighbours) {
   h.at<float>(4, 4) = kNaN;  // has a previous value
   cv::Mat previous(5, 5, CV_32FC1, cv::Scalar(kNaN));
   previous.at<float>(4, 4) = 0.3f;
-  cv::Mat scratch;
-  EXPECT_EQ(fillHeightHoles(&h, previous, 3, &scratch), 2);
+  EXPECT_EQ(fillHeightHoles(&h, previous, 3), 2);
   EXPECT_FLOAT_EQ(h.at<float>(2, 2), 0.1f);
   EXPECT_FLOAT_EQ(h.at<float>(4, 4), 0.3f);
   // A hole with too few known neighbours stays a hole.
   cv::Mat sparse(3, 3, CV_32FC1, cv::Scalar(kNaN));
   sparse.at<float>(0, 0) = 0.2f;
-  EXPECT_EQ(fillHeightHoles(&sparse, cv::Mat(), 3, &scratch), 0);
+  EXPECT_EQ(fillHeightHoles(&sparse, cv::Mat(), 3), 0);
   EXPECT_TRUE(std::isnan(sparse.at<float>(1, 1)));
 }
 

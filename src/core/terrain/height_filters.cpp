@@ -16,17 +16,16 @@
 
 namespace stm {
 
-int fillHeightHoles(cv::Mat* heights, const cv::Mat& previous, int min_neighbours, cv::Mat* scratch) {
+int fillHeightHoles(cv::Mat* heights, const cv::Mat& previous, int min_neighbours) {
   CV_Assert(heights->type() == CV_32FC1);
   const bool use_previous = !previous.empty() && previous.size() == heights->size() && previous.type() == CV_32FC1;
-  heights->copyTo(*scratch);  // neighbours are read from the unfilled input, so filling does not spread
   const int rows = heights->rows, cols = heights->cols;
   // The span of known input cells per row: outside the union of a row's and its neighbours' spans no
   // median is possible, only the previous value (most of a height map is unknown).
   std::vector<int> first(rows, cols), last(rows, -1);
   cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
     for (int y = band.start; y < band.end; ++y) {
-      const float* row = scratch->ptr<float>(y);
+      const float* row = heights->ptr<float>(y);
       int a = 0, b = cols - 1;
       while (a < cols && std::isnan(row[a])) ++a;
       while (b >= a && std::isnan(row[b])) --b;
@@ -34,19 +33,17 @@ int fillHeightHoles(cv::Mat* heights, const cv::Mat& previous, int min_neighbour
       last[y] = a < cols ? b : -1;
     }
   });
-  const int bands = std::max(1, cv::getNumThreads()) * 4;
-  std::vector<int> filled_in(bands, 0);
-  cv::parallel_for_(cv::Range(0, bands), [&](const cv::Range& range) {
-    for (int b = range.start; b < range.end; ++b) {
-      int filled = 0;
-      for (int y = rows * b / bands; y < rows * (b + 1) / bands; ++y) {
-        float* out = heights->ptr<float>(y);
+  // Neighbours are read from the unfilled input, so filling does not spread.
+  return static_cast<int>(
+      filterRowsInPlace(heights, [&](int y, const float* above, const float* in, const float* below, float* out) {
         const float* prev = use_previous ? previous.ptr<float>(y) : nullptr;
+        const float* neighbours[3] = {above, in, below};
         int lo = cols, hi = -1;
         for (int dy = -1; dy <= 1; ++dy)
           if (y + dy >= 0 && y + dy < rows) lo = std::min(lo, first[y + dy] - 1), hi = std::max(hi, last[y + dy] + 1);
+        int filled = 0;
         for (int x = 0; x < cols; ++x) {
-          if (!std::isnan(out[x])) continue;
+          if (!std::isnan(in[x])) continue;
           if (prev && !std::isnan(prev[x])) {
             out[x] = prev[x];
             ++filled;
@@ -55,9 +52,8 @@ int fillHeightHoles(cv::Mat* heights, const cv::Mat& previous, int min_neighbour
           if (x < lo || x > hi) continue;
           float values[9];
           int n = 0;
-          for (int dy = -1; dy <= 1; ++dy) {
-            if (y + dy < 0 || y + dy >= rows) continue;
-            const float* row = scratch->ptr<float>(y + dy);
+          for (const float* row : neighbours) {
+            if (!row) continue;
             for (int dx = -1; dx <= 1; ++dx) {
               if (x + dx < 0 || x + dx >= cols) continue;
               if (!std::isnan(row[x + dx])) values[n++] = row[x + dx];
@@ -68,13 +64,8 @@ int fillHeightHoles(cv::Mat* heights, const cv::Mat& previous, int min_neighbour
           out[x] = values[n / 2];
           ++filled;
         }
-      }
-      filled_in[b] = filled;
-    }
-  });
-  int filled = 0;
-  for (int f : filled_in) filled += f;
-  return filled;
+        return filled;
+      }));
 }
 
 int fillStepGaps(cv::Mat* heights, const cv::Mat& riser, int max_gap, float min_step_m, float split_fraction,

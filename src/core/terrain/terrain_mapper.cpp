@@ -257,18 +257,25 @@ void TerrainMapper::filterAndCost(TerrainUpdateStats* stats) {
     stats->step_gaps_filled = fillStepGaps(&filled_, riser_, config_.step_gap_cells,
                                            static_cast<float>(config_.step_gap_min_step_m),
                                            static_cast<float>(config_.step_gap_split), &gap_scratch_);
+  // The hole filler's input, which the edge raising below reads as this update's own cells: the fused
+  // heights as they are unless step gaps were filled.
+  const cv::Mat* observed = &raw_;
+  if (stats->step_gaps_filled > 0) {
+    filled_.copyTo(gap_filled_);
+    observed = &gap_filled_;
+  }
   if (config_.holes_from_previous) map_.copyFiltered(&previous_);
   stats->holes_filled = fillHeightHoles(&filled_, config_.holes_from_previous ? previous_ : cv::Mat(),
-                                        config_.hole_min_neighbours, &hole_scratch_);
+                                        config_.hole_min_neighbours);
   // speckle_max_size counts as "fewer than": regions of at most max_size - 1 cells go.
   stats->speckles_removed = removeSpeckles(&filled_, config_.speckle_max_size - 1,
                                            static_cast<float>(config_.speckle_max_diff_m), &speckle_scratch_);
   const Eigen::Vector2f sensor_cell = ((sensor_in_grid_.head<2>() - map_.origin()) / map_.resolutionM()).cast<float>();
   stats->rim_cells_removed = erodeOcclusionRims(&filled_, sensor_cell, config_.rim_erosion_cells,
                                                 config_.rim_lookahead_cells, 0.02f, &rim_mask_);
-  // Raised: this update's own cells (fused, or filled from this cloud's risers: the hole filler's input,
-  // which it keeps in hole_scratch_), not those held from the last filtered map, which were raised then.
-  stats->cells_raised = raiseCellsBelowSteps(&filled_, hole_scratch_, static_cast<float>(config_.edge_raise),
+  // Raised: this update's own cells (fused, or filled from this cloud's risers: the hole filler's input),
+  // not those held from the last filtered map, which were raised then.
+  stats->cells_raised = raiseCellsBelowSteps(&filled_, *observed, static_cast<float>(config_.edge_raise),
                                              static_cast<float>(config_.step_gap_min_step_m));
   if (config_.smooth_radius_cells > 0)
     smoothHeights(filled_, config_.smooth_radius_cells, config_.smooth_sigma_space_cells, config_.smooth_sigma_height_m,

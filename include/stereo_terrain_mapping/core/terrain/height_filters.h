@@ -9,9 +9,9 @@ namespace stm {
 
 // The paper's hole filler: an unknown cell takes its value in `previous` (the last filtered map, same
 // geometry; may be empty) where that is known, else the median of the known cells of its 3x3
-// neighbourhood (at least min_neighbours of them), else stays unknown. In place; `scratch` holds the
-// input copy between calls. Returns the number of cells filled.
-int fillHeightHoles(cv::Mat* heights, const cv::Mat& previous, int min_neighbours, cv::Mat* scratch);
+// neighbourhood (at least min_neighbours of them), else stays unknown. In place, from the input as it
+// was (no cascade). Returns the number of cells filled.
+int fillHeightHoles(cv::Mat* heights, const cv::Mat& previous, int min_neighbours);
 
 // Step gaps: a run of at most max_gap unknown cells along a row or a column, between two known cells that
 // differ by more than min_step_m and with a riser's points in it, is filled with the two levels, split

@@ -127,7 +127,7 @@ class TerrainMapper {
 
   TerrainConfig config_;
   HeightMap map_;
-  cv::Mat raw_, filled_, previous_, filtered_, cost_, rim_mask_, lip_mask_, gap_scratch_, hole_scratch_;
+  cv::Mat raw_, filled_, previous_, filtered_, cost_, rim_mask_, lip_mask_, gap_scratch_, gap_filled_;
   cv::Mat riser_;  // logical cells: the last cloud's steep regions' (risers') heights summed, and their count
   size_t riser_points_ = 0;      // the points summed in riser_
   std::vector<int> riser_cells_;  // the cells they fell in (row-major index), to clear only those
