@@ -1,7 +1,6 @@
 #include "stereo_terrain_mapping/core/terrain/height_filters.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -222,12 +221,10 @@ int erodeOcclusionRims(cv::Mat* heights, const Eigen::Vector2f& sensor_cell, int
   CV_Assert(heights->type() == CV_32FC1);
   if (cells <= 0) return 0;
   const int rows = heights->rows, cols = heights->cols;
-  mask->create(rows, cols, CV_8UC1);
   const cv::Mat& h = *heights;
   // Only cells with an unknown one within `cells` (a square) can be rims: find them with one erosion of
   // the known mask (the grid's border counts as known), and walk the rays from those alone.
-  thread_local cv::Mat interior_buffer;
-  cv::Mat& interior = interior_buffer;
+  cv::Mat& interior = *mask;
   interior.create(rows, cols, CV_8UC1);
   cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
     for (int y = band.start; y < band.end; ++y) {
@@ -238,54 +235,51 @@ int erodeOcclusionRims(cv::Mat* heights, const Eigen::Vector2f& sensor_cell, int
   });
   cv::erode(interior, interior, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * cells + 1, 2 * cells + 1)),
             cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(255));
-  // Decide on the input for every cell first, then remove: a removed cell must not make its neighbour a rim.
-  cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
-    for (int y = band.start; y < band.end; ++y) {
-      const float* row = h.ptr<float>(y);
-      const uint8_t* inside = interior.ptr<uint8_t>(y);
-      uint8_t* m = mask->ptr<uint8_t>(y);
-      for (int x = 0; x < cols; ++x) {
-        m[x] = 0;
-        const float z = row[x];
-        if (inside[x] || std::isnan(z)) continue;
-        Eigen::Vector2f away(x + 0.5f - sensor_cell.x(), y + 0.5f - sensor_cell.y());
-        const float norm = away.norm();
-        if (norm < 1.0f) continue;
-        away /= norm;
-        int gap = 0;
-        for (int k = 1; k <= cells && !gap; ++k) {
-          const int px = fastFloor(x + 0.5f + k * away.x()), py = fastFloor(y + 0.5f + k * away.y());
-          if (px < 0 || py < 0 || px >= cols || py >= rows) break;  // the grid's border is no gap
-          if (std::isnan(h.at<float>(py, px))) gap = k;
+  // Decide on the input for every cell first, then remove: a removed cell must not make its neighbour a
+  // rim. The decisions are lists of cells, one per band of rows: a few thousand cells, where a mask of the
+  // grid took a pass to write and another to apply.
+  const int bands = std::max(1, std::min(cv::getNumThreads(), rows / 16));
+  std::vector<std::vector<int32_t>> rims(bands);
+  cv::parallel_for_(cv::Range(0, bands), [&](const cv::Range& range) {
+    for (int b = range.start; b < range.end; ++b) {
+      std::vector<int32_t>& rim = rims[b];
+      rim.clear();
+      for (int y = rows * b / bands; y < rows * (b + 1) / bands; ++y) {
+        const float* row = h.ptr<float>(y);
+        const uint8_t* inside = interior.ptr<uint8_t>(y);
+        for (int x = 0; x < cols; ++x) {
+          const float z = row[x];
+          if (inside[x] || std::isnan(z)) continue;
+          Eigen::Vector2f away(x + 0.5f - sensor_cell.x(), y + 0.5f - sensor_cell.y());
+          const float norm = away.norm();
+          if (norm < 1.0f) continue;
+          away /= norm;
+          int gap = 0;
+          for (int k = 1; k <= cells && !gap; ++k) {
+            const int px = fastFloor(x + 0.5f + k * away.x()), py = fastFloor(y + 0.5f + k * away.y());
+            if (px < 0 || py < 0 || px >= cols || py >= rows) break;  // the grid's border is no gap
+            if (std::isnan(h.at<float>(py, px))) gap = k;
+          }
+          if (!gap) continue;
+          bool step_up = false;
+          for (int j = gap + 1; j <= gap + lookahead; ++j) {
+            const int qx = fastFloor(x + 0.5f + j * away.x()), qy = fastFloor(y + 0.5f + j * away.y());
+            if (qx < 0 || qy < 0 || qx >= cols || qy >= rows) break;
+            const float q = h.at<float>(qy, qx);
+            if (std::isnan(q)) continue;
+            step_up = q > z + step_up_m;
+            break;
+          }
+          if (!step_up) rim.push_back(y * cols + x);
         }
-        if (!gap) continue;
-        bool step_up = false;
-        for (int j = gap + 1; j <= gap + lookahead; ++j) {
-          const int qx = fastFloor(x + 0.5f + j * away.x()), qy = fastFloor(y + 0.5f + j * away.y());
-          if (qx < 0 || qy < 0 || qx >= cols || qy >= rows) break;
-          const float q = h.at<float>(qy, qx);
-          if (std::isnan(q)) continue;
-          step_up = q > z + step_up_m;
-          break;
-        }
-        m[x] = step_up ? 0 : 1;
       }
     }
-  });
-  std::atomic<int> removed{0};
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
-    int n = 0;
-    for (int y = band.start; y < band.end; ++y) {
-      float* row = heights->ptr<float>(y);
-      const uint8_t* m = mask->ptr<uint8_t>(y);
-      for (int x = 0; x < cols; ++x) {
-        n += m[x];
-        row[x] = m[x] ? nan : row[x];
-      }
-    }
-    removed += n;
-  });
+  }, bands);
+  int removed = 0;
+  for (const std::vector<int32_t>& rim : rims) {
+    for (const int32_t i : rim) heights->ptr<float>(i / cols)[i % cols] = std::numeric_limits<float>::quiet_NaN();
+    removed += static_cast<int>(rim.size());
+  }
   return removed;
 }
 
