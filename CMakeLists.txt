@@ -57,6 +57,7 @@ add_library(stm_core
   src/core/common/pfm_io.cpp
   src/core/common/relevel_policy.cpp
   src/core/common/speckle_filter.cpp
+  src/core/common/speckle_kernels.cpp
   src/core/common/take_share_monitor.cpp
   src/core/fusion/depth_pyramid.cpp
   src/core/fusion/fusion_config.cpp

@@ -6,6 +6,8 @@
 
 #include <opencv2/core/utility.hpp>
 
+#include "src/core/common/speckle_kernels.h"
+
 namespace stm {
 namespace {
 
@@ -23,52 +25,78 @@ void unite(int32_t* parent, int32_t a, int32_t b) {
   if (a != b) parent[std::max(a, b)] = std::min(a, b);
 }
 
-// Row y's runs: maximal stretches in which each pixel is connected to the one before it. A NaN pixel
-// fails the difference test with either neighbour, so it ends a run and never starts one.
-void labelRuns(const float* v, int cols, int32_t y, float max_diff, SpeckleScratch::Band* b, int32_t* labels) {
-  int x = 0;
-  while (x < cols) {
-    if (std::isnan(v[x])) {
-      labels[x++] = -1;
-      continue;
-    }
-    const int32_t id = static_cast<int32_t>(b->runs.size());
-    const int begin = x;
-    labels[x++] = id;
-    while (x < cols && std::fabs(v[x] - v[x - 1]) <= max_diff) labels[x++] = id;
-    b->runs.push_back({y, begin, x});
-    b->parent.push_back(id);
+// The lowest set bit's index, and the word without it.
+inline int lowestBit(uint64_t w) { return __builtin_ctzll(w); }
+
+// Row y's runs: maximal stretches in which each pixel is linked to the one before it (a NaN pixel links
+// to neither neighbour, so it ends a run and never starts one), from the row's masks. A run starts at a
+// valid pixel not linked to its left neighbour and ends before the first pixel after it that is not
+// linked to its own (or at the row's end): the k-th start's run ends at the k-th end.
+void findRuns(const uint64_t* valid, const uint64_t* linked, int cols, int32_t y, SpeckleScratch::Band* b) {
+  const size_t first = b->runs.size(), words = speckle::maskWords(cols);
+  for (size_t k = 0; k < words; ++k)
+    for (uint64_t s = valid[k] & ~linked[k]; s; s &= s - 1)
+      b->runs.push_back({y, static_cast<int32_t>(64 * k) + lowestBit(s), cols});
+  size_t run = first;
+  uint64_t carry = 0;  // valid bit of the pixel left of the word
+  for (size_t k = 0; k < words; ++k) {
+    const uint64_t left_valid = (valid[k] << 1) | carry;
+    carry = valid[k] >> 63;
+    uint64_t e = left_valid & ~linked[k];
+    if (k + 1 == words && cols % 64) e &= (uint64_t{1} << (cols % 64)) - 1;  // the row's end is preset
+    for (; e; e &= e - 1) b->runs[run++].end = static_cast<int32_t>(64 * k) + lowestBit(e);
   }
+  for (size_t k = first; k < b->runs.size(); ++k) b->parent.push_back(static_cast<int32_t>(k));
 }
 
-// Joins the runs of vertically connected pixels of two neighbouring rows (labels in one numbering, offset
-// added). Along two overlapping runs the same pair repeats, and is joined once.
-void joinRows(const float* v, const float* u, const int32_t* cur, const int32_t* up, int32_t offset_cur,
-              int32_t offset_up, int cols, float max_diff, int32_t* parent) {
-  int32_t last_a = -1, last_b = -1;
-  for (int x = 0; x < cols; ++x) {
-    if (!(std::fabs(v[x] - u[x]) <= max_diff)) continue;  // also false where either is NaN
-    const int32_t a = cur[x], b = up[x];
-    if (a == last_a && b == last_b) continue;
-    last_a = a;
-    last_b = b;
-    unite(parent, a + offset_cur, b + offset_up);
+// Whether any bit in [lo, hi) is set.
+inline bool anyBit(const uint64_t* words, int lo, int hi) {
+  const int w0 = lo / 64, w1 = (hi - 1) / 64;
+  const uint64_t low = ~uint64_t{0} << (lo % 64), high = ~uint64_t{0} >> (63 - (hi - 1) % 64);
+  if (w0 == w1) return (words[w0] & low & high) != 0;
+  if (words[w0] & low) return true;
+  for (int w = w0 + 1; w < w1; ++w)
+    if (words[w]) return true;
+  return (words[w1] & high) != 0;
+}
+
+// Joins the runs of two neighbouring rows that hold a vertically linked pair of pixels (`vertical`: the
+// lower row's mask of links to the upper one): runs [a0, a1) of the lower row and [b0, b1) of the upper,
+// ids offset by offset_a and offset_b in parent. The two rows' runs are walked in step, each overlap
+// tested on the mask's words.
+void joinRows(const uint64_t* vertical, const SpeckleScratch::Run* runs_a, int32_t a0, int32_t a1,
+              const SpeckleScratch::Run* runs_b, int32_t b0, int32_t b1, int32_t offset_a, int32_t offset_b,
+              int32_t* parent) {
+  int32_t i = a0, j = b0;
+  while (i < a1 && j < b1) {
+    const SpeckleScratch::Run &a = runs_a[i], &b = runs_b[j];
+    const int lo = std::max(a.begin, b.begin), hi = std::min(a.end, b.end);
+    if (lo < hi && anyBit(vertical, lo, hi)) unite(parent, i + offset_a, j + offset_b);
+    const int32_t step_a = a.end <= b.end, step_b = b.end <= a.end;
+    i += step_a;
+    j += step_b;
   }
 }
 
 void labelBand(const cv::Mat& values, float max_diff, SpeckleScratch::Band* b) {
   const int cols = values.cols;
+  const size_t words = speckle::maskWords(cols);
   b->runs.clear();
   b->parent.clear();
-  for (auto& l : b->labels) l.resize(cols);
+  b->row_start.assign(1, 0);
+  b->masks.resize(3 * words);
+  uint64_t *valid = b->masks.data(), *linked = valid + words, *vertical = linked + words;
   for (int y = b->y0; y < b->y1; ++y) {
-    int32_t* cur = b->labels[y & 1].data();
-    const int32_t* up = b->labels[(y + 1) & 1].data();
-    labelRuns(values.ptr<float>(y), cols, y, max_diff, b, cur);
-    if (y == b->y0) b->first_labels.assign(cur, cur + cols);
-    else joinRows(values.ptr<float>(y), values.ptr<float>(y - 1), cur, up, 0, 0, cols, max_diff, b->parent.data());
+    const bool join = y > b->y0;
+    speckle::rowMasks(values.ptr<float>(y), join ? values.ptr<float>(y - 1) : nullptr, cols, max_diff, valid, linked,
+                      vertical);
+    findRuns(valid, linked, cols, y, b);
+    b->row_start.push_back(static_cast<int32_t>(b->runs.size()));
+    const int i = y - b->y0;
+    if (join)
+      joinRows(vertical, b->runs.data(), b->row_start[i], b->row_start[i + 1], b->runs.data(), b->row_start[i - 1],
+               b->row_start[i], 0, 0, b->parent.data());
   }
-  b->last_labels.assign(b->labels[(b->y1 - 1) & 1].begin(), b->labels[(b->y1 - 1) & 1].end());
 }
 
 }  // namespace
@@ -76,7 +104,7 @@ void labelBand(const cv::Mat& values, float max_diff, SpeckleScratch::Band* b) {
 int removeSpeckles(cv::Mat* values, int max_size, float max_diff, SpeckleScratch* s) {
   CV_Assert(values->type() == CV_32FC1);
   if (max_size <= 0 || values->empty()) return 0;
-  const int rows = values->rows, cols = values->cols;
+  const int rows = values->rows;
   // A band per thread, at least 64 rows each: below that the seams cost more than the threads save.
   const int num_bands = std::clamp(std::min(cv::getNumThreads(), rows / 64), 1, 16);
   s->bands.resize(num_bands);
@@ -96,29 +124,44 @@ int removeSpeckles(cv::Mat* values, int max_size, float max_diff, SpeckleScratch
     for (size_t k = 0; k < p.size(); ++k) s->parent[offset[i] + k] = p[k] + offset[i];
   }
   int32_t* parent = s->parent.data();
-  for (int i = 1; i < num_bands; ++i) {
-    const int y = s->bands[i].y0;
-    joinRows(values->ptr<float>(y), values->ptr<float>(y - 1), s->bands[i].first_labels.data(),
-             s->bands[i - 1].last_labels.data(), offset[i], offset[i - 1], cols, max_diff, parent);
+  for (int i = 1; i < num_bands; ++i) {  // band i's first row against band i - 1's last
+    SpeckleScratch::Band &below = s->bands[i], &above = s->bands[i - 1];
+    const int y = below.y0;
+    const size_t last = above.row_start.size() - 2, words = speckle::maskWords(values->cols);
+    uint64_t* m = below.masks.data();
+    speckle::rowMasks(values->ptr<float>(y), values->ptr<float>(y - 1), values->cols, max_diff, m, m + words,
+                      m + 2 * words);
+    joinRows(m + 2 * words, below.runs.data(), below.row_start[0], below.row_start[1], above.runs.data(),
+             above.row_start[last], above.row_start[last + 1], offset[i], offset[i - 1], parent);
   }
-  const int32_t num_runs = offset[num_bands];
-  s->size.assign(num_runs, 0);
-  auto run = [&](int band, size_t k) -> const SpeckleScratch::Run& { return s->bands[band].runs[k]; };
-  for (int i = 0; i < num_bands; ++i)
-    for (size_t k = 0; k < s->bands[i].runs.size(); ++k) {
+  // Roots and region sizes: a run's root is found once, and its parent set to it.
+  s->size.assign(offset[num_bands], 0);
+  for (int i = 0; i < num_bands; ++i) {
+    const std::vector<SpeckleScratch::Run>& runs = s->bands[i].runs;
+    for (size_t k = 0; k < runs.size(); ++k) {
       const int32_t id = offset[i] + static_cast<int32_t>(k);
       parent[id] = findRoot(parent, id);
-      s->size[parent[id]] += run(i, k).end - run(i, k).begin;
+      s->size[parent[id]] += runs[k].end - runs[k].begin;
     }
-  int removed = 0;
+  }
+  // The removal, band by band on all cores (each band's runs lie in its own rows).
+  std::vector<int> removed_in(num_bands, 0);
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  for (int i = 0; i < num_bands; ++i)
-    for (size_t k = 0; k < s->bands[i].runs.size(); ++k) {
-      if (s->size[parent[offset[i] + k]] > max_size) continue;
-      const SpeckleScratch::Run& r = run(i, k);
-      std::fill(values->ptr<float>(r.row) + r.begin, values->ptr<float>(r.row) + r.end, nan);
-      removed += r.end - r.begin;
+  cv::parallel_for_(cv::Range(0, num_bands), [&](const cv::Range& r) {
+    for (int i = r.start; i < r.end; ++i) {
+      const std::vector<SpeckleScratch::Run>& runs = s->bands[i].runs;
+      int removed = 0;
+      for (size_t k = 0; k < runs.size(); ++k) {
+        if (s->size[parent[offset[i] + k]] > max_size) continue;
+        float* row = values->ptr<float>(runs[k].row);
+        for (int x = runs[k].begin; x < runs[k].end; ++x) row[x] = nan;
+        removed += runs[k].end - runs[k].begin;
+      }
+      removed_in[i] = removed;
     }
+  }, num_bands);
+  int removed = 0;
+  for (int n : removed_in) removed += n;
   return removed;
 }
 

@@ -17,11 +17,10 @@ struct SpeckleScratch {
   // One band of rows, labelled by one thread with its own run numbers.
   struct Band {
     int y0 = 0, y1 = 0;
-    std::vector<Run> runs;
+    std::vector<Run> runs;              // row by row, left to right
     std::vector<int32_t> parent;        // union-find over the band's runs
-    std::vector<int32_t> labels[2];     // run of each pixel in the previous and the current row (-1: none)
-    std::vector<int32_t> first_labels;  // the band's first row, for joining it to the band above
-    std::vector<int32_t> last_labels;   // the band's last row
+    std::vector<int32_t> row_start;     // runs of row y0 + i: [row_start[i], row_start[i + 1])
+    std::vector<uint64_t> masks;        // one row's pixel tests, 64 pixels a word (speckle_kernels.h)
   };
   std::vector<Band> bands;
   std::vector<int32_t> parent;  // every band's runs, numbered band after band
@@ -34,9 +33,10 @@ struct SpeckleScratch {
 //
 // Our own rather than cv::filterSpeckles: that one wants int16 (two conversion passes over the image) and
 // flood-fills pixel by pixel on one thread, 2.1 ms on a 640x480 disparity map here, as much as a fifth of
-// the whole stereo step. This one joins runs of connected pixels along each row, then runs of neighbouring
-// rows, by union-find: one pass over the pixels, the per-region work scales with the number of runs, and
-// bands of rows are labelled in parallel, then joined along their seams.
+// the whole stereo step. This one finds runs of connected pixels along each row, then joins the runs of
+// neighbouring rows that overlap by union-find, testing the overlap's pixels only until one pair connects:
+// one pass over the pixels, the per-region work scales with the number of runs, and bands of rows are
+// labelled in parallel, then joined along their seams.
 int removeSpeckles(cv::Mat* values, int max_size, float max_diff, SpeckleScratch* scratch);
 
 }  // namespace stm
