@@ -1,5 +1,6 @@
 // Stereo core: matcher accuracy against StereoBM and against the synthetic ground truth, sub-pixel,
 // the paper's hole filler, the speckle filter, rectification and parameter repair.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -10,6 +11,7 @@
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "stereo_terrain_mapping/core/common/simd_targets.h"
 #include "stereo_terrain_mapping/core/common/speckle_filter.h"
 #include "stereo_terrain_mapping/core/stereo/disparity_filters.h"
 #include "stereo_terrain_mapping/core/stereo/disparity_metrics.h"
@@ -202,14 +204,19 @@ TEST(DisparitySpeckles, RemovesSmallRegionsKeepsLargeOnes) {
 TEST(DisparitySpeckles, RemovesExactlyWhatCvFilterSpecklesRemoves) {
   // Patchy random disparities on OpenCV's 1/16 px grid (so both see the same values), holes included:
   // regions of every size and shape, joined and split by the difference rule. With 4 threads the rows are
-  // labelled in 3 bands and joined along 2 seams; with 1, in one band.
+  // labelled in 3 bands and joined along 2 seams; with 1, in one band. 333 columns, no multiple of the run
+  // masks' 64-pixel words or of any vector width; the trials take the CPU's Highway targets in turn (the
+  // masks' kernel), so AVX2's and SSE4's code is checked on an AVX-512 machine too.
   cv::RNG rng(7);
   const int threads_before = cv::getNumThreads();
-  for (int trial = 0; trial < 6; ++trial) {
+  const std::vector<std::string> targets = simdTargets();
+  for (size_t trial = 0; trial < std::max<size_t>(6, targets.size()); ++trial) {
+    ASSERT_TRUE(limitSimd(targets[trial % targets.size()]));
+    SCOPED_TRACE(targets[trial % targets.size()]);
     cv::setNumThreads(trial % 2 ? 1 : 4);
     cv::Mat coarse(30, 40, CV_32FC1), d;
     rng.fill(coarse, cv::RNG::UNIFORM, 10.0, 14.0);
-    cv::resize(coarse, d, cv::Size(320, 240), 0, 0, cv::INTER_NEAREST);
+    cv::resize(coarse, d, cv::Size(333, 241), 0, 0, cv::INTER_NEAREST);
     cv::Mat noise(d.size(), CV_32FC1);
     rng.fill(noise, cv::RNG::UNIFORM, -0.6, 0.6);
     d += noise;
@@ -233,9 +240,10 @@ TEST(DisparitySpeckles, RemovesExactlyWhatCvFilterSpecklesRemoves) {
         expected_removed += cv_invalid;
       }
     EXPECT_EQ(mismatches, 0) << "trial " << trial;
-    EXPECT_GT(removed, 1000) << "trial " << trial;  // the test has speckles to remove
+    EXPECT_GT(removed, 400) << "trial " << trial;  // the test has speckles to remove (0.5 % of the pixels)
     EXPECT_LT(expected_removed, d.rows * d.cols / 2);  // and large regions to keep
   }
+  resetSimd();
   cv::setNumThreads(threads_before);
 }
 

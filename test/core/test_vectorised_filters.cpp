@@ -15,13 +15,10 @@
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 #include <opencv2/core/utility.hpp>
-#include <opencv2/calib3d.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "stereo_terrain_mapping/core/common/bilateral_filter.h"
 #include "stereo_terrain_mapping/core/common/pinhole_camera.h"
 #include "stereo_terrain_mapping/core/common/simd_targets.h"
-#include "stereo_terrain_mapping/core/common/speckle_filter.h"
 #include "stereo_terrain_mapping/core/fusion/tsdf_volume.h"
 #include "stereo_terrain_mapping/core/stereo/disparity_filters.h"
 #include "stereo_terrain_mapping/core/stereo/sad_matcher.h"
@@ -423,43 +420,6 @@ TEST(VectorisedFilters, SadMatcherMatchesItsDefinition) {
     EXPECT_GT(compared, 5000);
   });
   cv::setNumThreads(threads);
-}
-
-TEST(VectorisedFilters, SpeckleFilterRemovesWhatCvFilterSpecklesRemovesOnEveryTarget) {
-  // Patchy random disparities on OpenCV's 1/16 px grid, holes included, 333 columns (no multiple of a
-  // mask word or of any vector width): the run masks' words and vectors all have tails.
-  cv::RNG rng(21);
-  cv::Mat coarse(30, 40, CV_32FC1), d;
-  rng.fill(coarse, cv::RNG::UNIFORM, 10.0, 14.0);
-  cv::resize(coarse, d, cv::Size(333, 241), 0, 0, cv::INTER_NEAREST);
-  cv::Mat noise(d.size(), CV_32FC1);
-  rng.fill(noise, cv::RNG::UNIFORM, -0.6, 0.6);
-  d += noise;
-  for (int y = 0; y < d.rows; ++y)
-    for (int x = 0; x < d.cols; ++x) {
-      float& v = d.at<float>(y, x);
-      v = rng.uniform(0.0, 1.0) < 0.1 ? kNaN : std::round(v * 16.0f) / 16.0f;
-    }
-  cv::Mat fixed(d.size(), CV_16SC1);
-  for (int y = 0; y < d.rows; ++y)
-    for (int x = 0; x < d.cols; ++x)
-      fixed.at<int16_t>(y, x) = std::isnan(d.at<float>(y, x)) ? -1 : static_cast<int16_t>(d.at<float>(y, x) * 16.0f);
-  cv::filterSpeckles(fixed, -1, 60, 16.0);
-  forEachTarget([&] {
-    cv::Mat got = d.clone();
-    SpeckleScratch scratch;
-    const int removed = removeSpeckles(&got, 60, 1.0f, &scratch);
-    int mismatches = 0, expected_removed = 0;
-    for (int y = 0; y < d.rows; ++y)
-      for (int x = 0; x < d.cols; ++x) {
-        const bool cv_invalid = fixed.at<int16_t>(y, x) == -1;
-        mismatches += cv_invalid != std::isnan(got.at<float>(y, x));
-        expected_removed += cv_invalid && !std::isnan(d.at<float>(y, x));
-      }
-    EXPECT_EQ(mismatches, 0);
-    EXPECT_EQ(removed, expected_removed);
-    EXPECT_GT(removed, 1000);
-  });
 }
 
 }  // namespace
