@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <type_traits>
 
 #include "src/core/stereo/sgm_kernels.h"
 #include "src/core/stereo/winner_search-inl.h"
@@ -178,7 +179,8 @@ HWY_INLINE uint8_t PathStep(D8 d, const uint8_t* HWY_RESTRICT cost, const uint8_
 }
 
 // The winner of one pixel over its summed costs s, into `out` (Winners in sgm_kernels.h).
-HWY_INLINE void SelectPixel(D16 d, const uint16_t* s, int x, const SelectParams& p, const Winners& out) {
+template <class D>
+HWY_INLINE void SelectPixel(D d, const uint16_t* s, int x, const SelectParams& p, const Winners& out) {
   const int n = static_cast<int>(hn::Lanes(d));
   const int nd = p.num_disp;
   const auto top = hn::Set(d, kTop);
@@ -247,7 +249,9 @@ HWY_INLINE void SumBlocks(D8 d, const uint8_t* const* src, int num_src, const ui
 template <class D8>
 void AggregateRowT(D8 d, const RowIO& io, int width, int nd, const Penalties& pen, const SelectParams& sel,
                    const Winners& out) {
-  const D16 d16;
+  // The sums' winner search as wide as the path steps: 32 lanes of uint16 beside 64 of uint8 (AVX-512).
+  using DSum = std::conditional_t<(hn::MaxLanes(D8()) >= 64), hn::CappedTag<uint16_t, 32>, D16>;
+  const DSum d16;
   constexpr int kMax = 256 + 2 * 32;  // StereoConfig caps the range at 256
   HWY_ALIGN uint8_t buf[2][kMax];
   HWY_ALIGN uint16_t total[256];
@@ -317,13 +321,15 @@ void AggregateRowT(D8 d, const RowIO& io, int width, int nd, const Penalties& pe
   }
 }
 
-// 32 lanes of uint8 where the range is a multiple of 32 (64, 96, 128: the usual ones) and the CPU has
-// them, else 16 (any multiple of 16 disparities).
+// 64 lanes of uint8 where the range is a multiple of 64 and the CPU has them (AVX-512), else 32 where it
+// is a multiple of 32 (96: the usual ones), else 16 (any multiple of 16 disparities).
 void AggregateRow(const RowIO& io, int width, int nd, const Penalties& pen, const SelectParams& sel,
                   const Winners& out) {
+  using D8x64 = hn::CappedTag<uint8_t, 64>;
   using D8x32 = hn::CappedTag<uint8_t, 32>;
   using D8x16 = hn::CappedTag<uint8_t, 16>;
-  if (nd % static_cast<int>(hn::Lanes(D8x32())) == 0) AggregateRowT(D8x32(), io, width, nd, pen, sel, out);
+  if (nd % static_cast<int>(hn::Lanes(D8x64())) == 0) AggregateRowT(D8x64(), io, width, nd, pen, sel, out);
+  else if (nd % static_cast<int>(hn::Lanes(D8x32())) == 0) AggregateRowT(D8x32(), io, width, nd, pen, sel, out);
   else AggregateRowT(D8x16(), io, width, nd, pen, sel, out);
 }
 
