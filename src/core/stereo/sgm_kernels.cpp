@@ -82,10 +82,10 @@ void CensusCostRow(const uint16_t* const* left, const uint16_t* const* right, in
   }
 }
 
-void SadCostRow(const uint16_t* colsum, int width, int nd, int radius, int base, int shift, uint8_t invalid_cost,
-                uint8_t* cost) {
-  const D16 d;
-  const hn::Rebind<uint8_t, D16> d8;
+template <class D>
+void SadCostRowT(D d, const uint16_t* colsum, int width, int nd, int radius, int base, int shift,
+                 uint8_t invalid_cost, uint8_t* cost) {
+  const hn::Rebind<uint8_t, D> d8;
   const int n = static_cast<int>(hn::Lanes(d));
   const auto invalid = hn::Set(d, invalid_cost);
   auto column = [&](int c) { return colsum + static_cast<size_t>(std::clamp(c, 0, width - 1)) * nd; };
@@ -106,9 +106,19 @@ void SadCostRow(const uint16_t* colsum, int width, int nd, int radius, int base,
       auto v = hn::ShiftRightSame(hn::Load(d, buf + j), shift);
       if (first_valid > j) v = hn::IfThenElse(hn::Gt(hn::Iota(d, static_cast<uint16_t>(j)), last_invalid), v, invalid);
       // Saturating (the signed view is exact: window sums stay below 2^15); the shift keeps it in 8 bits already.
-      hn::StoreU(hn::DemoteTo(d8, hn::BitCast(hn::RebindToSigned<D16>(), v)), d8, c + j);
+      hn::StoreU(hn::DemoteTo(d8, hn::BitCast(hn::RebindToSigned<D>(), v)), d8, c + j);
     }
   }
+}
+
+// 32 lanes where the CPU has them (AVX-512) and the range is a multiple of 32, else 16.
+void SadCostRow(const uint16_t* colsum, int width, int nd, int radius, int base, int shift, uint8_t invalid_cost,
+                uint8_t* cost) {
+  using D32 = hn::CappedTag<uint16_t, 32>;
+  if (nd % static_cast<int>(hn::Lanes(D32())) == 0)
+    SadCostRowT(D32(), colsum, width, nd, radius, base, shift, invalid_cost, cost);
+  else
+    SadCostRowT(D16(), colsum, width, nd, radius, base, shift, invalid_cost, cost);
 }
 
 using stereo::HWY_NAMESPACE::FindWinner;
