@@ -86,9 +86,18 @@ HWY_INLINE void UpdateColumn(D d, const uint8_t* la, const uint8_t* ra, const ui
   for (; j < nd; j += n) UpdateColumnVector(d, la, ra, ls, rs, c, j, cs);
 }
 
+template <class D>
+void UpdateColumnSumsT(D d, const uint8_t* la, const uint8_t* ra, const uint8_t* ls, const uint8_t* rs, int width,
+                       int nd, uint16_t* colsum) {
+  for (int x = 0; x < width; ++x) UpdateColumn(d, la, ra, ls, rs, x, nd, colsum + static_cast<size_t>(x) * nd);
+}
+
+// The whole row's columns (the semi-global mode's edge SAD, once a row): 32 lanes where the CPU has them
+// and the range is a multiple of 32, as the matcher's rows.
 void UpdateColumnSums(const uint8_t* la, const uint8_t* ra, const uint8_t* ls, const uint8_t* rs, int width,
                       int nd, uint16_t* colsum) {
-  for (int x = 0; x < width; ++x) UpdateColumn(D16(), la, ra, ls, rs, x, nd, colsum + static_cast<size_t>(x) * nd);
+  if (nd % static_cast<int>(hn::Lanes(D32())) == 0) UpdateColumnSumsT(D32(), la, ra, ls, rs, width, nd, colsum);
+  else UpdateColumnSumsT(D16(), la, ra, ls, rs, width, nd, colsum);
 }
 
 // One pixel's winner into the row's outputs, from its window sums buf.
