@@ -253,6 +253,49 @@ HWY_INLINE void SumBlocks(D8 d, const uint8_t* const* src, int num_src, const ui
 #endif
 }
 
+#if HWY_TARGET != HWY_SCALAR
+// SumBlocks and SelectPixel for a pixel right of base (every candidate has a right pixel) without the
+// left-right check, a range of V8 vectors of uint8: the sums stay in registers for the winner search
+// (SelectPixel reloads them from `total`, which is still written for the sub-pixel fit and the uniqueness
+// test). DS: the uint16 tag of half D8's lanes.
+template <int V8, class D8, class DS>
+HWY_INLINE void SumSelect(D8 d, DS ds, const uint8_t* const* src, int ns, const uint16_t* carried, int x,
+                          const SelectParams& p, uint16_t* total, const Winners& out) {
+  constexpr int n8 = static_cast<int>(hn::MaxLanes(D8())), nh = n8 / 2;
+  static_assert(static_cast<int>(hn::MaxLanes(DS())) == nh, "DS holds half of D8's lanes");
+  const hn::Half<D8> h;
+  hn::Vec<DS> sum[2 * V8];
+  for (int v = 0; v < V8; ++v) {
+    auto lo = carried ? hn::LoadU(ds, carried + v * n8) : hn::Zero(ds);
+    auto hi = carried ? hn::LoadU(ds, carried + v * n8 + nh) : hn::Zero(ds);
+    for (int k = 0; k < ns; ++k) {
+      const auto c = hn::LoadU(d, src[k] + v * n8);
+      lo = hn::Add(lo, hn::PromoteTo(ds, hn::LowerHalf(h, c)));
+      hi = hn::Add(hi, hn::PromoteTo(ds, hn::UpperHalf(h, c)));
+    }
+    sum[2 * v] = lo;
+    sum[2 * v + 1] = hi;
+    hn::StoreU(lo, ds, total + v * n8);
+    hn::StoreU(hi, ds, total + v * n8 + nh);
+  }
+  auto vmin = sum[0];
+  for (int k = 1; k < 2 * V8; ++k) vmin = hn::Min(vmin, sum[k]);
+  const uint16_t best_cost = MinU16(ds, vmin);
+  const auto vbest = hn::Set(ds, best_cost);
+  int best = -1;
+  for (int k = 2 * V8 - 1; k >= 0; --k) {  // the lowest d' at the minimum: the first vector that has it wins
+    const intptr_t i = hn::FindFirstTrue(ds, hn::Eq(sum[k], vbest));
+    if (i >= 0) best = k * nh + static_cast<int>(i);
+  }
+  best = stereo::HWY_NAMESPACE::AcceptWinner(best, best_cost, total, p.num_disp, 0, p.uniqueness_ratio);
+  const bool ok = best >= 0;
+  out.best_index[x] = ok ? best : -1;
+  out.minus[x] = ok ? total[best - 1] : 0;
+  out.centre[x] = best_cost;
+  out.plus[x] = ok ? total[best + 1] : 0;
+}
+#endif
+
 // The paths of one row. A forward sweep steps the paths from the previous row and the path from the left,
 // a backward sweep the path from the right, and sums, selects or stores in the same pixel block while it is
 // in L1: separate sum and select passes streamed the path rows through L2 again (a third of the time).
@@ -298,8 +341,22 @@ void AggregateRowT(D8 d, const RowIO& io, int width, int nd, const Penalties& pe
       out.best_index[x] = -1;
       return;
     }
+    const uint16_t* carried = io.carried16 ? at(io.carried16, x) : nullptr;
+#if HWY_TARGET != HWY_SCALAR
+    if constexpr (hn::MaxLanes(D8()) == 2 * hn::MaxLanes(DSum())) {
+      if (!io.store16 && !out.right_cost && x >= sel.base) {
+        switch (nd / static_cast<int>(hn::MaxLanes(D8()))) {
+          case 1: return SumSelect<1>(d, d16, src, ns, carried, x, sel, total, out);
+          case 2: return SumSelect<2>(d, d16, src, ns, carried, x, sel, total, out);
+          case 3: return SumSelect<3>(d, d16, src, ns, carried, x, sel, total, out);
+          case 4: return SumSelect<4>(d, d16, src, ns, carried, x, sel, total, out);
+          default: break;
+        }
+      }
+    }
+#endif
     uint16_t* s = io.store16 ? at(io.store16, x) : total;
-    SumBlocks(d, src, ns, io.carried16 ? at(io.carried16, x) : nullptr, nd, s);
+    SumBlocks(d, src, ns, carried, nd, s);
     if (!io.store16) SelectPixel(d16, total, x, sel, out);
   };
   if (io.state_only || !io.horizontal) {
