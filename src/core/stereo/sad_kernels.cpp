@@ -164,13 +164,8 @@ void MatchRowRegisters(D d16, uint16_t* cs, const RowUpdate& u, const RowParams&
       hn::StoreU(win[k], d16, buf + k * n);
       vmin = hn::Min(vmin, win[k]);
     }
-    const uint16_t best_cost = stereo::HWY_NAMESPACE::MinU16(d16, vmin);
-    const auto vbest = hn::Set(d16, best_cost);
-    int best = -1;
-    for (int k = K - 1; k >= 0; --k) {  // the lowest d' at the minimum: the first vector that has it wins
-      const intptr_t i = hn::FindFirstTrue(d16, hn::Eq(win[k], vbest));
-      if (i >= 0) best = k * n + static_cast<int>(i);
-    }
+    uint16_t best_cost = 0;
+    int best = stereo::HWY_NAMESPACE::LowestAtMinimum<K>(d16, win, vmin, &best_cost);
     best = stereo::HWY_NAMESPACE::AcceptWinner(best, best_cost, buf, nd, 0, p.uniqueness_ratio);
     EmitWinner(x, best, best_cost, buf, nd, 0, fit, best_index, right_cost, right_index);
   }

@@ -280,13 +280,8 @@ HWY_INLINE void SumSelect(D8 d, DS ds, const uint8_t* const* src, int ns, const 
   }
   auto vmin = sum[0];
   for (int k = 1; k < 2 * V8; ++k) vmin = hn::Min(vmin, sum[k]);
-  const uint16_t best_cost = MinU16(ds, vmin);
-  const auto vbest = hn::Set(ds, best_cost);
-  int best = -1;
-  for (int k = 2 * V8 - 1; k >= 0; --k) {  // the lowest d' at the minimum: the first vector that has it wins
-    const intptr_t i = hn::FindFirstTrue(ds, hn::Eq(sum[k], vbest));
-    if (i >= 0) best = k * nh + static_cast<int>(i);
-  }
+  uint16_t best_cost = 0;
+  int best = stereo::HWY_NAMESPACE::LowestAtMinimum<2 * V8>(ds, sum, vmin, &best_cost);
   best = stereo::HWY_NAMESPACE::AcceptWinner(best, best_cost, total, p.num_disp, 0, p.uniqueness_ratio);
   const bool ok = best >= 0;
   out.best_index[x] = ok ? best : -1;

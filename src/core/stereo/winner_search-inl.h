@@ -54,6 +54,22 @@ HWY_INLINE int AcceptWinner(int best, uint16_t best_cost, const uint16_t* s, int
   return best;
 }
 
+// The lowest index at the minimum of K vectors of costs held in registers (v[k]: candidates k n to
+// k n + n - 1; vmin: their lanes' minimum), and that minimum: FindWinner's search for costs that need no
+// reload.
+template <int K, class D>
+HWY_INLINE int LowestAtMinimum(D d, const hn::Vec<D>* v, hn::Vec<D> vmin, uint16_t* min_cost) {
+  constexpr int n = static_cast<int>(hn::MaxLanes(D()));
+  *min_cost = MinU16(d, vmin);
+  const auto vbest = hn::Set(d, *min_cost);
+  int best = -1;
+  for (int k = K - 1; k >= 0; --k) {  // the first vector that holds the minimum wins
+    const intptr_t i = hn::FindFirstTrue(d, hn::Eq(v[k], vbest));
+    if (i >= 0) best = k * n + static_cast<int>(i);
+  }
+  return best;
+}
+
 // One pixel's winner among its num_disp costs s (d' order). vmin: the lanes' minimum over every vector of
 // costs(j), the costs with candidates below first_valid (no right pixel) at 0xFFFF. Returns the lowest d'
 // at the minimum if AcceptWinner accepts it, else -1. *best_cost: the minimum.
