@@ -32,7 +32,11 @@ double median(std::vector<double> v) {
 template <typename F>
 double medianMs(int runs, F&& f) {
   std::vector<double> t;
-  f();  // warm-up: buffers allocated, caches filled
+  // Warm-up: buffers allocated, caches filled, the thread pool and the clock up to speed, for 0.2 s and at
+  // least twice. After one call only, the first pair timed (640x480, the SAD) read up to 40 % slow in one
+  // run of five on the Xeon VM (3.06 ms against 2.1-2.3 in the others).
+  const int64 warm_until = cv::getTickCount() + static_cast<int64>(0.2 * cv::getTickFrequency());
+  for (int i = 0; i < 2 || cv::getTickCount() < warm_until; ++i) f();
   for (int i = 0; i < runs; ++i) {
     const int64 t0 = cv::getTickCount();
     f();
