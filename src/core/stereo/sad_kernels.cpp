@@ -204,6 +204,19 @@ void MatchRowT(D d16, uint16_t* cs, const RowUpdate& u, const RowParams& p, uint
   // again to match), and the column that leaves the window, 2r + 1 steps later, is still in L1.
   const bool update = u.add_left || u.sub_left;
   auto column = [&](int c) { return cs + static_cast<size_t>(c) * nd; };
+  // The window at x = centre: the columns up to its right edge moved down, their sums (replicated
+  // borders) in buf.
+  auto start_window = [&](int centre) {
+    if (update)
+      for (int c = 0; c <= std::min(centre + r, w - 1); ++c)
+        UpdateColumn(d16, u.add_left, u.add_right, u.sub_left, u.sub_right, c, nd, column(c));
+    std::fill(buf, buf + nd, 0);
+    for (int k = -r; k <= r; ++k) {
+      const uint16_t* col = column(std::clamp(centre + k, 0, w - 1));
+      for (int j = 0; j < nd; j += n)
+        hn::StoreU(hn::Add(hn::LoadU(d16, buf + j), hn::LoadU(d16, col + j)), d16, buf + j);
+    }
+  };
   // From x = base on every candidate has a right pixel: ranges of up to 8 vectors go on in registers.
 #if !HWY_HAVE_SCALABLE && HWY_TARGET != HWY_SCALAR
   const int vectors = nd / n;
@@ -212,28 +225,12 @@ void MatchRowT(D d16, uint16_t* cs, const RowUpdate& u, const RowParams& p, uint
     // Left of base no pixel gets a disparity (the matcher clears them: their true match may lie outside
     // the right image), and without the left-right check nothing else reads their winners: there only the
     // column sums move down, and the window starts at x = base - 1. (11 % of a 640x480 frame's pixels.)
-    if (update)
-      for (int c = 0; c <= std::min(base - 1 + r, w - 1); ++c)
-        UpdateColumn(d16, u.add_left, u.add_right, u.sub_left, u.sub_right, c, nd, column(c));
-    std::fill(buf, buf + nd, 0);
-    for (int k = -r; k <= r; ++k) {
-      const uint16_t* col = column(std::clamp(base - 1 + k, 0, w - 1));
-      for (int j = 0; j < nd; j += n)
-        hn::StoreU(hn::Add(hn::LoadU(d16, buf + j), hn::LoadU(d16, col + j)), d16, buf + j);
-    }
+    start_window(base - 1);
     std::fill(best_index, best_index + base, -1);
     return MatchRowRegisters(d16, vectors, cs, u, p, buf, base, best_index, fit, right_cost, right_index);
   }
 #endif
-  if (update)
-    for (int c = 0; c <= std::min(r, w - 1); ++c)
-      UpdateColumn(d16, u.add_left, u.add_right, u.sub_left, u.sub_right, c, nd, column(c));
-  // Window sums at x = 0 with replicated borders.
-  std::fill(buf, buf + nd, 0);
-  for (int k = -r; k <= r; ++k) {
-    const uint16_t* col = column(std::clamp(k, 0, w - 1));
-    for (int j = 0; j < nd; j += n) hn::StoreU(hn::Add(hn::LoadU(d16, buf + j), hn::LoadU(d16, col + j)), d16, buf + j);
-  }
+  start_window(0);
   const auto invalid = hn::Set(d16, kInvalid);
   int x_end = w;
 #if !HWY_HAVE_SCALABLE && HWY_TARGET != HWY_SCALAR
