@@ -224,6 +224,24 @@ HWY_INLINE void SelectPixel(D d, const uint16_t* s, int x, const SelectParams& p
   }
 }
 
+#if HWY_TARGET != HWY_SCALAR
+// One vector of uint8 candidates from j on: carried (may be null) + the blocks in src, widened to 16 bits
+// in two halves (DS: the uint16 tag of half D8's lanes).
+template <class D8, class DS>
+HWY_INLINE void SumVector(D8 d, DS ds, const uint8_t* const* src, int num_src, const uint16_t* carried, int j,
+                          hn::Vec<DS>* lo, hn::Vec<DS>* hi) {
+  const hn::Half<D8> h;
+  const int nh = static_cast<int>(hn::Lanes(d)) / 2;
+  *lo = carried ? hn::LoadU(ds, carried + j) : hn::Zero(ds);
+  *hi = carried ? hn::LoadU(ds, carried + j + nh) : hn::Zero(ds);
+  for (int k = 0; k < num_src; ++k) {
+    const auto v = hn::LoadU(d, src[k] + j);
+    *lo = hn::Add(*lo, hn::PromoteTo(ds, hn::LowerHalf(h, v)));
+    *hi = hn::Add(*hi, hn::PromoteTo(ds, hn::UpperHalf(h, v)));
+  }
+}
+#endif
+
 // summed[d'] = carried (may be null) + the uint8 blocks in src, widened to 16 bits.
 template <class D8>
 HWY_INLINE void SumBlocks(D8 d, const uint8_t* const* src, int num_src, const uint16_t* carried, int nd,
@@ -236,17 +254,11 @@ HWY_INLINE void SumBlocks(D8 d, const uint8_t* const* src, int num_src, const ui
     summed[j] = static_cast<uint16_t>(v);
   }
 #else
-  const hn::Half<D8> h;
-  const hn::Rebind<uint16_t, decltype(h)> w;
+  const hn::Rebind<uint16_t, hn::Half<D8>> w;
   const int n = static_cast<int>(hn::Lanes(d)), nh = n / 2;
   for (int j = 0; j < nd; j += n) {
-    auto lo = carried ? hn::LoadU(w, carried + j) : hn::Zero(w);
-    auto hi = carried ? hn::LoadU(w, carried + j + nh) : hn::Zero(w);
-    for (int k = 0; k < num_src; ++k) {
-      const auto v = hn::LoadU(d, src[k] + j);
-      lo = hn::Add(lo, hn::PromoteTo(w, hn::LowerHalf(h, v)));
-      hi = hn::Add(hi, hn::PromoteTo(w, hn::UpperHalf(h, v)));
-    }
+    hn::Vec<decltype(w)> lo, hi;
+    SumVector(d, w, src, num_src, carried, j, &lo, &hi);
     hn::StoreU(lo, w, summed + j);
     hn::StoreU(hi, w, summed + j + nh);
   }
@@ -263,20 +275,11 @@ HWY_INLINE void SumSelect(D8 d, DS ds, const uint8_t* const* src, int ns, const 
                           const SelectParams& p, uint16_t* total, const Winners& out) {
   constexpr int n8 = static_cast<int>(hn::MaxLanes(D8())), nh = n8 / 2;
   static_assert(static_cast<int>(hn::MaxLanes(DS())) == nh, "DS holds half of D8's lanes");
-  const hn::Half<D8> h;
   hn::Vec<DS> sum[2 * V8];
   for (int v = 0; v < V8; ++v) {
-    auto lo = carried ? hn::LoadU(ds, carried + v * n8) : hn::Zero(ds);
-    auto hi = carried ? hn::LoadU(ds, carried + v * n8 + nh) : hn::Zero(ds);
-    for (int k = 0; k < ns; ++k) {
-      const auto c = hn::LoadU(d, src[k] + v * n8);
-      lo = hn::Add(lo, hn::PromoteTo(ds, hn::LowerHalf(h, c)));
-      hi = hn::Add(hi, hn::PromoteTo(ds, hn::UpperHalf(h, c)));
-    }
-    sum[2 * v] = lo;
-    sum[2 * v + 1] = hi;
-    hn::StoreU(lo, ds, total + v * n8);
-    hn::StoreU(hi, ds, total + v * n8 + nh);
+    SumVector(d, ds, src, ns, carried, v * n8, &sum[2 * v], &sum[2 * v + 1]);
+    hn::StoreU(sum[2 * v], ds, total + v * n8);
+    hn::StoreU(sum[2 * v + 1], ds, total + v * n8 + nh);
   }
   auto vmin = sum[0];
   for (int k = 1; k < 2 * V8; ++k) vmin = hn::Min(vmin, sum[k]);
