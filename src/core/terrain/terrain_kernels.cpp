@@ -19,9 +19,16 @@ namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 using simd::HWY_NAMESPACE::CompressLanes;  // compress-inl.h: not Highway 1.0.3's per-call table
 
-// One vector of points from `base` (lane k at base + k * step bytes).
+// How a cloud's points lie in memory, which decides how a vector of them is loaded. Gathers are the
+// general case, but they are slow on Intel's cores since the microcode fix for Gather Data Sampling
+// (Skylake to Ice Lake: about three times slower than before), and the clouds this package sees are
+// packed: PCL's 16-byte points, a 12-byte xyz array, and the mapping's 24-byte points with their normal
+// after the xyz. Those are loaded as whole vectors and deinterleaved in registers.
+enum class Layout { kGather, kXyz12, kXyz16, kXyzNormal24 };
+
+// One vector of points from `base` (lane k at base + k * step bytes), for kGather.
 template <class DF, class VI>
-HWY_INLINE void LoadPoints(DF df, const uint8_t* base, VI offsets, hn::Vec<DF>* x, hn::Vec<DF>* y, hn::Vec<DF>* z) {
+HWY_INLINE void GatherPoints(DF df, const uint8_t* base, VI offsets, hn::Vec<DF>* x, hn::Vec<DF>* y, hn::Vec<DF>* z) {
   // PointCloud2 fields carry no alignment promise; gathers do not need one.
   const float* f = reinterpret_cast<const float*>(base);
   *x = hn::GatherOffset(df, f, offsets);
@@ -29,13 +36,46 @@ HWY_INLINE void LoadPoints(DF df, const uint8_t* base, VI offsets, hn::Vec<DF>* 
   *z = hn::GatherOffset(df, f + 2, offsets);
 }
 
+// One vector of points and, for kXyzNormal24, their normals (which are then the floats after each xyz).
+template <Layout L, class DF>
+HWY_INLINE void LoadPoints(DF df, const uint8_t* xyz, const uint8_t* normals, size_t step, hn::Vec<DF>* x,
+                           hn::Vec<DF>* y, hn::Vec<DF>* z, hn::Vec<DF>* nx, hn::Vec<DF>* ny, hn::Vec<DF>* nz) {
+  const float* f = reinterpret_cast<const float*>(xyz);
+  if (L == Layout::kXyz12) {
+    hn::LoadInterleaved3(df, f, *x, *y, *z);
+  } else if (L == Layout::kXyz16) {
+    hn::Vec<DF> w;
+    hn::LoadInterleaved4(df, f, *x, *y, *z, w);
+  } else if (L == Layout::kXyzNormal24) {
+#if HWY_TARGET != HWY_SCALAR  // one lane: no halves to concatenate, so BucketPoints gathers
+    // Six floats a point: deinterleaved by three, lane pairs hold (x, nx), (y, ny) and (z, nz) of one
+    // point; the even lanes of the two halves are the points', the odd lanes the normals'.
+    const size_t n = hn::Lanes(df);
+    hn::Vec<DF> a0, b0, c0, a1, b1, c1;
+    hn::LoadInterleaved3(df, f, a0, b0, c0);
+    hn::LoadInterleaved3(df, f + 3 * n, a1, b1, c1);
+    *x = hn::ConcatEven(df, a1, a0);
+    *y = hn::ConcatEven(df, b1, b0);
+    *z = hn::ConcatEven(df, c1, c0);
+    *nx = hn::ConcatOdd(df, a1, a0);
+    *ny = hn::ConcatOdd(df, b1, b0);
+    *nz = hn::ConcatOdd(df, c1, c0);
+#endif
+  } else {
+    const hn::RebindToSigned<DF> di;
+    const auto offsets = hn::Mul(hn::Iota(di, 0), hn::Set(di, static_cast<int32_t>(step)));
+    GatherPoints(df, xyz, offsets, x, y, z);
+    if (normals) GatherPoints(df, normals, offsets, nx, ny, nz);
+  }
+}
+
+template <Layout L>
 size_t BucketBlock(const uint8_t* xyz, const uint8_t* normals, const uint8_t* drop, size_t drop_step, size_t step,
                    const PointTransform& p, BandBucket* buckets) {
   const hn::ScalableTag<float> df;
   const hn::RebindToSigned<decltype(df)> di;
-  const auto offsets = hn::Mul(hn::Iota(di, 0), hn::Set(di, static_cast<int32_t>(step)));
-  hn::Vec<decltype(df)> x, y, z;
-  LoadPoints(df, xyz, offsets, &x, &y, &z);
+  hn::Vec<decltype(df)> x, y, z, nx, ny, nz;
+  LoadPoints<L>(df, xyz, normals, step, &x, &y, &z, &nx, &ny, &nz);
   // Finite iff the sum is (inf - inf and NaN are NaN).
   const auto sum = hn::Add(hn::Add(x, y), z);
   auto valid = hn::RebindMask(di, hn::Eq(hn::Sub(sum, sum), hn::Zero(df)));
@@ -56,13 +96,14 @@ size_t BucketBlock(const uint8_t* xyz, const uint8_t* normals, const uint8_t* dr
   const auto cell = hn::Add(hn::Mul(sy, cx), sx);
   size_t steep = 0;
   if (normals) {
-    hn::Vec<decltype(df)> nx, ny, nz;
-    LoadPoints(df, normals, offsets, &nx, &ny, &nz);
     // |n_z| in the grid: the model's normals face the camera, up or down does not matter here.
     const auto up = hn::Abs(hn::MulAdd(hn::Set(df, p.up[0]), nx, hn::MulAdd(hn::Set(df, p.up[1]), ny, hn::Mul(hn::Set(df, p.up[2]), nz))));
     const auto flat = hn::RebindMask(di, hn::Ge(up, hn::Set(df, p.min_normal_z)));
     auto keep = flat;
-    if (drop) {  // one byte a point, drop_step apart: no gather for bytes, so through a lane buffer
+    if (drop && drop_step == 1) {  // one byte a point, in a row: widened from a quarter vector
+      const hn::Rebind<uint8_t, decltype(di)> d8;
+      keep = hn::And(keep, hn::Eq(hn::PromoteTo(di, hn::LoadU(d8, drop)), hn::Zero(di)));
+    } else if (drop) {  // drop_step apart: no gather for bytes, so through a lane buffer
       HWY_ALIGN int32_t marks[hn::MaxLanes(di)];
       for (size_t k = 0; k < hn::Lanes(di); ++k) marks[k] = drop[k * drop_step];
       keep = hn::And(keep, hn::Eq(hn::Load(di, marks), hn::Zero(di)));
@@ -92,14 +133,31 @@ size_t BucketBlock(const uint8_t* xyz, const uint8_t* normals, const uint8_t* dr
   return steep;
 }
 
-size_t BucketPoints(const uint8_t* xyz, const uint8_t* normals, const uint8_t* drop, size_t drop_step, size_t i0,
-                    size_t i1, size_t step, const PointTransform& p, BandBucket* buckets) {
+template <Layout L>
+size_t BucketRange(const uint8_t* xyz, const uint8_t* normals, const uint8_t* drop, size_t drop_step, size_t i0,
+                   size_t i1, size_t step, const PointTransform& p, BandBucket* buckets, size_t* done) {
   const hn::ScalableTag<float> df;
   const size_t n = hn::Lanes(df);
   size_t steep = 0, i = i0;
   for (; i + n <= i1; i += n)
-    steep += BucketBlock(xyz + i * step, normals ? normals + i * step : nullptr, drop ? drop + i * drop_step : nullptr,
-                         drop_step, step, p, buckets);
+    steep += BucketBlock<L>(xyz + i * step, normals ? normals + i * step : nullptr, drop ? drop + i * drop_step : nullptr,
+                            drop_step, step, p, buckets);
+  *done = i;
+  return steep;
+}
+
+size_t BucketPoints(const uint8_t* xyz, const uint8_t* normals, const uint8_t* drop, size_t drop_step, size_t i0,
+                    size_t i1, size_t step, const PointTransform& p, BandBucket* buckets) {
+  size_t steep = 0, i = i0;
+  if (!normals && step == 12) {
+    steep = BucketRange<Layout::kXyz12>(xyz, nullptr, drop, drop_step, i0, i1, step, p, buckets, &i);
+  } else if (!normals && step == 16) {
+    steep = BucketRange<Layout::kXyz16>(xyz, nullptr, drop, drop_step, i0, i1, step, p, buckets, &i);
+  } else if (HWY_TARGET != HWY_SCALAR && normals == xyz + 12 && step == 24) {
+    steep = BucketRange<Layout::kXyzNormal24>(xyz, normals, drop, drop_step, i0, i1, step, p, buckets, &i);
+  } else {
+    steep = BucketRange<Layout::kGather>(xyz, normals, drop, drop_step, i0, i1, step, p, buckets, &i);
+  }
   if (i < i1) {
     // The last partial vector, from a padded copy: NaN points fill the lanes past the cloud's end.
     constexpr size_t kMax = HWY_MAX_BYTES / sizeof(float);
@@ -113,9 +171,9 @@ size_t BucketPoints(const uint8_t* xyz, const uint8_t* normals, const uint8_t* d
       if (normals) std::memcpy(tail_normals + 3 * k, normals + (i + k) * step, 3 * sizeof(float));
       if (drop) tail_drop[k] = drop[(i + k) * drop_step];
     }
-    steep += BucketBlock(reinterpret_cast<const uint8_t*>(tail_xyz),
-                         normals ? reinterpret_cast<const uint8_t*>(tail_normals) : nullptr, drop ? tail_drop : nullptr,
-                         1, 3 * sizeof(float), p, buckets);
+    steep += BucketBlock<Layout::kGather>(reinterpret_cast<const uint8_t*>(tail_xyz),
+                                          normals ? reinterpret_cast<const uint8_t*>(tail_normals) : nullptr,
+                                          drop ? tail_drop : nullptr, 1, 3 * sizeof(float), p, buckets);
   }
   return steep;
 }
