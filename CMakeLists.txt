@@ -93,6 +93,7 @@ add_library(stm_core
   src/core/terrain/foothold_selection.cpp
   src/core/terrain/height_filters.cpp
   src/core/terrain/height_map.cpp
+  src/core/terrain/rim_kernels.cpp
   src/core/terrain/terrain_files.cpp
   src/core/terrain/terrain_kernels.cpp
   src/core/terrain/terrain_mapper.cpp

@@ -200,6 +200,68 @@ TEST(VectorisedFilters, RaisingBelowStepsMatchesItsDefinition) {
   });
 }
 
+// erodeOcclusionRims's definition (height_filters.h), one cell at a time: known, not surrounded within
+// `cells` (a square), an unknown cell within `cells` steps of its ray away from the sensor before the ray
+// leaves the grid, and no higher known cell (by step_up) first beyond that gap within `lookahead` steps.
+bool rimAt(const cv::Mat& h, float sx, float sy, int cells, int lookahead, float step_up, int x, int y) {
+  const float z = h.at<float>(y, x);
+  if (std::isnan(z)) return false;
+  bool surrounded = true;
+  for (int dy = -cells; dy <= cells && surrounded; ++dy)
+    for (int dx = -cells; dx <= cells && surrounded; ++dx) {
+      const int xx = x + dx, yy = y + dy;
+      surrounded = xx < 0 || yy < 0 || xx >= h.cols || yy >= h.rows || !std::isnan(h.at<float>(yy, xx));
+    }
+  if (surrounded) return false;
+  const float ax0 = x + 0.5f - sx, ay0 = y + 0.5f - sy;
+  const float norm = std::sqrt(ax0 * ax0 + ay0 * ay0);
+  if (norm < 1.0f) return false;
+  const float ax = ax0 / norm, ay = ay0 / norm;
+  auto at = [&](int k, float* v) {
+    const int px = static_cast<int>(std::floor(x + 0.5f + k * ax)), py = static_cast<int>(std::floor(y + 0.5f + k * ay));
+    if (px < 0 || py < 0 || px >= h.cols || py >= h.rows) return false;
+    *v = h.at<float>(py, px);
+    return true;
+  };
+  float v = 0.0f;
+  int gap = 0;
+  for (int k = 1; k <= cells && !gap && at(k, &v); ++k)
+    if (std::isnan(v)) gap = k;
+  if (!gap) return false;
+  for (int j = gap + 1; j <= gap + lookahead && at(j, &v); ++j)
+    if (!std::isnan(v)) return v <= z + step_up;
+  return true;
+}
+
+TEST(VectorisedFilters, OcclusionRimsMatchTheirDefinition) {
+  forEachTarget([&] {
+    std::mt19937 rng(12);
+    std::uniform_real_distribution<float> where(-30.0f, 130.0f);
+    int total = 0;
+    // Sizes no multiple of a vector; sensors on the grid, off it, and on a cell's centre line.
+    for (int trial = 0; trial < 12; ++trial) {
+      const cv::Size size(trial % 3 == 0 ? 7 : 83 + trial, trial % 4 == 0 ? 5 : 61);
+      const cv::Mat in = randomImage(size.height, size.width, 0.0f, 0.03f, 0.05 + 0.03 * (trial % 5), kNaN, 40u + trial);
+      const float sx = trial == 5 ? 20.5f : where(rng), sy = trial == 7 ? 30.5f : where(rng);
+      const int cells = 1 + trial % 5, lookahead = trial % 11;
+      const float step_up = 0.02f;
+      cv::Mat out = in.clone(), mask;
+      const int removed = erodeOcclusionRims(&out, Eigen::Vector2f(sx, sy), cells, lookahead, step_up, &mask);
+      int want_removed = 0;
+      for (int y = 0; y < in.rows; ++y)
+        for (int x = 0; x < in.cols; ++x) {
+          const bool rim = rimAt(in, sx, sy, cells, lookahead, step_up, x, y);
+          want_removed += rim;
+          ASSERT_TRUE(sameOrBothMissing(out.at<float>(y, x), rim ? kNaN : in.at<float>(y, x), 0.0f))
+              << "cell (" << x << ", " << y << ") trial " << trial;
+        }
+      EXPECT_EQ(removed, want_removed);
+      total += removed;
+    }
+    EXPECT_GT(total, 200);  // rims found, both kept and removed: the test can fail
+  });
+}
+
 // TsdfVolume::integrate's first step (fusion_kernels::claimBricksRow): the bricks its rule names, every
 // second pixel and row, samples from a truncation in front to the band behind no farther apart than half
 // a brick, counted here one sample at a time. The kernel's multiply-adds round a few samples on a brick's
@@ -254,48 +316,81 @@ TEST(VectorisedFilters, IntegrationClaimsTheBricksItsSamplingRuleNames) {
 // The terrain's point kernel (terrain_kernels: transform, cell, noise, buckets compressed per band) gives
 // the same fused heights on every target, and those heights are the plane's: a cloud of 16-byte points
 // (xyz and padding, PCL's layout) on a gentle slope, its count no multiple of a vector.
+// The same points in the layouts the bucketing loads as whole vectors (12-byte xyz, PCL's 16 bytes, the
+// mapping's 24 with the normal after the xyz) and in one it gathers (20 bytes, normals apart).
+struct CloudLayout {
+  std::vector<float> data;
+  size_t step;         // bytes
+  int normal_offset;   // floats from a point's x to its normal; -1: none, -2: a separate array
+  std::vector<float> normals;
+};
+
 TEST(VectorisedFilters, TerrainBucketingFusesTheSameHeightsOnEveryTarget) {
   std::mt19937 rng(9);
   std::uniform_real_distribution<float> across(-0.9f, 0.9f), noise(-0.0005f, 0.0005f);
   const int n = 50003;
-  std::vector<float> cloud(4 * static_cast<size_t>(n));
   auto plane = [](float x, float y) { return 0.1f * x - 0.05f * y; };
+  std::vector<CloudLayout> layouts = {{{}, 12, -1, {}}, {{}, 16, -1, {}}, {{}, 24, 3, {}}, {{}, 20, -2, {}}};
+  for (CloudLayout& l : layouts) {
+    l.data.assign(l.step / sizeof(float) * n, 0.0f);
+    if (l.normal_offset == -2) l.normals.assign(l.data.size(), 0.0f);
+  }
   for (int i = 0; i < n; ++i) {
-    const float x = 0.5f + across(rng), y = across(rng);
-    cloud[4 * i] = x;
-    cloud[4 * i + 1] = y;
-    cloud[4 * i + 2] = plane(x, y) + noise(rng);
-    cloud[4 * i + 3] = 0.0f;
+    const float x = 0.5f + across(rng), y = across(rng), z = plane(x, y) + noise(rng);
+    // A tenth are not finite, and a tenth (too steep) carry a level normal where a layout has normals.
+    const bool bad = i % 10 == 3, steep = i % 10 == 7;
+    for (CloudLayout& l : layouts) {
+      float* p = &l.data[l.step / sizeof(float) * i];
+      p[0] = x;
+      p[1] = bad ? std::numeric_limits<float>::infinity() : y;
+      p[2] = z;
+      float* nrm = l.normal_offset >= 0 ? p + l.normal_offset
+                                        : (l.normal_offset == -2 ? &l.normals[l.step / sizeof(float) * i] : nullptr);
+      if (nrm) {
+        nrm[0] = steep ? 1.0f : 0.0f;
+        nrm[2] = steep ? 0.0f : 1.0f;
+      }
+    }
   }
   const Eigen::Isometry3d identity = Eigen::Isometry3d::Identity();
-  cv::Mat first;
+  cv::Mat first[2];  // without normals, with them
   forEachTarget([&] {
-    TerrainMapper mapper;
-    mapper.update(reinterpret_cast<const uint8_t*>(cloud.data()), n, 4 * sizeof(float), identity,
-                  Eigen::Vector3d(0.0, 0.0, 1.0), identity);
-    const cv::Mat heights = mapper.rawHeights().clone();
-    const int known = cv::countNonZero(heights == heights);
-    ASSERT_GT(known, 40000);  // most of the 360x360 cells the cloud covers
-    double worst_plane = 0.0;
-    for (int y = 0; y < heights.rows; ++y)
-      for (int x = 0; x < heights.cols; ++x) {
-        const float h = heights.at<float>(y, x);
-        if (std::isnan(h)) continue;
-        const Eigen::Vector2d c =
-            mapper.origin() + (Eigen::Vector2d(x, y) + Eigen::Vector2d::Constant(0.5)) * mapper.resolutionM();
-        const float want = plane(static_cast<float>(c.x()), static_cast<float>(c.y()));
-        worst_plane = std::max(worst_plane, static_cast<double>(std::fabs(h - want)));
+    for (const CloudLayout& l : layouts) {
+      SCOPED_TRACE(l.step);
+      const bool with_normals = l.normal_offset != -1;
+      const uint8_t* xyz = reinterpret_cast<const uint8_t*>(l.data.data());
+      const uint8_t* normals = l.normal_offset >= 0 ? xyz + l.normal_offset * sizeof(float)
+                               : l.normal_offset == -2 ? reinterpret_cast<const uint8_t*>(l.normals.data())
+                                                       : nullptr;
+      TerrainMapper mapper;
+      const TerrainUpdateStats stats =
+          mapper.update(xyz, n, l.step, identity, Eigen::Vector3d(0.0, 0.0, 1.0), identity, normals);
+      EXPECT_EQ(stats.steep, with_normals ? static_cast<size_t>(n / 10) : 0u);
+      const cv::Mat heights = mapper.rawHeights().clone();
+      const int known = cv::countNonZero(heights == heights);
+      ASSERT_GT(known, 30000);  // most of the 360x360 cells the cloud covers
+      double worst_plane = 0.0;
+      for (int y = 0; y < heights.rows; ++y)
+        for (int x = 0; x < heights.cols; ++x) {
+          const float h = heights.at<float>(y, x);
+          if (std::isnan(h)) continue;
+          const Eigen::Vector2d c =
+              mapper.origin() + (Eigen::Vector2d(x, y) + Eigen::Vector2d::Constant(0.5)) * mapper.resolutionM();
+          const float want = plane(static_cast<float>(c.x()), static_cast<float>(c.y()));
+          worst_plane = std::max(worst_plane, static_cast<double>(std::fabs(h - want)));
+        }
+      EXPECT_LT(worst_plane, 0.0015);  // the slope within a 5 mm cell (0.35 mm) and the noise
+      cv::Mat& reference = first[with_normals];
+      if (reference.empty()) {
+        reference = heights;
+        continue;
       }
-    EXPECT_LT(worst_plane, 0.0015);  // the slope within a 5 mm cell (0.35 mm) and the noise
-    if (first.empty()) {
-      first = heights;
-      return;
+      int differ = 0;
+      for (int y = 0; y < heights.rows; ++y)
+        for (int x = 0; x < heights.cols; ++x)
+          differ += !sameOrBothMissing(heights.at<float>(y, x), reference.at<float>(y, x), 1e-5f);
+      EXPECT_EQ(differ, 0) << "cells fused differently from the widest target's first layout";
     }
-    int differ = 0;
-    for (int y = 0; y < heights.rows; ++y)
-      for (int x = 0; x < heights.cols; ++x)
-        differ += !sameOrBothMissing(heights.at<float>(y, x), first.at<float>(y, x), 1e-5f);
-    EXPECT_EQ(differ, 0) << "cells fused differently from the widest target's";
   });
 }
 

@@ -9,9 +9,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include "stereo_terrain_mapping/core/common/bilateral_filter.h"
-#include "stereo_terrain_mapping/core/common/fast_math.h"
 #include "stereo_terrain_mapping/core/common/target_clones.h"
 #include "src/core/common/in_place_rows.h"
+#include "src/core/terrain/rim_kernels.h"
 
 namespace stm {
 
@@ -240,39 +240,17 @@ int erodeOcclusionRims(cv::Mat* heights, const Eigen::Vector2f& sensor_cell, int
   // grid took a pass to write and another to apply.
   const int bands = std::max(1, std::min(cv::getNumThreads(), rows / 16));
   std::vector<std::vector<int32_t>> rims(bands);
+  const rim_kernels::RimGrid grid{h.ptr<float>(0), h.step1(), rows, cols, sensor_cell.x(), sensor_cell.y(),
+                                  cells, lookahead, step_up_m};
   cv::parallel_for_(cv::Range(0, bands), [&](const cv::Range& range) {
     for (int b = range.start; b < range.end; ++b) {
       std::vector<int32_t>& rim = rims[b];
-      rim.clear();
+      size_t count = 0;
       for (int y = rows * b / bands; y < rows * (b + 1) / bands; ++y) {
-        const float* row = h.ptr<float>(y);
-        const uint8_t* inside = interior.ptr<uint8_t>(y);
-        for (int x = 0; x < cols; ++x) {
-          const float z = row[x];
-          if (inside[x] || std::isnan(z)) continue;
-          Eigen::Vector2f away(x + 0.5f - sensor_cell.x(), y + 0.5f - sensor_cell.y());
-          const float norm = away.norm();
-          if (norm < 1.0f) continue;
-          away /= norm;
-          int gap = 0;
-          for (int k = 1; k <= cells && !gap; ++k) {
-            const int px = fastFloor(x + 0.5f + k * away.x()), py = fastFloor(y + 0.5f + k * away.y());
-            if (px < 0 || py < 0 || px >= cols || py >= rows) break;  // the grid's border is no gap
-            if (std::isnan(h.at<float>(py, px))) gap = k;
-          }
-          if (!gap) continue;
-          bool step_up = false;
-          for (int j = gap + 1; j <= gap + lookahead; ++j) {
-            const int qx = fastFloor(x + 0.5f + j * away.x()), qy = fastFloor(y + 0.5f + j * away.y());
-            if (qx < 0 || qy < 0 || qx >= cols || qy >= rows) break;
-            const float q = h.at<float>(qy, qx);
-            if (std::isnan(q)) continue;
-            step_up = q > z + step_up_m;
-            break;
-          }
-          if (!step_up) rim.push_back(y * cols + x);
-        }
+        rim.resize(count + cols + 16);  // findRims's room; the capacity stays after the first rows
+        count += rim_kernels::findRims(grid, y, interior.ptr<uint8_t>(y), rim.data() + count);
       }
+      rim.resize(count);
     }
   }, bands);
   int removed = 0;
