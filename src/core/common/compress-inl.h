@@ -64,6 +64,20 @@ HWY_INLINE hn::Vec<D> CompressLanes(D d, hn::Vec<D> v, hn::Mask<D> m) {
   }
 }
 
+// CompressLanes of several vectors by one mask, the mask's table row read once (the terrain's bucketing
+// compresses a point's cell, height and variance together).
+template <class D, size_t kN>
+HWY_INLINE void CompressLanesOf(D d, hn::Mask<D> m, hn::Vec<D> (&v)[kN]) {
+  if constexpr (sizeof(hn::TFromD<D>) == 4 && hn::MaxLanes(D()) >= 4 && hn::MaxLanes(D()) <= 8) {
+    uint8_t bits[8] = {0};
+    hn::StoreMaskBits(d, m, bits);
+    const auto indices = hn::SetTableIndices(d, compressTable().lanes[bits[0]]);
+    for (size_t k = 0; k < kN; ++k) v[k] = hn::TableLookupLanes(v[k], indices);
+  } else {
+    for (size_t k = 0; k < kN; ++k) v[k] = hn::Compress(v[k], m);
+  }
+}
+
 }  // namespace HWY_NAMESPACE
 }  // namespace simd
 }  // namespace stm

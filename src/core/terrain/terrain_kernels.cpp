@@ -17,7 +17,7 @@ namespace stm {
 namespace terrain_kernels {
 namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
-using simd::HWY_NAMESPACE::CompressLanes;  // compress-inl.h: not Highway 1.0.3's per-call table
+using simd::HWY_NAMESPACE::CompressLanesOf;  // compress-inl.h: not Highway 1.0.3's per-call table
 
 // How a cloud's points lie in memory, which decides how a vector of them is loaded. Gathers are the
 // general case, but they are slow on Intel's cores since the microcode fix for Gather Data Sampling
@@ -124,10 +124,11 @@ size_t BucketBlock(const uint8_t* xyz, const uint8_t* normals, const uint8_t* dr
     // Compressed in registers and stored as whole vectors (the buckets have room for one more). With
     // AVX-512, CompressStore is a compress to memory, which is slow on Intel's cores: the bucketing pass of
     // stm_terrain_benchmark took 0.64 ms with it, 0.60 with this (2-core Xeon VM).
-    const auto mf = hn::RebindMask(df, m);
-    hn::StoreU(CompressLanes(di, cell, m), di, out.cell + out.count);
-    hn::StoreU(CompressLanes(df, qz, mf), df, out.z + out.count);
-    hn::StoreU(CompressLanes(df, var, mf), df, out.var + out.count);
+    hn::Vec<decltype(di)> lanes[3] = {cell, hn::BitCast(di, qz), hn::BitCast(di, var)};
+    CompressLanesOf(di, m, lanes);
+    hn::StoreU(lanes[0], di, out.cell + out.count);
+    hn::StoreU(hn::BitCast(df, lanes[1]), df, out.z + out.count);
+    hn::StoreU(hn::BitCast(df, lanes[2]), df, out.var + out.count);
     out.count += hn::CountTrue(di, m);
   }
   return steep;
