@@ -39,9 +39,11 @@ void computeVertexMap(const cv::Mat& depth_m, const PinholeCamera& camera, cv::M
 
 // Normals from central differences of the vertex map (one-sided across a depth edge), flipped to face
 // `viewpoint` (the camera centre in the vertices' frame). A pixel with no neighbour within max_edge_m on an
-// image axis (an isolated pixel, or one between two depth discontinuities) gives no normal.
+// image axis (an isolated pixel, or one between two depth discontinuities) gives no normal. row_step > 1:
+// only every row_step-th row (0, row_step, ...) is computed, the others are NaN (ICP's finest level samples
+// no other rows).
 void computeNormalMap(const cv::Mat& vertices, const Eigen::Vector3f& viewpoint, float max_edge_m,
-                      cv::Mat* normals);
+                      cv::Mat* normals, int row_step = 1);
 
 // Half resolution of a vertex map: mean of the valid vertices of each 2x2 block (KinFu's resizeVMap).
 void downsampleVertexMap(const cv::Mat& vertices, cv::Mat* half);
@@ -66,7 +68,8 @@ class DepthPyramid {
   // The sanitised, unfiltered full-resolution depth: integration uses it, as KinFu does.
   const cv::Mat& rawDepth() const { return raw_; }
   const cv::Mat& filteredDepth(int level = 0) const { return depth_[level]; }
-  // Pixels of the finest level with both a vertex and a normal.
+  // Pixels of the finest level with both a vertex and a normal. Its normals exist only on the rows ICP
+  // samples (every icp_fine_stride-th): counted there, times the stride.
   int validCount() const { return valid_count_; }
   // Level i packed for ICP: the finest at the config's icp_fine_stride, the others at 1.
   const PackedSurface& packed(int i) const { return packed_[i]; }
