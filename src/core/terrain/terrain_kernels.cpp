@@ -20,8 +20,8 @@ namespace hn = hwy::HWY_NAMESPACE;
 using simd::HWY_NAMESPACE::CompressLanesOf;  // compress-inl.h: not Highway 1.0.3's per-call table
 
 // How a cloud's points lie in memory, which decides how a vector of them is loaded. Gathers are the
-// general case, but they are slow on Intel's cores since the microcode fix for Gather Data Sampling
-// (Skylake to Ice Lake: about three times slower than before), and the clouds this package sees are
+// general case, but they are slow on many of Intel's cores since the microcode fix for Gather Data
+// Sampling (Skylake to Ice Lake; several times slower in microbenchmarks), and the clouds this package sees are
 // packed: PCL's 16-byte points, a 12-byte xyz array, and the mapping's 24-byte points with their normal
 // after the xyz. Those are loaded as whole vectors and deinterleaved in registers.
 enum class Layout { kGather, kXyz12, kXyz16, kXyzNormal24 };
