@@ -52,18 +52,6 @@ namespace simd {
 namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
-// The lanes of v where m is set, first, as hn::Compress; 4 or 8 lanes of 32 bits through compressTable().
-template <class D>
-HWY_INLINE hn::Vec<D> CompressLanes(D d, hn::Vec<D> v, hn::Mask<D> m) {
-  if constexpr (sizeof(hn::TFromD<D>) == 4 && hn::MaxLanes(D()) >= 4 && hn::MaxLanes(D()) <= 8) {
-    uint8_t bits[8] = {0};
-    hn::StoreMaskBits(d, m, bits);
-    return hn::TableLookupLanes(v, hn::SetTableIndices(d, compressTable().lanes[bits[0]]));
-  } else {
-    return hn::Compress(v, m);
-  }
-}
-
 // CompressLanes of several vectors by one mask, the mask's table row read once (the terrain's bucketing
 // compresses a point's cell, height and variance together).
 template <class D, size_t kN>
@@ -76,6 +64,14 @@ HWY_INLINE void CompressLanesOf(D d, hn::Mask<D> m, hn::Vec<D> (&v)[kN]) {
   } else {
     for (size_t k = 0; k < kN; ++k) v[k] = hn::Compress(v[k], m);
   }
+}
+
+// The lanes of v where m is set, first, as hn::Compress; 4 or 8 lanes of 32 bits through compressTable().
+template <class D>
+HWY_INLINE hn::Vec<D> CompressLanes(D d, hn::Vec<D> v, hn::Mask<D> m) {
+  hn::Vec<D> one[1] = {v};
+  CompressLanesOf(d, m, one);
+  return one[0];
 }
 
 }  // namespace HWY_NAMESPACE
