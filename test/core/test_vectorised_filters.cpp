@@ -259,6 +259,17 @@ TEST(VectorisedFilters, OcclusionRimsMatchTheirDefinition) {
       total += removed;
     }
     EXPECT_GT(total, 200);  // rims found, both kept and removed: the test can fail
+    // A sensor that is not finite (a broken transform) has no rays: nothing is removed, nothing read
+    // outside the grid (7 columns: the scalar tail on every target).
+    const float inf = std::numeric_limits<float>::infinity();
+    const Eigen::Vector2f broken[3] = {{kNaN, 3.0f}, {inf, 3.0f}, {-inf, inf}};
+    for (const Eigen::Vector2f& sensor : broken) {
+      for (const int cols : {7, 83}) {
+        const cv::Mat in = randomImage(61, cols, 0.0f, 0.03f, 0.2, kNaN, 77u);
+        cv::Mat out = in.clone(), mask;
+        EXPECT_EQ(erodeOcclusionRims(&out, sensor, 4, 10, 0.02f, &mask), 0) << sensor.transpose();
+      }
+    }
   });
 }
 

@@ -110,12 +110,13 @@ bool isRim(const RimGrid& g, int x, int y) {
   const float cx = x + 0.5f, cy = y + 0.5f;
   const float dx = cx - g.sensor_x, dy = cy - g.sensor_y;
   const float norm = std::sqrt(dx * dx + dy * dy);
-  if (norm < 1.0f) return false;
+  if (!(norm >= 1.0f)) return false;  // also a sensor that is not finite, as the vector test
   const float ax = dx / norm, ay = dy / norm;
   // The cell `s` steps along the ray, or false off the grid.
   auto cell = [&](int s, float* h) {
     const float fx = std::floor(cx + static_cast<float>(s) * ax), fy = std::floor(cy + static_cast<float>(s) * ay);
-    if (fx < 0.0f || fy < 0.0f || fx >= static_cast<float>(g.cols) || fy >= static_cast<float>(g.rows)) return false;
+    // Written so that NaN (an infinite sensor's direction) is off the grid too.
+    if (!(fx >= 0.0f && fy >= 0.0f && fx < static_cast<float>(g.cols) && fy < static_cast<float>(g.rows))) return false;
     *h = g.heights[static_cast<size_t>(fy) * g.stride + static_cast<size_t>(fx)];
     return true;
   };
