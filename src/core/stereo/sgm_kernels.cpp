@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <type_traits>
 
+#include "src/core/stereo/column_sums-inl.h"
 #include "src/core/stereo/sgm_kernels.h"
 #include "src/core/stereo/winner_search-inl.h"
 
@@ -82,11 +83,24 @@ void CensusCostRow(const uint16_t* const* left, const uint16_t* const* right, in
   }
 }
 
+// One pixel's costs from its window sums v (vector j of the range), shifted; invalid where d > x.
 template <class D>
-void SadCostRowT(D d, const uint16_t* colsum, int width, int nd, int radius, int base, int shift,
-                 uint8_t invalid_cost, uint8_t* cost) {
+HWY_INLINE void StoreCosts(D d, hn::Vec<D> v, int j, int first_valid, hn::Vec<D> last_invalid, int shift,
+                           hn::Vec<D> invalid, uint8_t* c) {
   const hn::Rebind<uint8_t, D> d8;
+  v = hn::ShiftRightSame(v, shift);
+  if (first_valid > j) v = hn::IfThenElse(hn::Gt(hn::Iota(d, static_cast<uint16_t>(j)), last_invalid), v, invalid);
+  // Saturating (the signed view is exact: window sums stay below 2^15); the shift keeps it in 8 bits already.
+  hn::StoreU(hn::DemoteTo(d8, hn::BitCast(hn::RebindToSigned<D>(), v)), d8, c + j);
+}
+
+template <class D>
+void SadCostRowT(D d, uint16_t* colsum, const sad::RowUpdate& u, int width, int nd, int radius, int base, int shift,
+                 uint8_t invalid_cost, uint8_t* cost) {
   const int n = static_cast<int>(hn::Lanes(d));
+  for (int x = 0; x < width; ++x)
+    sad::HWY_NAMESPACE::UpdateColumn(d, u.add_left, u.add_right, u.sub_left, u.sub_right, x, nd,
+                                     colsum + static_cast<size_t>(x) * nd);
   const auto invalid = hn::Set(d, invalid_cost);
   auto column = [&](int c) { return colsum + static_cast<size_t>(std::clamp(c, 0, width - 1)) * nd; };
   HWY_ALIGN uint16_t buf[256];
@@ -102,23 +116,81 @@ void SadCostRowT(D d, const uint16_t* colsum, int width, int nd, int radius, int
     const int first_valid = std::max(0, base - x);
     const auto last_invalid = hn::Set(d, static_cast<uint16_t>(std::max(first_valid - 1, 0)));
     uint8_t* c = cost + static_cast<size_t>(x) * nd;
-    for (int j = 0; j < nd; j += n) {
-      auto v = hn::ShiftRightSame(hn::Load(d, buf + j), shift);
-      if (first_valid > j) v = hn::IfThenElse(hn::Gt(hn::Iota(d, static_cast<uint16_t>(j)), last_invalid), v, invalid);
-      // Saturating (the signed view is exact: window sums stay below 2^15); the shift keeps it in 8 bits already.
-      hn::StoreU(hn::DemoteTo(d8, hn::BitCast(hn::RebindToSigned<D>(), v)), d8, c + j);
-    }
+    for (int j = 0; j < nd; j += n) StoreCosts(d, hn::Load(d, buf + j), j, first_valid, last_invalid, shift, invalid, c);
   }
 }
 
+#if !HWY_HAVE_SCALABLE && HWY_TARGET != HWY_SCALAR
+// SadCostRowT for a range of K vectors, the window's sums in registers and each column updated as it
+// enters the window: one pass over the column sums instead of an update pass and a window pass, and no
+// store-to-load round trip of the window sums from one pixel to the next. (Splitting 8 vectors into two
+// passes of 4, which AVX2 holds without spilling, took 10 % longer.)
+template <int K, class D>
+void SadCostRowRegisters(D d, uint16_t* colsum, const sad::RowUpdate& u, int width, int radius, int base, int shift,
+                         uint8_t invalid_cost, uint8_t* cost) {
+  constexpr int n = static_cast<int>(hn::MaxLanes(D()));
+  constexpr int nd = K * n;
+  const auto invalid = hn::Set(d, invalid_cost);
+  auto column = [&](int c) { return colsum + static_cast<size_t>(std::clamp(c, 0, width - 1)) * nd; };
+  hn::Vec<D> win[K], add[K];
+  // The first window's columns (the left border replicates column 0) get this row first.
+  for (int c = 0; c <= std::min(radius, width - 1); ++c) {
+    sad::HWY_NAMESPACE::UpdateColumnRegisters<K>(d, u, c, column(c), add);
+  }
+  for (int k = 0; k < K; ++k) win[k] = hn::Zero(d);
+  for (int c = -radius; c <= radius; ++c)
+    for (int k = 0; k < K; ++k) win[k] = hn::Add(win[k], hn::LoadU(d, column(c) + k * n));
+  for (int x = 0; x < width; ++x) {
+    if (x > 0) {
+      const int c = x + radius;
+      if (c <= width - 1) {
+        sad::HWY_NAMESPACE::UpdateColumnRegisters<K>(d, u, c, column(c), add);
+      } else {  // the right border replicates the last column
+        for (int k = 0; k < K; ++k) add[k] = hn::LoadU(d, column(width - 1) + k * n);
+      }
+      const uint16_t* sub = column(x - radius - 1);
+      for (int k = 0; k < K; ++k) win[k] = hn::Sub(hn::Add(win[k], add[k]), hn::LoadU(d, sub + k * n));
+    }
+    const int first_valid = std::max(0, base - x);
+    const auto last_invalid = hn::Set(d, static_cast<uint16_t>(std::max(first_valid - 1, 0)));
+    uint8_t* c = cost + static_cast<size_t>(x) * nd;
+    for (int k = 0; k < K; ++k) StoreCosts(d, win[k], k * n, first_valid, last_invalid, shift, invalid, c);
+  }
+}
+#endif
+
+// SadCostRowRegisters for ranges of 1 to 8 vectors, else SadCostRowT.
+template <class D>
+void SadCostRowOf(D d, uint16_t* colsum, const sad::RowUpdate& u, int width, int nd, int radius, int base, int shift,
+                  uint8_t invalid_cost, uint8_t* cost) {
+#if !HWY_HAVE_SCALABLE && HWY_TARGET != HWY_SCALAR
+  switch (nd / static_cast<int>(hn::MaxLanes(D()))) {
+#define STM_SGM_COST_REGISTERS(K) \
+  case K:                         \
+    return SadCostRowRegisters<K>(d, colsum, u, width, radius, base, shift, invalid_cost, cost);
+    STM_SGM_COST_REGISTERS(1)
+    STM_SGM_COST_REGISTERS(2)
+    STM_SGM_COST_REGISTERS(3)
+    STM_SGM_COST_REGISTERS(4)
+    STM_SGM_COST_REGISTERS(5)
+    STM_SGM_COST_REGISTERS(6)
+    STM_SGM_COST_REGISTERS(7)
+    STM_SGM_COST_REGISTERS(8)
+#undef STM_SGM_COST_REGISTERS
+    default: break;
+  }
+#endif
+  SadCostRowT(d, colsum, u, width, nd, radius, base, shift, invalid_cost, cost);
+}
+
 // 32 lanes where the CPU has them (AVX-512) and the range is a multiple of 32, else 16.
-void SadCostRow(const uint16_t* colsum, int width, int nd, int radius, int base, int shift, uint8_t invalid_cost,
-                uint8_t* cost) {
+void SadCostRow(uint16_t* colsum, const sad::RowUpdate& u, int width, int nd, int radius, int base, int shift,
+                uint8_t invalid_cost, uint8_t* cost) {
   using D32 = hn::CappedTag<uint16_t, 32>;
   if (nd % static_cast<int>(hn::Lanes(D32())) == 0)
-    SadCostRowT(D32(), colsum, width, nd, radius, base, shift, invalid_cost, cost);
+    SadCostRowOf(D32(), colsum, u, width, nd, radius, base, shift, invalid_cost, cost);
   else
-    SadCostRowT(D16(), colsum, width, nd, radius, base, shift, invalid_cost, cost);
+    SadCostRowOf(D16(), colsum, u, width, nd, radius, base, shift, invalid_cost, cost);
 }
 
 using stereo::HWY_NAMESPACE::FindWinner;
@@ -412,9 +484,9 @@ HWY_EXPORT(CensusCostRow);
 HWY_EXPORT(AggregateRow);
 HWY_EXPORT(SadCostRow);
 
-void sadCostRow(const uint16_t* colsum, int width, int num_disp, int radius, int base, int shift, uint8_t invalid_cost,
-                uint8_t* cost) {
-  HWY_DYNAMIC_DISPATCH(SadCostRow)(colsum, width, num_disp, radius, base, shift, invalid_cost, cost);
+void sadCostRow(uint16_t* colsum, const sad::RowUpdate& update, int width, int num_disp, int radius, int base,
+                int shift, uint8_t invalid_cost, uint8_t* cost) {
+  HWY_DYNAMIC_DISPATCH(SadCostRow)(colsum, update, width, num_disp, radius, base, shift, invalid_cost, cost);
 }
 
 void censusRow(const uint8_t* const* rows, int width, int win_w, int win_h, int num_planes, uint16_t* const* planes) {

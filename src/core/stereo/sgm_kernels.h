@@ -8,6 +8,8 @@
 
 #include <cstdint>
 
+#include "src/core/stereo/sad_kernels.h"
+
 namespace stm {
 namespace sgm {
 
@@ -23,10 +25,11 @@ void censusRow(const uint8_t* const* rows, int width, int win_w, int win_h, int 
 void censusCostRow(const uint16_t* const* left, const uint16_t* const* right_padded, int num_planes, int width,
                    int num_disp, int base, uint8_t invalid_cost, uint8_t* cost);
 
-// cost[x * nd + d'] = the (2 radius + 1)-wide sum of the column sums colsum[x][d'] (the SAD matcher's,
-// sad::updateColumnSums) around x, shifted right by `shift`; invalid_cost where d > x.
-void sadCostRow(const uint16_t* colsum, int width, int num_disp, int radius, int base, int shift, uint8_t invalid_cost,
-                uint8_t* cost);
+// The column sums colsum[x][d'] (the SAD matcher's) updated by `update` as sad::updateColumnSums does,
+// then cost[x * nd + d'] = the (2 radius + 1)-wide sum of them around x, shifted right by `shift`;
+// invalid_cost where d > x.
+void sadCostRow(uint16_t* colsum, const sad::RowUpdate& update, int width, int num_disp, int radius, int base,
+                int shift, uint8_t invalid_cost, uint8_t* cost);
 
 // Smoothness penalties: p1 for a 1 px step, p2_lut[|I(p) - I(q)|] for a larger one between a pixel p and
 // its predecessor q on the path (P2 lowered across intensity edges, where depth edges are).

@@ -221,15 +221,18 @@ void SgmMatcher::rowCosts(Band& band, int y, int dy, int count, int start, uint8
   auto row = [h](int yy) { return std::clamp(yy, 0, h - 1); };
   auto edges = [&](int yy) { return left_edges_.ptr<uint8_t>(row(yy)); };
   auto right = [&](int yy) { return right_edges_padded_.ptr<uint8_t>(row(yy)); };
-  if (count == 0) {
+  sad::RowUpdate update;
+  if (count == 0) {  // the window's rows but the last, which the cost kernel adds
     band.colsum.assign(static_cast<size_t>(w) * nd, 0);
-    for (int k = -r; k <= r; ++k)
+    for (int k = -r; k < r; ++k)
       sad::updateColumnSums(edges(start + k), right(start + k), nullptr, nullptr, w, nd, band.colsum.data());
+    update.add_left = edges(start + r);
+    update.add_right = right(start + r);
   } else {
     const int in = y + dy * r, out = y - dy * (r + 1);
-    sad::updateColumnSums(edges(in), right(in), edges(out), right(out), w, nd, band.colsum.data());
+    update = {edges(in), right(in), edges(out), right(out)};
   }
-  sgm::sadCostRow(band.colsum.data(), w, nd, r, base, StereoConfig::kSgmSadShift,
+  sgm::sadCostRow(band.colsum.data(), update, w, nd, r, base, StereoConfig::kSgmSadShift,
                   static_cast<uint8_t>(config_.sgmMaxCost()), cost);
 }
 
