@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/core/utility.hpp>
 
+#include "stereo_terrain_mapping/core/common/simd_targets.h"
 #include "stereo_terrain_mapping/core/stereo/disparity_metrics.h"
 #include "stereo_terrain_mapping/core/stereo/opencv_matchers.h"
 #include "stereo_terrain_mapping/core/stereo/stereo_datasets.h"
@@ -198,6 +199,64 @@ TEST(SemiGlobalOptions, RepairKeepsPathCostsInEightBits) {
   c.sgm_paths = 5;
   c.repair();
   EXPECT_EQ(c.sgm_paths, 4);
+}
+
+// The kernels on every Highway target the CPU has give the widest target's disparities: the same pixels
+// valid and the same values (the sub-pixel fit's float arithmetic within 1e-4 px). The ranges take each
+// vector count the in-register path chains hold (1 to 4 vectors of 16, 32 or 64 lanes) and ranges beyond
+// them (the chains read back from memory), with every path count, both costs and the optional checks.
+TEST(SemiGlobalKernels, SameDisparitiesOnEveryTarget) {
+  const StereoSample s = loadMiddlebury(g_data_dir)[2];  // teddy, 450 x 375
+  const cv::Rect rows(0, 120, s.left.cols, 96);
+  const cv::Mat left = s.left(rows).clone(), right = s.right(rows).clone();
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(2);
+  struct Case {
+    int num_disparities, paths;
+    SgmCost cost;
+    bool checks;
+  };
+  std::vector<Case> cases;
+  for (const int nd : {16, 48, 64, 96, 128, 192, 256})
+    for (const int paths : {3, 4, 8}) cases.push_back({nd, paths, SgmCost::kEdgeSad, false});
+  cases.push_back({64, 3, SgmCost::kCensus, false});
+  cases.push_back({128, 4, SgmCost::kCensus, true});
+  cases.push_back({64, 3, SgmCost::kEdgeSad, true});
+  const std::vector<std::string> targets = simdTargets();
+  ASSERT_GE(targets.size(), 2u);
+  for (const Case& k : cases) {
+    StereoConfig c = semiGlobal(0, k.num_disparities);
+    c.sgm_paths = k.paths;
+    c.sgm_cost = k.cost;
+    if (k.checks) {
+      c.left_right_check = true;
+      c.uniqueness_ratio = 5;
+    }
+    c.repair();
+    const std::string what = std::to_string(c.num_disparities) + " disparities, " + std::to_string(k.paths) +
+                             " paths" + (k.cost == SgmCost::kCensus ? ", census" : "") + (k.checks ? ", checks" : "");
+    cv::Mat reference;
+    int valid = 0;
+    for (const std::string& target : targets) {
+      ASSERT_TRUE(limitSimd(target));
+      const cv::Mat d = run(c, left, right);
+      if (reference.empty()) {
+        reference = d;
+        valid = cv::countNonZero(d == d);  // NaN != NaN
+        continue;
+      }
+      int differ = 0;
+      for (int y = 0; y < d.rows; ++y)
+        for (int x = 0; x < d.cols; ++x) {
+          const float a = reference.at<float>(y, x), b = d.at<float>(y, x);
+          differ += std::isnan(a) != std::isnan(b) || (!std::isnan(a) && std::abs(a - b) > 1e-4f);
+        }
+      EXPECT_EQ(differ, 0) << target << " against " << targets[0] << ", " << what;
+    }
+    EXPECT_GT(valid, left.total() / 4) << what;
+  }
+  resetSimd();
+  cv::setNumThreads(threads);
 }
 
 // Sizes no vector divides, and images smaller than the range: no fault, only NaN or finite values in range.

@@ -217,9 +217,22 @@ HWY_INLINE uint8_t MinU8(D8 d, hn::Vec<D8> v) {
 }
 #endif
 
-// First path step: no predecessor, the path cost is the pixel's cost.
+// MinU8's minimum in every lane (MinU16Broadcast's reason: it stays in vector registers on x86).
 template <class D8>
-HWY_INLINE uint8_t StartPath(D8 d, const uint8_t* HWY_RESTRICT cost, int nd, uint8_t* HWY_RESTRICT out) {
+HWY_INLINE hn::Vec<D8> MinU8Broadcast(D8 d, hn::Vec<D8> v) {
+#if HWY_ARCH_X86 && HWY_TARGET <= HWY_SSE4
+  if constexpr (hn::MaxLanes(D8()) >= 16) {
+    const __m128i x = stereo::HWY_NAMESPACE::MinTo128(d, v);
+    const __m128i pairs = _mm_and_si128(_mm_min_epu8(x, _mm_srli_epi16(x, 8)), _mm_set1_epi16(0xFF));
+    return stereo::HWY_NAMESPACE::BroadcastLane0(d, _mm_minpos_epu16(pairs));
+  }
+#endif
+  return hn::Set(d, MinU8(d, v));
+}
+
+// First path step: no predecessor, the path cost is the pixel's cost. Returns its minimum in every lane.
+template <class D8, class Nd>
+HWY_INLINE hn::Vec<D8> StartPath(D8 d, const uint8_t* HWY_RESTRICT cost, Nd nd, uint8_t* HWY_RESTRICT out) {
   const int n = static_cast<int>(hn::Lanes(d));
   auto vmin = hn::Set(d, 0xFF);
   for (int j = 0; j < nd; j += n) {
@@ -227,20 +240,20 @@ HWY_INLINE uint8_t StartPath(D8 d, const uint8_t* HWY_RESTRICT cost, int nd, uin
     hn::StoreU(c, d, out + j);
     vmin = hn::Min(vmin, c);
   }
-  return MinU8(d, vmin);
+  return MinU8Broadcast(d, vmin);
 }
 
 // L(p, d) = C(p, d) + min(L(q, d), L(q, d +- 1) + P1, min_k L(q, k) + P2) - min_k L(q, k), with q the
 // predecessor on the path. Subtracting the minimum bounds L by max C + P2, which StereoConfig::repair keeps
 // within 8 bits: twice the lanes of 16-bit path costs, at no loss on the benchmark (mean bad-1.0 0.244
-// against 0.243 with 16 bits and 8x the cost resolution).
-template <class D8>
-HWY_INLINE uint8_t PathStep(D8 d, const uint8_t* HWY_RESTRICT cost, const uint8_t* prev, uint8_t prev_min, uint8_t p1,
-                            uint8_t p2, int nd, uint8_t* out) {
+// against 0.243 with 16 bits and 8x the cost resolution). floor: min_k L(q, k) in every lane; returns
+// min_k L(p, k) in every lane.
+template <class D8, class Nd>
+HWY_INLINE hn::Vec<D8> PathStep(D8 d, const uint8_t* HWY_RESTRICT cost, const uint8_t* prev, hn::Vec<D8> floor,
+                                uint8_t p1, uint8_t p2, Nd nd, uint8_t* out) {
   const int n = static_cast<int>(hn::Lanes(d));
   const auto top = hn::Set(d, 0xFF);
   const auto vp1 = hn::Set(d, p1);
-  const auto floor = hn::Set(d, prev_min);
   const auto jump = hn::SaturatedAdd(floor, hn::Set(d, p2));
   const auto first_lane = hn::FirstN(d, 1);
   const auto last_lane = hn::Eq(hn::Iota(d, 0), hn::Set(d, static_cast<uint8_t>(n - 1)));
@@ -257,8 +270,124 @@ HWY_INLINE uint8_t PathStep(D8 d, const uint8_t* HWY_RESTRICT cost, const uint8_
     hn::StoreU(v, d, out + j);
     vmin = hn::Min(vmin, v);
   }
-  return MinU8(d, vmin);
+  return MinU8Broadcast(d, vmin);
 }
+
+// The path from the left or from the right, one PathStep after the other with the previous step read back
+// from the array it was stored to.
+template <class D8>
+class MemoryChain {
+ public:
+  MemoryChain(D8 d, int nd, uint8_t p1) : d_(d), nd_(nd), p1_(p1), min_(hn::Zero(d)) {}
+  void Start(const uint8_t* HWY_RESTRICT cost, uint8_t* out) {
+    min_ = StartPath(d_, cost, nd_, out);
+    last_ = out;
+  }
+  void Step(const uint8_t* HWY_RESTRICT cost, uint8_t p2, uint8_t* out) {
+    min_ = PathStep(d_, cost, last_, min_, p1_, p2, nd_, out);
+    last_ = out;
+  }
+
+ private:
+  D8 d_;
+  int nd_;
+  uint8_t p1_;
+  hn::Vec<D8> min_;  // the last step's minimum, in every lane
+  const uint8_t* last_ = nullptr;
+};
+
+// In-register chains: fixed vector widths on SIMD targets (not the scalar one, whose lanes have no
+// neighbours, nor scalable vectors, which cannot be held in an array).
+#define STM_SGM_REGISTER_CHAIN (HWY_TARGET != HWY_SCALAR && !HWY_HAVE_SCALABLE)
+#if STM_SGM_REGISTER_CHAIN
+// Whole 16-byte blocks of the sequence before, v, after moved by one block: block i of BlocksBefore is
+// block i - 1 of v (block 0: the last block of `before`), block i of BlocksAfter block i + 1 of v (the last
+// block: the first of `after`).
+template <class D8>
+HWY_INLINE hn::Vec<D8> BlocksBefore(D8 d, hn::Vec<D8> v, hn::Vec<D8> before) {
+  if constexpr (hn::MaxLanes(D8()) <= 16) {
+    (void)d, (void)v;
+    return before;
+  } else if constexpr (hn::MaxLanes(D8()) == 32) {
+    return hn::ConcatLowerUpper(d, v, before);
+  } else {
+#if HWY_ARCH_X86 && HWY_TARGET <= HWY_AVX3
+    static_assert(hn::MaxLanes(D8()) == 64, "x86 vectors of uint8 hold at most 64 lanes");
+    (void)d;
+    return hn::Vec<D8>{_mm512_alignr_epi64(v.raw, before.raw, 6)};
+#endif
+  }
+}
+template <class D8>
+HWY_INLINE hn::Vec<D8> BlocksAfter(D8 d, hn::Vec<D8> v, hn::Vec<D8> after) {
+  if constexpr (hn::MaxLanes(D8()) <= 16) {
+    (void)d, (void)v;
+    return after;
+  } else if constexpr (hn::MaxLanes(D8()) == 32) {
+    return hn::ConcatLowerUpper(d, after, v);
+  } else {
+#if HWY_ARCH_X86 && HWY_TARGET <= HWY_AVX3
+    (void)d;
+    return hn::Vec<D8>{_mm512_alignr_epi64(after.raw, v.raw, 2)};
+#endif
+  }
+}
+
+// The lanes of the sequence before, v, after moved by one: lane i of the result is lane i - 1 of v (Up;
+// lane 0: the last lane of `before`) or lane i + 1 (Down; the last lane: the first of `after`).
+template <class D8>
+HWY_INLINE hn::Vec<D8> LanesUp(D8 d, hn::Vec<D8> v, hn::Vec<D8> before) {
+  return hn::CombineShiftRightBytes<15>(d, v, BlocksBefore(d, v, before));
+}
+template <class D8>
+HWY_INLINE hn::Vec<D8> LanesDown(D8 d, hn::Vec<D8> v, hn::Vec<D8> after) {
+  return hn::CombineShiftRightBytes<1>(d, BlocksAfter(d, v, after), v);
+}
+
+// The path from the left or from the right with its last step held in V registers. Reading that step back
+// from memory, as MemoryChain does, loads each neighbour d' -+ 1 across two of the stores just made, which
+// the CPU cannot forward: every step waited for its predecessor to reach L1 (a fifth of the aggregation's
+// time on AVX2). The steps are PathStep's, and so are the values stored.
+template <int V, class D8>
+class RegisterChain {
+ public:
+  template <class Nd>
+  RegisterChain(D8 d, Nd /*nd*/, uint8_t p1) : d_(d), p1_(hn::Set(d, p1)), min_(hn::Zero(d)) {}
+  void Start(const uint8_t* HWY_RESTRICT cost, uint8_t* out) {
+    auto vmin = hn::Set(d_, 0xFF);
+    for (int v = 0; v < V; ++v) {
+      last_[v] = hn::LoadU(d_, cost + v * kLanes);
+      hn::StoreU(last_[v], d_, out + v * kLanes);
+      vmin = hn::Min(vmin, last_[v]);
+    }
+    min_ = MinU8Broadcast(d_, vmin);
+  }
+  void Step(const uint8_t* HWY_RESTRICT cost, uint8_t p2, uint8_t* out) {
+    const auto top = hn::Set(d_, 0xFF);
+    const auto floor = min_;
+    const auto jump = hn::SaturatedAdd(floor, hn::Set(d_, p2));
+    hn::Vec<D8> next[V];
+    auto vmin = top;
+    for (int v = 0; v < V; ++v) {
+      const auto lower = LanesUp(d_, last_[v], v == 0 ? top : last_[v - 1]);
+      const auto upper = LanesDown(d_, last_[v], v + 1 == V ? top : last_[v + 1]);
+      const auto smooth = hn::Min(last_[v], hn::SaturatedAdd(hn::Min(lower, upper), p1_));
+      next[v] = hn::SaturatedAdd(hn::Sub(hn::Min(smooth, jump), floor), hn::LoadU(d_, cost + v * kLanes));
+      hn::StoreU(next[v], d_, out + v * kLanes);
+      vmin = hn::Min(vmin, next[v]);
+    }
+    for (int v = 0; v < V; ++v) last_[v] = next[v];
+    min_ = MinU8Broadcast(d_, vmin);
+  }
+
+ private:
+  static constexpr int kLanes = static_cast<int>(hn::MaxLanes(D8()));
+  D8 d_;
+  hn::Vec<D8> p1_;
+  hn::Vec<D8> min_;  // the last step's minimum, in every lane
+  hn::Vec<D8> last_[V];
+};
+#endif
 
 // The winner of one pixel over its summed costs s, into `out` (Winners in sgm_kernels.h).
 template <class D>
@@ -315,8 +444,8 @@ HWY_INLINE void SumVector(D8 d, DS ds, const uint8_t* const* src, int num_src, c
 #endif
 
 // summed[d'] = carried (may be null) + the uint8 blocks in src, widened to 16 bits.
-template <class D8>
-HWY_INLINE void SumBlocks(D8 d, const uint8_t* const* src, int num_src, const uint16_t* carried, int nd,
+template <class D8, class Nd>
+HWY_INLINE void SumBlocks(D8 d, const uint8_t* const* src, int num_src, const uint16_t* carried, Nd nd,
                           uint16_t* summed) {
 #if HWY_TARGET == HWY_SCALAR
   (void)d;
@@ -369,8 +498,10 @@ HWY_INLINE void SumSelect(D8 d, DS ds, const uint8_t* const* src, int ns, const 
 // The paths of one row. A forward sweep steps the paths from the previous row and the path from the left,
 // a backward sweep the path from the right, and sums, selects or stores in the same pixel block while it is
 // in L1: separate sum and select passes streamed the path rows through L2 again (a third of the time).
-template <class D8>
-void AggregateRowT(D8 d, const RowIO& io, int width, int nd, const Penalties& pen, const SelectParams& sel,
+// Nd: the range, an int or a std::integral_constant (a range of 1 to 4 vectors: loops the compiler
+// unrolls, and the paths from the left and from the right in registers).
+template <class D8, class Nd>
+void AggregateRowT(D8 d, const RowIO& io, int width, Nd nd, const Penalties& pen, const SelectParams& sel,
                    const Winners& out) {
   // The sums' winner search as wide as the path steps: 32 lanes of uint16 beside 64 of uint8 (AVX-512).
   using DSum = std::conditional_t<(hn::MaxLanes(D8()) >= 64), hn::CappedTag<uint16_t, 32>, D16>;
@@ -381,18 +512,20 @@ void AggregateRowT(D8 d, const RowIO& io, int width, int nd, const Penalties& pe
   uint8_t* side[2] = {buf[0] + 32, buf[1] + 32};  // the path from the right at x + 1 and x
   auto at = [nd](auto* a, int x) { return a + static_cast<size_t>(x) * nd; };
   constexpr int kStep[3] = {0, -1, 1};  // predecessor column: straight, from the left, from the right
-  auto vertical = [&](int x) {
+  // vertical and finish are forced inline: GCC made them calls, with a vzeroupper each, on every pixel.
+  auto vertical = [&](int x) __attribute__((always_inline)) {
     const uint8_t* c = at(io.cost, x);
     for (int k = 0; k < 3; ++k) {
       if (!(io.vertical_mask & (1 << k))) continue;
       const int q = x + kStep[k];
       uint8_t* o = at(io.cur[k], x);
       if (!io.prev_image || q < 0 || q >= width) {
-        io.cur_min[k][x] = StartPath(d, c, nd, o);
+        io.cur_min[k][x] = hn::GetLane(StartPath(d, c, nd, o));
         continue;
       }
       const uint8_t p2 = pen.p2_lut[std::abs(static_cast<int>(io.image[x]) - io.prev_image[q])];
-      io.cur_min[k][x] = PathStep(d, c, at(io.prev[k], q), io.prev_min[k][q], pen.p1, p2, nd, o);
+      io.cur_min[k][x] =
+          hn::GetLane(PathStep(d, c, at(io.prev[k], q), hn::Set(d, io.prev_min[k][q]), pen.p1, p2, nd, o));
     }
   };
   // The blocks summed at x: the vertical paths, then the caller's extra ones.
@@ -404,7 +537,7 @@ void AggregateRowT(D8 d, const RowIO& io, int width, int nd, const Penalties& pe
     if (io.carried8) src[ns++] = at(io.carried8, x);
     return ns;
   };
-  auto finish = [&](int x, int ns) {
+  auto finish = [&](int x, int ns) __attribute__((always_inline)) {
     // Left of base the matcher reports nothing (the true match may lie outside the right image), so
     // without the left-right check, which reads those pixels' costs too, they need no sum and no winner.
     if (x < sel.base && !io.store16 && !out.right_cost) {
@@ -438,24 +571,53 @@ void AggregateRowT(D8 d, const RowIO& io, int width, int nd, const Penalties& pe
   // The path from the left is one chain: each step waits for the previous step's minimum (a reduction
   // across the lanes). The vertical paths, independent from pixel to pixel, run in the same loop and fill
   // that wait.
-  vertical(0);
-  uint8_t m = StartPath(d, io.cost, nd, io.from_left);
-  for (int x = 1; x < width; ++x) {
-    vertical(x);
-    m = PathStep(d, at(io.cost, x), at(io.from_left, x - 1), m, pen.p1,
-                 pen.p2_lut[std::abs(static_cast<int>(io.image[x]) - io.image[x - 1])], nd, at(io.from_left, x));
+  auto sweeps = [&](auto chain) {
+    auto p2 = [&](int x, int q) { return pen.p2_lut[std::abs(static_cast<int>(io.image[x]) - io.image[q])]; };
+    vertical(0);
+    chain.Start(io.cost, io.from_left);
+    for (int x = 1; x < width; ++x) {
+      vertical(x);
+      chain.Step(at(io.cost, x), p2(x, x - 1), at(io.from_left, x));
+    }
+    for (int x = width - 1; x >= 0; --x) {
+      const uint8_t* c = at(io.cost, x);
+      if (x == width - 1) chain.Start(c, side[1]);
+      else chain.Step(c, p2(x, x + 1), side[1]);
+      int ns = verticals(x);
+      src[ns++] = at(io.from_left, x);
+      src[ns++] = side[1];
+      finish(x, ns);
+      std::swap(side[0], side[1]);  // MemoryChain reads the last step from side[0]
+    }
+  };
+  if constexpr (std::is_same_v<Nd, int>) {
+    sweeps(MemoryChain<D8>(d, nd, pen.p1));
+  } else {
+#if STM_SGM_REGISTER_CHAIN
+    sweeps(RegisterChain<Nd::value / static_cast<int>(hn::MaxLanes(D8())), D8>(d, nd, pen.p1));
+#endif
   }
-  for (int x = width - 1; x >= 0; --x) {
-    const uint8_t* c = at(io.cost, x);
-    if (x == width - 1) m = StartPath(d, c, nd, side[1]);
-    else m = PathStep(d, c, side[0], m, pen.p1, pen.p2_lut[std::abs(static_cast<int>(io.image[x]) - io.image[x + 1])],
-                      nd, side[1]);
-    int ns = verticals(x);
-    src[ns++] = at(io.from_left, x);
-    src[ns++] = side[1];
-    finish(x, ns);
-    std::swap(side[0], side[1]);
+}
+
+// AggregateRowT with the range as a constant where it is 1 to 4 vectors.
+template <class D8>
+void AggregateRowOf(D8 d, const RowIO& io, int width, int nd, const Penalties& pen, const SelectParams& sel,
+                    const Winners& out) {
+#if STM_SGM_REGISTER_CHAIN
+  constexpr int n = static_cast<int>(hn::MaxLanes(D8()));
+  switch (nd / n) {
+#define STM_SGM_VECTORS(K) \
+  case K:                  \
+    return AggregateRowT(d, io, width, std::integral_constant<int, K * n>(), pen, sel, out);
+    STM_SGM_VECTORS(1)
+    STM_SGM_VECTORS(2)
+    STM_SGM_VECTORS(3)
+    STM_SGM_VECTORS(4)
+#undef STM_SGM_VECTORS
+    default: break;
   }
+#endif
+  AggregateRowT(d, io, width, nd, pen, sel, out);
 }
 
 // 64 lanes of uint8 where the range is a multiple of 64 and the CPU has them (AVX-512), else 32 where it
@@ -465,9 +627,9 @@ void AggregateRow(const RowIO& io, int width, int nd, const Penalties& pen, cons
   using D8x64 = hn::CappedTag<uint8_t, 64>;
   using D8x32 = hn::CappedTag<uint8_t, 32>;
   using D8x16 = hn::CappedTag<uint8_t, 16>;
-  if (nd % static_cast<int>(hn::Lanes(D8x64())) == 0) AggregateRowT(D8x64(), io, width, nd, pen, sel, out);
-  else if (nd % static_cast<int>(hn::Lanes(D8x32())) == 0) AggregateRowT(D8x32(), io, width, nd, pen, sel, out);
-  else AggregateRowT(D8x16(), io, width, nd, pen, sel, out);
+  if (nd % static_cast<int>(hn::Lanes(D8x64())) == 0) AggregateRowOf(D8x64(), io, width, nd, pen, sel, out);
+  else if (nd % static_cast<int>(hn::Lanes(D8x32())) == 0) AggregateRowOf(D8x32(), io, width, nd, pen, sel, out);
+  else AggregateRowOf(D8x16(), io, width, nd, pen, sel, out);
 }
 
 }  // namespace HWY_NAMESPACE

@@ -38,6 +38,51 @@ HWY_INLINE uint16_t MinU16(D d, hn::Vec<D> v) {
 }
 #endif
 
+#if HWY_ARCH_X86 && HWY_TARGET <= HWY_SSE4
+// v's lanes reduced by Min to one 16-byte vector.
+template <class D>
+HWY_INLINE __m128i MinTo128(D d, hn::Vec<D> v) {
+  if constexpr (hn::MaxLanes(D()) * sizeof(hn::TFromD<D>) > 16) {
+    const hn::Half<D> h;
+    return MinTo128(h, hn::Min(hn::LowerHalf(h, v), hn::UpperHalf(h, v)));
+  } else {
+    (void)d;
+    return v.raw;
+  }
+}
+
+// Lane 0 of x in every lane of a vector of D (uint8 or uint16 lanes, 16 bytes or more).
+template <class D>
+HWY_INLINE hn::Vec<D> BroadcastLane0(D, __m128i x) {
+  constexpr size_t kBytes = hn::MaxLanes(D()) * sizeof(hn::TFromD<D>);
+  constexpr bool kBytesLanes = sizeof(hn::TFromD<D>) == 1;
+  static_assert(kBytes >= 16, "16-byte vectors or wider");
+#if HWY_TARGET <= HWY_AVX3
+  if constexpr (kBytes == 64) return hn::Vec<D>{kBytesLanes ? _mm512_broadcastb_epi8(x) : _mm512_broadcastw_epi16(x)};
+#endif
+#if HWY_TARGET <= HWY_AVX2
+  if constexpr (kBytes == 32) return hn::Vec<D>{kBytesLanes ? _mm256_broadcastb_epi8(x) : _mm256_broadcastw_epi16(x)};
+  if constexpr (kBytes == 16) return hn::Vec<D>{kBytesLanes ? _mm_broadcastb_epi8(x) : _mm_broadcastw_epi16(x)};
+#else
+  if constexpr (kBytes == 16)
+    return hn::Vec<D>{kBytesLanes ? _mm_shuffle_epi8(x, _mm_setzero_si128())
+                                  : _mm_unpacklo_epi64(_mm_shufflelo_epi16(x, 0), _mm_shufflelo_epi16(x, 0))};
+#endif
+}
+#endif
+
+// MinU16's minimum in every lane of a vector of D. On x86 it stays in vector registers: phminposuw
+// leaves it in lane 0, and a broadcast from there is one instruction where MinOfLanes' broadcast, GetLane
+// and Set take four, two of them through a general register (on the critical path of every winner search
+// and path step).
+template <class D>
+HWY_INLINE hn::Vec<D> MinU16Broadcast(D d, hn::Vec<D> v) {
+#if HWY_ARCH_X86 && HWY_TARGET <= HWY_SSE4
+  if constexpr (hn::MaxLanes(D()) >= 8) return BroadcastLane0(d, _mm_minpos_epu16(MinTo128(d, v)));
+#endif
+  return hn::Set(d, MinU16(d, v));
+}
+
 // The checks on a pixel's located winner best (the lowest d' at the minimum best_cost of its costs s):
 // a minimum on the edge of the range (or of the valid candidates, from first_valid) is out of range, no
 // disparity rather than a clipped one (-1), and with a uniqueness_ratio (percent) the best must beat the
@@ -60,8 +105,8 @@ HWY_INLINE int AcceptWinner(int best, uint16_t best_cost, const uint16_t* s, int
 template <int K, class D>
 HWY_INLINE int LowestAtMinimum(D d, const hn::Vec<D>* v, hn::Vec<D> vmin, uint16_t* min_cost) {
   constexpr int n = static_cast<int>(hn::MaxLanes(D()));
-  *min_cost = MinU16(d, vmin);
-  const auto vbest = hn::Set(d, *min_cost);
+  const auto vbest = MinU16Broadcast(d, vmin);
+  *min_cost = hn::GetLane(vbest);
   int best = -1;
   for (int k = K - 1; k >= 0; --k) {  // the first vector that holds the minimum wins
     const intptr_t i = hn::FindFirstTrue(d, hn::Eq(v[k], vbest));
@@ -77,8 +122,8 @@ template <class D, class Costs>
 HWY_INLINE int FindWinner(D d, hn::Vec<D> vmin, const Costs& costs, const uint16_t* s, int num_disp, int first_valid,
                           int uniqueness_ratio, uint16_t* best_cost) {
   const int n = static_cast<int>(hn::Lanes(d));
-  *best_cost = MinU16(d, vmin);
-  const auto vbest = hn::Set(d, *best_cost);
+  const auto vbest = MinU16Broadcast(d, vmin);
+  *best_cost = hn::GetLane(vbest);
   int best = -1;
   for (int j = (first_valid / n) * n; j < num_disp && best < 0; j += n) {
     const intptr_t i = hn::FindFirstTrue(d, hn::Eq(costs(j), vbest));
