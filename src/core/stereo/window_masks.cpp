@@ -31,32 +31,46 @@ int maskUnreliableWindows(const cv::Mat& left, const cv::Mat& left_edges, const 
   if (c.saturation_level > 0) {
     cv::threshold(left, *a, c.saturation_level - 1, 255, cv::THRESH_BINARY);
     const cv::Rect box = cv::boundingRect(*a);
-    const int r = c.window_size / 2;
-    if (!box.empty()) saturated = cv::Rect(box.x - r, box.y - r, box.width + 2 * r, box.height + 2 * r) & whole;
+    const int half = c.window_size / 2;
+    if (!box.empty()) saturated = cv::Rect(box.x - half, box.y - half, box.width + 2 * half, box.height + 2 * half) & whole;
   }
   const bool texture_mask = c.texture_threshold > 0.0 && !left_edges.empty();
   if (saturated.empty() && !texture_mask) return 0;
-  // The window's mean |edge response| (|value - cap| of the edge image), for both masks, where they look.
-  const cv::Rect texture_roi = texture_mask ? whole : saturated;
-  cv::Mat texture;
-  if (!left_edges.empty()) {
-    cv::absdiff(left_edges, cv::Scalar(c.prefilter_cap), *b);
-    cv::boxFilter((*b)(texture_roi), texture, CV_32F, window, cv::Point(-1, -1), true, cv::BORDER_REPLICATE);
-  }
+  const int r = c.window_size / 2;
+  // The window's mean |edge response| (|value - cap| of the edge image) over roi, for both masks. The
+  // absolute differences are taken in b (full size) on roi grown by half a window, all the box filter on
+  // the view reads.
+  auto meanTexture = [&](const cv::Rect& roi, cv::Mat* texture) {
+    const cv::Rect grown = cv::Rect(roi.x - r, roi.y - r, roi.width + 2 * r, roi.height + 2 * r) & whole;
+    b->create(left.size(), CV_8UC1);
+    cv::Mat diff = (*b)(grown);
+    cv::absdiff(left_edges(grown), cv::Scalar(c.prefilter_cap), diff);
+    cv::boxFilter((*b)(roi), *texture, CV_32F, window, cv::Point(-1, -1), true, cv::BORDER_REPLICATE);
+  };
+  cv::Mat texture;  // over the whole image with the texture mask, else where the saturation mask needs it
+  if (texture_mask) meanTexture(whole, &texture);
   if (!saturated.empty()) {
     // The saturated share of each window (a box mean of the 0/255 mask, in grey levels); a mostly saturated
     // window is cleared only where it is also flat: at the rim of a blown-out region the unsaturated part's
-    // edges still match (on KITTI, clearing those cost 1-2 points of bad-1.0).
+    // edges still match (on KITTI, clearing those cost 1-2 points of bad-1.0). The flatness is looked at
+    // only in the mostly saturated windows' bounding box: the saturated pixels' box can be most of the
+    // image (a KITTI sky), and its float box filter was half the filtering time there (1.6 ms of 3.4).
     cv::Mat share, reject;
     cv::boxFilter((*a)(saturated), share, CV_8U, window, cv::Point(-1, -1), true, cv::BORDER_REPLICATE);
     cv::threshold(share, reject, 255.0 * c.max_saturated_fraction, 255, cv::THRESH_BINARY);
-    if (!texture.empty()) {
-      const cv::Mat flat_texture = texture_mask ? texture(saturated) : texture;
-      cv::Mat flat;
-      cv::compare(flat_texture, c.saturated_texture, flat, cv::CMP_LT);
-      cv::bitwise_and(reject, flat, reject);
+    const cv::Rect rejected = cv::boundingRect(reject);
+    if (!rejected.empty()) {
+      const cv::Rect roi = rejected + saturated.tl();
+      cv::Mat reject_roi = reject(rejected);
+      if (!left_edges.empty()) {
+        cv::Mat local;
+        if (!texture_mask) meanTexture(roi, &local);
+        cv::Mat flat;
+        cv::compare(texture_mask ? texture(roi) : local, c.saturated_texture, flat, cv::CMP_LT);
+        cv::bitwise_and(reject_roi, flat, reject_roi);
+      }
+      clearWhere(reject_roi, roi);
     }
-    clearWhere(reject, saturated);
   }
   if (texture_mask) {
     cv::compare(texture, c.texture_threshold, *a, cv::CMP_LT);
