@@ -302,10 +302,24 @@ struct VolumeLanes {
   VI gx0, gy0, gz0, mask, outside, nb, no_brick;
 };
 
+// One vector of a row's rays and the state of its march (MarchRow).
+template <class DF>
+struct RayLanes {
+  hn::Vec<DF> vdx, vdy, vdz;  // world directions
+  hn::Vec<DF> t, t_end;       // the next sample's range along the ray, and where the march stops
+  hn::Vec<DF> t_prev, f_prev, t_hit, f_hit, tp_hit, fp_hit;
+  hn::Mask<DF> lanes, active, have_prev, hit_any;
+};
+
+// Marches a row's rays four vectors at a time: each step of one vector waits for its two dependent
+// gathers (the brick table, then the voxel) before it knows its next sample, so one vector's march is a
+// chain of memory latencies (the gathers held 40 % of MarchRow's samples); the other vectors' steps,
+// independent of it, fill that wait. Each vector's samples and results are those of a march on its own.
 int MarchRow(const RayMarch& m, const RayRow& row, const float* hint, int width, float* t_out, float* xyz) {
   const VolumeLanes vol(m);
   const hn::ScalableTag<float> df;
-  const hn::RebindToSigned<decltype(df)> di;
+  using DF = decltype(df);
+  const hn::RebindToSigned<DF> di;
   const int n = static_cast<int>(hn::Lanes(df));
   const auto zero = hn::Zero(df), one = hn::Set(df, 1.0f), minus1 = hn::Set(df, -1.0f);
   const auto nan = hn::Set(df, std::numeric_limits<float>::quiet_NaN());
@@ -317,57 +331,65 @@ int MarchRow(const RayMarch& m, const RayRow& row, const float* hint, int width,
   const auto ifx = hn::Set(df, row.ifx), cx = hn::Set(df, row.cx);
   const auto ry2_1 = hn::Set(df, row.ry * row.ry + 1.0f);
   const auto iota = hn::Iota(df, 0.0f);
-  int hits = 0;
-  for (int i = 0; i < width; i += n) {
-    const auto lanes = hn::FirstN(df, static_cast<size_t>(width - i));
-    // The rays: camera (x, ry, 1), its length, and the world direction R * (x, ry, 1) / length.
+  // The rays from column i on: camera (x, ry, 1), its length, and the world direction R * (x, ry, 1) /
+  // length; the march's range around the hint. Returns whether any lane has anything to march.
+  auto start = [&](int i, RayLanes<DF>* r) __attribute__((always_inline)) {
+    r->lanes = hn::FirstN(df, static_cast<size_t>(width - i));
     const auto rx = hn::Mul(hn::Sub(hn::Add(iota, hn::Set(df, static_cast<float>(i))), cx), ifx);
     const auto len = hn::Sqrt(hn::MulAdd(rx, rx, ry2_1));
     const auto inv_len = hn::Div(one, len);
-    const auto vdx = hn::Mul(hn::MulAdd(hn::Set(df, row.R[0]), rx, hn::Set(df, row.R[1] * row.ry + row.R[2])), inv_len);
-    const auto vdy = hn::Mul(hn::MulAdd(hn::Set(df, row.R[3]), rx, hn::Set(df, row.R[4] * row.ry + row.R[5])), inv_len);
-    const auto vdz = hn::Mul(hn::MulAdd(hn::Set(df, row.R[6]), rx, hn::Set(df, row.R[7] * row.ry + row.R[8])), inv_len);
-    const auto h = hn::MaskedLoad(lanes, df, hint + i);
+    r->vdx = hn::Mul(hn::MulAdd(hn::Set(df, row.R[0]), rx, hn::Set(df, row.R[1] * row.ry + row.R[2])), inv_len);
+    r->vdy = hn::Mul(hn::MulAdd(hn::Set(df, row.R[3]), rx, hn::Set(df, row.R[4] * row.ry + row.R[5])), inv_len);
+    r->vdz = hn::Mul(hn::MulAdd(hn::Set(df, row.R[6]), rx, hn::Set(df, row.R[7] * row.ry + row.R[8])), inv_len);
+    const auto h = hn::MaskedLoad(r->lanes, df, hint + i);
     const auto th = hn::Mul(h, len);
-    auto t = hn::Max(hn::Mul(min_z, len), hn::Sub(th, before));
-    const auto t_end = hn::Min(hn::Mul(max_z, len), hn::Add(th, after));
-    auto active = hn::And(hn::And(lanes, hn::Gt(h, zero)), hn::Le(t, t_end));
-    auto t_prev = zero, f_prev = zero, t_hit = zero, f_hit = zero, tp_hit = zero, fp_hit = zero;
-    auto have_prev = hn::Lt(one, zero), hit_any = have_prev;  // all false
-    while (!hn::AllFalse(df, active = hn::And(active, hn::Le(t, t_end)))) {
-      const auto gx = hn::ConvertTo(di, hn::Floor(hn::Mul(hn::MulAdd(vdx, t, ox), inv_voxel)));
-      const auto gy = hn::ConvertTo(di, hn::Floor(hn::Mul(hn::MulAdd(vdy, t, oy), inv_voxel)));
-      const auto gz = hn::ConvertTo(di, hn::Floor(hn::Mul(hn::MulAdd(vdz, t, oz), inv_voxel)));
-      hn::Mask<decltype(di)> has_i;
-      const auto f = vol.voxel(gx, gy, gz, hn::RebindMask(di, active), &has_i);
-      const auto has = hn::RebindMask(df, has_i);
-      const auto observed = hn::And(has, hn::Le(f, one));
-      const auto negative = hn::And(observed, hn::Lt(f, zero));
-      const auto hit = hn::And(negative, have_prev);
-      hit_any = hn::Or(hit_any, hit);
-      t_hit = hn::IfThenElse(hit, t, t_hit);
-      f_hit = hn::IfThenElse(hit, f, f_hit);
-      tp_hit = hn::IfThenElse(hit, t_prev, tp_hit);
-      fp_hit = hn::IfThenElse(hit, f_prev, fp_hit);
-      active = hn::AndNot(negative, active);  // a hit, or the back of a surface: done either way
-      have_prev = hn::AndNot(negative, observed);
-      t_prev = hn::IfThenElse(have_prev, t, t_prev);
-      f_prev = hn::IfThenElse(have_prev, f, f_prev);
-      const auto step = hn::IfThenElse(
-          has, hn::IfThenElse(observed, hn::Max(voxel, hn::Mul(f, step_unobserved)), step_unobserved), brick_m);
-      t = hn::Add(t, step);
-    }
+    r->t = hn::Max(hn::Mul(min_z, len), hn::Sub(th, before));
+    r->t_end = hn::Min(hn::Mul(max_z, len), hn::Add(th, after));
+    r->active = hn::And(hn::And(r->lanes, hn::Gt(h, zero)), hn::Le(r->t, r->t_end));
+    r->t_prev = r->f_prev = r->t_hit = r->f_hit = r->tp_hit = r->fp_hit = zero;
+    r->have_prev = r->hit_any = hn::Lt(one, zero);  // all false
+    return !hn::AllFalse(df, r->active);
+  };
+  // One sample of the active lanes. Returns whether any lane marches on.
+  auto step = [&](RayLanes<DF>* r) __attribute__((always_inline)) {
+    const auto gx = hn::ConvertTo(di, hn::Floor(hn::Mul(hn::MulAdd(r->vdx, r->t, ox), inv_voxel)));
+    const auto gy = hn::ConvertTo(di, hn::Floor(hn::Mul(hn::MulAdd(r->vdy, r->t, oy), inv_voxel)));
+    const auto gz = hn::ConvertTo(di, hn::Floor(hn::Mul(hn::MulAdd(r->vdz, r->t, oz), inv_voxel)));
+    hn::Mask<decltype(di)> has_i;
+    const auto f = vol.voxel(gx, gy, gz, hn::RebindMask(di, r->active), &has_i);
+    const auto has = hn::RebindMask(df, has_i);
+    const auto observed = hn::And(has, hn::Le(f, one));
+    const auto negative = hn::And(observed, hn::Lt(f, zero));
+    const auto hit = hn::And(negative, r->have_prev);
+    r->hit_any = hn::Or(r->hit_any, hit);
+    r->t_hit = hn::IfThenElse(hit, r->t, r->t_hit);
+    r->f_hit = hn::IfThenElse(hit, f, r->f_hit);
+    r->tp_hit = hn::IfThenElse(hit, r->t_prev, r->tp_hit);
+    r->fp_hit = hn::IfThenElse(hit, r->f_prev, r->fp_hit);
+    r->active = hn::AndNot(negative, r->active);  // a hit, or the back of a surface: done either way
+    r->have_prev = hn::AndNot(negative, observed);
+    r->t_prev = hn::IfThenElse(r->have_prev, r->t, r->t_prev);
+    r->f_prev = hn::IfThenElse(r->have_prev, f, r->f_prev);
+    const auto step_m = hn::IfThenElse(
+        has, hn::IfThenElse(observed, hn::Max(voxel, hn::Mul(f, step_unobserved)), step_unobserved), brick_m);
+    r->t = hn::Add(r->t, step_m);
+    r->active = hn::And(r->active, hn::Le(r->t, r->t_end));
+    return !hn::AllFalse(df, r->active);
+  };
+  // The crossings of the rays from column i on, stored; returns how many there are.
+  auto finish = [&](int i, const RayLanes<DF>& r) __attribute__((always_inline)) {
     auto crossing = minus1;
-    if (!hn::AllFalse(df, hit_any)) {
+    int found = 0;
+    if (!hn::AllFalse(df, r.hit_any)) {
       // The trilinear tsdf at the two samples around each crossing (KinFu's refinement).
-      const auto want = hn::RebindMask(di, hit_any);
+      const auto want = hn::RebindMask(di, r.hit_any);
       hn::Mask<decltype(di)> ok_prev, ok_hit;
-      const auto fi_prev = vol.trilinear(hn::Mul(hn::MulAdd(vdx, tp_hit, ox), inv_voxel),
-                                         hn::Mul(hn::MulAdd(vdy, tp_hit, oy), inv_voxel),
-                                         hn::Mul(hn::MulAdd(vdz, tp_hit, oz), inv_voxel), want, &ok_prev);
-      const auto fi_hit = vol.trilinear(hn::Mul(hn::MulAdd(vdx, t_hit, ox), inv_voxel),
-                                        hn::Mul(hn::MulAdd(vdy, t_hit, oy), inv_voxel),
-                                        hn::Mul(hn::MulAdd(vdz, t_hit, oz), inv_voxel), want, &ok_hit);
+      const auto fi_prev = vol.trilinear(hn::Mul(hn::MulAdd(r.vdx, r.tp_hit, ox), inv_voxel),
+                                         hn::Mul(hn::MulAdd(r.vdy, r.tp_hit, oy), inv_voxel),
+                                         hn::Mul(hn::MulAdd(r.vdz, r.tp_hit, oz), inv_voxel), want, &ok_prev);
+      const auto fi_hit = vol.trilinear(hn::Mul(hn::MulAdd(r.vdx, r.t_hit, ox), inv_voxel),
+                                        hn::Mul(hn::MulAdd(r.vdy, r.t_hit, oy), inv_voxel),
+                                        hn::Mul(hn::MulAdd(r.vdz, r.t_hit, oz), inv_voxel), want, &ok_hit);
       // The interpolated values need not bracket zero themselves: the march's samples are the values of
       // the voxels the points fall in, not the field's at the points. The line through them meets zero
       // near the samples all the same, and is taken unless it falls by no more than kMinDrop or meets zero
@@ -376,17 +398,18 @@ int MarchRow(const RayMarch& m, const RayRow& row, const float* hint, int width,
       const auto tri_ok = hn::And(hn::RebindMask(df, hn::And(ok_prev, ok_hit)), hn::Gt(drop, hn::Set(df, kMinDrop)));
       const auto share = hn::Div(fi_prev, hn::IfThenElse(tri_ok, drop, one));  // of the step from t_prev
       const auto use = hn::And(tri_ok, hn::And(hn::Gt(share, minus1), hn::Lt(share, hn::Set(df, 2.0f))));
-      const auto t_line = hn::MulAdd(hn::Sub(t_hit, tp_hit), share, tp_hit);
-      const auto t_samples = hn::MulAdd(hn::Sub(t_hit, tp_hit),
-                                        hn::Div(fp_hit, hn::IfThenElse(hit_any, hn::Sub(fp_hit, f_hit), one)), tp_hit);
+      const auto t_line = hn::MulAdd(hn::Sub(r.t_hit, r.tp_hit), share, r.tp_hit);
+      const auto t_samples = hn::MulAdd(
+          hn::Sub(r.t_hit, r.tp_hit), hn::Div(r.fp_hit, hn::IfThenElse(r.hit_any, hn::Sub(r.fp_hit, r.f_hit), one)),
+          r.tp_hit);
       // fp_hit - f_hit > 0 on every hit lane (the samples bracket zero); elsewhere the result is discarded.
-      crossing = hn::IfThenElse(hit_any, hn::IfThenElse(use, t_line, t_samples), minus1);
-      hits += static_cast<int>(hn::CountTrue(df, hit_any));
+      crossing = hn::IfThenElse(r.hit_any, hn::IfThenElse(use, t_line, t_samples), minus1);
+      found = static_cast<int>(hn::CountTrue(df, r.hit_any));
     }
-    hn::BlendedStore(crossing, lanes, df, t_out + i);
-    const auto px = hn::IfThenElse(hit_any, hn::MulAdd(vdx, crossing, ox), nan);
-    const auto py = hn::IfThenElse(hit_any, hn::MulAdd(vdy, crossing, oy), nan);
-    const auto pz = hn::IfThenElse(hit_any, hn::MulAdd(vdz, crossing, oz), nan);
+    hn::BlendedStore(crossing, r.lanes, df, t_out + i);
+    const auto px = hn::IfThenElse(r.hit_any, hn::MulAdd(r.vdx, crossing, ox), nan);
+    const auto py = hn::IfThenElse(r.hit_any, hn::MulAdd(r.vdy, crossing, oy), nan);
+    const auto pz = hn::IfThenElse(r.hit_any, hn::MulAdd(r.vdz, crossing, oz), nan);
     if (i + n <= width) {
       hn::StoreInterleaved3(px, py, pz, df, xyz + 3 * i);
     } else {  // the row's last, partial vector
@@ -400,6 +423,21 @@ int MarchRow(const RayMarch& m, const RayRow& row, const float* hint, int width,
         xyz[3 * (i + k) + 2] = bz[k];
       }
     }
+    return found;
+  };
+  int hits = 0;
+  constexpr int kBatches = 4;  // 2 took 10 % longer on AVX2, 3 about as long
+  RayLanes<DF> r[kBatches] = {};
+  for (int i = 0; i < width; i += kBatches * n) {
+    bool march[kBatches];
+    bool any = false;
+    for (int k = 0; k < kBatches; ++k) any |= march[k] = i + k * n < width && start(i + k * n, &r[k]);
+    while (any) {
+      any = false;
+      for (int k = 0; k < kBatches; ++k)
+        if (march[k]) any |= march[k] = step(&r[k]);
+    }
+    for (int k = 0; k < kBatches && i + k * n < width; ++k) hits += finish(i + k * n, r[k]);
   }
   return hits;
 }
