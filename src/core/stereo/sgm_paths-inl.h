@@ -27,29 +27,38 @@ template <class D8>
 HWY_INLINE uint8_t MinU8(D8, hn::Vec<D8> v) {
   return hn::GetLane(v);
 }
-#else
-// The smallest lane of uint8 lanes: each pair's minimum in the low byte of a uint16 lane, then MinU16
-// (which halves to 8 lanes and takes phminposuw).
 template <class D8>
-HWY_INLINE uint8_t MinU8(D8 d, hn::Vec<D8> v) {
+HWY_INLINE hn::Vec<D8> MinU8Broadcast(D8, hn::Vec<D8> v) {
+  return v;
+}
+#else
+// Each pair of uint8 lanes' minimum in the low byte of a uint16 lane (the high byte 0): the uint16
+// minimum (phminposuw) then finds theirs, a shorter chain than widening the bytes first.
+template <class D8>
+HWY_INLINE hn::Vec<hn::Repartition<uint16_t, D8>> PairMinima(D8 d, hn::Vec<D8> v) {
   const hn::Repartition<uint16_t, D8> w;
   const auto pairs = hn::BitCast(w, hn::Min(v, hn::BitCast(d, hn::ShiftRight<8>(hn::BitCast(w, v)))));
-  return static_cast<uint8_t>(MinU16(w, hn::And(pairs, hn::Set(w, 0xFF))));
+  return hn::And(pairs, hn::Set(w, 0xFF));
 }
-#endif
+
+// The smallest lane of uint8 lanes.
+template <class D8>
+HWY_INLINE uint8_t MinU8(D8 d, hn::Vec<D8> v) {
+  return static_cast<uint8_t>(MinU16(hn::Repartition<uint16_t, D8>(), PairMinima(d, v)));
+}
 
 // MinU8's minimum in every lane (MinU16Broadcast's reason: it stays in vector registers on x86).
 template <class D8>
 HWY_INLINE hn::Vec<D8> MinU8Broadcast(D8 d, hn::Vec<D8> v) {
 #if HWY_ARCH_X86 && HWY_TARGET <= HWY_SSE4
   if constexpr (hn::MaxLanes(D8()) >= 16) {
-    const __m128i x = stereo::HWY_NAMESPACE::MinTo128(d, v);
-    const __m128i pairs = _mm_and_si128(_mm_min_epu8(x, _mm_srli_epi16(x, 8)), _mm_set1_epi16(0xFF));
-    return stereo::HWY_NAMESPACE::BroadcastLane0(d, _mm_minpos_epu16(pairs));
+    const hn::Repartition<uint16_t, D8> w;
+    return stereo::HWY_NAMESPACE::BroadcastLane0(d, _mm_minpos_epu16(stereo::HWY_NAMESPACE::MinTo128(w, PairMinima(d, v))));
   }
 #endif
   return hn::Set(d, MinU8(d, v));
 }
+#endif
 
 // First path step: no predecessor, the path cost is the pixel's cost. Returns its minimum in every lane.
 template <class D8, class Nd>
