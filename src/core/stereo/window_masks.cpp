@@ -23,6 +23,11 @@ int maskUnreliableWindows(const cv::Mat& left, const cv::Mat& left_edges, const 
     }
   };
   const cv::Rect whole(0, 0, left.cols, left.rows);
+  // A rectangle grown by half a window on every side, within the image.
+  const int r = c.window_size / 2;
+  auto grown = [&](const cv::Rect& box) {
+    return cv::Rect(box.x - r, box.y - r, box.width + 2 * r, box.height + 2 * r) & whole;
+  };
   // Only windows within half a window of a saturated pixel can be mostly saturated: the saturation mask
   // looks at the saturated pixels' bounding box grown by that, nothing at all without any (most frames).
   // Its box filters over the whole image were two thirds of the stereo's filtering time (1.4 of 2.1 ms at
@@ -31,20 +36,18 @@ int maskUnreliableWindows(const cv::Mat& left, const cv::Mat& left_edges, const 
   if (c.saturation_level > 0) {
     cv::threshold(left, *a, c.saturation_level - 1, 255, cv::THRESH_BINARY);
     const cv::Rect box = cv::boundingRect(*a);
-    const int half = c.window_size / 2;
-    if (!box.empty()) saturated = cv::Rect(box.x - half, box.y - half, box.width + 2 * half, box.height + 2 * half) & whole;
+    if (!box.empty()) saturated = grown(box);
   }
   const bool texture_mask = c.texture_threshold > 0.0 && !left_edges.empty();
   if (saturated.empty() && !texture_mask) return 0;
-  const int r = c.window_size / 2;
   // The window's mean |edge response| (|value - cap| of the edge image) over roi, for both masks. The
   // absolute differences are taken in b (full size) on roi grown by half a window, all the box filter on
   // the view reads.
   auto meanTexture = [&](const cv::Rect& roi, cv::Mat* texture) {
-    const cv::Rect grown = cv::Rect(roi.x - r, roi.y - r, roi.width + 2 * r, roi.height + 2 * r) & whole;
+    const cv::Rect around = grown(roi);
     b->create(left.size(), CV_8UC1);
-    cv::Mat diff = (*b)(grown);
-    cv::absdiff(left_edges(grown), cv::Scalar(c.prefilter_cap), diff);
+    cv::Mat diff = (*b)(around);
+    cv::absdiff(left_edges(around), cv::Scalar(c.prefilter_cap), diff);
     cv::boxFilter((*b)(roi), *texture, CV_32F, window, cv::Point(-1, -1), true, cv::BORDER_REPLICATE);
   };
   cv::Mat texture;  // over the whole image with the texture mask, else where the saturation mask needs it
