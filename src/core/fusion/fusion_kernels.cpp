@@ -24,7 +24,7 @@ using DF = hn::CappedTag<float, kSide>;
 // Up to 16 lanes: two brick rows of a z slice a vector.
 using DFSlice = hn::CappedTag<float, 2 * kSide>;
 
-void UpdateBrick(const BrickUpdate& p, const float* wx, const float* wy, const float* wz, float* tsdf,
+void UpdateBrick(const BrickUpdate& p, const float* wx, const float* wy, const float* wz, int16_t* tsdf,
                  uint8_t* weight) {
   // A z slice of the brick (8 rows of 8 voxels, contiguous) a few whole vectors at a time: 16 voxels (two
   // rows) with AVX-512, 8 with AVX2, 4 with SSE4. The voxels' x and y are read from two tiles of the slice,
@@ -33,6 +33,7 @@ void UpdateBrick(const BrickUpdate& p, const float* wx, const float* wy, const f
   const DFSlice df;
   const hn::RebindToSigned<DFSlice> di;
   const hn::Rebind<uint8_t, DFSlice> d8;
+  const hn::Rebind<int16_t, DFSlice> d16;
   const int n = static_cast<int>(hn::Lanes(df));
   constexpr int kSlice = kSide * kSide;
   HWY_ALIGN float tile_x[kSlice], tile_y[kSlice];
@@ -44,9 +45,16 @@ void UpdateBrick(const BrickUpdate& p, const float* wx, const float* wy, const f
   const auto zero = hn::Zero(df), one = hn::Set(df, 1.0f), half = hn::Set(df, 0.5f);
   const auto near = hn::Set(df, 0.05f), inv_trunc = hn::Set(df, p.inv_trunc);
   const auto fx = hn::Set(df, p.fx), fy = hn::Set(df, p.fy), cx = hn::Set(df, p.cx), cy = hn::Set(df, p.cy);
-  const auto cols = hn::Set(di, p.cols), rows = hn::Set(di, p.rows), stride = hn::Set(di, p.stride);
-  const auto minus1 = hn::Set(di, -1);
-  const auto max_w = hn::Set(df, p.max_weight);
+  const auto cols = hn::Set(df, static_cast<float>(p.cols)), rows = hn::Set(df, static_cast<float>(p.rows));
+  const auto stride = hn::Set(df, static_cast<float>(p.stride)), minus1 = hn::Set(df, -1.0f);
+  const auto one_i = hn::Set(di, 1), max_w = hn::Set(di, static_cast<int32_t>(p.max_weight));
+  // The new code rounded by adding 1.5 * 2^23, whose float steps are whole numbers: the low mantissa bits
+  // are then the rounded value (|value| <= 2^22), two instructions where NearestInt's range fix-up is five
+  // (AVX2). The projection is tested in floats and the pixel index converted once, for the same reason:
+  // the conversions and integer range tests were a fifth of the loop's 110 instructions a vector.
+  const auto magic = hn::Set(df, 12582912.0f);
+  const auto magic_bits = hn::BitCast(di, magic);
+  const auto scale = hn::Set(df, p.scale), inv_scale = hn::Set(df, 1.0f / p.scale);
   const auto r0 = hn::Set(df, p.R[0]), r1 = hn::Set(df, p.R[1]), r3 = hn::Set(df, p.R[3]), r4 = hn::Set(df, p.R[4]),
              r6 = hn::Set(df, p.R[6]), r7 = hn::Set(df, p.R[7]);
   for (int k = 0; k < kSide; ++k) {
@@ -62,29 +70,33 @@ void UpdateBrick(const BrickUpdate& p, const float* wx, const float* wy, const f
       if (hn::AllFalse(df, m)) continue;
       const auto iz = hn::Div(one, hn::IfThenElse(m, pcz, one));
       const auto xn = hn::Mul(pcx, iz), yn = hn::Mul(pcy, iz);
-      // Truncation towards zero, as the scalar static_cast<int> the projection was written with.
-      const auto u = hn::ConvertTo(di, hn::MulAdd(fx, xn, hn::Add(cx, half)));
-      const auto v = hn::ConvertTo(di, hn::MulAdd(fy, yn, hn::Add(cy, half)));
-      auto mi = hn::And(hn::RebindMask(di, m), hn::And(hn::And(hn::Gt(u, minus1), hn::Lt(u, cols)),
-                                                       hn::And(hn::Gt(v, minus1), hn::Lt(v, rows))));
-      if (hn::AllFalse(di, mi)) continue;
-      const auto index = hn::IfThenElseZero(mi, hn::Add(hn::Mul(v, stride), u));
-      const auto d = hn::GatherIndex(df, p.depth, index);
-      m = hn::And(hn::RebindMask(df, mi), hn::Gt(d, zero));  // NaN fails the test
+      // The pixel is (u, v) truncated towards zero, as the scalar static_cast<int> the projection was
+      // written with: in the image when -1 < u < cols and -1 < v < rows, and then the floors of
+      // max(u, 0) and max(v, 0). The index is exact in floats (TsdfVolume::integrate bounds the image).
+      const auto u = hn::MulAdd(fx, xn, hn::Add(cx, half)), v = hn::MulAdd(fy, yn, hn::Add(cy, half));
+      m = hn::And(m, hn::And(hn::And(hn::Gt(u, minus1), hn::Lt(u, cols)), hn::And(hn::Gt(v, minus1), hn::Lt(v, rows))));
+      if (hn::AllFalse(df, m)) continue;
+      const auto pixel = hn::MulAdd(hn::Floor(hn::Max(v, zero)), stride, hn::Floor(hn::Max(u, zero)));
+      const auto d = hn::GatherIndex(df, p.depth, hn::ConvertTo(di, hn::IfThenElseZero(m, pixel)));
+      m = hn::And(m, hn::Gt(d, zero));  // NaN fails the test
       const auto sdf = hn::Mul(hn::Sub(d, pcz), hn::Sqrt(hn::MulAdd(xn, xn, hn::MulAdd(yn, yn, one))));
       const auto behind = hn::Max(hn::Set(df, p.trunc), hn::Mul(hn::Set(df, p.behind_k), hn::Mul(d, d)));
       m = hn::And(m, hn::Ge(sdf, hn::Neg(behind)));
       if (hn::AllFalse(df, m)) continue;
       const auto t_new = hn::Max(hn::Neg(one), hn::Min(one, hn::Mul(sdf, inv_trunc)));
-      float* t_ptr = tsdf + k * kSlice + c;
+      int16_t* t_ptr = tsdf + k * kSlice + c;
       uint8_t* w_ptr = weight + k * kSlice + c;
-      const auto t_old = hn::LoadU(df, t_ptr);
-      const auto w_old = hn::ConvertTo(df, hn::PromoteTo(di, hn::LoadU(d8, w_ptr)));
+      const auto code_old = hn::PromoteTo(di, hn::LoadU(d16, t_ptr));
+      const auto t_old = hn::Mul(hn::ConvertTo(df, code_old), inv_scale);
+      const auto w_old = hn::PromoteTo(di, hn::LoadU(d8, w_ptr));
+      const auto w_old_f = hn::ConvertTo(df, w_old);
       // With w_old = 0 the never-observed value (finite) drops out: the first measurement is taken as is.
-      const auto t_avg = hn::Div(hn::MulAdd(t_old, w_old, t_new), hn::Add(w_old, one));
-      const auto w_new = hn::Min(max_w, hn::Add(w_old, one));
-      hn::StoreU(hn::IfThenElse(m, t_avg, t_old), df, t_ptr);
-      hn::StoreU(hn::DemoteTo(d8, hn::ConvertTo(di, hn::IfThenElse(m, w_new, w_old))), d8, w_ptr);
+      const auto t_avg = hn::Div(hn::MulAdd(t_old, w_old_f, t_new), hn::Add(w_old_f, one));
+      // t_avg * scale is exact (scale a power of two), so the sum rounds once, with or without FMA.
+      const auto code_new = hn::Sub(hn::BitCast(di, hn::MulAdd(t_avg, scale, magic)), magic_bits);
+      const auto mi = hn::RebindMask(di, m);
+      hn::StoreU(hn::DemoteTo(d16, hn::IfThenElse(mi, code_new, code_old)), d16, t_ptr);
+      hn::StoreU(hn::DemoteTo(d8, hn::IfThenElse(mi, hn::Min(max_w, hn::Add(w_old, one_i)), w_old)), d8, w_ptr);
     }
   }
 }
@@ -250,7 +262,9 @@ struct VolumeLanes {
         mask(hn::Set(di, m.mask)),
         outside(hn::Set(di, ~m.mask)),
         nb(hn::Set(di, m.bricks_per_side)),
-        no_brick(hn::Set(di, m.no_brick)) {}
+        no_brick(hn::Set(di, m.no_brick)) {
+    inv_scale = hn::Set(df, m.inv_scale);
+  }
 
   // The tsdf of voxel (gx, gy, gz) in the lanes of `want`; *has is false where its brick is missing or
   // outside the window (and in the lanes not wanted). TsdfVolume's brickAt and voxelInBrick, for 8^3 bricks.
@@ -266,7 +280,11 @@ struct VolumeLanes {
     const auto seven = hn::Set(di, 7);
     const auto in_brick =
         hn::Add(hn::And(gx, seven), hn::Add(hn::ShiftLeft<3>(hn::And(gy, seven)), hn::ShiftLeft<6>(hn::And(gz, seven))));
-    return hn::GatherIndex(df, base, hn::IfThenElseZero(*has, hn::Add(brick, in_brick)));
+    // 32 bits at each voxel's 16: the voxel in the low half (x86 is little-endian), in the high half the
+    // next voxel or, after a brick's last, its first weights (same struct, so always readable).
+    const auto index = hn::IfThenElseZero(*has, hn::Add(brick, in_brick));
+    const auto pair = hn::GatherOffset(di, reinterpret_cast<const int32_t*>(base), hn::ShiftLeft<1>(index));
+    return hn::Mul(hn::ConvertTo(df, hn::ShiftRight<16>(hn::ShiftLeft<16>(pair))), inv_scale);
   }
 
   // Trilinear tsdf at world points (x, y, z) / voxel, as TsdfVolume::interpolate; *ok is false unless all
@@ -297,8 +315,9 @@ struct VolumeLanes {
 
   DF df;
   DI di;
-  const float* base;
+  const int16_t* base;
   const int32_t* offsets;
+  VF inv_scale;
   VI gx0, gy0, gz0, mask, outside, nb, no_brick;
 };
 
@@ -524,7 +543,7 @@ void claimBricksRow(const BrickClaim& c, const float* depth_row, int v, int cols
   HWY_DYNAMIC_DISPATCH(ClaimBricksRow)(c, depth_row, v, cols, claimed);
 }
 
-void updateBrick(const BrickUpdate& p, const float* wx, const float* wy, const float* wz, float* tsdf,
+void updateBrick(const BrickUpdate& p, const float* wx, const float* wy, const float* wz, int16_t* tsdf,
                  uint8_t* weight) {
   HWY_DYNAMIC_DISPATCH(UpdateBrick)(p, wx, wy, wz, tsdf, weight);
 }

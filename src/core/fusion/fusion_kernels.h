@@ -17,6 +17,7 @@ struct BrickUpdate {
   int cols, rows, stride;
   float trunc, inv_trunc;     // truncation distance, m, and its inverse
   float max_weight;
+  float scale;                // TsdfVolume::kTsdfScale: stored codes per unit of tsdf
   // A measurement updates voxels up to max(trunc, behind_k d^2) behind it (d its depth; the value clamped
   // at -1): behind_k = the noise model's k times the sigmas kept (0: trunc alone, KinFu's).
   float behind_k = 0.0f;
@@ -42,7 +43,8 @@ void claimBricksRow(const BrickClaim& c, const float* depth_row, int v, int cols
 // One 8^3 brick: voxel centres wx[i], wy[j], wz[k] (world, m), tsdf and weight in x-fastest order. Each
 // voxel that sees a measurement in front of it (or less than the band behind it) takes the projective
 // distance into its running weighted average, as TsdfVolume::integrate documents.
-void updateBrick(const BrickUpdate& p, const float* wx, const float* wy, const float* wz, float* tsdf,
+// The tsdf in TsdfVolume's fixed point (code = tsdf * scale, rounded).
+void updateBrick(const BrickUpdate& p, const float* wx, const float* wy, const float* wz, int16_t* tsdf,
                  uint8_t* weight);
 
 // Projective point-to-plane ICP's sums over a batch of the current frame's points (ProjectiveIcp): each
@@ -83,7 +85,8 @@ int accumulateIcpBatch(const IcpBatch& batch, float* sums, int* overlap);
 // a chain of dependent loads, one sample after another, so rays side by side in lanes overlap their
 // memory latency, and the step's case analysis becomes masks instead of mispredicted branches.
 struct RayMarch {
-  const float* tsdf_base;        // TsdfVolume::tsdfBase()
+  const int16_t* tsdf_base;      // TsdfVolume::tsdfBase()
+  float inv_scale;               // 1 / TsdfVolume::kTsdfScale
   const int32_t* brick_offset;   // TsdfVolume::brickOffsets()
   int32_t no_brick;              // TsdfVolume::kNoBrickOffset
   int origin[3];                 // the window's minimum corner, global voxel index

@@ -28,7 +28,7 @@ struct Marcher {
     const TsdfVolume::Brick* b = volume.brickAt(g);
     if (!b) return Sample::kNoBrick;
     const int i = TsdfVolume::voxelInBrick(g);
-    *f = b->tsdf[i];
+    *f = TsdfVolume::decodeTsdf(b->tsdf[i]);
     return TsdfVolume::observed(*f) ? Sample::kObserved : Sample::kUnobserved;
   }
 
@@ -223,6 +223,7 @@ RaycastStats raycastVolume(const TsdfVolume& volume, const PinholeCamera& camera
   const float min_z = static_cast<float>(min_depth_m), max_z = static_cast<float>(max_depth_m);
   fusion_kernels::RayMarch vm;
   vm.tsdf_base = volume.tsdfBase();
+  vm.inv_scale = 1.0f / TsdfVolume::kTsdfScale;
   vm.brick_offset = volume.brickOffsets();
   vm.no_brick = TsdfVolume::kNoBrickOffset;
   for (int a = 0; a < 3; ++a) {

@@ -48,7 +48,7 @@ void TsdfVolume::addChunk() {
   for (int i = (1 << kChunkBits) - 1; i >= 0; --i) {
     Brick& b = chunks_.back()[i];
     // Written now, so that the pages are mapped before a frame needs them (allocateBrick writes them again).
-    std::fill(std::begin(b.tsdf), std::end(b.tsdf), kUnobserved);
+    std::fill(std::begin(b.tsdf), std::end(b.tsdf), kUnobservedCode);
     std::fill(std::begin(b.weight), std::end(b.weight), uint8_t{0});
     free_bricks_.push_back(&b);
   }
@@ -62,7 +62,7 @@ TsdfVolume::Brick* TsdfVolume::allocateBrick() {
   if (free_bricks_.empty()) addChunk();
   Brick* b = free_bricks_.back();
   free_bricks_.pop_back();
-  std::fill(std::begin(b->tsdf), std::end(b->tsdf), kUnobserved);
+  std::fill(std::begin(b->tsdf), std::end(b->tsdf), kUnobservedCode);
   std::fill(std::begin(b->weight), std::end(b->weight), uint8_t{0});
   ++allocated_;
   return b;
@@ -71,11 +71,11 @@ TsdfVolume::Brick* TsdfVolume::allocateBrick() {
 void TsdfVolume::setBrick(int table_index, Brick* b) {
   table_[table_index] = b;
   // Addresses as integers: the chunks are separate allocations, so pointer subtraction would be undefined.
-  const intptr_t floats = (reinterpret_cast<intptr_t>(b->tsdf) - reinterpret_cast<intptr_t>(chunks_.front()[0].tsdf)) /
-                          static_cast<intptr_t>(sizeof(float));
-  // Leave room for the voxel index added to the offset.
-  if (floats <= INT32_MIN + kBrickVoxels || floats >= INT32_MAX - kBrickVoxels) offsets_usable_ = false;
-  brick_offset_[table_index] = static_cast<int32_t>(floats);
+  const intptr_t voxels = (reinterpret_cast<intptr_t>(b->tsdf) - reinterpret_cast<intptr_t>(chunks_.front()[0].tsdf)) /
+                          static_cast<intptr_t>(sizeof(b->tsdf[0]));
+  // Leave room for the voxel index added to the offset, and for the reader's byte offsets (twice it).
+  if (voxels <= INT32_MIN / 2 + kBrickVoxels || voxels >= INT32_MAX / 2 - kBrickVoxels) offsets_usable_ = false;
+  brick_offset_[table_index] = static_cast<int32_t>(voxels);
 }
 
 void TsdfVolume::freeBrick(int table_index) {
@@ -90,7 +90,7 @@ bool TsdfVolume::voxel(const Eigen::Vector3i& g, float* tsdf, int* weight) const
   if (!b) return false;
   const int i = voxelInBrick(g);
   if (b->weight[i] == 0) return false;
-  *tsdf = b->tsdf[i];
+  *tsdf = decodeTsdf(b->tsdf[i]);
   *weight = b->weight[i];
   return true;
 }
@@ -111,7 +111,7 @@ bool TsdfVolume::interpolate(const Eigen::Vector3f& p_world, float* tsdf) const 
                                         kBrickSide * kBrickSide + 1, kBrickSide * kBrickSide + kBrickSide,
                                         kBrickSide * kBrickSide + kBrickSide + 1};
     for (int c = 0; c < 8; ++c) {
-      values[c] = b->tsdf[i0 + kOffsets[c]];
+      values[c] = decodeTsdf(b->tsdf[i0 + kOffsets[c]]);
       if (!observed(values[c])) return false;
     }
   } else {
@@ -119,7 +119,7 @@ bool TsdfVolume::interpolate(const Eigen::Vector3f& p_world, float* tsdf) const 
       const Eigen::Vector3i g = g0 + Eigen::Vector3i(c & 1, (c >> 1) & 1, (c >> 2) & 1);
       const Brick* b = brickAt(g);
       if (!b) return false;
-      values[c] = b->tsdf[voxelInBrick(g)];
+      values[c] = decodeTsdf(b->tsdf[voxelInBrick(g)]);
       if (!observed(values[c])) return false;
     }
   }
@@ -136,6 +136,9 @@ bool TsdfVolume::interpolate(const Eigen::Vector3f& p_world, float* tsdf) const 
 int TsdfVolume::integrate(const cv::Mat& depth_m, const PinholeCamera& camera,
                           const Eigen::Isometry3d& T_world_camera, double behind_k) {
   CV_Assert(depth_m.type() == CV_32FC1);
+  // fusion_kernels::updateBrick computes pixel indices in floats, exact up to 2^24.
+  if (static_cast<uint64_t>(depth_m.rows) * (depth_m.step / sizeof(float)) > (uint64_t{1} << 24))
+    throw std::invalid_argument("TsdfVolume::integrate: depth image over 2^24 pixels");
   ++frame_stamp_;
   work_list_.clear();
   const Eigen::Matrix3f R_wc = T_world_camera.linear().cast<float>();
@@ -207,11 +210,17 @@ int TsdfVolume::integrate(const cv::Mat& depth_m, const PinholeCamera& camera,
   update.trunc = trunc;
   update.inv_trunc = 1.0f / trunc;
   update.max_weight = static_cast<float>(max_weight_);
+  update.scale = kTsdfScale;
   update.behind_k = static_cast<float>(behind_k);
   cv::parallel_for_(cv::Range(0, static_cast<int>(work_list_.size())), [&](const cv::Range& range) {
     for (int w = range.start; w < range.end; ++w) {
       const int ti = work_list_[w];
       Brick& b = *table_[ti];
+      if (w + 2 < range.end) {
+        const Brick* next = table_[work_list_[w + 2]];
+        const char* bytes = reinterpret_cast<const char*>(next);
+        for (size_t line = 0; line < sizeof(Brick); line += 64) __builtin_prefetch(bytes + line, 1);
+      }
       const int bx = ti % nb_, by = (ti / nb_) % nb_, bz = ti / (nb_ * nb_);
       float wx[kBrickSide], wy[kBrickSide], wz[kBrickSide];
       for (int i = 0; i < kBrickSide; ++i) {
@@ -229,10 +238,11 @@ bool TsdfVolume::visitIfSurface(const Brick& b, int idx, const int storage[3], i
                                 const SurfaceVisitor& visit) const {
   // Within one voxel of the zero crossing, observed at least min_weight (and at least once) times.
   const int w = b.weight[idx];
-  if (w == 0 || w < min_weight || std::fabs(b.tsdf[idx]) * truncation_m_ >= voxel_m_) return false;
+  const float tsdf = decodeTsdf(b.tsdf[idx]);
+  if (w == 0 || w < min_weight || std::fabs(tsdf) * truncation_m_ >= voxel_m_) return false;
   const Eigen::Vector3i g(globalFromStorage(storage[0], 0), globalFromStorage(storage[1], 1),
                           globalFromStorage(storage[2], 2));
-  visit((g.cast<float>() + Eigen::Vector3f::Constant(0.5f)) * static_cast<float>(voxel_m_), b.tsdf[idx], w);
+  visit((g.cast<float>() + Eigen::Vector3f::Constant(0.5f)) * static_cast<float>(voxel_m_), tsdf, w);
   return true;
 }
 
@@ -285,7 +295,7 @@ void TsdfVolume::shiftTo(const Eigen::Vector3i& new_origin, int min_weight, cons
               continue;
             }
             if (on_leaving) visitIfSurface(b, idx, p, min_weight, on_leaving);
-            b.tsdf[idx] = kUnobserved;
+            b.tsdf[idx] = kUnobservedCode;
             b.weight[idx] = 0;
           }
       if (!observed_left) freeBrick(ti);

@@ -27,13 +27,22 @@ class TsdfVolume {
   static constexpr int kBrickSide = 8;
   static constexpr int kBrickVoxels = kBrickSide * kBrickSide * kBrickSide;
 
-  // A never-observed voxel holds this tsdf (outside [-1, 1]) besides weight 0, so that the ray caster,
-  // which reads nothing else, touches one array: each sample is then one cache line, not two.
-  static constexpr float kUnobserved = 2.0f;
+  // The tsdf is stored in 16-bit fixed point, kTsdfScale a unit (KinFu's short tsdf; a step is 1.8 um at
+  // a 3 cm truncation): a brick takes 1.5 KB instead of 2.5 with floats. Integration streams every brick
+  // the frame reaches through the cache (6300 bricks a 7-Scenes frame), and with floats it was bound by
+  // that traffic: a hot instruction after each brick load, software prefetch of the next brick stalled on
+  // its own line fills.
+  static constexpr float kTsdfScale = 16384.0f;
+  // A never-observed voxel holds this code (decoded 1.99994, outside [-1, 1]) besides weight 0, so that
+  // the ray caster, which reads nothing else, touches one array: each sample is one cache line, not two.
+  static constexpr int16_t kUnobservedCode = INT16_MAX;
+  static constexpr float kUnobserved = kUnobservedCode / kTsdfScale;
+  static float decodeTsdf(int16_t code) { return static_cast<float>(code) * (1.0f / kTsdfScale); }
   static bool observed(float tsdf) { return tsdf <= 1.0f; }
 
   struct Brick {
-    float tsdf[kBrickVoxels];      // truncated distance / truncation, in [-1, 1]; kUnobserved if never seen
+    int16_t tsdf[kBrickVoxels];    // truncated distance / truncation in [-1, 1], times kTsdfScale;
+                                   // kUnobservedCode if never seen
     uint8_t weight[kBrickVoxels];  // 0 = never observed
   };
 
@@ -104,13 +113,14 @@ class TsdfVolume {
            brick_offset_.size() * sizeof(int32_t) + touched_.size() * sizeof(uint32_t);
   }
 
-  // For vector readers (the ray caster): each table entry's brick as the 32-bit offset, in floats, of its
-  // tsdf from one base (kNoBrickOffset where none), so that a vector of voxels is two 32-bit gathers, not a
-  // gather of 64-bit pointers and a load per lane. Entry ((bz * nb + by) * nb + bx) holds storage block
+  // For vector readers (the ray caster): each table entry's brick as the offset, in voxels (int16_t), of
+  // its tsdf from one base (kNoBrickOffset where none), twice which fits 32 bits, so that a vector of
+  // voxels is two 32-bit gathers (the second at byte offsets), not a gather of 64-bit pointers and a load
+  // per lane. Entry ((bz * nb + by) * nb + bx) holds storage block
   // (bx, by, bz) = (g mod N) / kBrickSide. Null when nothing
   // was ever allocated, or when a chunk lies beyond 32-bit reach of the first (readers then go scalar).
   static constexpr int32_t kNoBrickOffset = INT32_MIN;
-  const float* tsdfBase() const { return offsets_usable_ && !chunks_.empty() ? chunks_.front()[0].tsdf : nullptr; }
+  const int16_t* tsdfBase() const { return offsets_usable_ && !chunks_.empty() ? chunks_.front()[0].tsdf : nullptr; }
   const int32_t* brickOffsets() const { return tsdfBase() ? brick_offset_.data() : nullptr; }
   int bricksPerSide() const { return nb_; }
 
