@@ -22,8 +22,8 @@ sgm_cost: 0                   # 0: edge SAD over sgm_window_size; 1: census (cen
 sgm_window_size: 5
 census_width: 9
 census_height: 7
-sgm_p1: 6                     # cost units: edge SAD over the window / 32, or census bits
-sgm_p2: 150                   # at most 255 - the largest cost (8-bit path costs)
+sgm_p1: 20                    # cost units: edge SAD over the window / 32, or census bits
+sgm_p2: 180                   # at most 255 - the largest cost (8-bit path costs)
 sgm_p2_edge: 16.0             # grey levels: P2 halves across an intensity step this large
 approximate_sync: false
 # Niceness of the stereo worker thread relative to the manager (Linux). Downstream stages first: when the

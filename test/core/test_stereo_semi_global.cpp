@@ -2,6 +2,7 @@
 // par with cv::StereoSGBM, better than our SAD everywhere), the synthetic ground's sub-pixel accuracy, the
 // cameras' gain and offset, its options and its thread bands.
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -36,8 +37,8 @@ cv::Mat run(const StereoConfig& c, const cv::Mat& left, const cv::Mat& right) {
 }
 
 // Middlebury 2001/2003 and the KITTI pairs: with every path count bad-1.0 below our SAD's on every scene;
-// with 4 and 8 paths, over the seven, within 0.01 of SGBM's (3-way, same range and speckle filter;
-// measured 0.259 and 0.258 against 0.256: better on five scenes, worse on two KITTI pairs).
+// over the seven, with 4 paths below SGBM's (3-way, same range and speckle filter), with 3 and 8 within
+// 0.01 of it (measured 0.250, 0.260 and 0.257 against 0.256: worse on two KITTI pairs).
 TEST(SemiGlobalAccuracy, BeatsSadEverywhereAndMatchesSgbmOnTheRealPairs) {
   std::vector<StereoSample> scenes;
   ASSERT_NO_THROW(scenes = loadMiddlebury(g_data_dir)) << "data dir " << g_data_dir;
@@ -62,9 +63,10 @@ TEST(SemiGlobalAccuracy, BeatsSadEverywhereAndMatchesSgbmOnTheRealPairs) {
       sum_sgm += sgm.bad1;
       sum_sgbm += sgbm.bad1;
     }
-    if (paths > 3) {
-      EXPECT_LT(sum_sgm / scenes.size(), sum_sgbm / scenes.size() + 0.01) << paths << " paths";
-    }
+    std::printf("%d paths: mean bad-1.0 %.3f, SGBM's %.3f\n", paths, sum_sgm / scenes.size(), sum_sgbm / scenes.size());
+    // The default 4 paths below SGBM's mean (with the penalties of before, 6 and 150, 0.259 against it);
+    // 3 and 8 paths within 0.01 of it.
+    EXPECT_LT(sum_sgm / scenes.size(), sum_sgbm / scenes.size() + (paths == 4 ? 0.0 : 0.01)) << paths << " paths";
   }
 }
 

@@ -45,8 +45,11 @@ struct StereoConfig {
   int sgm_window_size = 5;    // px, odd, 3..7: the edge SAD's window
   int census_width = 9;       // px, odd; census_width * census_height - 1 <= 64 bits
   int census_height = 7;      // px, odd
-  int sgm_p1 = 6;             // cost units: penalty of a 1 px disparity step between neighbours on a path
-  int sgm_p2 = 150;           // cost units: penalty of a larger step, in flat image regions
+  // Penalties chosen on the real pairs (Middlebury 2001/2003 and the three KITTI pairs, bad-1.0): 20 and 180
+  // lowered it on every one of the 7 with 4 paths (mean 0.260 -> 0.250; 6 and 150 before), with 3 paths
+  // (0.268 -> 0.261), 8 paths (0.259 -> 0.257; 8 paths do best at P1 10-14) and census (0.294 -> 0.260).
+  int sgm_p1 = 20;            // cost units: penalty of a 1 px disparity step between neighbours on a path
+  int sgm_p2 = 180;           // cost units: penalty of a larger step, in flat image regions
   double sgm_p2_edge = 16.0;  // grey levels: P2 halves across an intensity step this large (0 = constant P2)
   static constexpr int kSgmSadShift = 5;
   // The largest cost of the semi-global mode's cost (8 bits with P2 on top).
