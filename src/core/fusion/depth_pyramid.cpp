@@ -108,7 +108,8 @@ void computeVertexMap(const cv::Mat& depth_m, const PinholeCamera& camera, cv::M
     const float* d = depth_m.ptr<float>(y);
     cv::Vec3f* v = vertices->ptr<cv::Vec3f>(y);
     const float ry = (y - cy) * ify;
-    for (int x = 0; x < depth_m.cols; ++x) {
+    for (int x = fusion_kernels::vertexRow(d, depth_m.cols, ifx, cx, ry, reinterpret_cast<float*>(v)); x < depth_m.cols;
+         ++x) {
       if (d[x] > 0.0f)
         v[x] = cv::Vec3f((x - cx) * ifx * d[x], ry * d[x], d[x]);
       else

@@ -516,6 +516,23 @@ int NormalRow(const float* up, const float* row, const float* down, int cols, co
   return x;
 }
 
+int VertexRow(const float* depth, int cols, float ifx, float cx, float ry, float* xyz) {
+  const hn::ScalableTag<float> df;
+  const int n = static_cast<int>(hn::Lanes(df));
+  const auto zero = hn::Zero(df), nan = hn::Set(df, std::numeric_limits<float>::quiet_NaN());
+  const auto vifx = hn::Set(df, ifx), vcx = hn::Set(df, cx), vry = hn::Set(df, ry);
+  int x = 0;
+  for (; x + n <= cols; x += n) {
+    const auto d = hn::LoadU(df, depth + x);
+    const auto valid = hn::Gt(d, zero);  // NaN fails
+    // The scalar loop's order of operations, so that the maps are the same to the bit.
+    const auto px = hn::Mul(hn::Mul(hn::Sub(hn::Iota(df, static_cast<float>(x)), vcx), vifx), d);
+    hn::StoreInterleaved3(hn::IfThenElse(valid, px, nan), hn::IfThenElse(valid, hn::Mul(vry, d), nan),
+                          hn::IfThenElse(valid, d, nan), df, xyz + 3 * x);
+  }
+  return x;
+}
+
 }  // namespace HWY_NAMESPACE
 }  // namespace fusion_kernels
 }  // namespace stm
@@ -530,6 +547,7 @@ HWY_EXPORT(ClaimBricksRow);
 HWY_EXPORT(AccumulateIcpBatch);
 HWY_EXPORT(MarchRow);
 HWY_EXPORT(NormalRow);
+HWY_EXPORT(VertexRow);
 
 int accumulateIcpBatch(const IcpBatch& batch, float* sums, int* overlap) {
   return HWY_DYNAMIC_DISPATCH(AccumulateIcpBatch)(batch, sums, overlap);
@@ -551,6 +569,10 @@ void updateBrick(const BrickUpdate& p, const float* wx, const float* wy, const f
 int normalRow(const float* up, const float* row, const float* down, int cols, const float viewpoint[3],
               float max_edge_sq, float* normals) {
   return HWY_DYNAMIC_DISPATCH(NormalRow)(up, row, down, cols, viewpoint, max_edge_sq, normals);
+}
+
+int vertexRow(const float* depth, int cols, float ifx, float cx, float ry, float* xyz) {
+  return HWY_DYNAMIC_DISPATCH(VertexRow)(depth, cols, ifx, cx, ry, xyz);
 }
 
 }  // namespace fusion_kernels

@@ -109,6 +109,12 @@ struct RayRow {
 };
 int marchRow(const RayMarch& m, const RayRow& row, const float* hint, int width, float* t, float* xyz);
 
+// One row of a vertex map, as depth_pyramid.cpp's computeVertexMap: ((x - cx) ifx d, ry d, d) per pixel
+// where its depth d is positive, NaN otherwise, interleaved. Does pixels 0 to the returned x (exclusive)
+// in whole vectors; the caller does the rest. (The scalar loop, with its branch and 12-byte stores, was
+// 1.2 % of stm_fusion_benchmark's samples with AVX2.)
+int vertexRow(const float* depth, int cols, float ifx, float cx, float ry, float* xyz);
+
 // Normals of one row of a vertex map (x y z per pixel, NaN x where missing) with its rows above and below,
 // as depth_pyramid.cpp's computeNormalMap: the cross product of the row's and the column's differences
 // (central, one-sided across a depth edge), unit, turned towards the viewpoint; NaN where no difference
