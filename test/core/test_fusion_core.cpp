@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include <malloc.h>
+
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
@@ -219,6 +221,27 @@ TEST(DepthPyramid, NormalsAreSymmetricAboutACrease) {
 // with the band behind each measurement at 3 sigmas the fused surface is where the wall is; with one
 // truncation the short measurements drop out at the surface's voxels and the long ones do not, which moves
 // the surface away from the camera.
+#ifdef __GLIBC__
+// The ray caster reads bricks by 32-bit offsets from the first chunk. glibc serves a chunk (1.5 MB) by
+// mmap below its threshold and from the heap above it, and moves the threshold with what the process freed
+// before, so chunks allocated one by one landed terabytes apart: test_euroc_tracking run on its own ray
+// cast with the scalar fallback. Forced here: the first chunk while blocks that size are mmapped, the
+// next ones while they come from the heap; the offsets must stay usable.
+TEST(TsdfVolume, BrickOffsetsStayUsableWhereverTheAllocatorPutsChunks) {
+  ASSERT_EQ(mallopt(M_MMAP_THRESHOLD, 128 * 1024), 1);
+  TsdfVolume volume(256, 3.0, 0.03, 128);
+  volume.reset(volume.originCentredAt(Eigen::Vector3d(0, 0, 1.5)));
+  volume.reserveBricks(1024);
+  ASSERT_EQ(mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024), 1);
+  volume.reserveBricks(6 * 1024);
+  ASSERT_EQ(mallopt(M_MMAP_THRESHOLD, 128 * 1024), 1);
+  const PinholeCamera cam = kinectCamera();
+  const cv::Mat wall(cam.height, cam.width, CV_32FC1, cv::Scalar(1.5));
+  ASSERT_GT(volume.integrate(wall, cam, Eigen::Isometry3d::Identity()), 100);
+  EXPECT_NE(volume.brickOffsets(), nullptr);
+}
+#endif
+
 TEST(TsdfVolume, NoisyDepthFusesUnbiasedWithTheNoiseBandBehind) {
   const PinholeCamera cam = kinectCamera();
   const double wall = 1.5, sigma = 0.02, trunc = 0.03, k = sigma / (wall * wall);

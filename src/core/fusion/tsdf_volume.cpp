@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <new>
 #include <stdexcept>
 
 #include <opencv2/core/utility.hpp>
@@ -44,9 +45,27 @@ void TsdfVolume::reset(const Eigen::Vector3i& origin) {
 }
 
 void TsdfVolume::addChunk() {
-  chunks_.emplace_back(new Brick[1 << kChunkBits]);
-  for (int i = (1 << kChunkBits) - 1; i >= 0; --i) {
-    Brick& b = chunks_.back()[i];
+  constexpr size_t kChunk = size_t{1} << kChunkBits;
+  if (!region_tried_) {
+    region_tried_ = true;
+    // Every brick the table can hold, within the offsets' reach (bytes in 31 bits), in whole chunks.
+    const size_t reach = ((size_t{1} << 31) - (size_t{1} << 20)) / sizeof(Brick) / kChunk * kChunk;
+    region_bricks_ = std::min(reach, (table_.size() + kChunk - 1) / kChunk * kChunk);
+    // Default-initialised: the pages stay untouched until a chunk is taken.
+    region_.reset(new (std::nothrow) Brick[region_bricks_]);
+    if (!region_) region_bricks_ = 0;
+  }
+  Brick* chunk = nullptr;
+  if (region_used_ + kChunk <= region_bricks_) {
+    chunk = region_.get() + region_used_;
+    region_used_ += kChunk;
+  } else {
+    own_chunks_.emplace_back(new Brick[kChunk]);
+    chunk = own_chunks_.back().get();
+  }
+  chunks_.push_back(chunk);
+  for (int i = static_cast<int>(kChunk) - 1; i >= 0; --i) {
+    Brick& b = chunk[i];
     // Written now, so that the pages are mapped before a frame needs them (allocateBrick writes them again).
     std::fill(std::begin(b.tsdf), std::end(b.tsdf), kUnobservedCode);
     std::fill(std::begin(b.weight), std::end(b.weight), uint8_t{0});

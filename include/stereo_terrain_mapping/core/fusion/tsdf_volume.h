@@ -139,7 +139,7 @@ class TsdfVolume {
   bool visitIfSurface(const Brick& b, int idx, const int storage[3], int min_weight,
                       const SurfaceVisitor& visit) const;
 
-  static constexpr int kChunkBits = 10;  // bricks come in chunks of 1024 (2.5 MB) so pointers stay valid
+  static constexpr int kChunkBits = 10;  // bricks come in chunks of 1024 (1.5 MB) so pointers stay valid
   int n_, nb_, mask_;
   double voxel_m_, truncation_m_;
   int max_weight_;
@@ -149,7 +149,16 @@ class TsdfVolume {
   bool offsets_usable_ = true;
   std::vector<uint32_t> touched_;      // frame stamp per storage block: collects this frame's bricks once
   uint32_t frame_stamp_ = 0;
-  std::vector<std::unique_ptr<Brick[]>> chunks_;
+  // Chunks are cut from one reservation of address space for the window's bricks (at most 2 GB, touched
+  // only as chunks are taken): the ray caster reads bricks by 32-bit offsets from the first, and separate
+  // allocations of a chunk landed terabytes apart (glibc serves a 1.5 MB block from the heap or by mmap,
+  // by what was freed before), which sent the ray cast to its scalar fallback for the volume's life
+  // (test_euroc_tracking run on its own did). Beyond the reservation, or if it is refused, chunks of their own.
+  std::unique_ptr<Brick[]> region_;
+  size_t region_bricks_ = 0, region_used_ = 0;
+  bool region_tried_ = false;
+  std::vector<std::unique_ptr<Brick[]>> own_chunks_;
+  std::vector<Brick*> chunks_;  // each chunk's first brick, the first one's tsdf the offsets' base
   std::vector<Brick*> free_bricks_;
   size_t allocated_ = 0;
   std::vector<int> work_list_;         // table indices touched by the current integration
