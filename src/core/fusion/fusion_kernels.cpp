@@ -266,9 +266,12 @@ struct VolumeLanes {
     inv_scale = hn::Set(df, m.inv_scale);
   }
 
-  // The tsdf of voxel (gx, gy, gz) in the lanes of `want`; *has is false where its brick is missing or
-  // outside the window (and in the lanes not wanted). TsdfVolume's brickAt and voxelInBrick, for 8^3 bricks.
-  VF voxel(VI gx, VI gy, VI gz, MI want, MI* has) const {
+  // The 32 bits at voxel (gx, gy, gz)'s 16, in the lanes of `want`: the voxel in the low half (x86 is
+  // little-endian), in the high half the next one in storage, which is its +x neighbour unless the voxel
+  // ends its brick's row (x mod 8 = 7: then the next row's first or, after a brick's last voxel, its first
+  // weights, in the same struct, so always readable). *has is false where its brick is missing or outside
+  // the window (and in the lanes not wanted). TsdfVolume's brickAt and voxelInBrick, for 8^3 bricks.
+  VI voxelPair(VI gx, VI gy, VI gz, MI want, MI* has) const {
     // In the window: each axis's offset from the origin in [0, N), N a power of two.
     const auto off_bits = hn::Or(hn::Or(hn::Sub(gx, gx0), hn::Sub(gy, gy0)), hn::Sub(gz, gz0));
     const auto in_window = hn::And(want, hn::Eq(hn::And(off_bits, outside), hn::Zero(di)));
@@ -280,12 +283,14 @@ struct VolumeLanes {
     const auto seven = hn::Set(di, 7);
     const auto in_brick =
         hn::Add(hn::And(gx, seven), hn::Add(hn::ShiftLeft<3>(hn::And(gy, seven)), hn::ShiftLeft<6>(hn::And(gz, seven))));
-    // 32 bits at each voxel's 16: the voxel in the low half (x86 is little-endian), in the high half the
-    // next voxel or, after a brick's last, its first weights (same struct, so always readable).
     const auto index = hn::IfThenElseZero(*has, hn::Add(brick, in_brick));
-    const auto pair = hn::GatherOffset(di, reinterpret_cast<const int32_t*>(base), hn::ShiftLeft<1>(index));
-    return hn::Mul(hn::ConvertTo(df, hn::ShiftRight<16>(hn::ShiftLeft<16>(pair))), inv_scale);
+    return hn::GatherOffset(di, reinterpret_cast<const int32_t*>(base), hn::ShiftLeft<1>(index));
   }
+  VF low(VI pair) const { return hn::Mul(hn::ConvertTo(df, hn::ShiftRight<16>(hn::ShiftLeft<16>(pair))), inv_scale); }
+  VF high(VI pair) const { return hn::Mul(hn::ConvertTo(df, hn::ShiftRight<16>(pair)), inv_scale); }
+
+  // The tsdf of voxel (gx, gy, gz) in the lanes of `want` (voxelPair's rules).
+  VF voxel(VI gx, VI gy, VI gz, MI want, MI* has) const { return low(voxelPair(gx, gy, gz, want, has)); }
 
   // Trilinear tsdf at world points (x, y, z) / voxel, as TsdfVolume::interpolate; *ok is false unless all
   // eight neighbours were observed.
@@ -295,17 +300,31 @@ struct VolumeLanes {
     const auto fx0 = hn::Floor(qx), fy0 = hn::Floor(qy), fz0 = hn::Floor(qz);
     const auto ax = hn::Sub(qx, fx0), ay = hn::Sub(qy, fy0), az = hn::Sub(qz, fz0);
     const auto gx = hn::ConvertTo(di, fx0), gy = hn::ConvertTo(di, fy0), gz = hn::ConvertTo(di, fz0);
-    const auto i1 = hn::Set(di, 1);
-    // The eight lookups are independent (each asks for all wanted lanes), so their gathers overlap; the
-    // masks are combined after.
+    const auto i1 = hn::Set(di, 1), seven = hn::Set(di, 7);
+    // The corners in x pairs, one gather each (the lookups independent, so the gathers overlap): the
+    // voxel and the next one in storage, which is its +x neighbour except where the voxel ends its
+    // brick's row or the window (storage wraps there); only those lanes, one in eight, look their +x
+    // neighbours up on their own. A gather a corner made the refinement a third of the ray cast; this
+    // took 5 % off the ray cast with AVX2 (none with AVX-512; a scalar lookup for those lanes was slower).
+    const auto apart = hn::And(want, hn::Or(hn::Eq(hn::And(gx, seven), seven), hn::Eq(hn::Sub(gx, gx0), mask)));
     VF c[8];
-    MI all = want;
-    for (int k = 0; k < 8; ++k) {
-      MI has;
-      c[k] = voxel((k & 1) ? hn::Add(gx, i1) : gx, (k & 2) ? hn::Add(gy, i1) : gy, (k & 4) ? hn::Add(gz, i1) : gz,
-                   want, &has);
-      all = hn::And(all, hn::And(has, hn::RebindMask(di, hn::Le(c[k], one))));
+    MI has[8];
+    for (int k = 0; k < 8; k += 2) {
+      const auto pair = voxelPair(gx, (k & 2) ? hn::Add(gy, i1) : gy, (k & 4) ? hn::Add(gz, i1) : gz, want, &has[k]);
+      c[k] = low(pair);
+      c[k + 1] = high(pair);
+      has[k + 1] = hn::AndNot(apart, has[k]);
     }
+    if (!hn::AllFalse(di, apart)) {
+      for (int j = 0; j < 4; ++j) {
+        MI h;
+        const auto v = voxel(hn::Add(gx, i1), (j & 1) ? hn::Add(gy, i1) : gy, (j & 2) ? hn::Add(gz, i1) : gz, apart, &h);
+        c[2 * j + 1] = hn::IfThenElse(hn::RebindMask(df, apart), v, c[2 * j + 1]);
+        has[2 * j + 1] = hn::Or(has[2 * j + 1], h);
+      }
+    }
+    MI all = want;
+    for (int k = 0; k < 8; ++k) all = hn::And(all, hn::And(has[k], hn::RebindMask(di, hn::Le(c[k], one))));
     *ok = all;
     const auto x00 = hn::MulAdd(hn::Sub(c[1], c[0]), ax, c[0]), x10 = hn::MulAdd(hn::Sub(c[3], c[2]), ax, c[2]);
     const auto x01 = hn::MulAdd(hn::Sub(c[5], c[4]), ax, c[4]), x11 = hn::MulAdd(hn::Sub(c[7], c[6]), ax, c[6]);
