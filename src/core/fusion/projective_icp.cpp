@@ -105,21 +105,25 @@ Accumulator accumulate(const PackedSurface& cur, const SurfaceLevel& mod, const 
 }
 
 // Normals and vertices of one model level side by side (see ModelPyramid::packed).
+// On all cores: the level-1 model is 1.8 MB to write each frame, on one core 1.4 % of the mapping's
+// samples (7-Scenes, AVX2).
 void interleave(const SurfaceLevel& level, cv::Mat* packed) {
   packed->create(level.vertices.size(), CV_32FC(6));
-  for (int y = 0; y < level.vertices.rows; ++y) {
-    const cv::Vec3f* v = level.vertices.ptr<cv::Vec3f>(y);
-    const cv::Vec3f* n = level.normals.ptr<cv::Vec3f>(y);
-    float* out = packed->ptr<float>(y);
-    for (int x = 0; x < level.vertices.cols; ++x, out += 6) {
-      out[0] = n[x][0];
-      out[1] = n[x][1];
-      out[2] = n[x][2];
-      out[3] = v[x][0];
-      out[4] = v[x][1];
-      out[5] = v[x][2];
+  cv::parallel_for_(cv::Range(0, level.vertices.rows), [&](const cv::Range& band) {
+    for (int y = band.start; y < band.end; ++y) {
+      const cv::Vec3f* v = level.vertices.ptr<cv::Vec3f>(y);
+      const cv::Vec3f* n = level.normals.ptr<cv::Vec3f>(y);
+      float* out = packed->ptr<float>(y);
+      for (int x = 0; x < level.vertices.cols; ++x, out += 6) {
+        out[0] = n[x][0];
+        out[1] = n[x][1];
+        out[2] = n[x][2];
+        out[3] = v[x][0];
+        out[4] = v[x][1];
+        out[5] = v[x][2];
+      }
     }
-  }
+  });
 }
 
 }  // namespace
