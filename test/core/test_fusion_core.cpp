@@ -228,7 +228,8 @@ TEST(DepthPyramid, NormalsAreSymmetricAboutACrease) {
 // cast with the scalar fallback. Forced here: the first chunk while blocks that size are mmapped, the
 // next ones while they come from the heap; the offsets must stay usable.
 TEST(TsdfVolume, BrickOffsetsStayUsableWhereverTheAllocatorPutsChunks) {
-  ASSERT_EQ(mallopt(M_MMAP_THRESHOLD, 128 * 1024), 1);
+  // A sanitizer's allocator replaces glibc's and refuses mallopt: nothing to force there.
+  if (mallopt(M_MMAP_THRESHOLD, 128 * 1024) != 1) GTEST_SKIP() << "mallopt refused: not glibc's allocator";
   TsdfVolume volume(256, 3.0, 0.03, 128);
   volume.reset(volume.originCentredAt(Eigen::Vector3d(0, 0, 1.5)));
   volume.reserveBricks(1024);
