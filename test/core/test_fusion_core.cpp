@@ -228,14 +228,19 @@ TEST(DepthPyramid, NormalsAreSymmetricAboutACrease) {
 // cast with the scalar fallback. Forced here: the first chunk while blocks that size are mmapped, the
 // next ones while they come from the heap; the offsets must stay usable.
 TEST(TsdfVolume, BrickOffsetsStayUsableWhereverTheAllocatorPutsChunks) {
-  // A sanitizer's allocator replaces glibc's and refuses mallopt: nothing to force there.
-  if (mallopt(M_MMAP_THRESHOLD, 128 * 1024) != 1) GTEST_SKIP() << "mallopt refused: not glibc's allocator";
+  // A sanitizer's allocator replaces glibc's and refuses mallopt (returns 0): there the placement is its
+  // own, and the offsets must be usable all the same.
+  const bool forced = mallopt(M_MMAP_THRESHOLD, 128 * 1024) == 1;
   TsdfVolume volume(256, 3.0, 0.03, 128);
   volume.reset(volume.originCentredAt(Eigen::Vector3d(0, 0, 1.5)));
   volume.reserveBricks(1024);
-  ASSERT_EQ(mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024), 1);
+  if (forced) {
+    ASSERT_EQ(mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024), 1);
+  }
   volume.reserveBricks(6 * 1024);
-  ASSERT_EQ(mallopt(M_MMAP_THRESHOLD, 128 * 1024), 1);
+  if (forced) {
+    ASSERT_EQ(mallopt(M_MMAP_THRESHOLD, 128 * 1024), 1);
+  }
   const PinholeCamera cam = kinectCamera();
   const cv::Mat wall(cam.height, cam.width, CV_32FC1, cv::Scalar(1.5));
   ASSERT_GT(volume.integrate(wall, cam, Eigen::Isometry3d::Identity()), 100);
