@@ -46,8 +46,7 @@ void TsdfVolume::reset(const Eigen::Vector3i& origin) {
 
 void TsdfVolume::addChunk() {
   constexpr size_t kChunk = size_t{1} << kChunkBits;
-  if (!region_tried_) {
-    region_tried_ = true;
+  if (chunks_.empty()) {  // the first chunk: reserve the region
     // Every brick the table can hold, within the offsets' reach (bytes in 31 bits), in whole chunks.
     const size_t reach = ((size_t{1} << 31) - (size_t{1} << 20)) / sizeof(Brick) / kChunk * kChunk;
     region_bricks_ = std::min(reach, (table_.size() + kChunk - 1) / kChunk * kChunk);

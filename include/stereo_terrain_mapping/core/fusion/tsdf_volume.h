@@ -28,10 +28,10 @@ class TsdfVolume {
   static constexpr int kBrickVoxels = kBrickSide * kBrickSide * kBrickSide;
 
   // The tsdf is stored in 16-bit fixed point, kTsdfScale a unit (KinFu's short tsdf; a step is 1.8 um at
-  // a 3 cm truncation): a brick takes 1.5 KB instead of 2.5 with floats. Integration streams every brick
-  // the frame reaches through the cache (6300 bricks a 7-Scenes frame), and with floats it was bound by
-  // that traffic: a hot instruction after each brick load, software prefetch of the next brick stalled on
-  // its own line fills.
+  // a 3 cm truncation): a brick takes 1.5 KB instead of 2.5 with floats, and integration streams every
+  // brick the frame reaches (6300 a 7-Scenes frame) through the cache. On the 2-core Xeon VM that did not
+  // change the integration's time by itself (its limits there are the depth gather and the divider); it is
+  // for memory and for machines with less cache.
   static constexpr float kTsdfScale = 16384.0f;
   // A never-observed voxel holds this code (decoded 1.99994, outside [-1, 1]) besides weight 0, so that
   // the ray caster, which reads nothing else, touches one array: each sample is one cache line, not two.
@@ -155,8 +155,7 @@ class TsdfVolume {
   // by what was freed before), which sent the ray cast to its scalar fallback for the volume's life
   // (test_euroc_tracking run on its own did). Beyond the reservation, or if it is refused, chunks of their own.
   std::unique_ptr<Brick[]> region_;
-  size_t region_bricks_ = 0, region_used_ = 0;
-  bool region_tried_ = false;
+  size_t region_bricks_ = 0, region_used_ = 0;  // reserved at the first chunk (0 if refused), taken
   std::vector<std::unique_ptr<Brick[]>> own_chunks_;
   std::vector<Brick*> chunks_;  // each chunk's first brick, the first one's tsdf the offsets' base
   std::vector<Brick*> free_bricks_;
