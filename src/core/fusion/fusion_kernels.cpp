@@ -256,15 +256,14 @@ struct VolumeLanes {
   explicit VolumeLanes(const RayMarch& m)
       : base(m.tsdf_base),
         offsets(m.brick_offset),
+        inv_scale(hn::Set(df, m.inv_scale)),
         gx0(hn::Set(di, m.origin[0])),
         gy0(hn::Set(di, m.origin[1])),
         gz0(hn::Set(di, m.origin[2])),
         mask(hn::Set(di, m.mask)),
         outside(hn::Set(di, ~m.mask)),
         nb(hn::Set(di, m.bricks_per_side)),
-        no_brick(hn::Set(di, m.no_brick)) {
-    inv_scale = hn::Set(df, m.inv_scale);
-  }
+        no_brick(hn::Set(di, m.no_brick)) {}
 
   // The 32 bits at voxel (gx, gy, gz)'s 16, in the lanes of `want`: the voxel in the low half (x86 is
   // little-endian), in the high half the next one in storage, which is its +x neighbour unless the voxel
