@@ -24,6 +24,12 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d video)
 find_package(Eigen3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(hwy REQUIRED)  # Highway: SIMD with run-time dispatch (libhwy-dev)
+# Highway compiles the kernels for each target of the architecture that the compiler can attain, except the
+# sizeless ones (Arm's SVE, RISC-V's vectors): the kernels keep vectors in arrays and structs (ICP's 28 sums,
+# the semi-global paths' register chains), which sizeless vector types cannot be, so with them the package
+# did not compile on aarch64. An Arm board runs the NEON code (128 bits), all that Cortex-A cores without
+# SVE (Raspberry Pi, Jetson) have in any case.
+add_compile_definitions("HWY_DISABLED_TARGETS=(HWY_SVE|HWY_SVE2|HWY_SVE_256|HWY_SVE2_128|HWY_RVV)")
 find_package(octomap REQUIRED)  # the fusion world model (liboctomap-dev)
 
 add_service_files(FILES SaveTerrain.srv SaveWorld.srv SelectFootholds.srv SolveCalibration.srv)
