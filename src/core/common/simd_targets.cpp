@@ -23,11 +23,18 @@ void forEachSupported(uint64_t supported, const Visit& visit) {
     if (supported & bit) visit(bit);
 }
 
-// Every target the CPU has, read once before any limit (SupportedTargets() reports a limit in force).
+// The targets the kernels are compiled for (HWY_TARGETS: the same flags build every file of the core).
+// The CPU may have more whose code this Highway does not build (AVX3_DL on Ice Lake and Zen 4, the
+// disabled SVE on Arm servers, see CMakeLists.txt): dispatch runs the widest compiled one, and the names
+// here are what runs, not what the CPU could run.
+constexpr uint64_t kCompiled = static_cast<uint64_t>(HWY_TARGETS);
+
+// Every compiled target the CPU has, read once before any limit (SupportedTargets() reports a limit in
+// force).
 uint64_t allTargets() {
   static const uint64_t all = [] {
     hwy::SetSupportedTargetsForTest(0);
-    return static_cast<uint64_t>(hwy::SupportedTargets());
+    return static_cast<uint64_t>(hwy::SupportedTargets()) & kCompiled;
   }();
   return all;
 }
@@ -56,7 +63,7 @@ void resetSimd() { hwy::SetSupportedTargetsForTest(0); }
 
 std::string widestSimd() {
   std::string widest;
-  forEachSupported(static_cast<uint64_t>(hwy::SupportedTargets()), [&](uint64_t bit) {
+  forEachSupported(static_cast<uint64_t>(hwy::SupportedTargets()) & kCompiled, [&](uint64_t bit) {
     if (widest.empty()) widest = lowerName(bit);
   });
   return widest;

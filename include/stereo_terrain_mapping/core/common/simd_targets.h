@@ -8,7 +8,8 @@
 
 namespace stm {
 
-// Lower-case names of the targets this CPU supports ("avx3_dl", "avx3", "avx2", "sse4", ...), widest first.
+// Lower-case names of the targets the kernels are compiled for that this CPU supports ("avx3", "avx2",
+// "sse4", ..., "neon" on Arm), widest first.
 std::vector<std::string> simdTargets();
 
 // Dispatch from now on to `name` at most (it and the narrower targets); false, nothing changed, for a name
