@@ -18,17 +18,21 @@ namespace hn = hwy::HWY_NAMESPACE;
 using simd::HWY_NAMESPACE::CompressLanes;
 
 // The cells k steps along each lane's ray, and whether they are on the grid. Written as isRim's
-// arithmetic: (centre) + (k * direction), floored.
+// arithmetic: (centre) + (k * direction), floored, and tested in floats as there: NaN (an infinite
+// sensor's direction) fails every compare, whereas its conversion to an integer is the target's own
+// (INT_MIN on x86, which the grid test rejected, but 0 on Arm, a cell of the grid: NEON found rims for a
+// sensor at infinity).
 template <class DF, class VF = hn::Vec<DF>>
 HWY_INLINE hn::Vec<hn::RebindToSigned<DF>> StepCell(DF df, const RimGrid& g, VF cx, VF cy, VF ax, VF ay, VF k,
                                                     hn::Mask<hn::RebindToSigned<DF>>* on_grid) {
   const hn::RebindToSigned<DF> di;
-  const auto px = hn::ConvertTo(di, hn::Floor(hn::Add(cx, hn::Mul(k, ax))));
-  const auto py = hn::ConvertTo(di, hn::Floor(hn::Add(cy, hn::Mul(k, ay))));
-  const auto minus1 = hn::Set(di, -1);  // Highway 1.0.3 has no integer >=
-  *on_grid = hn::And(hn::And(hn::Gt(px, minus1), hn::Gt(py, minus1)),
-                     hn::And(hn::Lt(px, hn::Set(di, g.cols)), hn::Lt(py, hn::Set(di, g.rows))));
-  (void)df;
+  const auto fx = hn::Floor(hn::Add(cx, hn::Mul(k, ax)));
+  const auto fy = hn::Floor(hn::Add(cy, hn::Mul(k, ay)));
+  const auto zero = hn::Zero(df);
+  *on_grid = hn::RebindMask(di, hn::And(hn::And(hn::Ge(fx, zero), hn::Ge(fy, zero)),
+                                        hn::And(hn::Lt(fx, hn::Set(df, static_cast<float>(g.cols))),
+                                                hn::Lt(fy, hn::Set(df, static_cast<float>(g.rows))))));
+  const auto px = hn::ConvertTo(di, fx), py = hn::ConvertTo(di, fy);
   return hn::Add(hn::Mul(py, hn::Set(di, static_cast<int32_t>(g.stride))), px);
 }
 
