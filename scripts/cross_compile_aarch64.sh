@@ -68,7 +68,7 @@ if [ ! -d "$libs" ]; then
   # shellcheck disable=SC2086
   packages=$(apt-cache depends --recurse --no-recommends --no-suggests --no-conflicts --no-breaks --no-replaces \
                --no-enhances $wanted | grep -E '^[a-z0-9][^ ]*:arm64$' | sort -u |
-             grep -v -E '^(libgl1|libgl1-mesa|libglx-mesa|libglapi|libllvm|libdrm|libsensors|libz3|libedit|libicu|libxml2|libelf|libxcb-|libx11-xcb|libxext|libxfixes|libxxf86|libxshmfence)')
+             grep -v -E '^(libgl1|libglx-mesa|libglapi|libllvm|libdrm|libsensors|libz3|libedit|libicu|libxml2|libelf|libxcb-|libx11-xcb|libxext|libxfixes|libxxf86|libxshmfence)')
   # One at a time: a name without a candidate (a virtual package) fails alone.
   for p in $packages; do (cd "$sysroot/debs" && apt-get download "$p" > /dev/null 2>&1) || true; done
   for deb in "$sysroot"/debs/*.deb; do dpkg -x "$deb" "$sysroot/root"; done
@@ -83,16 +83,18 @@ extern "C" void __real__ZN2cv13setNumThreadsEi(int);
 extern "C" void __wrap__ZN2cv13setNumThreadsEi(int) { __real__ZN2cv13setNumThreadsEi(1); }
 static const int one_thread = (__real__ZN2cv13setNumThreadsEi(1), 0);
 EOF
-run_path="$libs:$libs/lapack:$libs/blas:$sysroot/root/lib/aarch64-linux-gnu"
+# Where the unpacked libraries lie: the linker's -rpath-link and the run's LD_LIBRARY_PATH.
+lib_dirs=("$libs" "$libs/lapack" "$libs/blas" "$sysroot/root/lib/aarch64-linux-gnu")
+rpath_links=()
+for d in "${lib_dirs[@]}"; do rpath_links+=("-Wl,-rpath-link,$d"); done
+run_path=$(IFS=:; echo "${lib_dirs[*]}")
 for t in $tests; do
   aarch64-linux-gnu-g++ "${flags[@]}" -Wno-error -DSTM_DEFAULT_DATA_DIR="\"$STM_DATA_DIR\"" -DSTM_SOURCE_DIR="\"$STM_REPO\"" \
     "test/core/$t.cpp" test/core/test_main_data_dir.cpp "$sysroot/one_thread.cpp" -o "$sysroot/$t" \
     -Wl,--wrap=_ZN2cv13setNumThreadsEi "$sysroot/libstm_core.a" "$libs/libgtest.a" \
     "$libs/libopencv_calib3d.so.406" "$libs/libopencv_features2d.so.406" "$libs/libopencv_flann.so.406" \
     "$libs/libopencv_imgproc.so.406" "$libs/libopencv_core.so.406" "$libs/libhwy.so.1" "$libs/liboctomap.so.1.9" \
-    "$libs/liboctomath.so.1.9" "$libs/libyaml-cpp.so.0.7" -lpthread \
-    -Wl,-rpath-link,"$libs" -Wl,-rpath-link,"$libs/lapack" -Wl,-rpath-link,"$libs/blas" \
-    -Wl,-rpath-link,"$sysroot/root/lib/aarch64-linux-gnu" || { echo "cross_compile_aarch64: $t does not link" >&2; failed=1; continue; }
+    "$libs/liboctomath.so.1.9" "$libs/libyaml-cpp.so.0.7" -lpthread "${rpath_links[@]}" || { echo "cross_compile_aarch64: $t does not link" >&2; failed=1; continue; }
   if QEMU_LD_PREFIX=/usr/aarch64-linux-gnu qemu-aarch64 -E LD_LIBRARY_PATH="$run_path" "$sysroot/$t" \
        --gtest_brief=1 > "$sysroot/$t.log" 2>&1; then
     echo "cross_compile_aarch64: $t passed on aarch64 (qemu, $(grep -m1 -o 'ran\. ([0-9]* ms total)' "$sysroot/$t.log" || true))"
