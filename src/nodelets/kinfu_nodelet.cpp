@@ -115,6 +115,8 @@ void KinfuNodelet::reconfigureCb(stereo_terrain_mapping::KinfuConfig& c, uint32_
   f.icp_distance_gate_m = c.icp_distance_gate;
   f.icp_angle_gate_deg = c.icp_angle_gate;
   f.icp_degenerate_ratio = c.icp_degenerate_ratio;
+  f.icp_coarse_damping = c.icp_coarse_damping;
+  f.icp_coarse_damping_decay = c.icp_coarse_damping_decay;
   f.use_imu_prior = c.use_imu_prior;
   f.use_odom_prior = c.use_odom_prior;
   f.use_constant_velocity = c.use_constant_velocity;

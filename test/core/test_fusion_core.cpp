@@ -541,5 +541,19 @@ TEST(KinfuLargeScale, SevenScenesRedkitchenAteWithinTwoCentimetres) {
   EXPECT_LT(ate, 0.02);
 }
 
+TEST(FusionConfig, RepairNamesTheDampingKeysAndRestoresTheirDefaults) {
+  FusionConfig c;
+  c.icp_coarse_damping = std::nan("");
+  c.icp_coarse_damping_decay = 1.0;  // would never release the weak directions
+  const std::string repairs = repairFusionConfig(&c);
+  EXPECT_NE(repairs.find("icp_coarse_damping must"), std::string::npos) << repairs;
+  EXPECT_NE(repairs.find("icp_coarse_damping_decay"), std::string::npos) << repairs;
+  EXPECT_EQ(c.icp_coarse_damping, FusionConfig().icp_coarse_damping);
+  EXPECT_EQ(c.icp_coarse_damping_decay, FusionConfig().icp_coarse_damping_decay);
+  FusionConfig undamped;
+  undamped.icp_coarse_damping = 0.0;  // Gauss-Newton: allowed
+  EXPECT_EQ(repairFusionConfig(&undamped).find("damping"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace stm

@@ -2,9 +2,9 @@
 // taking only every k-th frame (k = 2, 3, 4, 6, 8: what an overloaded computer's mapping sees at 15 Hz; 8
 // is 0.53 s and 13 cm between the frames taken; 10 is not tracked within 3 cm yet), with
 // the priors a robot has (the frame's stamp for the constant-velocity model, the gyro's rotation between
-// the frames taken). Each taken frame must be tracked and the ATE stay within 3 cm. Also checks the
-// constant-velocity model and the guess order on their own, and that a frame tracked without a model
-// update is tracked against the last model.
+// the frames taken; without a gyro, strides 3-8 of the stairs). Each taken frame must be tracked and the ATE
+// stay within 3 cm. Also checks the constant-velocity model and the guess order on their own, and that a
+// frame tracked without a model update is tracked against the last model.
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -197,13 +197,22 @@ INSTANTIATE_TEST_SUITE_P(ScenesAndStrides, StridedReplay,
                          ::testing::Combine(::testing::Values(SceneType::kStairs, SceneType::kSteppingStones),
                                             ::testing::Values(2, 3, 4, 6, 8)));
 
-TEST(StridedReplay, StrideThreeIsTrackedWithoutAGyro) {
-  // From the held pose and, where ICP fails from there, the constant-velocity prediction.
-  const StridedRun run = runStrided(SceneType::kStairs, 90, 3, false, false);
-  std::printf("stride 3 without a gyro: %d of %d tracked, ATE %.1f mm\n", run.tracked, run.taken, 1000 * run.ate_m);
+class StridedReplayWithoutAGyro : public ::testing::TestWithParam<int> {};
+
+TEST_P(StridedReplayWithoutAGyro, EveryTakenFrameTrackedWithinThreeCentimetres) {
+  // From the held pose and, where ICP fails from there, the constant-velocity prediction: up to 8 cm and 4
+  // deg from the true pose. The coarse level's damping (FusionConfig::icp_coarse_damping) keeps ICP's first
+  // steps from sliding along the stairs' edges; undamped, strides 4-8 ended 15-31 mm off (and stride 3's
+  // figure depended on the SIMD target).
+  const int stride = GetParam();
+  const StridedRun run = runStrided(SceneType::kStairs, 90, stride, false, false);
+  std::printf("stride %d without a gyro: %d of %d tracked, ATE %.1f mm\n", stride, run.tracked, run.taken,
+              1000 * run.ate_m);
   EXPECT_EQ(run.tracked, run.taken) << run.first_failure;
   EXPECT_LT(run.ate_m, 0.03);
 }
+
+INSTANTIATE_TEST_SUITE_P(Strides, StridedReplayWithoutAGyro, ::testing::Values(3, 4, 6, 8));
 
 TEST(StridedReplay, FramesTrackedAgainstTheLastModelWhenUpdatesAreSkipped) {
   // Every tracked frame skips its update when allowed (2 in a row by default): a third of the updates.

@@ -41,6 +41,14 @@ std::string repairFusionConfig(FusionConfig* c) {
     c->icp_fine_convergence = 3e-5;
     note("icp_fine_convergence must be in (0, 0.01): 3e-5");
   }
+  if (!(c->icp_coarse_damping >= 0.0 && c->icp_coarse_damping <= 10.0)) {
+    c->icp_coarse_damping = 0.1;
+    note("icp_coarse_damping must be in [0, 10]: 0.1");
+  }
+  if (!(c->icp_coarse_damping_decay >= 0.0 && c->icp_coarse_damping_decay < 1.0)) {
+    c->icp_coarse_damping_decay = 0.3;
+    note("icp_coarse_damping_decay must be in [0, 1): 0.3");
+  }
   if (c->raycast_level < 0 || c->raycast_level > 1) {
     c->raycast_level = std::min(1, std::max(0, c->raycast_level));
     note("raycast_level must be 0 or 1");

@@ -212,7 +212,10 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
     packed[0] = &repacked;
   }
   for (int level = kPyramidLevels - 1; level >= 0; --level) {
-    for (int it = 0; it < config_.icp_iterations[level]; ++it) {
+    // Levenberg-Marquardt at the coarsest level (FusionConfig::icp_coarse_damping says why), a fraction of
+    // the largest eigenvalue that shrinks each iteration.
+    double damping = level == kPyramidLevels - 1 ? config_.icp_coarse_damping : 0.0;
+    for (int it = 0; it < config_.icp_iterations[level]; ++it, damping *= config_.icp_coarse_damping_decay) {
       const Accumulator acc = accumulate(*packed[level], model.levels[level], model.packed[level], T.cast<float>(), T_mw,
                                          dist_gate, cos_gate, config_.icp_noise_floor_m, config_.depth_noise_k);
       Eigen::Matrix<double, 6, 6> A;
@@ -243,7 +246,7 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
           continue;
         }
         const Eigen::Matrix<double, 6, 1> v = eig.eigenvectors().col(e);
-        x -= v * (v.dot(b) / ev);
+        x -= v * (v.dot(b) / (ev + damping * max_ev));
       }
       if (level == 0) {
         result.condition = eig.eigenvalues()[0] / max_ev;
