@@ -110,6 +110,7 @@ void KinfuNodelet::reconfigureCb(stereo_terrain_mapping::KinfuConfig& c, uint32_
   f.bilateral_sigma_depth_m = c.bilateral_sigma_depth;
   f.icp_iterations = {{c.icp_iterations_fine, c.icp_iterations_mid, c.icp_iterations_coarse}};
   f.icp_fine_stride = c.icp_fine_stride;
+  f.icp_mid_stride = c.icp_mid_stride;
   f.icp_vertices_from_raw_depth = c.icp_vertices_from_raw_depth;
   f.raycast_level = c.raycast_level;
   f.icp_distance_gate_m = c.icp_distance_gate;

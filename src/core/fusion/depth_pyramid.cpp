@@ -180,6 +180,10 @@ void downsampleVertexMap(const cv::Mat& vertices, cv::Mat* half) {
   }
 }
 
+std::array<int, kPyramidLevels> icpStrides(const FusionConfig& config) {
+  return {{std::max(1, config.icp_fine_stride), std::max(1, config.icp_mid_stride), 1}};
+}
+
 void packSurface(const SurfaceLevel& level, int stride, PackedSurface* out) {
   stride = std::max(1, stride);
   const int rows = level.vertices.rows, cols = level.vertices.cols;
@@ -226,19 +230,19 @@ void DepthPyramid::build(const cv::Mat& depth_m, const PinholeCamera& camera, co
   for (int i = 1; i < kPyramidLevels; ++i)
     downsampleDepth(depth_[i - 1], config.bilateral_sigma_depth_m, &depth_[i]);
   valid_count_ = 0;
+  const std::array<int, kPyramidLevels> strides = icpStrides(config);
   for (int i = 0; i < kPyramidLevels; ++i) {
     SurfaceLevel& level = levels_[i];
     level.camera = camera.scaled(std::ldexp(1.0, -i));
     computeVertexMap(depth_[i], level.camera, &level.vertices);
-    // The finest level's normals only on the rows its ICP samples, where half of them went to rows no
+    // The normals only on the rows ICP samples, where at the finest level half of them went to rows no
     // stage read (the normal kernel's share of stm_fusion_benchmark's samples: 2.7 -> 2.0 %, AVX2).
-    const int row_step = i == 0 ? std::max(1, config.icp_fine_stride) : 1;
-    computeNormalMap(level.vertices, Eigen::Vector3f::Zero(), 0.1f * (1 << i), &level.normals, row_step);
+    computeNormalMap(level.vertices, Eigen::Vector3f::Zero(), 0.1f * (1 << i), &level.normals, strides[i]);
   }
   // FusionConfig::icp_vertices_from_raw_depth: ICP's finest points unfiltered, their normals filtered.
   if (config.icp_vertices_from_raw_depth) computeVertexMap(raw_, levels_[0].camera, &levels_[0].vertices);
   const cv::Mat& n0 = levels_[0].normals;
-  const int row_step = std::max(1, config.icp_fine_stride);
+  const int row_step = strides[0];
   std::vector<int> valid_in(n0.rows, 0);
   parallelRows(n0.rows, [&](int y) {
     if (y % row_step != 0) return;
@@ -248,7 +252,7 @@ void DepthPyramid::build(const cv::Mat& depth_m, const PinholeCamera& camera, co
     valid_in[y] = count * row_step;
   });
   for (int c : valid_in) valid_count_ += c;
-  for (int i = 0; i < kPyramidLevels; ++i) packSurface(levels_[i], i == 0 ? config.icp_fine_stride : 1, &packed_[i]);
+  for (int i = 0; i < kPyramidLevels; ++i) packSurface(levels_[i], strides[i], &packed_[i]);
 }
 
 }  // namespace stm

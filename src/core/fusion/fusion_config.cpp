@@ -33,6 +33,10 @@ std::string repairFusionConfig(FusionConfig* c) {
     c->icp_fine_stride = std::min(4, std::max(1, c->icp_fine_stride));
     note("icp_fine_stride clamped to 1..4");
   }
+  if (c->icp_mid_stride < 1 || c->icp_mid_stride > 4) {
+    c->icp_mid_stride = std::min(4, std::max(1, c->icp_mid_stride));
+    note("icp_mid_stride clamped to 1..4");
+  }
   if (!(c->icp_convergence > 0.0 && c->icp_convergence < 1e-2)) {
     c->icp_convergence = 1e-5;
     note("icp_convergence must be in (0, 0.01): 1e-5");

@@ -196,20 +196,23 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
                                const Eigen::Isometry3d& initial_T_world_camera) const {
   IcpResult result;
   result.T_world_camera = initial_T_world_camera;
-  const int stride = config_.icp_fine_stride;
+  const int stride = std::max(1, config_.icp_fine_stride);
   result.valid = current.validCount() / (stride * stride);  // comparable with the inliers counted below
   result.solved = true;
   const Eigen::Isometry3f T_mw = model.T_world_camera.inverse().cast<float>();
   const float dist_gate = static_cast<float>(config_.icp_distance_gate_m);
   const float cos_gate = static_cast<float>(std::cos(config_.icp_angle_gate_deg * M_PI / 180.0));
   Eigen::Isometry3d T = initial_T_world_camera;
-  // The pyramid's packed levels; the finest again only if it was built for another stride.
+  // The pyramid's packed levels; a level again only if it was built for another stride.
+  const std::array<int, kPyramidLevels> strides = icpStrides(config_);
   std::array<const PackedSurface*, kPyramidLevels> packed;
-  for (int level = 0; level < kPyramidLevels; ++level) packed[level] = &current.packed(level);
-  PackedSurface repacked;
-  if (packed[0]->stride != stride) {
-    packSurface(current.level(0), stride, &repacked);
-    packed[0] = &repacked;
+  std::array<PackedSurface, kPyramidLevels> repacked;
+  for (int level = 0; level < kPyramidLevels; ++level) {
+    packed[level] = &current.packed(level);
+    if (packed[level]->stride != strides[level]) {
+      packSurface(current.level(level), strides[level], &repacked[level]);
+      packed[level] = &repacked[level];
+    }
   }
   for (int level = kPyramidLevels - 1; level >= 0; --level) {
     // Levenberg-Marquardt at the coarsest level (FusionConfig::icp_coarse_damping says why), a fraction of

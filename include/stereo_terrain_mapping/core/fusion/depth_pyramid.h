@@ -58,6 +58,8 @@ struct PackedSurface {
   const float* plane(int i) const { return data.data() + static_cast<size_t>(i) * padded; }
 };
 void packSurface(const SurfaceLevel& level, int stride, PackedSurface* out);
+// The pixel step ICP samples each level at: icp_fine_stride, icp_mid_stride, then 1 (at least 1 each).
+std::array<int, kPyramidLevels> icpStrides(const FusionConfig& config);
 
 class DepthPyramid {
  public:
@@ -71,7 +73,7 @@ class DepthPyramid {
   // Pixels of the finest level with both a vertex and a normal. Its normals exist only on the rows ICP
   // samples (every icp_fine_stride-th): counted there, times the stride.
   int validCount() const { return valid_count_; }
-  // Level i packed for ICP: the finest at the config's icp_fine_stride, the others at 1.
+  // Level i packed for ICP at icpStrides(config)[i]; a level's normals exist only on the rows sampled.
   const PackedSurface& packed(int i) const { return packed_[i]; }
 
  private:

@@ -38,6 +38,13 @@ struct FusionConfig {
   // costs 0.1 mm ATE on 7-Scenes and saves three quarters of the finest iterations. (At level 1 too it
   // halved ICP's time again, but without a gyro a stride-3 replay of the stairs then ended 17 mm off.)
   int icp_fine_stride = 2;
+  // Pixel step at level 1 (half resolution). Its pixels at step 1 are as many as the finest level's at
+  // step 2, against the same ray-cast model (FusionConfig::raycast_level 1): 2 takes a quarter of them.
+  // stm_fusion_benchmark (2-core EPYC VM, Zen 5): ICP 1.3 -> 0.9 ms a frame, 7-Scenes ATE 13.61 -> 13.62 mm;
+  // the strided replays' ATE unchanged (0.6-1.0 mm with the gyro, 0.6-0.9 mm without) and EuRoC's still
+  // camera 5.32 -> 5.27 mm. (Before the coarse level's damping, step 2 here sent the stairs' stride-3 replay
+  // without a gyro 17 mm off; dropping the level instead lost the stepping stones at stride 8: 65 mm.)
+  int icp_mid_stride = 2;
   // An increment smaller than this (rad, and m) ends a level's iterations: 2^level times icp_convergence
   // on the coarser levels (levels 1 and 2: 2e-5 and 4e-5), icp_fine_convergence on the finest. A coarse
   // level must bring the next one into its basin: at 3e-5 a stride-3 replay of the stairs without a gyro
