@@ -162,7 +162,9 @@ void computeNormalMap(const cv::Mat& vertices, const Eigen::Vector3f& viewpoint,
 
 void downsampleVertexMap(const cv::Mat& vertices, cv::Mat* half) {
   half->create(vertices.rows / 2, vertices.cols / 2, CV_32FC3);
-  for (int y = 0; y < half->rows; ++y) {
+  // On all cores: the model's coarsest levels are built from the ray cast each frame (vertices and
+  // normals), one core's 0.3 % of stm_fusion_benchmark's samples each, on the frame's critical path.
+  parallelRows(half->rows, [&](int y) {
     const cv::Vec3f* r0 = vertices.ptr<cv::Vec3f>(2 * y);
     const cv::Vec3f* r1 = vertices.ptr<cv::Vec3f>(2 * y + 1);
     cv::Vec3f* out = half->ptr<cv::Vec3f>(y);
@@ -177,7 +179,7 @@ void downsampleVertexMap(const cv::Mat& vertices, cv::Mat* half) {
       }
       out[x] = n ? sum * (1.0f / n) : cv::Vec3f(kNaN, kNaN, kNaN);
     }
-  }
+  });
 }
 
 std::array<int, kPyramidLevels> icpStrides(const FusionConfig& config) {

@@ -129,18 +129,30 @@ void interleave(const SurfaceLevel& level, cv::Mat* packed) {
 }  // namespace
 
 int countDegenerateDirections(const SurfaceLevel& level, double degenerate_ratio, double* condition) {
-  Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
-  for (int y = 0; y < level.vertices.rows; ++y) {
-    const cv::Vec3f* v = level.vertices.ptr<cv::Vec3f>(y);
-    const cv::Vec3f* n = level.normals.ptr<cv::Vec3f>(y);
-    for (int x = 0; x < level.vertices.cols; ++x) {
-      if (std::isnan(n[x][0])) continue;
-      const Eigen::Vector3d p(v[x][0], v[x][1], v[x][2]), nn(n[x][0], n[x][1], n[x][2]);
-      Eigen::Matrix<double, 6, 1> j;
-      j << p.cross(nn), nn;
-      A.noalias() += j * j.transpose();
+  // In row stripes on all cores (each frame's plain-frame test, on the critical path: one core's 0.3 % of
+  // stm_fusion_benchmark's samples), a fixed number of them summed in order: the same sum on any pool.
+  const int rows = level.vertices.rows;
+  constexpr int kStripes = 8;
+  std::array<Eigen::Matrix<double, 6, 6>, kStripes> parts;
+  cv::parallel_for_(cv::Range(0, kStripes), [&](const cv::Range& range) {
+    for (int s = range.start; s < range.end; ++s) {
+      Eigen::Matrix<double, 6, 6> P = Eigen::Matrix<double, 6, 6>::Zero();
+      for (int y = rows * s / kStripes; y < rows * (s + 1) / kStripes; ++y) {
+        const cv::Vec3f* v = level.vertices.ptr<cv::Vec3f>(y);
+        const cv::Vec3f* n = level.normals.ptr<cv::Vec3f>(y);
+        for (int x = 0; x < level.vertices.cols; ++x) {
+          if (std::isnan(n[x][0])) continue;
+          const Eigen::Vector3d p(v[x][0], v[x][1], v[x][2]), nn(n[x][0], n[x][1], n[x][2]);
+          Eigen::Matrix<double, 6, 1> j;
+          j << p.cross(nn), nn;
+          P.noalias() += j * j.transpose();
+        }
+      }
+      parts[s] = P;
     }
-  }
+  });
+  Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+  for (const Eigen::Matrix<double, 6, 6>& P : parts) A += P;
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(A, Eigen::EigenvaluesOnly);
   const double max_ev = eig.eigenvalues()[5];
   if (!(max_ev > 0.0)) {
@@ -167,13 +179,16 @@ void ModelPyramid::build(cv::Mat* vertices_world, cv::Mat* normals_world, const 
     levels[i].camera = levels[i - 1].camera.scaled(0.5);
     downsampleVertexMap(levels[i - 1].vertices, &levels[i].vertices);
     downsampleVertexMap(levels[i - 1].normals, &levels[i].normals);
-    for (int y = 0; y < levels[i].normals.rows; ++y) {
-      cv::Vec3f* n = levels[i].normals.ptr<cv::Vec3f>(y);
-      for (int x = 0; x < levels[i].normals.cols; ++x) {
-        const float len = std::sqrt(n[x].dot(n[x]));  // NaN stays NaN
-        if (len > 1e-6f) n[x] *= 1.0f / len;
+    cv::Mat& normals = levels[i].normals;
+    cv::parallel_for_(cv::Range(0, normals.rows), [&normals](const cv::Range& band) {
+      for (int y = band.start; y < band.end; ++y) {
+        cv::Vec3f* n = normals.ptr<cv::Vec3f>(y);
+        for (int x = 0; x < normals.cols; ++x) {
+          const float len = std::sqrt(n[x].dot(n[x]));  // NaN stays NaN
+          if (len > 1e-6f) n[x] *= 1.0f / len;
+        }
       }
-    }
+    });
     interleave(levels[i], &packed[i]);
   }
 }
