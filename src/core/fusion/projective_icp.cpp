@@ -211,15 +211,15 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
                                const Eigen::Isometry3d& initial_T_world_camera) const {
   IcpResult result;
   result.T_world_camera = initial_T_world_camera;
-  const int stride = std::max(1, config_.icp_fine_stride);
-  result.valid = current.validCount() / (stride * stride);  // comparable with the inliers counted below
+  // The pixel step of each level (icp_fine_stride, icp_mid_stride, 1).
+  const std::array<int, kPyramidLevels> strides = icpStrides(config_);
+  result.valid = current.validCount() / (strides[0] * strides[0]);  // comparable with the inliers counted below
   result.solved = true;
   const Eigen::Isometry3f T_mw = model.T_world_camera.inverse().cast<float>();
   const float dist_gate = static_cast<float>(config_.icp_distance_gate_m);
   const float cos_gate = static_cast<float>(std::cos(config_.icp_angle_gate_deg * M_PI / 180.0));
   Eigen::Isometry3d T = initial_T_world_camera;
-  // The pyramid's packed levels; a level again only if it was built for another stride.
-  const std::array<int, kPyramidLevels> strides = icpStrides(config_);
+  // The pyramid's packed levels; a level again only if it was built for another step.
   std::array<const PackedSurface*, kPyramidLevels> packed;
   std::array<PackedSurface, kPyramidLevels> repacked;
   for (int level = 0; level < kPyramidLevels; ++level) {
@@ -284,7 +284,7 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
       // one within its reach, and its last iterations on noisy depth were 0.01 mm steps back and forth (11
       // of at most 20 iterations at the coarsest level on the synthetic stairs' stereo depth). 4x per level
       // did as well with the gyro's guess but lost the basin without it (test_fusion_strided's stride 3
-      // without a gyro: 16 mm, not 0.6).
+      // without a gyro: 16 mm, not 0.6, before the coarse level was damped).
       const double converged =
           level == 0 ? config_.icp_fine_convergence : config_.icp_convergence * static_cast<double>(1 << level);
       if (angle < converged && x.tail<3>().norm() < converged) break;

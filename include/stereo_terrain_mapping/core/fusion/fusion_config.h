@@ -35,8 +35,7 @@ struct FusionConfig {
   // withRealCameraEffects: 22 % of the pixels passed it at the true pose, and every frame was lost).
   double icp_agreement_sigmas = 3.0;
   // Pixel step at the finest level: 2 uses a quarter of the pixels (still ~70k pairs at 640x480), which
-  // costs 0.1 mm ATE on 7-Scenes and saves three quarters of the finest iterations. (At level 1 too it
-  // halved ICP's time again, but without a gyro a stride-3 replay of the stairs then ended 17 mm off.)
+  // costs 0.1 mm ATE on 7-Scenes and saves three quarters of the finest iterations.
   int icp_fine_stride = 2;
   // Pixel step at level 1 (half resolution). Its pixels at step 1 are as many as the finest level's at
   // step 2, against the same ray-cast model (FusionConfig::raycast_level 1): 2 takes a quarter of them.
@@ -48,7 +47,8 @@ struct FusionConfig {
   // An increment smaller than this (rad, and m) ends a level's iterations: 2^level times icp_convergence
   // on the coarser levels (levels 1 and 2: 2e-5 and 4e-5), icp_fine_convergence on the finest. A coarse
   // level must bring the next one into its basin: at 3e-5 a stride-3 replay of the stairs without a gyro
-  // ended 18 mm off instead of 0.7. The finest level's last iterations were steps of hundredths of a
+  // ended 18 mm off instead of 0.7 (before icp_coarse_damping, when that replay's figure also depended on
+  // the SIMD target). The finest level's last iterations were steps of hundredths of a
   // millimetre back and forth on stereo noise; 3e-5 there (0.03 mm at 1 m) ends them: on the stairs' stereo
   // depth at the camera's rate the finest level took 3 iterations (median) instead of 5.5 and ICP 8.4 ms
   // a frame instead of 10.3 (2-core EPYC VM, StereoBM 15 ms); the strided replays, EuRoC and 7-Scenes
