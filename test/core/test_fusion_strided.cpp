@@ -200,8 +200,8 @@ INSTANTIATE_TEST_SUITE_P(ScenesAndStrides, StridedReplay,
 class StridedReplayWithoutAGyro : public ::testing::TestWithParam<int> {};
 
 TEST_P(StridedReplayWithoutAGyro, EveryTakenFrameTrackedWithinThreeCentimetres) {
-  // From the held pose and, where ICP fails from there, the constant-velocity prediction: up to 8 cm and 4
-  // deg from the true pose. The coarse level's damping (FusionConfig::icp_coarse_damping) keeps ICP's first
+  // From the held pose (58 mm and 3.9 deg from the true one at most at stride 3, 111 mm and 4.2 deg at
+  // stride 8) and, where ICP fails from there, the constant-velocity prediction. The coarse level's damping (FusionConfig::icp_coarse_damping) keeps ICP's first
   // steps from sliding along the stairs' edges; undamped, strides 4-8 ended 15-31 mm off (and stride 3's
   // figure depended on the SIMD target).
   const int stride = GetParam();

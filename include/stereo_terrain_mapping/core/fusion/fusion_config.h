@@ -60,8 +60,8 @@ struct FusionConfig {
   // each one after (0.1, 0.03, 0.009, ...). A weakly constrained direction (the length of a stair's edge,
   // eigenvalue ~0.5 % of the largest) is held for the first iterations, while the first correspondences of
   // a guess several degrees off are still wrong, and released once the strong directions have converged.
-  // Undamped, the first step slid 39 mm along the stairs' edges from a guess 10 mm and 3 deg off, into a
-  // basin 35 mm from the true pose; whether it did depended on the SIMD target's rounding. Without a gyro
+  // Undamped, the first step slid 39 mm along the stairs' edges from a guess 10 mm off along them (57 mm
+  // in all) and 3 deg off, into a basin 35 mm from the true pose; whether it did depended on the SIMD target's rounding. Without a gyro
   // the stairs' strided replays (test_fusion_strided) at strides 3, 4, 6 and 8 then gave ATE 0.6-21.5,
   // 15.4-15.9, 30.7-31.3 and 20 mm over the x86 targets; damped, 0.6-0.9 mm at every stride and target,
   // with the gyro's figures, 7-Scenes' ATE and EuRoC's stillness unchanged (0 = undamped Gauss-Newton).
