@@ -169,6 +169,10 @@ int AccumulateIcpBatch(const IcpBatch& r, float* sums, int* overlap) {
   const auto zero = hn::Zero(df), one = hn::Set(df, 1.0f), half = hn::Set(df, 0.5f);
   const auto minus1 = hn::Set(di, -1);
   const auto mcols = hn::Set(di, r.model_cols), mrows = hn::Set(di, r.model_rows), mstep = hn::Set(di, r.model_step);
+  const auto unit = hn::Set(df, r.model_unit), normal_unit = hn::Set(df, r.model_normal_unit);
+  const auto mcx = hn::Set(df, r.model_centre[0]), mcy = hn::Set(df, r.model_centre[1]), mcz = hn::Set(df, r.model_centre[2]);
+  // nx's packed "no surface" (ModelPyramid::kPackedNoSurface) in a word's high half.
+  const int32_t no_surface = static_cast<int32_t>(0x80000000u);
   auto transform = [&](const float* R, const float* t, V x, V y, V z, V* ox, V* oy, V* oz) {
     *ox = hn::MulAdd(hn::Set(df, R[0]), x, hn::MulAdd(hn::Set(df, R[1]), y, hn::MulAdd(hn::Set(df, R[2]), z, hn::Set(df, t ? t[0] : 0.0f))));
     *oy = hn::MulAdd(hn::Set(df, R[3]), x, hn::MulAdd(hn::Set(df, R[4]), y, hn::MulAdd(hn::Set(df, R[5]), z, hn::Set(df, t ? t[1] : 0.0f))));
@@ -194,16 +198,25 @@ int AccumulateIcpBatch(const IcpBatch& r, float* sums, int* overlap) {
     auto mi = hn::And(hn::RebindMask(di, m), hn::And(hn::And(hn::Gt(u, minus1), hn::Lt(u, mcols)),
                                                      hn::And(hn::Gt(v, minus1), hn::Lt(v, mrows))));
     if (hn::AllFalse(di, mi)) continue;
-    const auto mbase = hn::IfThenElseZero(mi, hn::Add(hn::Mul(v, mstep), hn::Mul(u, hn::Set(di, 6))));
-    const V nx = hn::GatherIndex(df, r.model, mbase);
-    m = hn::And(hn::RebindMask(df, mi), hn::Eq(nx, nx));
+    // The pixel's three words: (nx, ny), (nz, x), (y, z), the first of each pair in the low half.
+    const auto mbase = hn::IfThenElseZero(mi, hn::Add(hn::Mul(v, mstep), hn::Mul(u, hn::Set(di, 3))));
+    const auto w0 = hn::GatherIndex(di, r.model, mbase);
+    const auto low16 = [&](hn::Vec<decltype(di)> w) __attribute__((always_inline)) {
+      return hn::ConvertTo(df, hn::ShiftRight<16>(hn::ShiftLeft<16>(w)));
+    };
+    const auto high16 = [&](hn::Vec<decltype(di)> w) __attribute__((always_inline)) {
+      return hn::ConvertTo(df, hn::ShiftRight<16>(w));
+    };
+    m = hn::And(hn::RebindMask(df, mi), hn::RebindMask(df, hn::Ne(hn::ShiftLeft<16>(w0), hn::Set(di, no_surface))));
     if (hn::AllFalse(df, m)) continue;
     *overlap += static_cast<int>(hn::CountTrue(df, m));  // a model surface to pair with, before the gates
-    const V ny = hn::GatherIndex(df, r.model, hn::Add(mbase, hn::Set(di, 1)));
-    const V nz = hn::GatherIndex(df, r.model, hn::Add(mbase, hn::Set(di, 2)));
-    const V dx = hn::Sub(px, hn::GatherIndex(df, r.model, hn::Add(mbase, hn::Set(di, 3))));
-    const V dy = hn::Sub(py, hn::GatherIndex(df, r.model, hn::Add(mbase, hn::Set(di, 4))));
-    const V dz = hn::Sub(pz, hn::GatherIndex(df, r.model, hn::Add(mbase, hn::Set(di, 5))));
+    const auto w1 = hn::GatherIndex(di, r.model, hn::Add(mbase, hn::Set(di, 1)));
+    const auto w2 = hn::GatherIndex(di, r.model, hn::Add(mbase, hn::Set(di, 2)));
+    const V nx = hn::Mul(low16(w0), normal_unit), ny = hn::Mul(high16(w0), normal_unit);
+    const V nz = hn::Mul(low16(w1), normal_unit);
+    const V dx = hn::NegMulAdd(high16(w1), unit, hn::Sub(px, mcx));
+    const V dy = hn::NegMulAdd(low16(w2), unit, hn::Sub(py, mcy));
+    const V dz = hn::NegMulAdd(high16(w2), unit, hn::Sub(pz, mcz));
     m = hn::And(m, hn::Le(hn::MulAdd(dx, dx, hn::MulAdd(dy, dy, hn::Mul(dz, dz))), hn::Set(df, r.gate2)));
     if (r.agree_n2 > 0.0f) {
       const V e = hn::MulAdd(nx, dx, hn::MulAdd(ny, dy, hn::Mul(nz, dz)));
@@ -551,6 +564,40 @@ int VertexRow(const float* depth, int cols, float ifx, float cx, float ry, float
   return x;
 }
 
+int PackModelRow(const float* vertices, const float* normals, int cols, const float centre[3], float inv_unit,
+                 int32_t* words) {
+  const hn::ScalableTag<float> df;
+  const hn::RebindToSigned<decltype(df)> di;
+  const int n = static_cast<int>(hn::Lanes(df));
+  const auto cx = hn::Set(df, centre[0]), cy = hn::Set(df, centre[1]), cz = hn::Set(df, centre[2]);
+  const auto vinv = hn::Set(df, inv_unit), nscale = hn::Set(df, kPackedNormalScale);
+  const auto limit = hn::Set(df, 32767.0f), one = hn::Set(df, 1.0f);
+  const auto low_mask = hn::Set(di, 0xFFFF), none = hn::Set(di, 0x8000);  // nx -32768, ny 0
+  int x = 0;
+  for (; x + n <= cols; x += n) {
+    hn::Vec<decltype(df)> vx, vy, vz, nx, ny, nz;
+    hn::LoadInterleaved3(df, vertices + 3 * x, vx, vy, vz);
+    hn::LoadInterleaved3(df, normals + 3 * x, nx, ny, nz);
+    const auto ox = hn::Mul(hn::Sub(vx, cx), vinv), oy = hn::Mul(hn::Sub(vy, cy), vinv), oz = hn::Mul(hn::Sub(vz, cz), vinv);
+    // NaN fails every comparison: no vertex or no normal is no surface, as is a vertex out of range.
+    const auto ok = hn::And(hn::And(hn::And(hn::Le(hn::Abs(ox), limit), hn::Le(hn::Abs(oy), limit)),
+                                    hn::And(hn::Le(hn::Abs(oz), limit), hn::Le(hn::Abs(nx), one))),
+                            hn::And(hn::Le(hn::Abs(ny), one), hn::Le(hn::Abs(nz), one)));
+    const auto oki = hn::RebindMask(di, ok);
+    auto q = [&](hn::Vec<decltype(df)> v) __attribute__((always_inline)) {
+      return hn::IfThenElseZero(oki, hn::NearestInt(v));
+    };
+    auto pair = [&](hn::Vec<decltype(di)> lo, hn::Vec<decltype(di)> hi) __attribute__((always_inline)) {
+      return hn::Or(hn::And(lo, low_mask), hn::ShiftLeft<16>(hi));
+    };
+    const auto w0 = hn::IfThenElse(oki, pair(q(hn::Mul(nx, nscale)), q(hn::Mul(ny, nscale))), none);
+    const auto w1 = pair(q(hn::Mul(nz, nscale)), q(ox));
+    const auto w2 = pair(q(oy), q(oz));
+    hn::StoreInterleaved3(w0, w1, w2, di, words + 3 * x);
+  }
+  return x;
+}
+
 }  // namespace HWY_NAMESPACE
 }  // namespace fusion_kernels
 }  // namespace stm
@@ -566,6 +613,12 @@ HWY_EXPORT(AccumulateIcpBatch);
 HWY_EXPORT(MarchRow);
 HWY_EXPORT(NormalRow);
 HWY_EXPORT(VertexRow);
+HWY_EXPORT(PackModelRow);
+
+int packModelRow(const float* vertices, const float* normals, int cols, const float centre[3], float inv_unit,
+                 int32_t* words) {
+  return HWY_DYNAMIC_DISPATCH(PackModelRow)(vertices, normals, cols, centre, inv_unit, words);
+}
 
 int accumulateIcpBatch(const IcpBatch& batch, float* sums, int* overlap) {
   return HWY_DYNAMIC_DISPATCH(AccumulateIcpBatch)(batch, sums, overlap);

@@ -64,8 +64,12 @@ struct IcpBatch {
   float R_wc[9], t_wc[3]; // world <- current camera, row major
   float R_mw[9], t_mw[3]; // model camera <- world
   float fx, fy, cx, cy;   // the model's camera
-  const float* model;     // world: nx ny nz x y z per pixel (NaN nx where none), model_step floats a row
+  // ModelPyramid::packed: nx ny nz x y z per pixel in 16 bits (nx -32768 where none), model_step 32-bit
+  // words a row; a normal is its components times model_normal_unit, a vertex (world) model_centre plus
+  // its components times model_unit.
+  const int32_t* model;
   int model_cols, model_rows, model_step;
+  float model_unit, model_normal_unit, model_centre[3];
   float gate2, cos_gate;  // squared distance gate (m^2), cosine of the angle gate
   float noise_floor2, noise_k2;  // residual variance floor^2 + k^2 z^4 (m^2, 1/m^2); k2 = 0: unweighted
   // Agreement instead of the angle gate (agree_n2 > 0): a pair counts when its point-to-plane residual is
@@ -114,6 +118,15 @@ int marchRow(const RayMarch& m, const RayRow& row, const float* hint, int width,
 // in whole vectors; the caller does the rest. (The scalar loop, with its branch and 12-byte stores, was
 // 1.2 % of stm_fusion_benchmark's samples with AVX2.)
 int vertexRow(const float* depth, int cols, float ifx, float cx, float ry, float* xyz);
+
+// One row of ModelPyramid::packed from the model's vertices and normals (x y z each, interleaved):
+// three words a pixel, (nx, ny), (nz, x), (y, z) in 16 bits each, the first in the low half; normals
+// times kPackedNormalScale, vertices as (v - centre) * inv_unit, both rounded to nearest; (-32768, 0, 0,
+// 0, 0, 0) where the vertex or the normal is missing (NaN) or the vertex is more than 32767 units away on
+// an axis. Does pixels 0 to the returned x (exclusive) in whole vectors; the caller does the rest.
+constexpr float kPackedNormalScale = 32767.0f;  // ModelPyramid::kPackedNormalScale
+int packModelRow(const float* vertices, const float* normals, int cols, const float centre[3], float inv_unit,
+                 int32_t* words);
 
 // Normals of one row of a vertex map (x y z per pixel, NaN x where missing) with its rows above and below,
 // as depth_pyramid.cpp's computeNormalMap: the cross product of the row's and the column's differences

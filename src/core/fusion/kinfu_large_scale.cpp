@@ -177,7 +177,10 @@ void KinfuLargeScale::integrateAndPredict(FusionFrameResult* result) {
   const cv::Mat& hint = level == 0 ? pyramid_.rawDepth() : pyramid_.filteredDepth(level);
   result->raycast = raycastVolume(*volume_, pyramid_.level(level).camera, T_world_camera_, hint, config_.min_depth_m,
                                   config_.max_depth_m, &ray_vertices_, &ray_normals_);
-  model_.build(&ray_vertices_, &ray_normals_, pyramid_.level(level).camera, T_world_camera_, level);
+  // The ray cast ends at max_depth_m along the optical axis: twice that along a ray covers fields of view up
+  // to 120 deg across the diagonal (packed in 16 bits at max range / 32767: 0.21 mm at 3.5 m).
+  model_.build(&ray_vertices_, &ray_normals_, pyramid_.level(level).camera, T_world_camera_, level,
+               2.0 * config_.max_depth_m);
   result->timings.raycast_ms = msSince(t0);
 }
 

@@ -48,7 +48,7 @@ void addBatchSums(const float s[28], int count, Accumulator* acc) {
 
 // agree_sigmas > 0: the statistics pass (see fusion_kernels::IcpBatch::agree_n2), unweighted.
 Accumulator accumulate(const PackedSurface& cur, const SurfaceLevel& mod, const cv::Mat& mod_packed,
-                       const Eigen::Isometry3f& T_wc, const Eigen::Isometry3f& T_mw, float dist_gate, float cos_gate,
+                       const Eigen::Vector3f& centre, float unit_m, const Eigen::Isometry3f& T_wc, const Eigen::Isometry3f& T_mw, float dist_gate, float cos_gate,
                        double noise_floor_m, double noise_k, double agree_sigmas = 0.0) {
   const int stripes = std::max(1, std::min(16, (cur.count + kBatch - 1) / kBatch));
   std::vector<Accumulator> parts(stripes);
@@ -66,11 +66,14 @@ Accumulator accumulate(const PackedSurface& cur, const SurfaceLevel& mod, const 
   batch.fy = static_cast<float>(mod.camera.fy);
   batch.cx = static_cast<float>(mod.camera.cx);
   batch.cy = static_cast<float>(mod.camera.cy);
-  CV_Assert(mod_packed.type() == CV_32FC(6) && mod_packed.size() == mod.vertices.size());
-  batch.model = mod_packed.ptr<float>(0);
+  CV_Assert(mod_packed.type() == CV_16SC(6) && mod_packed.size() == mod.vertices.size() && mod_packed.step % 4 == 0);
+  batch.model = mod_packed.ptr<int32_t>(0);
   batch.model_cols = mod_packed.cols;
   batch.model_rows = mod_packed.rows;
-  batch.model_step = static_cast<int>(mod_packed.step / sizeof(float));
+  batch.model_step = static_cast<int>(mod_packed.step / sizeof(int32_t));
+  batch.model_unit = unit_m;
+  batch.model_normal_unit = 1.0f / ModelPyramid::kPackedNormalScale;
+  for (int a = 0; a < 3; ++a) batch.model_centre[a] = centre[a];
   batch.gate2 = dist_gate * dist_gate;
   batch.noise_floor2 = static_cast<float>(noise_floor_m * noise_floor_m);
   batch.noise_k2 = static_cast<float>(noise_k * noise_k);
@@ -104,23 +107,39 @@ Accumulator accumulate(const PackedSurface& cur, const SurfaceLevel& mod, const 
   return total;
 }
 
-// Normals and vertices of one model level side by side (see ModelPyramid::packed).
-// On all cores: the level-1 model is 1.8 MB to write each frame, on one core 1.4 % of the mapping's
-// samples (7-Scenes, AVX2).
-void interleave(const SurfaceLevel& level, cv::Mat* packed) {
-  packed->create(level.vertices.size(), CV_32FC(6));
+static_assert(fusion_kernels::kPackedNormalScale == ModelPyramid::kPackedNormalScale, "one normal scale");
+
+// Nearest (ties to even, as the vector kernel's NearestInt), for |v| <= 32767.
+inline int16_t roundToInt16(float v) { return static_cast<int16_t>(std::nearbyint(v)); }
+
+// Normals and vertices of one model level side by side in 16 bits (see ModelPyramid::packed), a vector of
+// pixels at a time (fusion_kernels::packModelRow); the row's tail here. On all cores: the level-1 model is
+// written each frame (the scalar loop was 3 % of the mapping's samples, 7-Scenes, AVX-512).
+void interleave(const SurfaceLevel& level, const Eigen::Vector3f& centre, float unit_m, cv::Mat* packed) {
+  packed->create(level.vertices.size(), CV_16SC(6));
+  const float inv_unit = 1.0f / unit_m;
+  const float c[3] = {centre.x(), centre.y(), centre.z()};
   cv::parallel_for_(cv::Range(0, level.vertices.rows), [&](const cv::Range& band) {
     for (int y = band.start; y < band.end; ++y) {
       const cv::Vec3f* v = level.vertices.ptr<cv::Vec3f>(y);
       const cv::Vec3f* n = level.normals.ptr<cv::Vec3f>(y);
-      float* out = packed->ptr<float>(y);
-      for (int x = 0; x < level.vertices.cols; ++x, out += 6) {
-        out[0] = n[x][0];
-        out[1] = n[x][1];
-        out[2] = n[x][2];
-        out[3] = v[x][0];
-        out[4] = v[x][1];
-        out[5] = v[x][2];
+      const int cols = level.vertices.cols;
+      const int done = fusion_kernels::packModelRow(v[0].val, n[0].val, cols, c, inv_unit, packed->ptr<int32_t>(y));
+      int16_t* out = packed->ptr<int16_t>(y) + 6 * done;
+      for (int x = done; x < cols; ++x, out += 6) {
+        const float ox = (v[x][0] - c[0]) * inv_unit, oy = (v[x][1] - c[1]) * inv_unit, oz = (v[x][2] - c[2]) * inv_unit;
+        // NaN fails every comparison: no vertex or no normal is no surface, as is a vertex out of range.
+        const bool ok = std::fabs(ox) <= 32767.0f && std::fabs(oy) <= 32767.0f && std::fabs(oz) <= 32767.0f &&
+                        std::fabs(n[x][0]) <= 1.0f && std::fabs(n[x][1]) <= 1.0f && std::fabs(n[x][2]) <= 1.0f;
+        if (!ok) {
+          std::fill(out, out + 6, int16_t{0});
+          out[0] = ModelPyramid::kPackedNoSurface;
+          continue;
+        }
+        for (int a = 0; a < 3; ++a) out[a] = roundToInt16(n[x][a] * ModelPyramid::kPackedNormalScale);
+        out[3] = roundToInt16(ox);
+        out[4] = roundToInt16(oy);
+        out[5] = roundToInt16(oz);
       }
     }
   });
@@ -166,14 +185,16 @@ int countDegenerateDirections(const SurfaceLevel& level, double degenerate_ratio
 }
 
 void ModelPyramid::build(cv::Mat* vertices_world, cv::Mat* normals_world, const PinholeCamera& camera,
-                         const Eigen::Isometry3d& pose, int first_level) {
+                         const Eigen::Isometry3d& pose, int first_level, double max_range_m) {
   T_world_camera = pose;
+  packed_unit_m = static_cast<float>(std::max(max_range_m, 1e-3) / 32767.0);
+  const Eigen::Vector3f centre = pose.translation().cast<float>();
   levels[first_level].camera = camera;
   std::swap(levels[first_level].vertices, *vertices_world);
   std::swap(levels[first_level].normals, *normals_world);
   // Finer levels than the ray cast share its maps (headers only): ICP projects into whatever size it gets.
   for (int i = 0; i < first_level; ++i) levels[i] = levels[first_level];
-  interleave(levels[first_level], &packed[first_level]);
+  interleave(levels[first_level], centre, packed_unit_m, &packed[first_level]);
   for (int i = 0; i < first_level; ++i) packed[i] = packed[first_level];
   for (int i = first_level + 1; i < kPyramidLevels; ++i) {
     levels[i].camera = levels[i - 1].camera.scaled(0.5);
@@ -189,7 +210,7 @@ void ModelPyramid::build(cv::Mat* vertices_world, cv::Mat* normals_world, const 
         }
       }
     });
-    interleave(levels[i], &packed[i]);
+    interleave(levels[i], centre, packed_unit_m, &packed[i]);
   }
 }
 
@@ -216,6 +237,7 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
   result.valid = current.validCount() / (strides[0] * strides[0]);  // comparable with the inliers counted below
   result.solved = true;
   const Eigen::Isometry3f T_mw = model.T_world_camera.inverse().cast<float>();
+  const Eigen::Vector3f centre = model.T_world_camera.translation().cast<float>();  // of the packed vertices
   const float dist_gate = static_cast<float>(config_.icp_distance_gate_m);
   const float cos_gate = static_cast<float>(std::cos(config_.icp_angle_gate_deg * M_PI / 180.0));
   Eigen::Isometry3d T = initial_T_world_camera;
@@ -234,7 +256,7 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
     // the largest eigenvalue that shrinks each iteration.
     double damping = level == kPyramidLevels - 1 ? config_.icp_coarse_damping : 0.0;
     for (int it = 0; it < config_.icp_iterations[level]; ++it, damping *= config_.icp_coarse_damping_decay) {
-      const Accumulator acc = accumulate(*packed[level], model.levels[level], model.packed[level], T.cast<float>(), T_mw,
+      const Accumulator acc = accumulate(*packed[level], model.levels[level], model.packed[level], centre, model.packed_unit_m, T.cast<float>(), T_mw,
                                          dist_gate, cos_gate, config_.icp_noise_floor_m, config_.depth_noise_k);
       Eigen::Matrix<double, 6, 6> A;
       Eigen::Matrix<double, 6, 1> b;
@@ -295,7 +317,7 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
   if (result.solved) {
     // Inliers: the pairs whose residual agrees with the depth's noise model (within agreement_sigmas), so
     // that noisier depth (stereo's at 2-3 m, a real camera's) is not judged by the clean depth's gates.
-    const Accumulator acc = accumulate(*packed[0], model.levels[0], model.packed[0], T.cast<float>(), T_mw, dist_gate,
+    const Accumulator acc = accumulate(*packed[0], model.levels[0], model.packed[0], centre, model.packed_unit_m, T.cast<float>(), T_mw, dist_gate,
                                        cos_gate, config_.icp_noise_floor_m, config_.depth_noise_k,
                                        config_.icp_agreement_sigmas);
     result.inliers = acc.count;

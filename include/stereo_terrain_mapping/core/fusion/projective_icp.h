@@ -14,14 +14,23 @@ namespace stm {
 struct ModelPyramid {
   Eigen::Isometry3d T_world_camera = Eigen::Isometry3d::Identity();
   std::array<SurfaceLevel, kPyramidLevels> levels;
-  // Per level, the normals and vertices interleaved (CV_32FC(6): nx ny nz x y z), as ICP reads them.
+  // Per level, the normals and vertices interleaved in 16 bits (CV_16SC(6): nx ny nz x y z), as ICP reads
+  // them: a normal component times kPackedNormalScale (nx kPackedNoSurface where there is none), a vertex
+  // as its offset from the model camera's centre (world axes) in units of packed_unit_m. Half the bytes of
+  // floats, and three 32-bit gathers a pixel instead of six: ICP's first gather into the model waited on
+  // memory for 42 % of its kernel's samples with floats (1.8 MB a frame at half resolution).
   std::array<cv::Mat, kPyramidLevels> packed;
+  float packed_unit_m = 0.0f;
+  static constexpr float kPackedNormalScale = 32767.0f;
+  static constexpr int16_t kPackedNoSurface = -32768;
 
   // Level first_level from the ray caster (taken over, not copied: the arguments are left with the
   // previous buffers, for the next ray cast to reuse), finer levels sharing it, coarser levels by 2x2
-  // averaging (KinFu's resizeVMap and resizeNMap).
+  // averaging (KinFu's resizeVMap and resizeNMap). max_range_m: the farthest vertex from the camera's
+  // centre that ICP may pair with (packed_unit_m is max_range_m / 32767; farther ones are packed as no
+  // surface).
   void build(cv::Mat* vertices_world, cv::Mat* normals_world, const PinholeCamera& camera,
-             const Eigen::Isometry3d& pose, int first_level = 0);
+             const Eigen::Isometry3d& pose, int first_level = 0, double max_range_m = 8.0);
   bool empty() const { return levels[0].vertices.empty(); }
 };
 
