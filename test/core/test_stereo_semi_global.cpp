@@ -37,8 +37,9 @@ cv::Mat run(const StereoConfig& c, const cv::Mat& left, const cv::Mat& right) {
 }
 
 // Middlebury 2001/2003 and the KITTI pairs: with every path count bad-1.0 below our SAD's on every scene;
-// over the seven, with 4 paths below SGBM's (3-way, same range and speckle filter), with 3 and 8 within
-// 0.01 of it (measured 0.250, 0.260 and 0.257 against 0.256: worse on two KITTI pairs).
+// over the seven, with 3 and 4 paths below SGBM's (3-way, same range and speckle filter), with 8 within
+// 0.01 of it (measured 0.248, 0.250 and 0.257 against 0.256; 3 paths 0.260 while the bottom thread band
+// ran upwards).
 TEST(SemiGlobalAccuracy, BeatsSadEverywhereAndMatchesSgbmOnTheRealPairs) {
   std::vector<StereoSample> scenes;
   ASSERT_NO_THROW(scenes = loadMiddlebury(g_data_dir)) << "data dir " << g_data_dir;
@@ -64,9 +65,9 @@ TEST(SemiGlobalAccuracy, BeatsSadEverywhereAndMatchesSgbmOnTheRealPairs) {
       sum_sgbm += sgbm.bad1;
     }
     std::printf("%d paths: mean bad-1.0 %.3f, SGBM's %.3f\n", paths, sum_sgm / scenes.size(), sum_sgbm / scenes.size());
-    // The default 4 paths below SGBM's mean (with the penalties of before, 6 and 150, 0.259 against it);
-    // 3 and 8 paths within 0.01 of it.
-    EXPECT_LT(sum_sgm / scenes.size(), sum_sgbm / scenes.size() + (paths == 4 ? 0.0 : 0.01)) << paths << " paths";
+    // 3 and the default 4 paths below SGBM's mean (4 paths with the penalties of before, 6 and 150, 0.259
+    // against it); 8 paths within 0.01 of it.
+    EXPECT_LT(sum_sgm / scenes.size(), sum_sgbm / scenes.size() + (paths == 8 ? 0.01 : 0.0)) << paths << " paths";
   }
 }
 
@@ -144,7 +145,7 @@ TEST_F(SemiGlobalSynthetic, GainAndOffsetBetweenTheCamerasAreTolerated) {
   }
 }
 
-// Bands: one thread, two (top half down, bottom half up) and four (warm-up rows) agree on the accuracy
+// Bands: one thread, two and four (warm-up rows) agree on the accuracy
 // with every path count, and the left band that no candidate set covers stays invalid.
 TEST_F(SemiGlobalSynthetic, ThreadBandsGiveTheSameAccuracy) {
   const int threads = cv::getNumThreads();
@@ -164,6 +165,40 @@ TEST_F(SemiGlobalSynthetic, ThreadBandsGiveTheSameAccuracy) {
     }
     EXPECT_NEAR(medians[1], medians[0], 0.02) << paths << " paths";
     EXPECT_NEAR(medians[2], medians[0], 0.02) << paths << " paths";
+  }
+  cv::setNumThreads(threads);
+}
+
+// The ground, slanted in the image, is where a path's smoothness penalty lags: a path running down the
+// image holds the smaller disparities of the rows above it, one running up the larger ones below. With 3
+// paths every band must run the same way, or each thread band's half of the image gets the opposite
+// bias, a step in the ground at the band's edge. Signed mean error over the ground at 1-2 m, the 16 rows
+// above and the 16 below the middle (where two threads split the image), must agree with 1, 2 and 4
+// threads.
+TEST_F(SemiGlobalSynthetic, NoStepInTheGroundWhereThreadBandsMeet) {
+  const int threads = cv::getNumThreads();
+  auto signedMean = [&](const cv::Mat& d, int v0, int v1) {
+    double sum = 0.0;
+    int n = 0;
+    for (int v = v0; v < v1; ++v)
+      for (int u = 80; u < d.cols; ++u) {
+        const float z = frame_->depth.at<float>(v, u), x = d.at<float>(v, u);
+        if (!(z >= 1.0f && z <= 2.0f) || !std::isfinite(x) || std::abs(x - fb_ / z) > 2.0) continue;
+        sum += x - fb_ / z;
+        ++n;
+      }
+    EXPECT_GT(n, 2000);
+    return sum / std::max(n, 1);
+  };
+  for (const int n : {1, 2, 4}) {
+    cv::setNumThreads(n);
+    StereoConfig c = semiGlobal(10, 64);
+    c.sgm_paths = 3;
+    const cv::Mat d = run(c, frame_->left, frame_->right);
+    const int mid = d.rows / 2;
+    const double above = signedMean(d, mid - 16, mid), below = signedMean(d, mid, mid + 16);
+    std::printf("%d threads: signed mean error above the middle %+.3f px, below %+.3f px\n", n, above, below);
+    EXPECT_NEAR(above, below, 0.05) << n << " threads";
   }
   cv::setNumThreads(threads);
 }

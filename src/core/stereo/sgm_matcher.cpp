@@ -80,9 +80,16 @@ void SgmMatcher::compute(const cv::Mat& left, const cv::Mat& right, const cv::Ma
   disparity.create(left.size(), CV_32FC1);
   const int num_bands = std::max(1, std::min(cv::getNumThreads(), left.rows / 32));
   if (static_cast<int>(bands_.size()) != num_bands) bands_.assign(num_bands, Band());
+  // Three paths run one pass downwards, in which every band but the first starts kWarmupRows early: the
+  // first band takes as many more rows, so that every thread steps as many. (The other path counts pass
+  // both ways, every band warming up at its inner edges.)
+  const int warmup = config_.sgm_paths == 3 ? kWarmupRows : 0;
+  const int per_band = (left.rows + warmup * (num_bands - 1)) / num_bands;
   for (int b = 0; b < num_bands; ++b) {
-    bands_[b].y0 = left.rows * b / num_bands;
-    bands_[b].y1 = left.rows * (b + 1) / num_bands;
+    bands_[b].y0 = b == 0 ? 0 : bands_[b - 1].y1;
+    bands_[b].y1 = b + 1 == num_bands ? left.rows
+                                      : (warmup ? bands_[b].y0 + per_band - (b == 0 ? 0 : warmup)
+                                                : left.rows * (b + 1) / num_bands);
   }
   cv::parallel_for_(
       cv::Range(0, num_bands),
@@ -108,10 +115,12 @@ void SgmMatcher::runBand(Band& band, const cv::Mat& left, cv::Mat& disparity) {
       down({1, true, Volume::kAdd8});
       return;
     default:
-      // Three paths in one pass: the band at the image's bottom runs upwards from it, the others
-      // downwards, so that two bands need no warm-up rows.
-      if (band.y1 == h && band.y0 > 0) up({1, true, Volume::kNone});
-      else down({1, true, Volume::kNone});
+      // Three paths in one pass, downwards in every band. The path from above lags on a surface slanted
+      // in the image, as the ground is (it holds the smaller disparities of the rows above: -0.14 px on
+      // test_stereo_semi_global's ground), and a band running upwards lags the other way: the bottom band
+      // ran upwards once, to save its warm-up rows, and with two threads the ground stepped by 0.3 px at
+      // the image's middle (KITTI 000146's bad-1.0 0.392, against 0.294 now).
+      down({1, true, Volume::kNone});
   }
 }
 

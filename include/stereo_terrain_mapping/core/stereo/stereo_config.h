@@ -38,8 +38,8 @@ struct StereoConfig {
   MatcherType matcher = MatcherType::kSad;
   // Semi-global mode (MatcherType::kSemiGlobal). Costs and penalties are 8-bit: the edge SAD summed over
   // the window and divided by 32 (kSgmSadShift; 0-48 for 5 x 5), or census bits (0-62 for 9 x 7).
-  // Paths: 3 (left, right and straight up in one pass: the band at the image's bottom looks down instead),
-  // 4 (left, right, up and down: two passes) or 8 (and the four diagonals: two passes over stored sums).
+  // Paths: 3 (from the left, the right and above, in one pass down the image), 4 (and from below: two
+  // passes) or 8 (and the four diagonals: two passes over stored sums).
   int sgm_paths = 4;
   SgmCost sgm_cost = SgmCost::kEdgeSad;
   int sgm_window_size = 5;    // px, odd, 3..7: the edge SAD's window
