@@ -158,6 +158,17 @@ void KinfuLargeScale::boundWorld() {
   pruned_at_valid_ = true;
 }
 
+double KinfuLargeScale::modelRange() const {
+  // The model is packed in 16 bits at range / 32767 an axis (ModelPyramid::packed), so the range is the
+  // least that holds every vertex. The ray cast ends at max_depth_m along the optical axis: twice that
+  // along a ray covers fields of view up to 120 deg across the diagonal. And a vertex lies in the volume,
+  // whose centre is within shift_threshold_m of the camera's target point: per axis at most half the
+  // volume's size plus the target's distance and the threshold from the camera (the whole size is taken,
+  // for margin). Defaults: min(7, 6) m, 0.18 mm a unit.
+  return std::min(2.0 * config_.max_depth_m,
+                  config_.volume_size_m + config_.distance_camera_target_m + config_.shift_threshold_m);
+}
+
 void KinfuLargeScale::integrateAndPredict(FusionFrameResult* result) {
   auto t0 = std::chrono::steady_clock::now();
   result->bricks_integrated = volume_->integrate(pyramid_.rawDepth(), camera_, T_world_camera_,
@@ -177,10 +188,7 @@ void KinfuLargeScale::integrateAndPredict(FusionFrameResult* result) {
   const cv::Mat& hint = level == 0 ? pyramid_.rawDepth() : pyramid_.filteredDepth(level);
   result->raycast = raycastVolume(*volume_, pyramid_.level(level).camera, T_world_camera_, hint, config_.min_depth_m,
                                   config_.max_depth_m, &ray_vertices_, &ray_normals_);
-  // The ray cast ends at max_depth_m along the optical axis: twice that along a ray covers fields of view up
-  // to 120 deg across the diagonal (packed in 16 bits at max range / 32767: 0.21 mm at 3.5 m).
-  model_.build(&ray_vertices_, &ray_normals_, pyramid_.level(level).camera, T_world_camera_, level,
-               2.0 * config_.max_depth_m);
+  model_.build(&ray_vertices_, &ray_normals_, pyramid_.level(level).camera, T_world_camera_, level, modelRange());
   result->timings.raycast_ms = msSince(t0);
 }
 

@@ -121,6 +121,8 @@ class KinfuLargeScale {
   // are tried too, and the better fit kept (FusionConfig::cross_check_predictions).
   void crossCheck(const std::vector<PoseGuess>& guesses, size_t accepted, const MotionPrior& prior,
                   FusionFrameResult* result) const;
+  // The farthest a model vertex can be from the camera on an axis (ModelPyramid::build's max_range_m).
+  double modelRange() const;
   void integrateAndPredict(FusionFrameResult* result);
   void boundWorld();  // FusionConfig::world_keep_radius_m, after a shift
   void markLost(FusionFrameResult* result, const Eigen::Isometry3d& held);
