@@ -68,8 +68,8 @@ add_library(stm_core
   src/core/fusion/depth_pyramid.cpp
   src/core/fusion/fusion_config.cpp
   src/core/fusion/fusion_kernels.cpp
-  src/core/fusion/icp_kernels.cpp
   src/core/fusion/gyro_integrator.cpp
+  src/core/fusion/icp_kernels.cpp
   src/core/fusion/kinfu_large_scale.cpp
   src/core/fusion/model_update_policy.cpp
   src/core/fusion/motion_prior.cpp
