@@ -47,9 +47,12 @@ void addBatchSums(const float s[28], int count, Accumulator* acc) {
 }
 
 // agree_sigmas > 0: the statistics pass (see fusion_kernels::IcpBatch::agree_n2), unweighted.
-Accumulator accumulate(const PackedSurface& cur, const SurfaceLevel& mod, const cv::Mat& mod_packed,
-                       const Eigen::Vector3f& centre, float unit_m, const Eigen::Isometry3f& T_wc, const Eigen::Isometry3f& T_mw, float dist_gate, float cos_gate,
-                       double noise_floor_m, double noise_k, double agree_sigmas = 0.0) {
+// T_mw: the model camera's pose inverted, model camera <- world.
+Accumulator accumulate(const PackedSurface& cur, const ModelPyramid& model, int level, const Eigen::Isometry3f& T_wc,
+                       const Eigen::Isometry3f& T_mw, float dist_gate, float cos_gate, double noise_floor_m,
+                       double noise_k, double agree_sigmas = 0.0) {
+  const SurfaceLevel& mod = model.levels[level];
+  const cv::Mat& mod_packed = model.packed[level];
   const int stripes = std::max(1, std::min(16, (cur.count + kBatch - 1) / kBatch));
   std::vector<Accumulator> parts(stripes);
   fusion_kernels::IcpBatch batch;
@@ -71,9 +74,9 @@ Accumulator accumulate(const PackedSurface& cur, const SurfaceLevel& mod, const 
   batch.model_cols = mod_packed.cols;
   batch.model_rows = mod_packed.rows;
   batch.model_step = static_cast<int>(mod_packed.step / sizeof(int32_t));
-  batch.model_unit = unit_m;
+  batch.model_unit = model.packed_unit_m;
   batch.model_normal_unit = 1.0f / ModelPyramid::kPackedNormalScale;
-  for (int a = 0; a < 3; ++a) batch.model_centre[a] = centre[a];
+  for (int a = 0; a < 3; ++a) batch.model_centre[a] = static_cast<float>(model.T_world_camera.translation()[a]);
   batch.gate2 = dist_gate * dist_gate;
   batch.noise_floor2 = static_cast<float>(noise_floor_m * noise_floor_m);
   batch.noise_k2 = static_cast<float>(noise_k * noise_k);
@@ -237,7 +240,6 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
   result.valid = current.validCount() / (strides[0] * strides[0]);  // comparable with the inliers counted below
   result.solved = true;
   const Eigen::Isometry3f T_mw = model.T_world_camera.inverse().cast<float>();
-  const Eigen::Vector3f centre = model.T_world_camera.translation().cast<float>();  // of the packed vertices
   const float dist_gate = static_cast<float>(config_.icp_distance_gate_m);
   const float cos_gate = static_cast<float>(std::cos(config_.icp_angle_gate_deg * M_PI / 180.0));
   Eigen::Isometry3d T = initial_T_world_camera;
@@ -256,8 +258,8 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
     // the largest eigenvalue that shrinks each iteration.
     double damping = level == kPyramidLevels - 1 ? config_.icp_coarse_damping : 0.0;
     for (int it = 0; it < config_.icp_iterations[level]; ++it, damping *= config_.icp_coarse_damping_decay) {
-      const Accumulator acc = accumulate(*packed[level], model.levels[level], model.packed[level], centre, model.packed_unit_m, T.cast<float>(), T_mw,
-                                         dist_gate, cos_gate, config_.icp_noise_floor_m, config_.depth_noise_k);
+      const Accumulator acc = accumulate(*packed[level], model, level, T.cast<float>(), T_mw, dist_gate, cos_gate,
+                                         config_.icp_noise_floor_m, config_.depth_noise_k);
       Eigen::Matrix<double, 6, 6> A;
       Eigen::Matrix<double, 6, 1> b;
       int k = 0;
@@ -317,9 +319,8 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
   if (result.solved) {
     // Inliers: the pairs whose residual agrees with the depth's noise model (within agreement_sigmas), so
     // that noisier depth (stereo's at 2-3 m, a real camera's) is not judged by the clean depth's gates.
-    const Accumulator acc = accumulate(*packed[0], model.levels[0], model.packed[0], centre, model.packed_unit_m, T.cast<float>(), T_mw, dist_gate,
-                                       cos_gate, config_.icp_noise_floor_m, config_.depth_noise_k,
-                                       config_.icp_agreement_sigmas);
+    const Accumulator acc = accumulate(*packed[0], model, 0, T.cast<float>(), T_mw, dist_gate, cos_gate,
+                                       config_.icp_noise_floor_m, config_.depth_noise_k, config_.icp_agreement_sigmas);
     result.inliers = acc.count;
     result.overlap = acc.overlap;
     result.rms_m = acc.count ? std::sqrt(acc.r2 / acc.count) : 0.0;
