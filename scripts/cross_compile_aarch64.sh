@@ -10,8 +10,8 @@
 # (OpenCV, Highway, gtest, ...) are downloaded and unpacked beside the repository (../<clone>-aarch64),
 # not installed, the core linked statically. OpenCV runs on one thread there (qemu-user hangs in TBB's
 # hand-over to its workers). Only gtests that need no image files link (the arm64 imgcodecs pulls GDAL):
-# test_vectorised_filters test_integration_kernels test_model_packing test_terrain_core test_terrain_cost
-# test_fusion_helpers test_synthetic test_fusion_strided.
+# test_vectorised_filters test_integration_kernels test_model_packing test_pyramid_kernels test_terrain_core
+# test_terrain_cost test_fusion_helpers test_synthetic test_fusion_strided.
 # STM_SKIP_DEPS=1 skips the apt step (the cross compiler, qemu-user and the arm64 package lists).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"

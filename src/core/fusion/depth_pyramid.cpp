@@ -84,7 +84,7 @@ void downsampleDepth(const cv::Mat& depth_m, double sigma_depth_m, cv::Mat* half
     const float* r0 = depth_m.ptr<float>(2 * y);
     const float* r1 = depth_m.ptr<float>(2 * y + 1);
     float* out = half_m->ptr<float>(y);
-    for (int x = 0; x < half_m->cols; ++x) {
+    for (int x = fusion_kernels::downsampleDepthRow(r0, r1, half_m->cols, gate, out); x < half_m->cols; ++x) {
       const float block[4] = {r0[2 * x], r0[2 * x + 1], r1[2 * x], r1[2 * x + 1]};
       float ref = 0.0f, sum = 0.0f;
       int n = 0;
@@ -129,7 +129,8 @@ void computeNormalMap(const cv::Mat& vertices, const Eigen::Vector3f& viewpoint,
   cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
     for (int y = band.start; y < band.end; ++y) {
       if (row_step > 1 && y % row_step != 0) {
-        std::fill_n(normals->ptr<cv::Vec3f>(y), cols, none);
+        // As floats: filled a Vec3f at a time the rows no stage reads took a third of this loop's samples.
+        std::fill_n(normals->ptr<float>(y), 3 * cols, kNaN);
         continue;
       }
       const cv::Vec3f* v = vertices.ptr<cv::Vec3f>(y);
@@ -200,24 +201,14 @@ void packSurface(const SurfaceLevel& level, int stride, PackedSurface* out) {
   const int sampled_rows = (rows + stride - 1) / stride;
   std::vector<int> start(sampled_rows + 1, 0);
   parallelRows(sampled_rows, [&](int r) {
-    const cv::Vec3f* nn = level.normals.ptr<cv::Vec3f>(r * stride);
-    int count = 0;
-    for (int x = 0; x < cols; x += stride) count += !std::isnan(nn[x][0]);
-    start[r + 1] = count;
+    start[r + 1] = fusion_kernels::countSurfaceRow(level.normals.ptr<float>(r * stride), cols, stride);
   });
   for (int r = 0; r < sampled_rows; ++r) start[r + 1] += start[r];
   parallelRows(sampled_rows, [&](int r) {
-    const cv::Vec3f* v = level.vertices.ptr<cv::Vec3f>(r * stride);
-    const cv::Vec3f* nn = level.normals.ptr<cv::Vec3f>(r * stride);
-    int n = start[r];
-    for (int x = 0; x < cols; x += stride) {
-      if (std::isnan(nn[x][0])) continue;
-      for (int c = 0; c < 3; ++c) {
-        p[c][n] = v[x][c];
-        p[3 + c][n] = nn[x][c];
-      }
-      ++n;
-    }
+    float* const row_out[6] = {p[0] + start[r], p[1] + start[r], p[2] + start[r],
+                               p[3] + start[r], p[4] + start[r], p[5] + start[r]};
+    fusion_kernels::packSurfaceRow(level.vertices.ptr<float>(r * stride), level.normals.ptr<float>(r * stride), cols,
+                                   stride, start[r + 1] - start[r], row_out);
   });
   const int n = start[sampled_rows];
   out->count = n;

@@ -467,6 +467,32 @@ int VertexRow(const float* depth, int cols, float ifx, float cx, float ry, float
   return x;
 }
 
+int DownsampleDepthRow(const float* row0, const float* row1, int half_cols, float gate, float* out) {
+  const hn::ScalableTag<float> df;
+  const int n = static_cast<int>(hn::Lanes(df));
+  const auto zero = hn::Zero(df), one = hn::Set(df, 1.0f), vgate = hn::Set(df, gate);
+  int x = 0;
+  for (; x + n <= half_cols; x += n) {
+    hn::Vec<decltype(df)> p[4];
+    hn::LoadInterleaved2(df, row0 + 2 * x, p[0], p[1]);
+    hn::LoadInterleaved2(df, row1 + 2 * x, p[2], p[3]);
+    // The scalar loop's tests as written: "d <= 0" skips (a NaN does not), the first pixel not skipped is
+    // the reference, and a pixel more than the gate from it is skipped (a NaN difference is not).
+    hn::Mask<decltype(df)> valid[4];
+    for (int k = 0; k < 4; ++k) valid[k] = hn::Not(hn::Le(p[k], zero));
+    const auto ref = hn::IfThenElse(valid[0], p[0], hn::IfThenElse(valid[1], p[1], hn::IfThenElse(valid[2], p[2], p[3])));
+    auto sum = zero, count = zero;
+    for (int k = 0; k < 4; ++k) {
+      const auto in = hn::AndNot(hn::Gt(hn::Abs(hn::Sub(p[k], ref)), vgate), valid[k]);
+      sum = hn::Add(sum, hn::IfThenElseZero(in, p[k]));  // adding 0 for a skipped pixel changes no bit
+      count = hn::Add(count, hn::IfThenElseZero(in, one));
+    }
+    const auto any = hn::Gt(count, zero);
+    hn::StoreU(hn::IfThenElseZero(any, hn::Div(sum, hn::IfThenElse(any, count, one))), df, out + x);
+  }
+  return x;
+}
+
 }  // namespace HWY_NAMESPACE
 }  // namespace fusion_kernels
 }  // namespace stm
@@ -481,6 +507,7 @@ HWY_EXPORT(ClaimBricksRow);
 HWY_EXPORT(MarchRow);
 HWY_EXPORT(NormalRow);
 HWY_EXPORT(VertexRow);
+HWY_EXPORT(DownsampleDepthRow);
 
 int marchRow(const RayMarch& m, const RayRow& row, const float* hint, int width, float* t, float* xyz) {
   return HWY_DYNAMIC_DISPATCH(MarchRow)(m, row, hint, width, t, xyz);
@@ -502,6 +529,10 @@ int normalRow(const float* up, const float* row, const float* down, int cols, co
 
 int vertexRow(const float* depth, int cols, float ifx, float cx, float ry, float* xyz) {
   return HWY_DYNAMIC_DISPATCH(VertexRow)(depth, cols, ifx, cx, ry, xyz);
+}
+
+int downsampleDepthRow(const float* row0, const float* row1, int half_cols, float gate, float* out) {
+  return HWY_DYNAMIC_DISPATCH(DownsampleDepthRow)(row0, row1, half_cols, gate, out);
 }
 
 }  // namespace fusion_kernels

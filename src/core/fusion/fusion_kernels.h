@@ -120,6 +120,22 @@ int marchRow(const RayMarch& m, const RayRow& row, const float* hint, int width,
 // 1.2 % of stm_fusion_benchmark's samples with AVX2.)
 int vertexRow(const float* depth, int cols, float ifx, float cx, float ry, float* xyz);
 
+// One sampled row of packSurface (depth_pyramid.cpp): the pixels 0, stride, 2 stride, ... of a vertex row
+// and its normal row (x y z interleaved each) whose normal's x is not NaN, in order. countSurfaceRow counts
+// them; packSurfaceRow writes them into the planes out[0..5] (x y z nx ny nz) from index 0 and returns how
+// many it wrote, storing whole vectors while at least a vector of `room` (the row's count) is left, lane
+// by lane after, so that rows packed side by side on several threads never write into each other's. Whole
+// vectors for stride 1 and 2 (ICP's steps), one pixel at a time for others. (The scalar passes were 3 % of
+// stm_fusion_benchmark's samples, 0.2 ms a frame on the 2-core EPYC VM.)
+int countSurfaceRow(const float* normals, int cols, int stride);
+int packSurfaceRow(const float* vertices, const float* normals, int cols, int stride, int room, float* const out[6]);
+
+// One row of downsampleDepth (depth_pyramid.cpp) from the two rows of its 2x2 blocks: per block the mean of
+// the pixels that are not <= 0 and within `gate` of the first such pixel (row 0 left, right, row 1 left,
+// right), summed in that order; 0 where none. Does output pixels 0 to the returned x (exclusive) in whole
+// vectors, with the scalar loop's results to the bit; the caller does the rest.
+int downsampleDepthRow(const float* row0, const float* row1, int half_cols, float gate, float* out);
+
 // One row of ModelPyramid::packed from the model's vertices and normals (x y z each, interleaved):
 // three words a pixel, (nx, ny), (nz, x), (y, z) in 16 bits each, the first in the low half; normals
 // times kPackedNormalScale, vertices as (v - centre) * inv_unit, both rounded to nearest; (-32768, 0, 0,

@@ -1,13 +1,15 @@
-// ICP's Highway kernels (fusion_kernels.h): the point-to-plane sums against the packed model and the
-// model's packing. Highway's dynamic dispatch: this file is compiled once per target by foreach_target.h.
+// ICP's Highway kernels (fusion_kernels.h): the point-to-plane sums against the packed model, the
+// model's packing and the frame's (packSurface). Highway's dynamic dispatch: this file is compiled once per target by foreach_target.h.
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "src/core/fusion/icp_kernels.cpp"
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 
 #include <hwy/highway.h>
 
+#include <algorithm>
 #include <cmath>
 
+#include "src/core/common/compress-inl.h"
 #include "src/core/fusion/fusion_kernels.h"
 
 HWY_BEFORE_NAMESPACE();
@@ -147,6 +149,78 @@ int PackModelRow(const float* vertices, const float* normals, int cols, const fl
   return x;
 }
 
+// Pixels x, x + stride, ... of an interleaved x y z row, a vector of each: stride 1 one vector of pixels,
+// stride 2 two, their even lanes kept.
+template <class D>
+HWY_INLINE void LoadSampled(D d, const float* row, int stride, hn::Vec<D>* a, hn::Vec<D>* b, hn::Vec<D>* c) {
+  if (stride == 1) {
+    hn::LoadInterleaved3(d, row, *a, *b, *c);
+    return;
+  }
+#if HWY_TARGET == HWY_SCALAR  // one lane: no pairs (and kPacksInVectors is false)
+  *a = *b = *c = hn::Zero(d);
+#else
+  hn::Vec<D> a0, b0, c0, a1, b1, c1;
+  hn::LoadInterleaved3(d, row, a0, b0, c0);
+  hn::LoadInterleaved3(d, row + 3 * hn::Lanes(d), a1, b1, c1);
+  *a = hn::ConcatEven(d, a1, a0);
+  *b = hn::ConcatEven(d, b1, b0);
+  *c = hn::ConcatEven(d, c1, c0);
+#endif
+}
+
+// Whether a target packs in vectors: the scalar one has no lanes to pair up.
+constexpr bool kPacksInVectors = HWY_TARGET != HWY_SCALAR;
+
+int CountSurfaceRow(const float* normals, int cols, int stride) {
+  const hn::ScalableTag<float> df;
+  const int span = static_cast<int>(hn::Lanes(df)) * stride;
+  int count = 0, x = 0;
+  if (kPacksInVectors && (stride == 1 || stride == 2))
+    for (; x + span <= cols; x += span) {
+      hn::Vec<decltype(df)> nx, ny, nz;
+      LoadSampled(df, normals + 3 * x, stride, &nx, &ny, &nz);
+      count += static_cast<int>(hn::CountTrue(df, hn::Not(hn::IsNaN(nx))));
+    }
+  for (; x < cols; x += stride) count += !std::isnan(normals[3 * x]);
+  return count;
+}
+
+int PackSurfaceRow(const float* vertices, const float* normals, int cols, int stride, int room, float* const out[6]) {
+  const hn::ScalableTag<float> df;
+  const int n = static_cast<int>(hn::Lanes(df)), span = n * stride;
+  int k = 0, x = 0;
+  if (kPacksInVectors && (stride == 1 || stride == 2))
+    for (; x + span <= cols; x += span) {
+      hn::Vec<decltype(df)> v[6];
+      LoadSampled(df, vertices + 3 * x, stride, &v[0], &v[1], &v[2]);
+      LoadSampled(df, normals + 3 * x, stride, &v[3], &v[4], &v[5]);
+      const auto keep = hn::Not(hn::IsNaN(v[3]));
+      const int kept = static_cast<int>(hn::CountTrue(df, keep));
+      if (kept == 0) continue;
+      simd::HWY_NAMESPACE::CompressLanesOf(df, keep, v);
+      if (k + n <= room) {
+        for (int c = 0; c < 6; ++c) hn::StoreU(v[c], df, out[c] + k);
+      } else {  // near the row's end: only the kept lanes
+        HWY_ALIGN float lanes[HWY_MAX_BYTES / sizeof(float)];
+        for (int c = 0; c < 6; ++c) {
+          hn::Store(v[c], df, lanes);
+          std::copy(lanes, lanes + kept, out[c] + k);
+        }
+      }
+      k += kept;
+    }
+  for (; x < cols; x += stride) {
+    if (std::isnan(normals[3 * x])) continue;
+    for (int c = 0; c < 3; ++c) {
+      out[c][k] = vertices[3 * x + c];
+      out[3 + c][k] = normals[3 * x + c];
+    }
+    ++k;
+  }
+  return k;
+}
+
 }  // namespace HWY_NAMESPACE
 }  // namespace fusion_kernels
 }  // namespace stm
@@ -158,6 +232,8 @@ namespace fusion_kernels {
 
 HWY_EXPORT(AccumulateIcpBatch);
 HWY_EXPORT(PackModelRow);
+HWY_EXPORT(CountSurfaceRow);
+HWY_EXPORT(PackSurfaceRow);
 
 int accumulateIcpBatch(const IcpBatch& batch, float* sums, int* overlap) {
   return HWY_DYNAMIC_DISPATCH(AccumulateIcpBatch)(batch, sums, overlap);
@@ -166,6 +242,14 @@ int accumulateIcpBatch(const IcpBatch& batch, float* sums, int* overlap) {
 int packModelRow(const float* vertices, const float* normals, int cols, const float centre[3], float inv_unit,
                  int32_t* words) {
   return HWY_DYNAMIC_DISPATCH(PackModelRow)(vertices, normals, cols, centre, inv_unit, words);
+}
+
+int countSurfaceRow(const float* normals, int cols, int stride) {
+  return HWY_DYNAMIC_DISPATCH(CountSurfaceRow)(normals, cols, stride);
+}
+
+int packSurfaceRow(const float* vertices, const float* normals, int cols, int stride, int room, float* const out[6]) {
+  return HWY_DYNAMIC_DISPATCH(PackSurfaceRow)(vertices, normals, cols, stride, room, out);
 }
 
 }  // namespace fusion_kernels

@@ -1,0 +1,125 @@
+// The depth pyramid's vectorised steps (fusion_kernels: downsampleDepthRow, countSurfaceRow and
+// packSurfaceRow) against the scalar loops they replace, to the bit, on every instruction set this CPU has
+// (each_simd_target.h): missing, negative and NaN depths, blocks across the gate, NaN normals, ICP's strides
+// and one the kernels leave to the scalar loop, rows with a vector tail.
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "each_simd_target.h"
+#include "stereo_terrain_mapping/core/fusion/depth_pyramid.h"
+
+namespace stm {
+namespace {
+
+const float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+uint32_t bits(float f) {
+  uint32_t u;
+  std::memcpy(&u, &f, sizeof u);
+  return u;
+}
+
+// downsampleDepth as it was written before its kernel: per 2x2 block, the mean of the pixels not <= 0 and
+// within the gate of the first of them. *gated: the pixels the gate left out.
+cv::Mat downsampleReference(const cv::Mat& depth, float gate, int* gated) {
+  *gated = 0;
+  cv::Mat half(depth.rows / 2, depth.cols / 2, CV_32FC1);
+  for (int y = 0; y < half.rows; ++y)
+    for (int x = 0; x < half.cols; ++x) {
+      const float block[4] = {depth.at<float>(2 * y, 2 * x), depth.at<float>(2 * y, 2 * x + 1),
+                              depth.at<float>(2 * y + 1, 2 * x), depth.at<float>(2 * y + 1, 2 * x + 1)};
+      float ref = 0.0f, sum = 0.0f;
+      int n = 0;
+      for (float d : block) {
+        if (d <= 0.0f) continue;
+        if (n == 0) ref = d;
+        if (std::fabs(d - ref) > gate) {
+          ++*gated;
+          continue;
+        }
+        sum += d;
+        ++n;
+      }
+      half.at<float>(y, x) = n ? sum / n : 0.0f;
+    }
+  return half;
+}
+
+TEST(PyramidKernels, DownsampleMatchesTheScalarBlockMeanToTheBit) {
+  // 151 columns: 75 blocks a row, whole vectors on every target and a tail. Depths of 1-3 m with steps of
+  // about the gate (0.03 m) inside blocks, missing (0), negative and NaN pixels.
+  const float gate = 0.03f;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> depth(1.0f, 3.0f), step(-0.05f, 0.05f), u(0.0f, 1.0f);
+  cv::Mat in(8, 151, CV_32FC1);
+  for (int y = 0; y < in.rows; ++y)
+    for (int x = 0; x < in.cols; ++x) {
+      const float r = u(rng);
+      // The block's first pixel anywhere in range, the others near it.
+      const float d = (x % 2 || y % 2) ? std::fabs(in.at<float>(y & ~1, x & ~1)) + step(rng) : depth(rng);
+      in.at<float>(y, x) = r < 0.15f ? 0.0f : r < 0.2f ? -d : r < 0.23f ? kNaN : d;
+    }
+  int gated = 0;
+  const cv::Mat expected = downsampleReference(in, gate, &gated);
+  ASSERT_GT(cv::countNonZero(expected > 0.0f), static_cast<int>(expected.total() / 2));
+  ASSERT_GT(gated, 10);  // the gate is exercised
+  test::forEachTarget([&] {
+    cv::Mat out;
+    downsampleDepth(in, gate / 3.0, &out);
+    ASSERT_EQ(out.size(), expected.size());
+    for (int y = 0; y < out.rows; ++y)
+      for (int x = 0; x < out.cols; ++x)
+        ASSERT_EQ(bits(out.at<float>(y, x)), bits(expected.at<float>(y, x))) << "block " << x << ", " << y;
+  });
+}
+
+TEST(PyramidKernels, PackedSurfaceHoldsEverySampledPixelWithANormalInOrder) {
+  // 75 columns, 9 rows; a third of the normals missing. Strides 1 and 2 run the kernels' vectors, 3 their
+  // scalar loop. Every plane must hold, in row-major order, exactly the sampled pixels with a normal, and
+  // nx must be NaN a whole vector past the count.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> value(-2.0f, 2.0f), u(0.0f, 1.0f);
+  SurfaceLevel level;
+  level.vertices.create(9, 75, CV_32FC3);
+  level.normals.create(9, 75, CV_32FC3);
+  for (int y = 0; y < 9; ++y)
+    for (int x = 0; x < 75; ++x) {
+      level.vertices.at<cv::Vec3f>(y, x) = cv::Vec3f(value(rng), value(rng), value(rng));
+      level.normals.at<cv::Vec3f>(y, x) =
+          u(rng) < 0.33f ? cv::Vec3f(kNaN, kNaN, kNaN) : cv::Vec3f(value(rng), value(rng), value(rng));
+    }
+  for (int x = 0; x < 75; ++x) level.normals.at<cv::Vec3f>(4, x) = cv::Vec3f(kNaN, kNaN, kNaN);  // an empty row
+  for (int stride : {1, 2, 3}) {
+    SCOPED_TRACE(stride);
+    std::vector<cv::Vec3f> v_expected, n_expected;
+    for (int y = 0; y < 9; y += stride)
+      for (int x = 0; x < 75; x += stride)
+        if (!std::isnan(level.normals.at<cv::Vec3f>(y, x)[0])) {
+          v_expected.push_back(level.vertices.at<cv::Vec3f>(y, x));
+          n_expected.push_back(level.normals.at<cv::Vec3f>(y, x));
+        }
+    ASSERT_GT(v_expected.size(), 9u);
+    test::forEachTarget([&] {
+      PackedSurface packed;
+      packSurface(level, stride, &packed);
+      ASSERT_EQ(packed.count, static_cast<int>(v_expected.size()));
+      ASSERT_EQ(packed.stride, stride);
+      for (int i = 0; i < packed.count; ++i)
+        for (int c = 0; c < 3; ++c) {
+          ASSERT_EQ(bits(packed.plane(c)[i]), bits(v_expected[i][c])) << "point " << i << ", axis " << c;
+          ASSERT_EQ(bits(packed.plane(3 + c)[i]), bits(n_expected[i][c])) << "point " << i << ", axis " << c;
+        }
+      ASSERT_GE(packed.padded, packed.count + 16);
+      for (int i = packed.count; i < packed.count + 16; ++i) EXPECT_TRUE(std::isnan(packed.plane(3)[i])) << i;
+    });
+  }
+}
+
+}  // namespace
+}  // namespace stm
