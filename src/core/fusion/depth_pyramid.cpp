@@ -61,11 +61,17 @@ void sanitizeDepth(const cv::Mat& depth_m, double min_depth_m, double max_depth_
   CV_Assert(depth_m.type() == CV_32FC1);
   clean_m->create(depth_m.size(), CV_32FC1);
   const float lo = static_cast<float>(min_depth_m), hi = static_cast<float>(max_depth_m);
-  parallelRows(depth_m.rows, [&](int y) {
-    const float* in = depth_m.ptr<float>(y);
-    float* out = clean_m->ptr<float>(y);
-    // NaN fails both comparisons, so it lands on 0 too.
-    for (int x = 0; x < depth_m.cols; ++x) out[x] = (in[x] >= lo && in[x] <= hi) ? in[x] : 0.0f;
+  const int cols = depth_m.cols;
+  parallelRows(depth_m.rows, [&, cols, lo, hi](int y) {
+    const float* __restrict in = depth_m.ptr<float>(y);
+    float* __restrict out = clean_m->ptr<float>(y);
+    // NaN fails both comparisons, so it lands on 0 too. Written for the compiler's vectoriser: with the
+    // bounds and the row length read through the lambda's references, and the rows possibly overlapping,
+    // it was a branch a pixel (2 % of stm_fusion_benchmark's samples).
+    for (int x = 0; x < cols; ++x) {
+      const float d = in[x];
+      out[x] = (d >= lo) & (d <= hi) ? d : 0.0f;
+    }
   });
 }
 
