@@ -248,8 +248,9 @@ TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {
   EXPECT_LT(plane_std, 0.008);
   EXPECT_LT(floor_std, 0.0105);
   EXPECT_EQ(tracked, static_cast<int>(seq.stamps_ns.size())) << first_failure;
-  // The goal is 3 mm and 0.2 deg. Measured: 5.5 mm and 0.15 deg over the 95 frames (5.3 mm before
-  // the model was packed in 16 bits for ICP; 5.1-5.5 mm over the unit sizes tried), with each measurement
+  // The goal is 3 mm and 0.2 deg. Measured: 5.4 mm and 0.15 deg over the 95 frames (5.5 mm before
+  // ICP ended its limit cycles, 5.3 mm before the model was packed in 16 bits for ICP; 5.1-5.5 mm over the
+  // unit sizes tried), with each measurement
   // updating the volume up to 3 of its noise sigmas behind it (integration_noise_sigmas; one
   // 3 cm truncation: 8.9 mm and 0.23 deg; unweighted ICP: 10.3 mm; before the model-overlap test: 4 of 95
   // frames tracked).
