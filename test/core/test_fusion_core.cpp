@@ -529,16 +529,22 @@ TEST(KinfuLargeScale, SevenScenesRedkitchenAteWithinTwoCentimetres) {
   config.depth_noise_k = kStructuredLightDepthNoise;  // Kinect depth
   KinfuLargeScale kinfu(config, seq.camera());
   std::vector<StampedPose> estimate;
-  int untracked = 0;
+  int untracked = 0, capped = 0;
   for (int i = 0; i < seq.size(); ++i) {
     const FusionFrameResult r = kinfu.processFrame(seq.depth(i));
     untracked += !r.tracked;
+    for (int level = 0; level < kPyramidLevels; ++level)
+      capped += r.icp.level_iterations[level] >= config.icp_iterations[level];
     estimate.push_back({seq.stamp(i), r.T_world_camera});
   }
   const double ate = trajectoryRmseFirstAligned(estimate, seq.truth());
-  std::printf("7-Scenes redkitchen 0-99: ATE %.2f mm, %d frames not tracked\n", 1000.0 * ate, untracked);
+  std::printf("7-Scenes redkitchen 0-99: ATE %.2f mm, %d frames not tracked, %d levels at their iteration cap\n",
+              1000.0 * ate, untracked, capped);
   EXPECT_EQ(untracked, 0);
   EXPECT_LT(ate, 0.02);
+  // ICP's levels converge or find their limit cycle (projective_icp.cpp): hopping between two pair sets,
+  // the coarsest level used to run out its 20 iterations in 4 of these frames (7 with AVX2's sums).
+  EXPECT_EQ(capped, 0);
 }
 
 TEST(FusionConfig, RepairNamesTheDampingKeysAndRestoresTheirDefaults) {
