@@ -177,7 +177,7 @@ TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {
   config.depth_noise_k = 0.25 / (cam.fx * pair.baseline_m);
   KinfuLargeScale kinfu(config, cam);
   cv::Mat left_rect, right_rect, disparity, depth;
-  int tracked = 0;
+  int tracked = 0, capped = 0;
   std::string first_failure;
   double max_t = 0.0, max_r = 0.0;
   for (size_t k = 0; k < seq.stamps_ns.size(); ++k) {
@@ -191,6 +191,8 @@ TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {
     prior.stamp_s = seq.stamps_ns[k] * 1e-9;
     const FusionFrameResult r = kinfu.processFrame(depth, prior);
     tracked += r.tracked;
+    for (int level = 0; level < kPyramidLevels; ++level)
+      capped += r.icp.level_iterations[level] >= config.icp_iterations[level];
     if (!r.tracked && first_failure.empty()) first_failure = "frame " + std::to_string(k) + ": " + r.failure;
     max_t = std::max(max_t, kinfu.pose().translation().norm());
     max_r = std::max(max_r, Eigen::AngleAxisd(kinfu.pose().linear()).angle() * 180.0 / M_PI);
@@ -248,6 +250,10 @@ TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {
   EXPECT_LT(plane_std, 0.008);
   EXPECT_LT(floor_std, 0.0105);
   EXPECT_EQ(tracked, static_cast<int>(seq.stamps_ns.size())) << first_failure;
+  // No ICP level runs out its iterations: on this stereo depth the middle level once hopped 0.4 mm to and
+  // fro until its 10 ran out, a limit cycle LimitCycleWatch (icp_limit_cycle.h) now ends (2 frames of 95
+  // before).
+  EXPECT_EQ(capped, 0);
   // The goal is 3 mm and 0.2 deg. Measured: 5.4 mm and 0.15 deg over the 95 frames (5.5 mm before
   // ICP ended its limit cycles, 5.3 mm before the model was packed in 16 bits for ICP; 5.1-5.5 mm over the
   // unit sizes tried), with each measurement

@@ -542,7 +542,7 @@ TEST(KinfuLargeScale, SevenScenesRedkitchenAteWithinTwoCentimetres) {
               1000.0 * ate, untracked, capped);
   EXPECT_EQ(untracked, 0);
   EXPECT_LT(ate, 0.02);
-  // ICP's levels converge or find their limit cycle (projective_icp.cpp): hopping between two pair sets,
+  // ICP's levels converge or end their limit cycle (icp_limit_cycle.h): hopping between two pair sets,
   // the coarsest level used to run out its 20 iterations in 4 of these frames (7 with AVX2's sums).
   EXPECT_EQ(capped, 0);
 }

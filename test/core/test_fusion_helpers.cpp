@@ -1,5 +1,5 @@
-// Small pieces the mapping nodelet relies on: the gyro's rotation between two frames, and the guard that
-// keeps service-written files inside the output folder.
+// Small pieces the mapping nodelet relies on: the gyro's rotation between two frames, ICP's limit-cycle
+// guard, and the guard that keeps service-written files inside the output folder.
 #include <cmath>
 #include <filesystem>
 #include <string>
@@ -8,9 +8,63 @@
 
 #include "stereo_terrain_mapping/core/common/output_path.h"
 #include "stereo_terrain_mapping/core/fusion/gyro_integrator.h"
+#include "stereo_terrain_mapping/core/fusion/icp_limit_cycle.h"
 
 namespace stm {
 namespace {
+
+LimitCycleWatch::Step step(double a, double b, double c, double d, double e, double f) {
+  LimitCycleWatch::Step s;
+  s << a, b, c, d, e, f;
+  return s;
+}
+
+TEST(LimitCycleWatch, TwoPosesVisitedInTurnEndAtTheirMidpoint) {
+  // 0.4 mm to and fro, far above the 2e-5 threshold (EuRoC's middle level): the first return is the mark.
+  LimitCycleWatch watch(2e-5);
+  LimitCycleWatch::Step x = step(1e-3, 0, 0, 2e-3, 0, 0);
+  EXPECT_FALSE(watch.settle(&x));
+  EXPECT_EQ(x, step(1e-3, 0, 0, 2e-3, 0, 0));  // untouched
+  const LimitCycleWatch::Step there = step(1.9e-4, -5e-5, 0, 4.1e-4, 3e-5, -2e-5);
+  x = there;
+  EXPECT_FALSE(watch.settle(&x));
+  x = -there + step(0, 0, 1e-5, 0, 0, 2e-5);  // back, to within a few percent
+  EXPECT_TRUE(watch.settle(&x));
+  EXPECT_LT((x - 0.5 * (-there + step(0, 0, 1e-5, 0, 0, 2e-5))).norm(), 1e-15);
+}
+
+TEST(LimitCycleWatch, ThreePosesVisitedInTurnEndAtTheirCentroid) {
+  // Steps of 3 mm, beyond the small steps' test (a smaller 3-cycle turns back by 120 deg each step, and the
+  // second step already ends it as a 2-cycle).
+  LimitCycleWatch watch(4e-5);
+  const LimitCycleWatch::Step a = step(3e-3, 0, 0, 0, 2e-3, 0), b = step(-1.5e-3, 2.6e-3, 0, 0, -1e-3, 1.7e-3);
+  LimitCycleWatch::Step x = a;
+  EXPECT_FALSE(watch.settle(&x));
+  x = b;
+  EXPECT_FALSE(watch.settle(&x));
+  x = -a - b;  // back to where a started: P0 -> P1 -> P2 -> P0
+  EXPECT_TRUE(watch.settle(&x));
+  // From P2 = P0 + a + b the centroid (3 P0 + 2a + b) / 3 is (-a - 2b) / 3 away.
+  EXPECT_LT((x - (-a - 2.0 * b) / 3.0).norm(), 1e-15);
+}
+
+TEST(LimitCycleWatch, ConvergenceAndACorrectedOvershootAreNoCycle) {
+  // Steps shrinking in one direction, an overshoot corrected back by half, then a sideways step: none of
+  // them returns to an earlier pose.
+  LimitCycleWatch watch(3e-5);
+  for (const LimitCycleWatch::Step& s : {step(0, 0, 0, 5e-3, 0, 0), step(0, 0, 0, 1e-3, 1e-4, 0),
+                                         step(0, 0, 0, -5e-4, 0, 0), step(0, 0, 0, 0, 5e-5, 0)}) {
+    LimitCycleWatch::Step x = s;
+    EXPECT_FALSE(watch.settle(&x)) << s.transpose();
+    EXPECT_EQ(x, s);
+  }
+  LimitCycleWatch small(3e-5);  // small steps turning back count (pair sets a little different each time)
+  LimitCycleWatch::Step x = step(1e-4, 0, 0, 1e-4, 0, 0);
+  EXPECT_FALSE(small.settle(&x));
+  x = step(-5e-5, 2e-5, 0, -4e-5, 0, 1e-5);
+  EXPECT_TRUE(small.settle(&x));
+  EXPECT_EQ(x, 0.5 * step(-5e-5, 2e-5, 0, -4e-5, 0, 1e-5));
+}
 
 TEST(GyroIntegrator, ConstantRateGivesTheRotationBetweenTwoInstantsWithinAMicroradian) {
   GyroIntegrator gyro;

@@ -1,5 +1,6 @@
 // ICP's Highway kernels (fusion_kernels.h): the point-to-plane sums against the packed model, the
-// model's packing and the frame's (packSurface). Highway's dynamic dispatch: this file is compiled once per target by foreach_target.h.
+// model's packing and the frame's (packSurface). Highway's dynamic dispatch: this file is compiled once
+// per target by foreach_target.h.
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "src/core/fusion/icp_kernels.cpp"
 #include <hwy/foreach_target.h>  // IWYU pragma: keep

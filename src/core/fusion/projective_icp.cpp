@@ -5,6 +5,7 @@
 #include "stereo_terrain_mapping/core/fusion/projective_icp.h"
 
 #include "src/core/fusion/fusion_kernels.h"
+#include "stereo_terrain_mapping/core/fusion/icp_limit_cycle.h"
 
 #include <algorithm>
 #include <cmath>
@@ -259,7 +260,7 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
     double damping = level == kPyramidLevels - 1 ? config_.icp_coarse_damping : 0.0;
     const double converged =
         level == 0 ? config_.icp_fine_convergence : config_.icp_convergence * static_cast<double>(1 << level);
-    Eigen::Matrix<double, 6, 1> last_x = Eigen::Matrix<double, 6, 1>::Zero();
+    LimitCycleWatch cycles(converged);
     for (int it = 0; it < config_.icp_iterations[level]; ++it, damping *= config_.icp_coarse_damping_decay) {
       const Accumulator acc = accumulate(*packed[level], model, level, T.cast<float>(), T_mw, dist_gate, cos_gate,
                                          config_.icp_noise_floor_m, config_.depth_noise_k);
@@ -297,18 +298,7 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
         result.condition = eig.eigenvalues()[0] / max_ev;
         result.degenerate_directions = degenerate;
       }
-      // A limit cycle: projective association switches a few pairs between two (or three) sets, each
-      // set's solution moving the pose back towards the other's, and the steps repeat without shrinking
-      // (on 7-Scenes the coarsest level hopped 0.13 mrad / 0.17 mm to and fro until its 20 iterations ran
-      // out, in 1 of 3 frames with AVX2's sums, where AVX-512's rounding happened to escape). A small
-      // step that turns back on the last one (cosine below -0.3) is such a hop: half of it takes the pose
-      // into the cycle's middle, and the level ends there. Only steps within kCycleSteps convergence
-      // thresholds count, so that a large first step's overshoot, corrected back, is not mistaken for one.
-      constexpr double kCycleSteps = 10.0;
-      const bool cycle = it > 0 && std::max(x.head<3>().norm(), x.tail<3>().norm()) < kCycleSteps * converged &&
-                         x.dot(last_x) < -0.3 * x.norm() * last_x.norm();
-      if (cycle) x *= 0.5;
-      last_x = x;
+      const bool cycle = cycles.settle(&x);
       const Eigen::Vector3d w = x.head<3>();
       const double angle = w.norm();
       Eigen::Isometry3d inc = Eigen::Isometry3d::Identity();
