@@ -1,5 +1,5 @@
-// The depth pyramid's vectorised steps (fusion_kernels: downsampleDepthRow, countSurfaceRow and
-// packSurfaceRow) against the scalar loops they replace, to the bit, on every instruction set this CPU has
+// The depth pyramid's vectorised steps (fusion_kernels: downsampleDepthRow, downsampleVertexRow,
+// countSurfaceRow and packSurfaceRow) against the scalar loops they replace, to the bit, on every instruction set this CPU has
 // (each_simd_target.h): missing, negative and NaN depths, blocks across the gate, NaN normals, ICP's strides
 // and one the kernels leave to the scalar loop, rows with a vector tail.
 #include <cmath>
@@ -76,6 +76,42 @@ TEST(PyramidKernels, DownsampleMatchesTheScalarBlockMeanToTheBit) {
     for (int y = 0; y < out.rows; ++y)
       for (int x = 0; x < out.cols; ++x)
         ASSERT_EQ(bits(out.at<float>(y, x)), bits(expected.at<float>(y, x))) << "block " << x << ", " << y;
+  });
+}
+
+TEST(PyramidKernels, VertexDownsampleMatchesTheScalarBlockMeanToTheBit) {
+  // downsampleVertexMap (the model pyramid's coarse levels, vertices and normals alike): per 2x2 block the
+  // mean of the vertices with an x, NaN where none. 151 columns (a tail on every target), a quarter missing.
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> value(-3.0f, 3.0f), u(0.0f, 1.0f);
+  cv::Mat in(6, 151, CV_32FC3);
+  for (int y = 0; y < in.rows; ++y)
+    for (int x = 0; x < in.cols; ++x)
+      in.at<cv::Vec3f>(y, x) = u(rng) < 0.25f ? cv::Vec3f(kNaN, kNaN, kNaN) : cv::Vec3f(value(rng), value(rng), value(rng));
+  for (int x = 0; x < 4; ++x)  // a block with none
+    in.at<cv::Vec3f>(x / 2, 20 + x % 2) = cv::Vec3f(kNaN, kNaN, kNaN);
+  cv::Mat expected(in.rows / 2, in.cols / 2, CV_32FC3);
+  for (int y = 0; y < expected.rows; ++y)
+    for (int x = 0; x < expected.cols; ++x) {
+      cv::Vec3f sum(0, 0, 0);
+      int n = 0;
+      for (int k = 0; k < 4; ++k) {
+        const cv::Vec3f& v = in.at<cv::Vec3f>(2 * y + k / 2, 2 * x + k % 2);
+        if (std::isnan(v[0])) continue;
+        sum += v;
+        ++n;
+      }
+      expected.at<cv::Vec3f>(y, x) = n ? sum * (1.0f / n) : cv::Vec3f(kNaN, kNaN, kNaN);
+    }
+  ASSERT_TRUE(std::isnan(expected.at<cv::Vec3f>(0, 10)[0]));
+  test::forEachTarget([&] {
+    cv::Mat out;
+    downsampleVertexMap(in, &out);
+    ASSERT_EQ(out.size(), expected.size());
+    for (int y = 0; y < out.rows; ++y)
+      for (int x = 0; x < out.cols; ++x)
+        for (int c = 0; c < 3; ++c)
+          ASSERT_EQ(bits(out.at<cv::Vec3f>(y, x)[c]), bits(expected.at<cv::Vec3f>(y, x)[c])) << x << ", " << y;
   });
 }
 

@@ -175,7 +175,8 @@ void downsampleVertexMap(const cv::Mat& vertices, cv::Mat* half) {
     const cv::Vec3f* r0 = vertices.ptr<cv::Vec3f>(2 * y);
     const cv::Vec3f* r1 = vertices.ptr<cv::Vec3f>(2 * y + 1);
     cv::Vec3f* out = half->ptr<cv::Vec3f>(y);
-    for (int x = 0; x < half->cols; ++x) {
+    for (int x = fusion_kernels::downsampleVertexRow(r0[0].val, r1[0].val, half->cols, out[0].val); x < half->cols;
+         ++x) {
       const cv::Vec3f* block[4] = {&r0[2 * x], &r0[2 * x + 1], &r1[2 * x], &r1[2 * x + 1]};
       cv::Vec3f sum(0, 0, 0);
       int n = 0;
@@ -245,10 +246,7 @@ void DepthPyramid::build(const cv::Mat& depth_m, const PinholeCamera& camera, co
   std::vector<int> valid_in(n0.rows, 0);
   parallelRows(n0.rows, [&](int y) {
     if (y % row_step != 0) return;
-    const cv::Vec3f* n = n0.ptr<cv::Vec3f>(y);
-    int count = 0;
-    for (int x = 0; x < n0.cols; ++x) count += isValidVertex(n[x]);
-    valid_in[y] = count * row_step;
+    valid_in[y] = fusion_kernels::countSurfaceRow(n0.ptr<float>(y), n0.cols, 1) * row_step;
   });
   for (int c : valid_in) valid_count_ += c;
   for (int i = 0; i < kPyramidLevels; ++i) packSurface(levels_[i], strides[i], &packed_[i]);

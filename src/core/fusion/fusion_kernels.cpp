@@ -493,6 +493,46 @@ int DownsampleDepthRow(const float* row0, const float* row1, int half_cols, floa
   return x;
 }
 
+int DownsampleVertexRow(const float* row0, const float* row1, int half_cols, float* out) {
+#if HWY_TARGET == HWY_SCALAR  // one lane: no pixel pairs to split
+  (void)row0;
+  (void)row1;
+  (void)half_cols;
+  (void)out;
+  return 0;
+#else
+  const hn::ScalableTag<float> df;
+  using V = hn::Vec<decltype(df)>;
+  const int n = static_cast<int>(hn::Lanes(df));
+  const auto zero = hn::Zero(df), one = hn::Set(df, 1.0f), nan = hn::Set(df, std::numeric_limits<float>::quiet_NaN());
+  int x = 0;
+  for (; x + n <= half_cols; x += n) {
+    // The block's four vertices in the scalar loop's order: row 0 left, right, row 1 left, right.
+    V p[4][3];
+    for (int r = 0; r < 2; ++r) {
+      const float* row = (r == 0 ? row0 : row1) + 6 * x;
+      V a0, b0, c0, a1, b1, c1;
+      hn::LoadInterleaved3(df, row, a0, b0, c0);
+      hn::LoadInterleaved3(df, row + 3 * n, a1, b1, c1);
+      p[2 * r][0] = hn::ConcatEven(df, a1, a0), p[2 * r][1] = hn::ConcatEven(df, b1, b0), p[2 * r][2] = hn::ConcatEven(df, c1, c0);
+      p[2 * r + 1][0] = hn::ConcatOdd(df, a1, a0), p[2 * r + 1][1] = hn::ConcatOdd(df, b1, b0),
+      p[2 * r + 1][2] = hn::ConcatOdd(df, c1, c0);
+    }
+    V sum[3] = {zero, zero, zero}, count = zero;
+    for (int k = 0; k < 4; ++k) {
+      const auto valid = hn::Not(hn::IsNaN(p[k][0]));
+      for (int c = 0; c < 3; ++c) sum[c] = hn::Add(sum[c], hn::IfThenElseZero(valid, p[k][c]));  // + 0: no bit changes
+      count = hn::Add(count, hn::IfThenElseZero(valid, one));
+    }
+    const auto any = hn::Gt(count, zero);
+    const V scale = hn::Div(one, hn::IfThenElse(any, count, one));
+    hn::StoreInterleaved3(hn::IfThenElse(any, hn::Mul(sum[0], scale), nan), hn::IfThenElse(any, hn::Mul(sum[1], scale), nan),
+                          hn::IfThenElse(any, hn::Mul(sum[2], scale), nan), df, out + 3 * x);
+  }
+  return x;
+#endif
+}
+
 }  // namespace HWY_NAMESPACE
 }  // namespace fusion_kernels
 }  // namespace stm
@@ -508,6 +548,7 @@ HWY_EXPORT(MarchRow);
 HWY_EXPORT(NormalRow);
 HWY_EXPORT(VertexRow);
 HWY_EXPORT(DownsampleDepthRow);
+HWY_EXPORT(DownsampleVertexRow);
 
 int marchRow(const RayMarch& m, const RayRow& row, const float* hint, int width, float* t, float* xyz) {
   return HWY_DYNAMIC_DISPATCH(MarchRow)(m, row, hint, width, t, xyz);
@@ -533,6 +574,10 @@ int vertexRow(const float* depth, int cols, float ifx, float cx, float ry, float
 
 int downsampleDepthRow(const float* row0, const float* row1, int half_cols, float gate, float* out) {
   return HWY_DYNAMIC_DISPATCH(DownsampleDepthRow)(row0, row1, half_cols, gate, out);
+}
+
+int downsampleVertexRow(const float* row0, const float* row1, int half_cols, float* out) {
+  return HWY_DYNAMIC_DISPATCH(DownsampleVertexRow)(row0, row1, half_cols, out);
 }
 
 }  // namespace fusion_kernels

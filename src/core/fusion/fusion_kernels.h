@@ -136,6 +136,12 @@ int packSurfaceRow(const float* vertices, const float* normals, int cols, int st
 // vectors, with the scalar loop's results to the bit; the caller does the rest.
 int downsampleDepthRow(const float* row0, const float* row1, int half_cols, float gate, float* out);
 
+// One row of downsampleVertexMap (depth_pyramid.cpp) from the two rows of its 2x2 blocks (x y z
+// interleaved): per block the mean of the vertices whose x is not NaN, summed in the block's order and
+// scaled by 1 / count; NaN where none. Does output pixels 0 to the returned x (exclusive) in whole vectors,
+// with the scalar loop's results to the bit; the caller does the rest.
+int downsampleVertexRow(const float* row0, const float* row1, int half_cols, float* out);
+
 // One row of ModelPyramid::packed from the model's vertices and normals (x y z each, interleaved):
 // three words a pixel, (nx, ny), (nz, x), (y, z) in 16 bits each, the first in the low half; normals
 // times kPackedNormalScale, vertices as (v - centre) * inv_unit, both rounded to nearest; (-32768, 0, 0,
