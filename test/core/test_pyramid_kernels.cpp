@@ -1,7 +1,8 @@
 // The depth pyramid's vectorised steps (fusion_kernels: downsampleDepthRow, downsampleVertexRow,
-// countSurfaceRow and packSurfaceRow) against the scalar loops they replace, to the bit, on every instruction set this CPU has
-// (each_simd_target.h): missing, negative and NaN depths, blocks across the gate, NaN normals, ICP's strides
-// and one the kernels leave to the scalar loop, rows with a vector tail.
+// countSurfaceRow and packSurfaceRow) against the scalar loops they replace, to the bit (NaN as NaN,
+// whatever its sign), on every instruction set this CPU has (each_simd_target.h): missing, negative and NaN
+// depths, blocks across the gate, NaN normals, ICP's strides and one the kernels leave to the scalar loop,
+// rows with a vector tail.
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -23,6 +24,15 @@ uint32_t bits(float f) {
   uint32_t u;
   std::memcpy(&u, &f, sizeof u);
   return u;
+}
+
+// The same float to the bit, or NaN both: which of two NaNs a sum passes on (its sign and payload) is the
+// compiler's choice of operand order (a NaN and a negated NaN met in a block under the ASan build's -O2).
+::testing::AssertionResult sameFloat(float actual, float expected) {
+  if ((std::isnan(actual) && std::isnan(expected)) || bits(actual) == bits(expected))
+    return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << actual << " (bits " << bits(actual) << ") against " << expected << " (bits "
+                                       << bits(expected) << ")";
 }
 
 // downsampleDepth as it was written before its kernel: per 2x2 block, the mean of the pixels not <= 0 and
@@ -75,7 +85,7 @@ TEST(PyramidKernels, DownsampleMatchesTheScalarBlockMeanToTheBit) {
     ASSERT_EQ(out.size(), expected.size());
     for (int y = 0; y < out.rows; ++y)
       for (int x = 0; x < out.cols; ++x)
-        ASSERT_EQ(bits(out.at<float>(y, x)), bits(expected.at<float>(y, x))) << "block " << x << ", " << y;
+        ASSERT_TRUE(sameFloat(out.at<float>(y, x), expected.at<float>(y, x))) << "block " << x << ", " << y;
   });
 }
 
@@ -111,7 +121,7 @@ TEST(PyramidKernels, VertexDownsampleMatchesTheScalarBlockMeanToTheBit) {
     for (int y = 0; y < out.rows; ++y)
       for (int x = 0; x < out.cols; ++x)
         for (int c = 0; c < 3; ++c)
-          ASSERT_EQ(bits(out.at<cv::Vec3f>(y, x)[c]), bits(expected.at<cv::Vec3f>(y, x)[c])) << x << ", " << y;
+          ASSERT_TRUE(sameFloat(out.at<cv::Vec3f>(y, x)[c], expected.at<cv::Vec3f>(y, x)[c])) << x << ", " << y;
   });
 }
 
