@@ -63,11 +63,12 @@ void sanitizeDepth(const cv::Mat& depth_m, double min_depth_m, double max_depth_
   const float lo = static_cast<float>(min_depth_m), hi = static_cast<float>(max_depth_m);
   const int cols = depth_m.cols;
   parallelRows(depth_m.rows, [&, cols, lo, hi](int y) {
-    const float* __restrict in = depth_m.ptr<float>(y);
-    float* __restrict out = clean_m->ptr<float>(y);
+    const float* in = depth_m.ptr<float>(y);
+    float* out = clean_m->ptr<float>(y);
     // NaN fails both comparisons, so it lands on 0 too. Written for the compiler's vectoriser: with the
-    // bounds and the row length read through the lambda's references, and the rows possibly overlapping,
-    // it was a branch a pixel (2 % of stm_fusion_benchmark's samples).
+    // bounds and the row length read through the lambda's references (which a store might change), it was
+    // a branch a pixel (2 % of stm_fusion_benchmark's samples). In place is fine: each pixel is read, then
+    // written.
     for (int x = 0; x < cols; ++x) {
       const float d = in[x];
       out[x] = (d >= lo) & (d <= hi) ? d : 0.0f;
