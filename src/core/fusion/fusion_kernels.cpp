@@ -29,7 +29,10 @@ void UpdateBrick(const BrickUpdate& p, const float* wx, const float* wy, const f
   // A z slice of the brick (8 rows of 8 voxels, contiguous) a few whole vectors at a time: 16 voxels (two
   // rows) with AVX-512, 8 with AVX2, 4 with SSE4. The voxels' x and y are read from two tiles of the slice,
   // the same for every slice. (One row a vector left half of AVX-512's lanes idle: integration on a
-  // 2-core Xeon VM took 5.0 ms a 7-Scenes frame that way.)
+  // 2-core Xeon VM took 5.0 ms a 7-Scenes frame that way.) What bounds it (perf, 2-core EPYC VM, Zen 5):
+  // a third of its samples wait on the depth gather, its own latency rather than cache misses (a gather
+  // from a 4096-pixel window was no faster); approximate reciprocals with a Newton step for the two
+  // divisions and the square root were no faster either, nor was dropping the early-out after the gather.
   const DFSlice df;
   const hn::RebindToSigned<DFSlice> di;
   const hn::Rebind<uint8_t, DFSlice> d8;

@@ -110,7 +110,10 @@ void SgmMatcher::runBand(Band& band, const cv::Mat& left, cv::Mat& disparity) {
       down({7, true, Volume::kStore16});
       up({7, false, Volume::kAdd16});
       return;
-    case 4:  // upwards storing the path from below, then downwards with the others
+    case 4:
+      // Upwards storing the path from below, then downwards with the others. Per row this costs as much
+      // on a 96-row crop of KITTI (a 15 MB volume) as on the whole pair (60 MB): the volume's traffic is
+      // not what makes 4 paths 1.7x 3 paths, the first pass's cost rows and path step are.
       up({1, false, Volume::kStore8});
       down({1, true, Volume::kAdd8});
       return;
