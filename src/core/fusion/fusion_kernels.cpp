@@ -9,6 +9,7 @@
 
 #include "src/core/common/compress-inl.h"
 #include "src/core/fusion/fusion_kernels.h"
+#include "src/core/fusion/pixel_pairs-inl.h"
 
 HWY_BEFORE_NAMESPACE();
 namespace stm {
@@ -512,15 +513,8 @@ int DownsampleVertexRow(const float* row0, const float* row1, int half_cols, flo
   for (; x + n <= half_cols; x += n) {
     // The block's four vertices in the scalar loop's order: row 0 left, right, row 1 left, right.
     V p[4][3];
-    for (int r = 0; r < 2; ++r) {
-      const float* row = (r == 0 ? row0 : row1) + 6 * x;
-      V a0, b0, c0, a1, b1, c1;
-      hn::LoadInterleaved3(df, row, a0, b0, c0);
-      hn::LoadInterleaved3(df, row + 3 * n, a1, b1, c1);
-      p[2 * r][0] = hn::ConcatEven(df, a1, a0), p[2 * r][1] = hn::ConcatEven(df, b1, b0), p[2 * r][2] = hn::ConcatEven(df, c1, c0);
-      p[2 * r + 1][0] = hn::ConcatOdd(df, a1, a0), p[2 * r + 1][1] = hn::ConcatOdd(df, b1, b0),
-      p[2 * r + 1][2] = hn::ConcatOdd(df, c1, c0);
-    }
+    LoadPixelPairs(df, row0 + 6 * x, p[0], p[1]);
+    LoadPixelPairs(df, row1 + 6 * x, p[2], p[3]);
     V sum[3] = {zero, zero, zero}, count = zero;
     for (int k = 0; k < 4; ++k) {
       const auto valid = hn::Not(hn::IsNaN(p[k][0]));

@@ -12,6 +12,7 @@
 
 #include "src/core/common/compress-inl.h"
 #include "src/core/fusion/fusion_kernels.h"
+#include "src/core/fusion/pixel_pairs-inl.h"
 
 HWY_BEFORE_NAMESPACE();
 namespace stm {
@@ -161,12 +162,11 @@ HWY_INLINE void LoadSampled(D d, const float* row, int stride, hn::Vec<D>* a, hn
 #if HWY_TARGET == HWY_SCALAR  // one lane: no pairs (and kPacksInVectors is false)
   *a = *b = *c = hn::Zero(d);
 #else
-  hn::Vec<D> a0, b0, c0, a1, b1, c1;
-  hn::LoadInterleaved3(d, row, a0, b0, c0);
-  hn::LoadInterleaved3(d, row + 3 * hn::Lanes(d), a1, b1, c1);
-  *a = hn::ConcatEven(d, a1, a0);
-  *b = hn::ConcatEven(d, b1, b0);
-  *c = hn::ConcatEven(d, c1, c0);
+  hn::Vec<D> even[3], odd[3];
+  LoadPixelPairs(d, row, even, odd);
+  *a = even[0];
+  *b = even[1];
+  *c = even[2];
 #endif
 }
 
