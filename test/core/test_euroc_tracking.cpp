@@ -256,10 +256,9 @@ TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {
   EXPECT_EQ(capped, 0);
   // The goal is 3 mm and 0.2 deg. Measured: 5.4 mm and 0.15 deg over the 95 frames (5.5 mm before
   // ICP ended its limit cycles, 5.3 mm before the model was packed in 16 bits for ICP; 5.1-5.5 mm over the
-  // unit sizes tried), with each measurement
-  // updating the volume up to 3 of its noise sigmas behind it (integration_noise_sigmas; one
-  // 3 cm truncation: 8.9 mm and 0.23 deg; unweighted ICP: 10.3 mm; before the model-overlap test: 4 of 95
-  // frames tracked).
+  // unit sizes tried), with each measurement updating the volume up to 3 of its noise sigmas behind it
+  // (integration_noise_sigmas; one 3 cm truncation: 8.9 mm and 0.23 deg; unweighted ICP: 10.3 mm; before
+  // the model-overlap test: 4 of 95 frames tracked).
   // Where the 5.3 mm comes from (traced frame by frame). The early peaks (frame 15: 4 mm along the optical
   // axis, back the next frame) follow the pair's disparity, which moved by up to 0.06 px from frame to frame
   // (the median over 260k pixels; its depth change grew as z^2, so no motion), correlated -0.89 with the
