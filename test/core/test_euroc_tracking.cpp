@@ -160,6 +160,84 @@ TEST(KalibrDataset, ReadsTheSamePairAsTheEurocFolder) {
   EXPECT_NE(error("cam0: [1, 2").find("bad.yaml"), std::string::npos);
 }
 
+// EuRoC's ground truth (state_groundtruth_estimate0/data.csv, which shared/data's stretch leaves out), written
+// for a known motion of the tracked sensor: a turn about the world's z at 0.5 rad/s while moving along x at
+// 0.2 m/s, sampled at 200 Hz with a 40 ms dropout, its rows out of order, with a T_BS that is not the
+// identity. The loader must give the body's poses (T_RS T_BS^-1) in time order, and interpolatePose the
+// motion between samples, refusing times outside the track and across the dropout.
+TEST(AslDataset, ReadsTheGroundTruthAsBodyPoses) {
+  const std::string mav0 = g_data_dir + "/euroc_V1_01_micro/mav0";
+  TempDir dir;
+  for (const char* sub : {"cam0", "cam1", "imu0"})
+    ASSERT_EQ(symlink((mav0 + "/" + sub).c_str(), (dir.path + "/" + sub).c_str()), 0);
+  const std::string gt_dir = dir.path + "/state_groundtruth_estimate0";
+  ASSERT_EQ(system(("mkdir -p '" + gt_dir + "'").c_str()), 0);
+  Eigen::Isometry3d T_BS = Eigen::Isometry3d::Identity();
+  T_BS.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  T_BS.translation() = Eigen::Vector3d(0.1, -0.05, 0.02);
+  std::string yaml = "%YAML:1.0\nT_BS:\n  cols: 4\n  rows: 4\n  data: [";
+  for (int i = 0; i < 16; ++i) yaml += std::to_string(T_BS.matrix()(i / 4, i % 4)) + (i < 15 ? ", " : "]\n");
+  std::ofstream(gt_dir + "/sensor.yaml") << yaml;
+  const int64_t t0 = 1403715273262142976LL, step = 5000000LL;  // 200 Hz
+  auto sensorPose = [&](int64_t t_ns) {
+    const double s = (t_ns - t0) * 1e-9;
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = Eigen::AngleAxisd(0.5 * s, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    T.translation() = Eigen::Vector3d(1.0 + 0.2 * s, 2.0, 0.9);
+    return T;
+  };
+  std::vector<int64_t> rows;
+  for (int i = 0; i < 200; ++i)
+    if (i < 100 || i >= 108) rows.push_back(t0 + i * step);  // 40 ms without samples after 0.5 s
+  std::swap(rows[10], rows[11]);
+  {
+    std::ofstream csv(gt_dir + "/data.csv");
+    csv << "#timestamp, p_RS_R_x [m], p_RS_R_y [m], p_RS_R_z [m], q_RS_w [], q_RS_x [], q_RS_y [], q_RS_z [], v_RS_R_x "
+           "[m s^-1], v_RS_R_y [m s^-1], v_RS_R_z [m s^-1], b_w_RS_S_x [rad s^-1], b_w_RS_S_y [rad s^-1], b_w_RS_S_z "
+           "[rad s^-1], b_a_RS_S_x [m s^-2], b_a_RS_S_y [m s^-2], b_a_RS_S_z [m s^-2]\n";
+    csv.precision(12);
+    for (int64_t t : rows) {
+      const Eigen::Isometry3d T = sensorPose(t);
+      const Eigen::Quaterniond q(T.linear());
+      csv << t << ',' << T.translation().x() << ',' << T.translation().y() << ',' << T.translation().z() << ',' << q.w()
+          << ',' << q.x() << ',' << q.y() << ',' << q.z() << ",0.2,0,0,0,0,0,0,0,0\n";
+    }
+  }
+  const AslStereoSequence seq = loadAslStereo(dir.path);
+  ASSERT_EQ(seq.ground_truth.size(), rows.size());
+  for (size_t i = 1; i < seq.ground_truth.size(); ++i) ASSERT_LT(seq.ground_truth[i - 1].t, seq.ground_truth[i].t);
+  EXPECT_NEAR(seq.ground_truth.front().t, t0 * 1e-9, 1e-6);
+  const Eigen::Isometry3d body_50 = sensorPose(t0 + 50 * step) * T_BS.inverse();
+  EXPECT_LT((seq.ground_truth[50].pose.matrix() - body_50.matrix()).norm(), 1e-9);
+  // Halfway between two samples, at 0.2525 s: the sensor's own pose there, as the motion is a screw.
+  const int64_t t_mid = t0 + 50 * step + step / 2;
+  Eigen::Isometry3d T;
+  ASSERT_TRUE(interpolatePose(seq.ground_truth, t_mid * 1e-9, 0.01, &T));
+  const Eigen::Isometry3d expected = sensorPose(t_mid) * T_BS.inverse();
+  EXPECT_LT((T.translation() - expected.translation()).norm(), 1e-3 * 0.2 * 0.005) << "the chord's error, not more";
+  EXPECT_LT(Eigen::AngleAxisd(T.linear().transpose() * expected.linear()).angle(), 1e-9);
+  // Not before the first sample, after the last, or inside the dropout with a 10 ms limit (with 50 ms, yes).
+  EXPECT_FALSE(interpolatePose(seq.ground_truth, (t0 - step) * 1e-9, 0.01, &T));
+  EXPECT_FALSE(interpolatePose(seq.ground_truth, (t0 + 200 * step) * 1e-9, 0.01, &T));
+  EXPECT_FALSE(interpolatePose(seq.ground_truth, (t0 + 103 * step) * 1e-9, 0.01, &T));
+  EXPECT_TRUE(interpolatePose(seq.ground_truth, (t0 + 103 * step) * 1e-9, 0.05, &T));
+  EXPECT_FALSE(interpolatePose({}, t0 * 1e-9, 0.01, &T));
+  // A malformed row and a quaternion of zero length are named.
+  auto error = [&](const std::string& row) {
+    std::ofstream(gt_dir + "/data.csv") << "#header\n" << t0 << ",1,2,3,1,0,0,0\n" << row << "\n";
+    try {
+      loadAslStereo(dir.path);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(error(std::to_string(t0 + step) + ",1,2,x,1,0,0,0").find("data.csv: line 3, column 4"), std::string::npos)
+      << error(std::to_string(t0 + step) + ",1,2,x,1,0,0,0");
+  EXPECT_NE(error(std::to_string(t0 + step) + ",1,2,3").find("line 3: needs 8 columns"), std::string::npos);
+  EXPECT_NE(error(std::to_string(t0 + step) + ",1,2,3,0,0,0,0").find("data row 2"), std::string::npos);
+}
+
 TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {
   const AslStereoSequence seq = loadAslStereo(g_data_dir + "/euroc_V1_01_micro/mav0");
   const RectifiedPair pair = rectifyAslPair(seq.left, seq.right);
@@ -266,6 +344,11 @@ TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {
   // 7th unknown removed those peaks but cost the moving synthetic replays (stairs ATE 0.8 -> 2.4 mm, 0.6 ->
   // 12 mm without a gyro): not done. The last 40 frames' 3-3.6 mm upwards (in the levelled frame) look like
   // the vehicle itself rising: the floor's depths grew by 6-11 mm, the walls' by 1-3 mm, as a rise does.
+  // The dataset's ground truth agrees (not in shared/data; ORB-SLAM3's copy of V1_01's truth in cam0's frame,
+  // from frame 21 on): over frames 21-94 the camera itself moves 3.3 mm (upwards 2.2 mm at the end) and
+  // 0.25 deg, so no tracker that follows it stays within 3 mm here. Against it this run's track is 1.7 mm
+  // RMSE, 3.8 mm at most (first poses aligned at frame 21); through the nodelets 2.1 mm (README, "Try it on
+  // EuRoC").
   EXPECT_LT(max_t, 0.007);
   EXPECT_LT(max_r, 0.2);
 }

@@ -1,5 +1,6 @@
 #include "stereo_terrain_mapping/core/common/trajectory_io.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iomanip>
@@ -68,6 +69,25 @@ void matchByStamp(const std::vector<StampedPose>& estimate, const std::vector<St
       matched_truth->push_back(truth[j]);
     }
   }
+}
+
+bool interpolatePose(const std::vector<StampedPose>& trajectory, double t, double max_gap_s, Eigen::Isometry3d* out) {
+  if (trajectory.empty() || !std::isfinite(t) || t < trajectory.front().t || t > trajectory.back().t) return false;
+  const auto after = std::lower_bound(trajectory.begin(), trajectory.end(), t,
+                                      [](const StampedPose& p, double time) { return p.t < time; });
+  if (after->t == t) {
+    *out = after->pose;
+    return true;
+  }
+  const StampedPose& b = *after;
+  const StampedPose& a = *(after - 1);  // t > front().t, so after is not the first sample
+  if (b.t - a.t > max_gap_s) return false;
+  const double s = (t - a.t) / (b.t - a.t);
+  const Eigen::Quaterniond qa(a.pose.linear()), qb(b.pose.linear());
+  out->linear() = qa.slerp(s, qb).normalized().toRotationMatrix();
+  out->translation() = (1.0 - s) * a.pose.translation() + s * b.pose.translation();
+  out->makeAffine();
+  return true;
 }
 
 }  // namespace stm

@@ -73,6 +73,41 @@ AslCamera readCamera(const std::string& dir) {
   return cam;
 }
 
+// The rows of an ASL csv: an integer timestamp in ns, then numbers; between min_values and max_values of
+// them a row (columns past max_values are not read).
+struct StampedRow {
+  int64_t t_ns = 0;
+  std::vector<double> values;
+};
+
+std::vector<StampedRow> readStampedRows(const std::string& file, size_t min_values, size_t max_values) {
+  std::ifstream in(file);
+  if (!in) throw fail(file, "cannot open");
+  std::vector<StampedRow> out;
+  std::string line;
+  int line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    std::stringstream ss(line);
+    std::string cell;
+    StampedRow row;
+    for (size_t k = 0; k <= max_values && std::getline(ss, cell, ','); ++k) {
+      try {
+        if (k == 0) row.t_ns = std::stoll(cell);
+        else row.values.push_back(std::stod(cell));
+      } catch (const std::exception&) {
+        throw fail(file, "line " + std::to_string(line_no) + ", column " + std::to_string(k + 1) + ": not a number");
+      }
+    }
+    if (row.values.size() < min_values)
+      throw fail(file, "line " + std::to_string(line_no) + ": needs " + std::to_string(min_values + 1) + " columns");
+    out.push_back(std::move(row));
+  }
+  return out;
+}
+
 }  // namespace
 
 std::map<int64_t, std::string> readAslImageList(const std::string& dir) {
@@ -98,34 +133,36 @@ std::map<int64_t, std::string> readAslImageList(const std::string& dir) {
 }
 
 std::vector<AslImu> readAslImuCsv(const std::string& file) {
-  std::ifstream in(file);
-  if (!in) throw fail(file, "cannot open");
   std::vector<AslImu> out;
-  std::string line;
-  int line_no = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty() || line[0] == '#') continue;
-    std::stringstream ss(line);
-    std::string cell;
-    std::vector<double> v;
-    int64_t t = 0;
-    for (int k = 0; std::getline(ss, cell, ','); ++k) {
-      try {
-        if (k == 0) t = std::stoll(cell);
-        else v.push_back(std::stod(cell));
-      } catch (const std::exception&) {
-        throw fail(file, "line " + std::to_string(line_no) + ", column " + std::to_string(k + 1) + ": not a number");
-      }
-    }
-    if (v.size() != 6) throw fail(file, "line " + std::to_string(line_no) + ": needs 7 columns");
+  for (const StampedRow& row : readStampedRows(file, 6, 6)) {
     AslImu s;
-    s.t_ns = t;
-    s.angular_velocity = Eigen::Vector3d(v[0], v[1], v[2]);
-    s.linear_acceleration = Eigen::Vector3d(v[3], v[4], v[5]);
+    s.t_ns = row.t_ns;
+    s.angular_velocity = Eigen::Vector3d(row.values[0], row.values[1], row.values[2]);
+    s.linear_acceleration = Eigen::Vector3d(row.values[3], row.values[4], row.values[5]);
     out.push_back(s);
   }
+  return out;
+}
+
+std::vector<StampedPose> readAslGroundTruthCsv(const std::string& file, const Eigen::Isometry3d& T_body_sensor) {
+  std::vector<StampedPose> out;
+  const Eigen::Isometry3d T_sensor_body = T_body_sensor.inverse();
+  int row_no = 0;
+  for (const StampedRow& row : readStampedRows(file, 7, 7)) {
+    ++row_no;
+    const std::vector<double>& v = row.values;
+    const Eigen::Quaterniond q(v[3], v[4], v[5], v[6]);
+    const Eigen::Vector3d p(v[0], v[1], v[2]);
+    if (!(q.norm() > 1e-6) || !std::isfinite(q.norm()) || !p.allFinite())
+      throw fail(file, "data row " + std::to_string(row_no) + ": not a pose (a quaternion of zero length or a NaN)");
+    StampedPose pose;
+    pose.t = static_cast<double>(row.t_ns) * 1e-9;
+    pose.pose.linear() = q.normalized().toRotationMatrix();
+    pose.pose.translation() = p;
+    pose.pose = pose.pose * T_sensor_body;
+    out.push_back(pose);
+  }
+  std::stable_sort(out.begin(), out.end(), [](const StampedPose& a, const StampedPose& b) { return a.t < b.t; });
   return out;
 }
 
@@ -150,6 +187,12 @@ AslStereoSequence loadAslStereo(const std::string& mav0_dir) {
     cv::FileStorage fs = openYaml(mav0_dir + "/imu0/sensor.yaml");
     seq.T_body_imu = readTBS(fs, mav0_dir + "/imu0/sensor.yaml");
     if (std::ifstream(mav0_dir + "/imu0/data.csv")) seq.imu = readAslImuCsv(mav0_dir + "/imu0/data.csv");
+  }
+  const std::string gt_dir = mav0_dir + "/state_groundtruth_estimate0";
+  if (std::ifstream(gt_dir + "/data.csv")) {
+    Eigen::Isometry3d T_body_gt = Eigen::Isometry3d::Identity();  // EuRoC's: the body itself
+    if (std::ifstream(gt_dir + "/sensor.yaml")) T_body_gt = readTBS(openYaml(gt_dir + "/sensor.yaml"), gt_dir + "/sensor.yaml");
+    seq.ground_truth = readAslGroundTruthCsv(gt_dir + "/data.csv", T_body_gt);
   }
   return seq;
 }

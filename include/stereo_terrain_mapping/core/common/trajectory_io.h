@@ -27,4 +27,9 @@ double trajectoryRmseFirstAligned(const std::vector<StampedPose>& estimate,
 void matchByStamp(const std::vector<StampedPose>& estimate, const std::vector<StampedPose>& truth, double tolerance_s,
                   std::vector<StampedPose>* matched_estimate, std::vector<StampedPose>* matched_truth);
 
+// The pose at time t from a trajectory sorted by time: the position interpolated linearly and the rotation
+// spherically between the two samples around t. False (out untouched) before the first sample, after the
+// last, or where those two are more than max_gap_s apart (a dropout of the tracker that recorded it).
+bool interpolatePose(const std::vector<StampedPose>& trajectory, double t, double max_gap_s, Eigen::Isometry3d* out);
+
 }  // namespace stm

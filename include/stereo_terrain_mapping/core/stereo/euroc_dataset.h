@@ -1,7 +1,9 @@
 // The EuRoC / ASL dataset layout (mav0/cam0, cam1, imu0 with sensor.yaml and data.csv), as the ETH ASL
 // publishes its MAV sequences: the raw, distorted stereo pair with its calibration (pinhole intrinsics,
 // radial-tangential distortion, T_BS body-to-sensor), and the IMU's rates and accelerations (no
-// orientation). The pair's rectification comes from cv::stereoRectify of the two T_BS.
+// orientation), and where the sequence has it the ground truth (state_groundtruth_estimate0: the Vicon or
+// Leica track fused with the IMU, 200 Hz). The pair's rectification comes from cv::stereoRectify of the two
+// T_BS.
 #pragma once
 
 #include <cstdint>
@@ -12,6 +14,7 @@
 #include <Eigen/Geometry>
 #include <opencv2/core.hpp>
 
+#include "stereo_terrain_mapping/core/common/trajectory_io.h"
 #include "stereo_terrain_mapping/core/stereo/stereo_rectifier.h"
 
 namespace stm {
@@ -37,9 +40,13 @@ struct AslStereoSequence {
   std::vector<int64_t> stamps_ns;            // frames that both cameras have, in time order
   std::vector<std::string> left_files, right_files;  // absolute paths, one per stamp
   std::vector<AslImu> imu;
+  // The body's pose in the ground truth's world frame (T_world_body; t in seconds), sorted by time; empty
+  // where the sequence has none (shared/data's micro stretch keeps only the sensor.yaml).
+  std::vector<StampedPose> ground_truth;
 };
 
-// Reads MAV0_DIR/cam0, cam1 (sensor.yaml, data.csv, data/) and imu0 (sensor.yaml, data.csv, optional).
+// Reads MAV0_DIR/cam0, cam1 (sensor.yaml, data.csv, data/), imu0 (sensor.yaml, data.csv, optional) and
+// state_groundtruth_estimate0 (data.csv with its sensor.yaml's T_BS, optional).
 // Throws std::runtime_error naming the file and key on anything missing or malformed.
 AslStereoSequence loadAslStereo(const std::string& mav0_dir);
 
@@ -59,6 +66,12 @@ std::map<int64_t, std::string> readAslImageList(const std::string& dir);
 // An IMU csv in EuRoC's / Kalibr's columns (t [ns], w_x, w_y, w_z [rad/s], a_x, a_y, a_z [m/s^2]); throws
 // naming the file and line when it cannot be read or a row is malformed.
 std::vector<AslImu> readAslImuCsv(const std::string& file);
+
+// EuRoC's ground-truth csv (t [ns], p_RS_R x, y, z [m], q_RS_R w, x, y, z, then velocities and biases,
+// which are not read): the tracked sensor S in the world R, turned into the body's pose T_world_body =
+// T_RS T_BS^-1 with T_body_sensor = T_BS of its sensor.yaml. Sorted by time; throws naming the file and line
+// on a malformed row or a quaternion of zero length.
+std::vector<StampedPose> readAslGroundTruthCsv(const std::string& file, const Eigen::Isometry3d& T_body_sensor);
 
 // A REP-103 base_link for the sequence's body frame, which need not be one (EuRoC's has x up): T_base_body,
 // a rotation. z is up at the start: the mean specific force over the IMU's first half second (datasets
