@@ -14,11 +14,16 @@
 // optical frames. The optical frames are the rectified cameras (the raw ones rotated by R), which is the
 // frame the stereo nodelet's depth and points are in. base_link follows REP-103 (x forward, z up): the body
 // frame turned so that its axis nearest to up at the start is z and the left camera looks along x
-// (stm::baseFromBody; EuRoC's body frame has x up).
+// (stm::baseFromBody; EuRoC's body frame has x up). Where the sequence has ground truth
+// (state_groundtruth_estimate0), ground_truth/camera_pose (the rectified left camera) and
+// ground_truth/base_pose at each frame's stamp, interpolated from its 200 Hz, in the frame
+// "ground_truth_world" (the dataset's Vicon or Leica frame; not in /tf): stm_evaluate scores mapping/pose
+// against it with the first poses aligned.
 #include <cstdio>
 #include <iostream>
 #include <string>
 
+#include <geometry_msgs/PoseStamped.h>
 #include <opencv2/imgcodecs.hpp>
 #include <rosbag/bag.h>
 #include <sensor_msgs/CameraInfo.h>
@@ -111,7 +116,7 @@ int main(int argc, char** argv) {
                                                          "camera_right_optical_frame", t0));
     stm::writeLatchedTfStatic(&bag, statics, t0, "/stm_dataset_to_bag");
 
-    int imu_written = 0;
+    int imu_written = 0, truth_written = 0;
     for (const stm::AslImu& s : seq.imu) {
       const ros::Time t = fromNs(s.t_ns);
       if (t < t0 - ros::Duration(0.5) || t > t_end) continue;  // half a second before the first frame, for levelling
@@ -130,12 +135,24 @@ int main(int argc, char** argv) {
       bag.write("/stereo/right/image_raw", t, *stm::toImageMsg(right, "mono8", "camera_right_optical_frame", t));
       bag.write("/stereo/left/camera_info", t, cameraInfo(pair.left, "camera_left_optical_frame", t));
       bag.write("/stereo/right/camera_info", t, cameraInfo(pair.right, "camera_right_optical_frame", t));
+      // Two ground-truth samples (5 ms apart) around the frame; none across a dropout of the tracker.
+      Eigen::Isometry3d T_world_body;
+      if (stm::interpolatePose(seq.ground_truth, seq.stamps_ns[k] * 1e-9, 0.05, &T_world_body)) {
+        geometry_msgs::PoseStamped pose;
+        pose.header.stamp = t;
+        pose.header.frame_id = "ground_truth_world";
+        pose.pose = stm::toPoseMsg(T_world_body * pair.T_body_rectleft);
+        bag.write("/ground_truth/camera_pose", t, pose);
+        pose.pose = stm::toPoseMsg(T_world_body * T_base_body.inverse());
+        bag.write("/ground_truth/base_pose", t, pose);
+        ++truth_written;
+      }
     }
     bag.close();
     std::printf("stm_dataset_to_bag: %s: %d stereo frames (%dx%d, baseline %.4f m, f %.1f px after rectification), "
-                "%d IMU samples -> %s\n",
+                "%d IMU samples, %d frames with ground truth -> %s\n",
                 source.c_str(), end - start, seq.left.size.width, seq.left.size.height, pair.baseline_m,
-                pair.left.P(0, 0), imu_written, out.c_str());
+                pair.left.P(0, 0), imu_written, truth_written, out.c_str());
   } catch (const std::exception& e) {
     std::cerr << "stm_dataset_to_bag: " << e.what() << "\n";
     return 1;

@@ -4,6 +4,8 @@
 // map scored against the scene and written as OUT/terrain_height.png and OUT/terrain_cost.png.
 //
 //   rosrun stereo_terrain_mapping stm_evaluate _out:=DIR _scene:=stairs _seed:=1
+//
+// A scene that is not one of the renderer's (_scene:=none, for a dataset's bag) leaves the terrain unscored.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -194,8 +196,19 @@ class Evaluator {
     std::ifstream in(out_ + "/summary.md");
     std::ofstream md(out_ + "/report.md");
     md << "# stereo_terrain_mapping: demo report\n\n";
-    md << "Synthetic " << scene_ << " sequence (seed " << seed_ << ") replayed through the pipeline's nodelets "
-       << "(static_tf, stereo, kinfu, terrain) in one manager, scored against the renderer's ground truth.\n\n";
+    bool synthetic = true;
+    try {
+      stm::sceneTypeFromString(scene_);
+    } catch (const std::exception&) {
+      synthetic = false;
+    }
+    if (synthetic)
+      md << "Synthetic " << scene_ << " sequence (seed " << seed_ << ") replayed through the pipeline's nodelets "
+         << "(static_tf, stereo, kinfu, terrain) in one manager, scored against the renderer's ground truth.\n\n";
+    else  // a dataset's bag (stm_dataset_to_bag): its camera poses, where it has them; no scene for the terrain
+      md << "A recorded sequence replayed through the pipeline's nodelets in one manager; the camera's track scored "
+         << "against the bag's ground_truth/camera_pose where it has one, the terrain not scored (scene '" << scene_
+         << "').\n\n";
     md << "| height map | cost map | height error |\n|---|---|---|\n";
     md << "| ![height](terrain_height.png) | ![cost](terrain_cost.png) | ![error](terrain_error.png) |\n\n";
     md << "![trajectory](trajectory.png)\n\n";
