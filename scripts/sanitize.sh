@@ -15,7 +15,7 @@ here="$(cd "$(dirname "$0")" && pwd)"
 source "$here/common.sh"
 mode=${1:-both}
 shift || true
-asan_tests=${*:-"test_latest_slot test_recent_change test_gravity_levelling test_imu_attitude_buffer test_relevel_policy test_model_update_policy test_cloud_layout test_stereo_conversions test_stereo_real_images test_stereo_semi_global test_fusion_helpers test_terrain_core test_terrain_cost test_vectorised_filters test_integration_kernels test_model_packing test_pyramid_kernels test_ptu_protocol test_capture_core test_calibration_yaml"}
+asan_tests=${*:-"test_latest_slot test_recent_change test_gravity_levelling test_imu_attitude_buffer test_relevel_policy test_model_update_policy test_cloud_layout test_stereo_conversions test_stereo_real_images test_stereo_semi_global test_fusion_helpers test_terrain_core test_terrain_cost test_vectorised_filters test_integration_kernels test_model_packing test_pyramid_kernels test_ptu_protocol test_capture_core test_calibration_yaml test_euroc_tracking"}
 # Not the OpenCV parallel_for_ users (the stereo matchers' bands, the filters): OpenCV runs them on TBB,
 # built without ThreadSanitizer, whose hand-overs it cannot see (tried on test_stereo_semi_global: 193
 # reports; those read were all at hand-overs to or from TBB's workers, in the prefilter and speckle

@@ -235,6 +235,10 @@ TEST(AslDataset, ReadsTheGroundTruthAsBodyPoses) {
   EXPECT_NE(error(std::to_string(t0 + step) + ",1,2,x,1,0,0,0").find("data.csv: line 3, column 4"), std::string::npos)
       << error(std::to_string(t0 + step) + ",1,2,x,1,0,0,0");
   EXPECT_NE(error(std::to_string(t0 + step) + ",1,2,3").find("line 3: needs 8 columns"), std::string::npos);
+  // A cell is a number only as a whole ("3abc" is not 3, nor is a stamp "14e17" 14).
+  EXPECT_NE(error(std::to_string(t0 + step) + ",1,2,3abc,1,0,0,0").find("line 3, column 4"), std::string::npos);
+  EXPECT_NE(error("14e17,1,2,3,1,0,0,0").find("line 3, column 1"), std::string::npos);
+  EXPECT_EQ(error(std::to_string(t0 + step) + ", 1 ,2,3,1,0,0,0 "), "no error") << "spaces around a number";
   EXPECT_NE(error(std::to_string(t0 + step) + ",1,2,3,0,0,0,0").find("data row 2"), std::string::npos);
 }
 

@@ -6,6 +6,7 @@
 #include <map>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
 
 #include <opencv2/calib3d.hpp>
 
@@ -73,6 +74,20 @@ AslCamera readCamera(const std::string& dir) {
   return cam;
 }
 
+// A whole csv cell as a number (spaces around it allowed): std::stoll and std::stod alone take "12abc"
+// as 12 and "1e5" as 1 for a stamp.
+template <typename T>
+bool parseCell(const std::string& cell, T* out) {
+  size_t used = 0;
+  try {
+    if constexpr (std::is_same_v<T, int64_t>) *out = std::stoll(cell, &used);
+    else *out = std::stod(cell, &used);
+  } catch (const std::exception&) {
+    return false;
+  }
+  return cell.find_first_not_of(" \t", used) == std::string::npos;
+}
+
 // The rows of an ASL csv: an integer timestamp in ns, then numbers; between min_values and max_values of
 // them a row (columns past max_values are not read).
 struct StampedRow {
@@ -94,12 +109,10 @@ std::vector<StampedRow> readStampedRows(const std::string& file, size_t min_valu
     std::string cell;
     StampedRow row;
     for (size_t k = 0; k <= max_values && std::getline(ss, cell, ','); ++k) {
-      try {
-        if (k == 0) row.t_ns = std::stoll(cell);
-        else row.values.push_back(std::stod(cell));
-      } catch (const std::exception&) {
+      double value = 0.0;
+      if (k == 0 ? !parseCell(cell, &row.t_ns) : !parseCell(cell, &value))
         throw fail(file, "line " + std::to_string(line_no) + ", column " + std::to_string(k + 1) + ": not a number");
-      }
+      if (k > 0) row.values.push_back(value);
     }
     if (row.values.size() < min_values)
       throw fail(file, "line " + std::to_string(line_no) + ": needs " + std::to_string(min_values + 1) + " columns");
@@ -123,11 +136,10 @@ std::map<int64_t, std::string> readAslImageList(const std::string& dir) {
     if (line.empty() || line[0] == '#') continue;
     const size_t comma = line.find(',');
     if (comma == std::string::npos) throw fail(file, "line " + std::to_string(line_no) + ": no comma");
-    try {
-      out[std::stoll(line.substr(0, comma))] = dir + "/data/" + line.substr(comma + 1);
-    } catch (const std::exception&) {
+    int64_t stamp = 0;
+    if (!parseCell(line.substr(0, comma), &stamp))
       throw fail(file, "line " + std::to_string(line_no) + ": timestamp is not an integer");
-    }
+    out[stamp] = dir + "/data/" + line.substr(comma + 1);
   }
   return out;
 }
