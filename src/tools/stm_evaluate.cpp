@@ -12,6 +12,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -56,7 +57,7 @@ class Evaluator {
   // zero: from the start. The demo passes its bag's last half second: the evaluator scores only the last
   // map, and taking every map cost it 9 ms a frame, which it took from the pipeline it measures.
   Evaluator(ros::NodeHandle& nh, const std::string& out, const std::string& scene, int seed, const ros::Time& maps_from)
-      : out_(out), scene_(scene), seed_(seed), nh_(nh), maps_from_(maps_from) {
+      : out_(out), scene_(scene), scene_type_(rendererScene(scene)), seed_(seed), nh_(nh), maps_from_(maps_from) {
     if (maps_from_.isZero()) subscribeMaps();
     // End-to-end latency: the wall time from a stereo image reaching the pipeline to the maps made from it
     // (the stamp travels along: depth, surface and maps keep the image's; height_map_info is the update's
@@ -172,6 +173,15 @@ class Evaluator {
     writeReport();
   }
 
+  // The renderer's scene of that name; none for any other (_scene:=none: a dataset's bag).
+  static std::optional<stm::SceneType> rendererScene(const std::string& name) {
+    try {
+      return stm::sceneTypeFromString(name);
+    } catch (const std::exception&) {
+      return std::nullopt;
+    }
+  }
+
   static double wallRate(const std::vector<double>& t) {
     return t.size() > 2 ? (t.size() - 1) / (t.back() - t.front()) : NAN;
   }
@@ -196,13 +206,7 @@ class Evaluator {
     std::ifstream in(out_ + "/summary.md");
     std::ofstream md(out_ + "/report.md");
     md << "# stereo_terrain_mapping: demo report\n\n";
-    bool synthetic = true;
-    try {
-      stm::sceneTypeFromString(scene_);
-    } catch (const std::exception&) {
-      synthetic = false;
-    }
-    if (synthetic)
+    if (scene_type_)
       md << "Synthetic " << scene_ << " sequence (seed " << seed_ << ") replayed through the pipeline's nodelets "
          << "(static_tf, stereo, kinfu, terrain) in one manager, scored against the renderer's ground truth.\n\n";
     else  // a dataset's bag (stm_dataset_to_bag): its camera poses, where it has them; no scene for the terrain
@@ -237,14 +241,9 @@ class Evaluator {
     std::ofstream(out_ + "/terrain_grid.csv") << "origin_x_m,origin_y_m,resolution_m\n" << terrain_info_.origin.position.x
                                               << ',' << terrain_info_.origin.position.y << ',' << terrain_info_.resolution << '\n';
     md << "| terrain: maps | terrain_height.png, terrain_cost.png (plot_report.py, from the PFM files) |\n";
-    stm::SceneType type;
-    try {
-      type = stm::sceneTypeFromString(scene_);
-    } catch (const std::exception&) {
-      return;
-    }
+    if (!scene_type_) return;
     stm::SceneConfig sc;
-    sc.type = type;
+    sc.type = *scene_type_;
     sc.seed = static_cast<uint32_t>(seed_);
     const stm::TerrainScene scene(sc);
     const Eigen::Isometry3d T_world_map = gt_m.front().pose * est_m.front().pose.inverse();
@@ -328,6 +327,7 @@ class Evaluator {
   }
 
   std::string out_, scene_;
+  std::optional<stm::SceneType> scene_type_;
   int seed_ = 1;
   ros::NodeHandle nh_;
   ros::Time maps_from_;

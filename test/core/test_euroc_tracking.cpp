@@ -239,7 +239,7 @@ TEST(AslDataset, ReadsTheGroundTruthAsBodyPoses) {
   EXPECT_NE(error(std::to_string(t0 + step) + ",1,2,3abc,1,0,0,0").find("line 3, column 4"), std::string::npos);
   EXPECT_NE(error("14e17,1,2,3,1,0,0,0").find("line 3, column 1"), std::string::npos);
   EXPECT_EQ(error(std::to_string(t0 + step) + ", 1 ,2,3,1,0,0,0 "), "no error") << "spaces around a number";
-  EXPECT_NE(error(std::to_string(t0 + step) + ",1,2,3,0,0,0,0").find("data row 2"), std::string::npos);
+  EXPECT_NE(error(std::to_string(t0 + step) + ",1,2,3,0,0,0,0").find("line 3: not a pose"), std::string::npos);
 }
 
 TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {

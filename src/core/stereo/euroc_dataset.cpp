@@ -88,26 +88,36 @@ bool parseCell(const std::string& cell, T* out) {
   return cell.find_first_not_of(" \t", used) == std::string::npos;
 }
 
-// The rows of an ASL csv: an integer timestamp in ns, then numbers; between min_values and max_values of
-// them a row (columns past max_values are not read).
-struct StampedRow {
-  int64_t t_ns = 0;
-  std::vector<double> values;
-};
-
-std::vector<StampedRow> readStampedRows(const std::string& file, size_t min_values, size_t max_values) {
+// Each data line of an ASL csv (not empty, not a '#' comment; a Windows line end dropped), with its number.
+template <class F>
+void forEachCsvLine(const std::string& file, F&& f) {
   std::ifstream in(file);
   if (!in) throw fail(file, "cannot open");
-  std::vector<StampedRow> out;
   std::string line;
   int line_no = 0;
   while (std::getline(in, line)) {
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty() || line[0] == '#') continue;
+    f(line, line_no);
+  }
+}
+
+// The rows of an ASL csv: an integer timestamp in ns, then numbers; between min_values and max_values of
+// them a row (columns past max_values are not read).
+struct StampedRow {
+  int line = 0;  // in the file, for errors
+  int64_t t_ns = 0;
+  std::vector<double> values;
+};
+
+std::vector<StampedRow> readStampedRows(const std::string& file, size_t min_values, size_t max_values) {
+  std::vector<StampedRow> out;
+  forEachCsvLine(file, [&](const std::string& line, int line_no) {
     std::stringstream ss(line);
     std::string cell;
     StampedRow row;
+    row.line = line_no;
     for (size_t k = 0; k <= max_values && std::getline(ss, cell, ','); ++k) {
       double value = 0.0;
       if (k == 0 ? !parseCell(cell, &row.t_ns) : !parseCell(cell, &value))
@@ -117,7 +127,7 @@ std::vector<StampedRow> readStampedRows(const std::string& file, size_t min_valu
     if (row.values.size() < min_values)
       throw fail(file, "line " + std::to_string(line_no) + ": needs " + std::to_string(min_values + 1) + " columns");
     out.push_back(std::move(row));
-  }
+  });
   return out;
 }
 
@@ -125,22 +135,15 @@ std::vector<StampedRow> readStampedRows(const std::string& file, size_t min_valu
 
 std::map<int64_t, std::string> readAslImageList(const std::string& dir) {
   const std::string file = dir + "/data.csv";
-  std::ifstream in(file);
-  if (!in) throw fail(file, "cannot open");
   std::map<int64_t, std::string> out;
-  std::string line;
-  int line_no = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty() || line[0] == '#') continue;
+  forEachCsvLine(file, [&](const std::string& line, int line_no) {
     const size_t comma = line.find(',');
     if (comma == std::string::npos) throw fail(file, "line " + std::to_string(line_no) + ": no comma");
     int64_t stamp = 0;
     if (!parseCell(line.substr(0, comma), &stamp))
       throw fail(file, "line " + std::to_string(line_no) + ": timestamp is not an integer");
     out[stamp] = dir + "/data/" + line.substr(comma + 1);
-  }
+  });
   return out;
 }
 
@@ -159,14 +162,12 @@ std::vector<AslImu> readAslImuCsv(const std::string& file) {
 std::vector<StampedPose> readAslGroundTruthCsv(const std::string& file, const Eigen::Isometry3d& T_body_sensor) {
   std::vector<StampedPose> out;
   const Eigen::Isometry3d T_sensor_body = T_body_sensor.inverse();
-  int row_no = 0;
   for (const StampedRow& row : readStampedRows(file, 7, 7)) {
-    ++row_no;
     const std::vector<double>& v = row.values;
     const Eigen::Quaterniond q(v[3], v[4], v[5], v[6]);
     const Eigen::Vector3d p(v[0], v[1], v[2]);
     if (!(q.norm() > 1e-6) || !std::isfinite(q.norm()) || !p.allFinite())
-      throw fail(file, "data row " + std::to_string(row_no) + ": not a pose (a quaternion of zero length or a NaN)");
+      throw fail(file, "line " + std::to_string(row.line) + ": not a pose (a quaternion of zero length or a NaN)");
     StampedPose pose;
     pose.t = static_cast<double>(row.t_ns) * 1e-9;
     pose.pose.linear() = q.normalized().toRotationMatrix();
