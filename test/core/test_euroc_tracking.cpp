@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -240,6 +241,40 @@ TEST(AslDataset, ReadsTheGroundTruthAsBodyPoses) {
   EXPECT_NE(error("14e17,1,2,3,1,0,0,0").find("line 3, column 1"), std::string::npos);
   EXPECT_EQ(error(std::to_string(t0 + step) + ", 1 ,2,3,1,0,0,0 "), "no error") << "spaces around a number";
   EXPECT_NE(error(std::to_string(t0 + step) + ",1,2,3,0,0,0,0").find("line 3: not a pose"), std::string::npos);
+  // Fuzzed rows (a valid one with bytes replaced, inserted or cut; fixed seed): each is read or refused with
+  // an error naming the file and line, never anything else (and clean under ASan: scripts/sanitize.sh).
+  std::mt19937 rng(24);
+  const std::string valid = std::to_string(t0 + step) + ",0.8787,2.1423,0.9472,-0.0606,0.8284,0.0591,0.5537,0,0,0";
+  const std::string alphabet = "0123456789,.-+eE naNinf\t#\r\x01\xff";
+  int refused = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    std::string row = valid;
+    for (int edits = 1 + static_cast<int>(rng() % 4); edits > 0; --edits) {
+      const size_t at = rng() % (row.size() + 1);
+      const char c = alphabet[rng() % alphabet.size()];
+      switch (rng() % 3) {
+        case 0:
+          if (at < row.size()) row[at] = c;
+          break;
+        case 1:
+          row.insert(row.begin() + static_cast<std::ptrdiff_t>(at), c);
+          break;
+        default:
+          row.resize(at);
+      }
+    }
+    std::ofstream(gt_dir + "/data.csv") << "#header\n" << t0 << ",1,2,3,1,0,0,0\n" << row << "\n";
+    std::string e = "no error";
+    try {
+      readAslGroundTruthCsv(gt_dir + "/data.csv", T_BS);  // the reader alone: loadAslStereo reads 29k IMU rows
+    } catch (const std::runtime_error& ex) {
+      e = ex.what();
+    }
+    if (e == "no error") continue;
+    ++refused;
+    EXPECT_NE(e.find(gt_dir + "/data.csv: line"), std::string::npos) << "row '" << row << "': " << e;
+  }
+  EXPECT_GT(refused, 100) << "the fuzzing hardly changed the row";
 }
 
 TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {
