@@ -16,6 +16,7 @@
 #include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "stereo_terrain_mapping/core/common/gravity_levelling.h"
 #include "stereo_terrain_mapping/core/fusion/kinfu_large_scale.h"
@@ -294,6 +295,14 @@ TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {
   config.depth_noise_k = 0.25 / (cam.fx * pair.baseline_m);
   KinfuLargeScale kinfu(config, cam);
   cv::Mat left_rect, right_rect, disparity, depth;
+  // The track against the left image's own motion: the shift of each rectified left image against the
+  // first (phase correlation, to hundredths of a pixel on these images), and the shift the track predicts
+  // for the first frame's measured points in the central 60 % of the image (their median). The images need
+  // no depth and no ground truth, and the camera does move: 1.0 px at frame 15, 1.8 px by frame 94.
+  cv::Mat first_left, first_depth, window;
+  cv::createHanningWindow(window, cv::Size(cam.width, cam.height), CV_32F);
+  Eigen::Isometry3d first_pose = Eigen::Isometry3d::Identity();
+  double image_error_sq = 0.0, worst_image_error = 0.0, last_image_shift = 0.0;
   int tracked = 0, capped = 0;
   std::string first_failure;
   double max_t = 0.0, max_r = 0.0;
@@ -312,6 +321,32 @@ TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {
       capped += r.icp.level_iterations[level] >= config.icp_iterations[level];
     if (!r.tracked && first_failure.empty()) first_failure = "frame " + std::to_string(k) + ": " + r.failure;
     max_t = std::max(max_t, kinfu.pose().translation().norm());
+    cv::Mat left_f;
+    left_rect.convertTo(left_f, CV_32F);
+    if (k == 0) {
+      first_left = left_f;
+      first_depth = depth.clone();
+      first_pose = kinfu.pose();
+    } else {
+      const cv::Point2d seen = cv::phaseCorrelate(first_left, left_f, window);
+      const Eigen::Isometry3d T_k_first = kinfu.pose().inverse() * first_pose;
+      std::vector<double> du, dv;
+      for (int v = cam.height / 5; v < cam.height * 4 / 5; v += 8)
+        for (int u = cam.width / 5; u < cam.width * 4 / 5; u += 8) {
+          const float z = first_depth.at<float>(v, u);
+          if (!(z > 0.0f)) continue;  // NaN and missing
+          const Eigen::Vector3d X((u - cam.cx) / cam.fx * z, (v - cam.cy) / cam.fy * z, z), Y = T_k_first * X;
+          du.push_back(cam.fx * Y.x() / Y.z() + cam.cx - u);
+          dv.push_back(cam.fy * Y.y() / Y.z() + cam.cy - v);
+        }
+      ASSERT_GT(du.size(), 1000u) << "frame 0 has too little depth in the image's centre";
+      std::nth_element(du.begin(), du.begin() + du.size() / 2, du.end());
+      std::nth_element(dv.begin(), dv.begin() + dv.size() / 2, dv.end());
+      const double e = std::hypot(du[du.size() / 2] - seen.x, dv[dv.size() / 2] - seen.y);
+      image_error_sq += e * e;
+      worst_image_error = std::max(worst_image_error, e);
+      last_image_shift = std::hypot(seen.x, seen.y);
+    }
     max_r = std::max(max_r, Eigen::AngleAxisd(kinfu.pose().linear()).angle() * 180.0 / M_PI);
   }
   // Levelled by the accelerometer's first 2 s, as the mapping nodelet re-levels a map standing still
@@ -388,8 +423,20 @@ TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {
   // 0.25 deg, so no tracker that follows it stays within 3 mm here. Against it this run's track is 1.7 mm
   // RMSE, 3.8 mm at most (first poses aligned at frame 21); through the nodelets 2.1 mm (README, "Try it on
   // EuRoC").
+  // The images say the camera moved: the track must follow them, and a track that stayed put would be off
+  // by the 1.8 px of the last frame. Measured: 0.18 px rms, 0.41 px at most with ICP's points from the raw
+  // depth (FusionConfig::icp_vertices_from_raw_depth, the default); 0.41 and 0.67 px from the filtered depth,
+  // an offset of about 0.3 px in x and y that its first 7 frames put in and that stayed.
+  const double image_rms = std::sqrt(image_error_sq / (seq.stamps_ns.size() - 1));
+  std::printf("the left image's own motion: %.2f px at the last frame; the track's prediction off by %.2f px rms, "
+              "%.2f px at most\n", last_image_shift, image_rms, worst_image_error);
+  EXPECT_GT(last_image_shift, 1.5) << "the sequence's camera moves: it is not still";
+  EXPECT_LT(image_rms, 0.3);
+  EXPECT_LT(worst_image_error, 0.6);
+  // Bounds, not the goal: 5.8 mm and 0.21 deg measured (with the filtered points 5.4 mm and 0.15 deg),
+  // while V1_01's truth turns the camera by 0.25 deg over frames 21-94.
   EXPECT_LT(max_t, 0.007);
-  EXPECT_LT(max_r, 0.2);
+  EXPECT_LT(max_r, 0.25);
 }
 
 }  // namespace

@@ -113,10 +113,11 @@ TEST(FusionLongWalk, VolumeAndWorldMemoryBoundedByConfiguration) {
               growth_mb_per_10m * length_m / 10.0, samples.front().volume_mb, last.volume_mb);
 
   EXPECT_EQ(tracked, frames);
-  // Not an accuracy test, but a bound: frame-to-model tracking drifts slowly on this scene (0.7 % of the
-  // distance, in heading and pitch, at 320x240 and at 640x480 alike): the bilateral filter deforms the
-  // slanted ground the same way each frame (see FusionConfig::icp_vertices_from_raw_depth).
-  EXPECT_LT(worst_error_m, 0.01 * length_m);
+  // A bound on the drift of frame-to-model tracking over the walk: 42.9 mm measured over 62 m (0.07 %) with
+  // ICP's points from the raw depth (FusionConfig::icp_vertices_from_raw_depth, the default). From the
+  // bilateral-filtered depth it drifted 0.7 % of the distance, in heading and pitch (457 mm; 250-674 mm over
+  // the model's unit sizes tried): the filter deforms the slanted ground the same way each frame.
+  EXPECT_LT(worst_error_m, 0.0025 * length_m);
   EXPECT_GE(shifts, 30);
   // The volume: no growth after the first metres (its brick pool is reused across shifts).
   EXPECT_LE(maxOver(samples, length_m / 2, length_m, &Sample::volume_mb),

@@ -70,9 +70,12 @@ struct FusionConfig {
   // ICP's finest-level points from the raw depth rather than the bilateral-filtered one (the normals stay
   // filtered). The filter deforms slanted and curved surfaces the same way each frame, and frame-to-model
   // tracking then drifts: 0.7 % of the distance walked on test_fusion_long_walk's corridor (55 mm over
-  // 20 m; 6.4 mm with this on). Off by default: on EuRoC's real stereo the still camera then moved 5.7 mm
-  // and 0.20 deg instead of 5.3 mm and 0.15 deg.
-  bool icp_vertices_from_raw_depth = false;
+  // 20 m; 6.4 mm with this on). On EuRoC's real stereo the track follows the left image's own motion
+  // (test_euroc_tracking) to 0.18 px rms instead of 0.41, and V1_01's ground truth to 1.13 mm instead of
+  // 1.16 (mean offset removed); 7-Scenes' ATE 13.62 -> 13.75 mm. (It was off while EuRoC's stretch was
+  // taken for a still camera, which it is not: 5.8 mm and 0.21 deg from the first frame with it, 5.4 mm and
+  // 0.15 deg without.)
+  bool icp_vertices_from_raw_depth = true;
   bool use_imu_prior = true;           // rotate the initial guess by the IMU's rotation since the last frame
   // Further initial guesses (see motion_prior.h), tried in turn until one passes the tracking tests: the
   // odom frame's motion from tf (leg odometry, a state estimator) and the constant-velocity prediction
