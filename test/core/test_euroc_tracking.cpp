@@ -1,7 +1,8 @@
 // Real stereo through the mapping with its default parameters: EuRoC V1_01's first 95 frames (the raw,
-// distorted VI-Sensor pair, rectified from its calibration; the vehicle stands still on the floor), through
-// the SAD matcher and KinFu LS. Every frame must be tracked, the still camera must stay near its first pose,
-// and the model's floor, levelled by the accelerometer (the IMU gives no orientation), must be flat.
+// distorted VI-Sensor pair, rectified from its calibration; the vehicle stands on the floor, its rotors
+// spinning up), through the SAD matcher and KinFu LS. Every frame must be tracked, the track must follow the
+// left image's own motion and stay near its first pose, and the model's floor, levelled by the accelerometer
+// (the IMU gives no orientation), must be flat.
 #include <unistd.h>
 
 #include <algorithm>
@@ -406,23 +407,21 @@ TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {
   // fro until its 10 ran out, a limit cycle LimitCycleWatch (icp_limit_cycle.h) now ends (2 frames of 95
   // before).
   EXPECT_EQ(capped, 0);
-  // The issue's goal is 3 mm and 0.2 deg. Measured: 5.4 mm and 0.15 deg over the 95 frames (5.5 mm before
-  // ICP ended its limit cycles, 5.3 mm before the model was packed in 16 bits for ICP; 5.1-5.5 mm over the
-  // unit sizes tried), with each measurement updating the volume up to 3 of its noise sigmas behind it
-  // (integration_noise_sigmas; one 3 cm truncation: 8.9 mm and 0.23 deg; unweighted ICP: 10.3 mm; before
-  // the model-overlap test: 4 of 95 frames tracked).
-  // Where the 5.3 mm comes from (traced frame by frame). The early peaks (frame 15: 4 mm along the optical
-  // axis, back the next frame) follow the pair's disparity, which moved by up to 0.06 px from frame to frame
-  // (the median over 260k pixels; its depth change grew as z^2, so no motion), correlated -0.89 with the
-  // acceleration along the baseline (the motors idling). Solving a per-frame disparity offset in ICP as a
-  // 7th unknown removed those peaks but cost the moving synthetic replays (stairs ATE 0.8 -> 2.4 mm, 0.6 ->
-  // 12 mm without a gyro): not done. The last 40 frames' 3-3.6 mm upwards (in the levelled frame) look like
-  // the vehicle itself rising: the floor's depths grew by 6-11 mm, the walls' by 1-3 mm, as a rise does.
-  // The dataset's ground truth agrees (not in shared/data; ORB-SLAM3's copy of V1_01's truth in cam0's frame,
-  // from frame 21 on): over frames 21-94 the camera itself moves 3.3 mm (upwards 2.2 mm at the end) and
-  // 0.25 deg, so no tracker that follows it stays within 3 mm here. Against it this run's track is 1.7 mm
-  // RMSE, 3.8 mm at most (first poses aligned at frame 21); through the nodelets 2.1 mm (README, "Try it on
-  // EuRoC").
+  // The issue's goal is 3 mm and 0.2 deg for a still camera. Measured from the first pose: 5.8 mm and
+  // 0.21 deg over the 95 frames (5.4 mm and 0.15 deg with ICP's points from the filtered depth; 8.9 mm and
+  // 0.23 deg with one 3 cm truncation behind each measurement instead of integration_noise_sigmas;
+  // unweighted ICP 10.3 mm; before the model-overlap test 4 of 95 frames tracked).
+  // But the camera is not still. Frame 15's peak (4 mm along the optical axis, back by frame 20) came with a
+  // disparity shift of the pair of up to 0.06 px (its depth change grew as z^2), correlated -0.89 with the
+  // acceleration along the baseline, and with the left image itself shifting by 1.0 px: the rig vibrates and
+  // the camera moves with it. (A per-frame disparity offset solved in ICP as a 7th unknown removed the peak
+  // but cost the moving synthetic replays, stairs ATE 0.8 -> 2.4 mm and 0.6 -> 12 mm without a gyro: not
+  // done.) The last 40 frames' 3-3.6 mm upwards are the vehicle rising: the floor's depths grew by 6-11 mm,
+  // the walls' by 1-3 mm. The dataset's ground truth agrees (not in shared/data; ORB-SLAM3's copy of V1_01's
+  // truth in cam0's frame, from frame 21 on): over frames 21-94 the camera moves 3.3 mm (upwards 2.2 mm at
+  // the end) and 0.25 deg, so no tracker that follows it stays within 3 mm here. Against it this run's track
+  // is 2.0 mm RMSE with the first poses aligned at frame 21, 1.1 mm with the mean offset removed; through the
+  // nodelets 2.0 mm (README, "Try it on EuRoC").
   // The images say the camera moved: the track must follow them, and a track that stayed put would be off
   // by the 1.8 px of the last frame. Measured: 0.18 px rms, 0.41 px at most with ICP's points from the raw
   // depth (FusionConfig::icp_vertices_from_raw_depth, the default); 0.41 and 0.67 px from the filtered depth,
