@@ -107,7 +107,7 @@ int main(int argc, char** argv) {
     // The right rectified camera sits one baseline along the left one's x.
     Eigen::Isometry3d T_left_right = Eigen::Isometry3d::Identity();
     T_left_right.translation().x() = pair.baseline_m;
-    const Eigen::Isometry3d T_base_body = stm::baseFromBody(seq);
+    const Eigen::Isometry3d T_base_body = stm::baseFromBody(seq), T_body_base = T_base_body.inverse();
     tf2_msgs::TFMessage statics;
     statics.transforms.push_back(stm::toTransformStamped(T_base_body * seq.T_body_imu, "base_link", "imu_link", t0));
     statics.transforms.push_back(
@@ -143,7 +143,7 @@ int main(int argc, char** argv) {
         pose.header.frame_id = "ground_truth_world";
         pose.pose = stm::toPoseMsg(T_world_body * pair.T_body_rectleft);
         bag.write("/ground_truth/camera_pose", t, pose);
-        pose.pose = stm::toPoseMsg(T_world_body * T_base_body.inverse());
+        pose.pose = stm::toPoseMsg(T_world_body * T_body_base);
         bag.write("/ground_truth/base_pose", t, pose);
         ++truth_written;
       }

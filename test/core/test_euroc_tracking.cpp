@@ -226,8 +226,11 @@ TEST(AslDataset, ReadsTheGroundTruthAsBodyPoses) {
   EXPECT_TRUE(interpolatePose(seq.ground_truth, (t0 + 103 * step) * 1e-9, 0.05, &T));
   EXPECT_FALSE(interpolatePose({}, t0 * 1e-9, 0.01, &T));
   // A malformed row and a quaternion of zero length are named.
-  auto error = [&](const std::string& row) {
+  auto writeRow = [&](const std::string& row) {  // after a header and a valid row: the row is line 3
     std::ofstream(gt_dir + "/data.csv") << "#header\n" << t0 << ",1,2,3,1,0,0,0\n" << row << "\n";
+  };
+  auto error = [&](const std::string& row) {
+    writeRow(row);
     try {
       loadAslStereo(dir.path);
     } catch (const std::runtime_error& e) {
@@ -265,7 +268,7 @@ TEST(AslDataset, ReadsTheGroundTruthAsBodyPoses) {
           row.resize(at);
       }
     }
-    std::ofstream(gt_dir + "/data.csv") << "#header\n" << t0 << ",1,2,3,1,0,0,0\n" << row << "\n";
+    writeRow(row);
     std::string e = "no error";
     try {
       readAslGroundTruthCsv(gt_dir + "/data.csv", T_BS);  // the reader alone: loadAslStereo reads 29k IMU rows
@@ -336,9 +339,10 @@ TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {
         for (int u = cam.width / 5; u < cam.width * 4 / 5; u += 8) {
           const float z = first_depth.at<float>(v, u);
           if (!(z > 0.0f)) continue;  // NaN and missing
-          const Eigen::Vector3d X((u - cam.cx) / cam.fx * z, (v - cam.cy) / cam.fy * z, z), Y = T_k_first * X;
-          du.push_back(cam.fx * Y.x() / Y.z() + cam.cx - u);
-          dv.push_back(cam.fy * Y.y() / Y.z() + cam.cy - v);
+          double uk, vk;
+          if (!cam.project(T_k_first * (cam.ray(u, v) * z), &uk, &vk)) continue;
+          du.push_back(uk - u);
+          dv.push_back(vk - v);
         }
       ASSERT_GT(du.size(), 1000u) << "frame 0 has too little depth in the image's centre";
       std::nth_element(du.begin(), du.begin() + du.size() / 2, du.end());

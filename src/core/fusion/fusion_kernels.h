@@ -1,8 +1,7 @@
 // The TSDF integration's brick claims and voxel update (a z slice of a brick, whole vectors at a time), the
 // ray march, the normals and the pyramid's downsampling (fusion_kernels.cpp), the ICP sums and the model's
-// and the frame's packing (icp_kernels.cpp),
-// vectorised with Highway and picked at run time, like the SAD matcher's kernels (sad_kernels.h). Private
-// to the fusion's sources.
+// and the frame's packing (icp_kernels.cpp), vectorised with Highway and picked at run time, like the SAD
+// matcher's kernels (sad_kernels.h). Private to the fusion's sources.
 #pragma once
 
 #include <cstddef>
