@@ -6,6 +6,7 @@
 //   stm_stereo_benchmark [--data ../shared/data] [--runs 30] [--threads N] [--simd avx2|sse4|...]
 //                        [--sgm-paths 3|4|8] [--sgm-cost sad|census] [--sgm-p1 COST] [--sgm-p2 COST]
 //                        [--sgm-p2-edge GREY] [--census WxH] [--sgm-subpixel parabola|equiangular]
+//                        [--sgm-left-border 0|1] [--sgm-left-right 0|1]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -97,6 +98,8 @@ int main(int argc, char** argv) {
     else if (a == "--sgm-p2-edge") sgm_defaults.sgm_p2_edge = std::stod(argv[i + 1]);
     else if (a == "--sgm-subpixel") sgm_defaults.subpixel = std::string(argv[i + 1]) == "parabola" ? stm::SubpixelMethod::kParabola : stm::SubpixelMethod::kEquiangular;
     else if (a == "--sgm-cost") sgm_defaults.sgm_cost = std::string(argv[i + 1]) == "census" ? stm::SgmCost::kCensus : stm::SgmCost::kEdgeSad;
+    else if (a == "--sgm-left-border") sgm_defaults.sgm_left_border = std::stoi(argv[i + 1]) != 0;
+    else if (a == "--sgm-left-right") sgm_defaults.left_right_check = std::stoi(argv[i + 1]) != 0;
     else if (a == "--census") std::sscanf(argv[i + 1], "%dx%d", &sgm_defaults.census_width, &sgm_defaults.census_height);
     else if (a == "--runs") runs = std::stoi(argv[i + 1]);
     else if (a == "--threads") threads = std::stoi(argv[i + 1]);
@@ -136,6 +139,8 @@ int main(int argc, char** argv) {
     c.census_width = sgm_defaults.census_width;
     c.census_height = sgm_defaults.census_height;
     c.subpixel = sgm_defaults.subpixel;
+    c.sgm_left_border = sgm_defaults.sgm_left_border;
+    c.left_right_check = sgm_defaults.left_right_check;
     return c;
   };
   // The methods compared, in one run: SAD, the semi-global mode with each path count (or the asked one),
@@ -154,8 +159,10 @@ int main(int argc, char** argv) {
     const std::string cost = c.sgm_cost == stm::SgmCost::kCensus
                                  ? "census " + std::to_string(c.census_width) + "x" + std::to_string(c.census_height)
                                  : "edge SAD " + std::to_string(c.sgm_window_size) + "x" + std::to_string(c.sgm_window_size);
-    std::printf("semi-global mode (SGMn: n paths): %s, P1 %d, P2 %d, P2 halved at a %.0f grey-level step\n\n",
-                cost.c_str(), c.sgm_p1, c.sgm_p2, c.sgm_p2_edge);
+    std::printf("semi-global mode (SGMn: n paths): %s, P1 %d, P2 %d, P2 halved at a %.0f grey-level step, left "
+                "border %s, left-right check %s\n\n",
+                cost.c_str(), c.sgm_p1, c.sgm_p2, c.sgm_p2_edge, c.sgm_left_border ? "matched" : "empty",
+                c.left_right_check ? "on" : "off");
   }
 
   struct Split {
@@ -207,8 +214,9 @@ int main(int argc, char** argv) {
   for (const Split& s : splits)
     std::printf("%-30s %10.2f %10.2f %10.2f\n", s.name.c_str(), s.prefilter, s.match, s.filter);
 
-  std::printf("\naccuracy (bad-1.0 / bad-2.0: share of GT pixels missing or off by more than 1 / 2 px)\n");
-  std::printf("%-14s %-5s %8s %8s %8s %8s\n", "scene", "who", "bad1", "bad2", "density", "MAE px");
+  std::printf("\naccuracy (bad-1.0 / bad-2.0: share of GT pixels missing or off by more than 1 / 2 px; bad1 x>=b:\n"
+              "bad-1.0 right of base = min + num - 1, where StereoBM and SGBM report; MAE over output pixels)\n");
+  std::printf("%-14s %-5s %8s %8s %8s %8s %10s\n", "scene", "who", "bad1", "bad2", "density", "MAE px", "bad1 x>=b");
   std::vector<stm::StereoSample> samples;
   try {
     samples = stm::loadMiddlebury(data);
@@ -226,6 +234,8 @@ int main(int argc, char** argv) {
     c.num_disparities = s.num_disparities;
     c.temporal_fill = false;
     cv::Mat d;
+    cv::Mat right_of_base_mask(s.truth.size(), CV_8UC1, cv::Scalar(255));
+    right_of_base_mask.colRange(0, std::min(s.truth.cols, c.min_disparity + c.num_disparities - 1)).setTo(0);
     for (size_t i = 0; i < methods.size(); ++i) {
       const Method& m = methods[i];
       if (m.paths < 0)
@@ -234,8 +244,9 @@ int main(int argc, char** argv) {
       else stm::StereoPipeline(m.paths == 0 ? c : semiGlobal(c, m.paths)).process(s.left, s.right, d);
       const stm::DisparityScore sc = stm::scoreDisparity(d, s.truth);
       sum_bad1[i] += sc.bad1;
-      std::printf("%-14.14s %-5s %8.3f %8.3f %8.3f %8.3f\n", s.name.c_str(), m.name.c_str(), sc.bad1, sc.bad2,
-                  sc.density, sc.mae);
+      const stm::DisparityScore right_of_base = stm::scoreDisparity(d, s.truth, right_of_base_mask);
+      std::printf("%-14.14s %-5s %8.3f %8.3f %8.3f %8.3f %10.3f\n", s.name.c_str(), m.name.c_str(), sc.bad1, sc.bad2,
+                  sc.density, sc.mae, right_of_base.bad1);
     }
   }
   if (!samples.empty()) {

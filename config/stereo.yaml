@@ -25,6 +25,7 @@ census_height: 7
 sgm_p1: 20                    # cost units: edge SAD over the window / 32, or census bits
 sgm_p2: 180                   # at most 255 - the largest cost (8-bit path costs)
 sgm_p2_edge: 16.0             # grey levels: P2 halves across an intensity step this large
+sgm_left_border: true         # also the left border x < min + num - 1, where SGBM and StereoBM report nothing
 approximate_sync: false
 # Niceness of the stereo worker thread relative to the manager (Linux). Downstream stages first: when the
 # cores are short, stereo at the camera's rate would take the CPU the mapping needs for frames it cannot

@@ -37,10 +37,12 @@ cv::Mat run(const StereoConfig& c, const cv::Mat& left, const cv::Mat& right) {
 }
 
 // Middlebury 2001/2003 and the KITTI pairs: with every path count bad-1.0 below our SAD's on every scene;
-// over the seven, with 3 and 4 paths below SGBM's (3-way, same range and speckle filter), with 8 within
-// 0.01 of it (measured 0.248, 0.250 and 0.257 against 0.256; 3 paths 0.260 while the bottom thread band
-// ran upwards).
-TEST(SemiGlobalAccuracy, BeatsSadEverywhereAndMatchesSgbmOnTheRealPairs) {
+// with 3 and 4 paths below SGBM's (3-way, same range and speckle filter) on each of the seven, with 8
+// within 0.04 of it (KITTI 000146: 0.328 against 0.320). Over the seven, 3 and 4 paths are at 0.197 and
+// 0.197, 8 paths 0.204, SGBM 0.256. Most of the margin is the left border SGBM leaves empty
+// (sgm_left_border); without it the means were 0.248, 0.250 and 0.257, with 3 paths above SGBM on KITTI
+// 000045 and 000062.
+TEST(SemiGlobalAccuracy, BeatsSadAndSgbmOnEachRealPair) {
   std::vector<StereoSample> scenes;
   ASSERT_NO_THROW(scenes = loadMiddlebury(g_data_dir)) << "data dir " << g_data_dir;
   for (const StereoSample& k : loadKitti(g_data_dir)) scenes.push_back(k);
@@ -58,16 +60,12 @@ TEST(SemiGlobalAccuracy, BeatsSadEverywhereAndMatchesSgbmOnTheRealPairs) {
       const DisparityScore sgbm = scoreDisparity(d, s.truth);
       ASSERT_GT(sgm.gt_pixels, 50000) << s.name;
       EXPECT_LT(sgm.bad1, sad.bad1) << s.name << ", " << paths << " paths";
-      if (paths > 3) {
-        EXPECT_LT(sgm.bad1, sgbm.bad1 + 0.04) << s.name << ", " << paths << " paths";
-      }
+      EXPECT_LT(sgm.bad1, sgbm.bad1 + (paths == 8 ? 0.04 : 0.0)) << s.name << ", " << paths << " paths";
       sum_sgm += sgm.bad1;
       sum_sgbm += sgbm.bad1;
     }
     std::printf("%d paths: mean bad-1.0 %.3f, SGBM's %.3f\n", paths, sum_sgm / scenes.size(), sum_sgbm / scenes.size());
-    // 3 and the default 4 paths below SGBM's mean (4 paths with the penalties of before, 6 and 150, 0.259
-    // against it); 8 paths within 0.01 of it.
-    EXPECT_LT(sum_sgm / scenes.size(), sum_sgbm / scenes.size() + (paths == 8 ? 0.01 : 0.0)) << paths << " paths";
+    EXPECT_LT(sum_sgm / scenes.size(), sum_sgbm / scenes.size() - 0.04) << paths << " paths";
   }
 }
 
@@ -145,8 +143,8 @@ TEST_F(SemiGlobalSynthetic, GainAndOffsetBetweenTheCamerasAreTolerated) {
   }
 }
 
-// Bands: one thread, two and four (warm-up rows) agree on the accuracy
-// with every path count, and the left band that no candidate set covers stays invalid.
+// Bands: one thread, two and four (warm-up rows) agree on the accuracy with every path count, and without
+// sgm_left_border the left band that no full candidate set covers stays invalid.
 TEST_F(SemiGlobalSynthetic, ThreadBandsGiveTheSameAccuracy) {
   const int threads = cv::getNumThreads();
   for (const int paths : {3, 4, 8}) {
@@ -155,6 +153,7 @@ TEST_F(SemiGlobalSynthetic, ThreadBandsGiveTheSameAccuracy) {
       cv::setNumThreads(n);
       StereoConfig c = semiGlobal(10, 64);
       c.sgm_paths = paths;
+      c.sgm_left_border = false;
       const cv::Mat d = run(c, frame_->left, frame_->right);
       for (int v = 0; v < d.rows; v += 7)
         for (int u = 0; u < 73; ++u) ASSERT_TRUE(std::isnan(d.at<float>(v, u))) << u << " " << v;
@@ -201,6 +200,53 @@ TEST_F(SemiGlobalSynthetic, NoStepInTheGroundWhereThreadBandsMeet) {
     EXPECT_NEAR(above, below, 0.05) << n << " threads";
   }
   cv::setNumThreads(threads);
+}
+
+// The left border, x < min + num - 1, where only the candidates d <= x have a right pixel. On the Middlebury
+// pairs, whose truth covers it, most of its visible pixels (true d <= x) get a disparity and few of those
+// are wrong; the hidden ones (true d > x, no match in the right image) have nothing to find, and the
+// left-right check removes what they take. Measured with 3, 4 and 8 paths: 78-100 % of the visible pixels
+// given, 0-5.7 % of those off by more than 1 px; 0-3.1 % of the hidden ones given (4318-12315 of them on
+// venus, teddy and cones). On KITTI, whose border is mostly road and dark vegetation that fail right of it
+// too, 70-87 % given and 33-49 % of them off by more than 1 px (8-26 % by more than 2).
+TEST(SemiGlobalLeftBorder, MatchedWhereTheRightImageSeesIt) {
+  std::vector<StereoSample> scenes;
+  ASSERT_NO_THROW(scenes = loadMiddlebury(g_data_dir)) << "data dir " << g_data_dir;
+  ASSERT_EQ(scenes.size(), 4u);
+  long hidden_total = 0;
+  for (const StereoSample& s : scenes)
+    for (const int paths : {3, 4, 8}) {
+      StereoConfig c = semiGlobal(s.min_disparity, s.num_disparities);
+      c.sgm_paths = paths;
+      const int base = c.min_disparity + c.num_disparities - 1;
+      const cv::Mat d = run(c, s.left, s.right);
+      long visible = 0, visible_given = 0, visible_good = 0, hidden = 0, hidden_given = 0;
+      for (int y = 0; y < d.rows; ++y)
+        for (int x = 0; x < base; ++x) {
+          const float t = s.truth.at<float>(y, x), v = d.at<float>(y, x);
+          if (!(t > 0.0f) || !std::isfinite(t)) continue;
+          const bool given = std::isfinite(v);
+          if (t > x) {
+            ++hidden;
+            hidden_given += given;
+          } else {
+            ++visible;
+            visible_given += given;
+            visible_good += given && std::abs(v - t) <= 1.0f;
+          }
+        }
+      const std::string what = s.name + ", " + std::to_string(paths) + " paths";
+      ASSERT_GT(visible, 3000) << what;
+      EXPECT_GT(visible_given, 0.7 * visible) << what;
+      EXPECT_GT(visible_good, 0.92 * visible_given) << what;
+      EXPECT_LE(hidden_given, 0.05 * hidden) << what;
+      hidden_total += hidden;
+      // Off: nothing there, as StereoBM and SGBM.
+      c.sgm_left_border = false;
+      const cv::Mat off = run(c, s.left, s.right);
+      EXPECT_EQ(cv::countNonZero(off.colRange(0, base) == off.colRange(0, base)), 0) << what;  // NaN != NaN
+    }
+  EXPECT_GT(hidden_total, 3 * 25000);
 }
 
 // The optional checks reject pixels, mostly wrong ones, as in the SAD mode.

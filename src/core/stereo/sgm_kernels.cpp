@@ -196,6 +196,18 @@ void SadCostRow(uint16_t* colsum, const sad::RowUpdate& u, int width, int nd, in
 
 using stereo::HWY_NAMESPACE::FindWinner;
 
+// The right-reference winners at x + j.. (Winners in sgm_kernels.h) updated by the left pixel x's costs v
+// of candidates j..
+template <class D>
+HWY_INLINE void UpdateRightWinners(D d, hn::Vec<D> v, int x, int j, const Winners& out) {
+  const size_t at = (x % kRightBuffers) * out.right_stride + x + j;
+  const auto rc = hn::LoadU(d, out.right_cost + at);
+  const auto better = hn::Lt(v, rc);
+  hn::StoreU(hn::IfThenElse(better, v, rc), d, out.right_cost + at);
+  hn::StoreU(hn::IfThenElse(better, hn::Iota(d, static_cast<uint16_t>(j)), hn::LoadU(d, out.right_index + at)), d,
+             out.right_index + at);
+}
+
 // The winner of one pixel over its summed costs s, into `out` (Winners in sgm_kernels.h).
 template <class D>
 HWY_INLINE void SelectPixel(D d, const uint16_t* s, int x, const SelectParams& p, const Winners& out) {
@@ -218,19 +230,13 @@ HWY_INLINE void SelectPixel(D d, const uint16_t* s, int x, const SelectParams& p
   out.minus[x] = ok ? s[best - 1] : 0;
   out.centre[x] = best_cost;
   out.plus[x] = ok ? s[best + 1] : 0;
-  if (out.right_cost) {
+  if (out.right_cost && x < p.right_until) {
     // Right-reference winner of every right pixel x + d' - base this left pixel can match: invalid
     // candidates are the top cost and never win.
-    for (int j = 0; j < nd; j += n) {
-      const auto v = costs(j);
-      const auto rc = hn::LoadU(d, out.right_cost + x + j);
-      const auto better = hn::Lt(v, rc);
-      hn::StoreU(hn::IfThenElse(better, v, rc), d, out.right_cost + x + j);
-      hn::StoreU(hn::IfThenElse(better, hn::Iota(d, static_cast<uint16_t>(j)), hn::LoadU(d, out.right_index + x + j)),
-                 d, out.right_index + x + j);
-    }
+    for (int j = 0; j < nd; j += n) UpdateRightWinners(d, costs(j), x, j, out);
   }
 }
+
 
 #if HWY_TARGET != HWY_SCALAR
 // One vector of uint8 candidates from j on: carried (may be null) + the blocks in src, widened to 16 bits
@@ -274,13 +280,12 @@ HWY_INLINE void SumBlocks(D8 d, const uint8_t* const* src, int num_src, const ui
 }
 
 #if HWY_TARGET != HWY_SCALAR
-// SumBlocks and SelectPixel for a pixel right of base (every candidate has a right pixel) without the
-// left-right check, a range of V8 vectors of uint8: the sums stay in registers for the winner search
-// (SelectPixel reloads them from `total`, which is still written for the sub-pixel fit and the uniqueness
-// test). DS: the uint16 tag of half D8's lanes.
+// SumBlocks and SelectPixel for a range of V8 vectors of uint8: the sums stay in registers for the winner
+// search and the right winners' update (SelectPixel reloads them from `total`, which is still written for
+// the sub-pixel fit and the uniqueness test). DS: the uint16 tag of half D8's lanes.
 template <int V8, class D8, class DS>
 HWY_INLINE void SumSelect(D8 d, DS ds, const uint8_t* const* src, int ns, const uint16_t* carried, int x,
-                          const SelectParams& p, uint16_t* total, const Winners& out) {
+                          const SelectParams& p, bool right, uint16_t* total, const Winners& out) {
   constexpr int n8 = static_cast<int>(hn::MaxLanes(D8())), nh = n8 / 2;
   static_assert(static_cast<int>(hn::MaxLanes(DS())) == nh, "DS holds half of D8's lanes");
   hn::Vec<DS> sum[2 * V8];
@@ -289,11 +294,18 @@ HWY_INLINE void SumSelect(D8 d, DS ds, const uint8_t* const* src, int ns, const 
     hn::StoreU(sum[2 * v], ds, total + v * n8);
     hn::StoreU(sum[2 * v + 1], ds, total + v * n8 + nh);
   }
+  // Left of base, the candidates below first_valid have no right pixel: the top cost, as in SelectPixel.
+  const int first_valid = std::max(0, p.base - x);
+  for (int k = 0; k < 2 * V8 && k * nh < first_valid; ++k)
+    sum[k] = hn::IfThenElse(hn::Lt(hn::Iota(ds, static_cast<uint16_t>(k * nh)), hn::Set(ds, static_cast<uint16_t>(first_valid))),
+                            hn::Set(ds, kTop), sum[k]);
+  if (right)
+    for (int k = 0; k < 2 * V8; ++k) UpdateRightWinners(ds, sum[k], x, k * nh, out);
   auto vmin = sum[0];
   for (int k = 1; k < 2 * V8; ++k) vmin = hn::Min(vmin, sum[k]);
   uint16_t best_cost = 0;
   int best = stereo::HWY_NAMESPACE::LowestAtMinimum<2 * V8>(ds, sum, vmin, &best_cost);
-  best = stereo::HWY_NAMESPACE::AcceptWinner(best, best_cost, total, p.num_disp, 0, p.uniqueness_ratio);
+  best = stereo::HWY_NAMESPACE::AcceptWinner(best, best_cost, total, p.num_disp, first_valid, p.uniqueness_ratio);
   const bool ok = best >= 0;
   out.best_index[x] = ok ? best : -1;
   out.minus[x] = ok ? total[best - 1] : 0;
@@ -345,21 +357,22 @@ void AggregateRowT(D8 d, const RowIO& io, int width, Nd nd, const Penalties& pen
     return ns;
   };
   auto finish = [&](int x, int ns) __attribute__((always_inline)) {
-    // Left of base the matcher reports nothing (the true match may lie outside the right image), so
-    // without the left-right check, which reads those pixels' costs too, they need no sum and no winner.
-    if (x < sel.base && !io.store16 && !out.right_cost) {
+    // Pixels the matcher reports nothing for need no sum and no winner, unless the left-right check
+    // reads their costs.
+    const bool right = out.right_cost && x < sel.right_until;
+    if (x < sel.emit_from && !io.store16 && !right) {
       out.best_index[x] = -1;
       return;
     }
     const uint16_t* carried = io.carried16 ? at(io.carried16, x) : nullptr;
 #if HWY_TARGET != HWY_SCALAR
     if constexpr (hn::MaxLanes(D8()) == 2 * hn::MaxLanes(DSum())) {
-      if (!io.store16 && !out.right_cost && x >= sel.base) {
+      if (!io.store16) {
         switch (nd / static_cast<int>(hn::MaxLanes(D8()))) {
-          case 1: return SumSelect<1>(d, d16, src, ns, carried, x, sel, total, out);
-          case 2: return SumSelect<2>(d, d16, src, ns, carried, x, sel, total, out);
-          case 3: return SumSelect<3>(d, d16, src, ns, carried, x, sel, total, out);
-          case 4: return SumSelect<4>(d, d16, src, ns, carried, x, sel, total, out);
+          case 1: return SumSelect<1>(d, d16, src, ns, carried, x, sel, right, total, out);
+          case 2: return SumSelect<2>(d, d16, src, ns, carried, x, sel, right, total, out);
+          case 3: return SumSelect<3>(d, d16, src, ns, carried, x, sel, right, total, out);
+          case 4: return SumSelect<4>(d, d16, src, ns, carried, x, sel, right, total, out);
           default: break;
         }
       }
@@ -427,6 +440,29 @@ void AggregateRowOf(D8 d, const RowIO& io, int width, int nd, const Penalties& p
   AggregateRowT(d, io, width, nd, pen, sel, out);
 }
 
+// mergeRightWinners (sgm_kernels.h), a vector of entries at a time; the tail one entry at a time.
+void MergeRightWinners(uint16_t* right_cost, uint16_t* right_index, size_t stride, size_t count, bool from_right) {
+  auto merge = [&](auto d, size_t i) {
+    auto cost = hn::LoadU(d, right_cost + i);
+    auto index = hn::LoadU(d, right_index + i);
+    for (int k = 1; k < kRightBuffers; ++k) {
+      const auto c = hn::LoadU(d, right_cost + k * stride + i);
+      const auto j = hn::LoadU(d, right_index + k * stride + i);
+      const auto tie = hn::And(hn::Eq(c, cost), from_right ? hn::Lt(j, index) : hn::Gt(j, index));
+      const auto take = hn::Or(hn::Lt(c, cost), tie);
+      cost = hn::IfThenElse(take, c, cost);
+      index = hn::IfThenElse(take, j, index);
+    }
+    hn::StoreU(cost, d, right_cost + i);
+    hn::StoreU(index, d, right_index + i);
+  };
+  const hn::ScalableTag<uint16_t> d;
+  const size_t n = hn::Lanes(d);
+  size_t i = 0;
+  for (; i + n <= count; i += n) merge(d, i);
+  for (; i < count; ++i) merge(hn::CappedTag<uint16_t, 1>(), i);
+}
+
 // 64 lanes of uint8 where the range is a multiple of 64 and the CPU has them (AVX-512), else 32 where it
 // is a multiple of 32 (96: the usual ones), else 16 (any multiple of 16 disparities).
 void AggregateRow(const RowIO& io, int width, int nd, const Penalties& pen, const SelectParams& sel,
@@ -452,6 +488,7 @@ HWY_EXPORT(CensusRow);
 HWY_EXPORT(CensusCostRow);
 HWY_EXPORT(AggregateRow);
 HWY_EXPORT(SadCostRow);
+HWY_EXPORT(MergeRightWinners);
 
 void sadCostRow(uint16_t* colsum, const sad::RowUpdate& update, int width, int num_disp, int radius, int base,
                 int shift, uint8_t invalid_cost, uint8_t* cost) {
@@ -470,6 +507,10 @@ void censusCostRow(const uint16_t* const* left, const uint16_t* const* right_pad
 void aggregateRow(const RowIO& io, int width, int num_disp, const Penalties& pen, const SelectParams& select,
                   const Winners& out) {
   HWY_DYNAMIC_DISPATCH(AggregateRow)(io, width, num_disp, pen, select, out);
+}
+
+void mergeRightWinners(uint16_t* right_cost, uint16_t* right_index, size_t stride, size_t count, bool from_right) {
+  HWY_DYNAMIC_DISPATCH(MergeRightWinners)(right_cost, right_index, stride, count, from_right);
 }
 
 }  // namespace sgm

@@ -41,16 +41,29 @@ struct Penalties {
 struct SelectParams {
   int width, num_disp, base;
   int uniqueness_ratio;  // percent, 0 = off
+  int emit_from;         // pixels left of it get no winner (base, or 0 to match the left border too)
+  int right_until;       // with Winners::right_cost: left pixels below it update the right-reference winners
 };
 
 // Each pixel's winner over its summed costs: the reversed index d' (-1 where none: a minimum on the edge of
 // the range or of the valid candidates, or not unique), the costs around it for the sub-pixel fit (width +
 // 16 entries each) and, where right_cost is not null, the right-reference winners for the left-right check
-// (width + base + 16 entries).
+// (those of right pixels x + d' - base that left pixels below SelectParams::right_until can match). The
+// right winners are kRightBuffers arrays of right_stride entries (width + base + 16 at least), left pixel x
+// updating array x % kRightBuffers: one array for all would have each pixel load the values its neighbour
+// just stored, shifted by one lane, which the CPU cannot forward from the store (the left-right check took
+// 1.5-2x the time of the mode without it). mergeRightWinners makes them one.
+constexpr int kRightBuffers = 4;
 struct Winners {
   int32_t *best_index, *minus, *centre, *plus;
   uint16_t *right_cost, *right_index;
+  size_t right_stride;
 };
+
+// The right winners of the kRightBuffers arrays merged into the first, entries [0, count): the lowest cost,
+// on a tie the one the row's pixel order met first (from the right: the lowest d', x + d' fixed; else the highest), as one
+// array updated by every pixel in that order would hold.
+void mergeRightWinners(uint16_t* right_cost, uint16_t* right_index, size_t stride, size_t count, bool from_right);
 
 // One row of a pass. Path arrays hold width * num_disp values, per pixel a block in d' order, with 32
 // readable values before and after.

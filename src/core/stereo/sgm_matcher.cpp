@@ -156,15 +156,27 @@ void SgmMatcher::pass(Band& band, const cv::Mat& left, const Pass& spec, int sta
   band.centre.assign(w + 16, 0);
   band.plus.assign(w + 16, 0);
   const bool selects = spec.volume != Volume::kStore8 && spec.volume != Volume::kStore16;
-  const bool lr = config_.left_right_check && selects;
+  // The left border's winners are checked left-right (sgm_left_border, stereo_config.h): its pixels
+  // match right pixels left of base, whose own winners need the left pixels up to 2 base.
+  const bool border = config_.sgm_left_border && selects;
+  const bool lr = (config_.left_right_check || border) && selects;
+  const int checked_until = config_.left_right_check ? w : std::min(w, base);
+  const int right_until = config_.left_right_check ? w : std::min(w, 2 * base);
+  const size_t right_stride = static_cast<size_t>(w) + base + 16;
+  // Entries the pixels below right_until update (x + d'), and those the check reads.
+  const size_t right_used = std::min(right_stride, static_cast<size_t>(right_until) + nd);
   if (lr) {
-    band.right_cost.resize(static_cast<size_t>(w) + base + 16);
+    band.right_cost.resize(sgm::kRightBuffers * right_stride);
     band.right_index.resize(band.right_cost.size());
   }
-  const sgm::SelectParams select{w, nd, base, config_.uniqueness_ratio};
-  const sgm::Winners winners{band.best_index.data(), band.minus.data(),
-                             band.centre.data(),     band.plus.data(),
-                             lr ? band.right_cost.data() : nullptr, lr ? band.right_index.data() : nullptr};
+  const sgm::SelectParams select{w, nd, base, config_.uniqueness_ratio, border ? 0 : base, right_until};
+  const sgm::Winners winners{band.best_index.data(),
+                             band.minus.data(),
+                             band.centre.data(),
+                             band.plus.data(),
+                             lr ? band.right_cost.data() : nullptr,
+                             lr ? band.right_index.data() : nullptr,
+                             right_stride};
   const sad::FitCosts fit{band.minus.data(), band.centre.data(), band.plus.data()};
   const float nan = std::numeric_limits<float>::quiet_NaN();
   uint8_t* const* prev = vertical[1];
@@ -192,21 +204,26 @@ void SgmMatcher::pass(Band& band, const cv::Mat& left, const Pass& spec, int sta
                         emit && spec.volume == Volume::kAdd16 ? band.volume16.data() + row_size * r : nullptr,
                         emit && spec.volume == Volume::kStore16 ? band.volume16.data() + row_size * r : nullptr,
                         !emit || spec.volume == Volume::kStore8};
-    if (lr && emit) {
-      std::fill(band.right_cost.begin(), band.right_cost.end(), kInvalidCost);
-      std::fill(band.right_index.begin(), band.right_index.end(), 0);
-    }
+    if (lr && emit)
+      for (int k = 0; k < sgm::kRightBuffers; ++k) {
+        std::fill_n(band.right_cost.begin() + k * right_stride, right_used, kInvalidCost);
+        std::fill_n(band.right_index.begin() + k * right_stride, right_used, 0);
+      }
     sgm::aggregateRow(io, w, nd, pen, select, winners);
+    // The pixels' order in the kernel: the backward sweep where the pass has the horizontal paths.
+    if (lr && emit)
+      sgm::mergeRightWinners(band.right_cost.data(), band.right_index.data(), right_stride, right_used, spec.horizontal);
     std::copy(cur, cur + 3, band.prev_rows);
     prev = band.prev_rows;
     prev_min = cur_min;
     if (!emit || !selects) continue;
     float* out = disparity.ptr<float>(y);
     sad::fitRow(band.best_index.data(), fit, w, base, config_.subpixel == SubpixelMethod::kParabola, out);
-    // The SAD matcher's reason holds here too: left of base the true match may lie outside the right image.
-    std::fill(out, out + std::min(w, base), nan);
+    // Left of base the true match may lie outside the right image: without the border's left-right check
+    // nothing is reported there, as by the SAD matcher.
+    if (!border) std::fill(out, out + std::min(w, base), nan);
     if (lr)
-      for (int x = 0; x < w; ++x) {
+      for (int x = 0; x < checked_until; ++x) {
         const int b = band.best_index[x];
         if (b >= 0 && std::abs(static_cast<int>(band.right_index[x + b]) - b) > config_.left_right_max_diff) out[x] = nan;
       }

@@ -51,6 +51,11 @@ struct StereoConfig {
   int sgm_p1 = 20;            // cost units: penalty of a 1 px disparity step between neighbours on a path
   int sgm_p2 = 180;           // cost units: penalty of a larger step, in flat image regions
   double sgm_p2_edge = 16.0;  // grey levels: P2 halves across an intensity step this large (0 = constant P2)
+  // Semi-global: disparities on the left border too, x < min + num - 1, where only candidates d <= x have a
+  // right pixel. A border pixel keeps its winner among those only where the left-right check confirms it:
+  // one whose match lies left of the right image would take a wrong one. StereoBM and SGBM, and the SAD
+  // matcher, report nothing there (a tenth of a KITTI frame with 128 disparities).
+  bool sgm_left_border = true;
   static constexpr int kSgmSadShift = 5;
   // The largest cost of the semi-global mode's cost (8 bits with P2 on top).
   int sgmMaxCost() const;
