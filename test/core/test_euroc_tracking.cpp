@@ -282,23 +282,94 @@ TEST(AslDataset, ReadsTheGroundTruthAsBodyPoses) {
   EXPECT_GT(refused, 100) << "the fuzzing hardly changed the row";
 }
 
-TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {
-  const AslStereoSequence seq = loadAslStereo(g_data_dir + "/euroc_V1_01_micro/mav0");
-  const RectifiedPair pair = rectifyAslPair(seq.left, seq.right);
+// V1_01's pair rectified as the stereo nodelet does, and the mapping's defaults with the depth noise the
+// nodelet derives (1/4 px over this pair's f b).
+struct EurocRig {
+  EurocRig() : seq(loadAslStereo(g_data_dir + "/euroc_V1_01_micro/mav0")), pair(rectifyAslPair(seq.left, seq.right)) {
+    ok = rectifier.setCalibration(pair.left, pair.right);
+    cam.width = pair.left.size.width;
+    cam.height = pair.left.size.height;
+    cam.fx = pair.left.P(0, 0);
+    cam.fy = pair.left.P(1, 1);
+    cam.cx = pair.left.P(0, 2);
+    cam.cy = pair.left.P(1, 2);
+    config.depth_noise_k = 0.25 / (cam.fx * pair.baseline_m);
+  }
+  // One frame through stereo and mapping; left_rect and depth keep what it made.
+  FusionFrameResult step(const cv::Mat& left, const cv::Mat& right, int64_t stamp_ns, StereoPipeline* stereo,
+                         KinfuLargeScale* kinfu) {
+    rectifier.rectify(left, right, left_rect, right_rect);
+    stereo->process(left_rect, right_rect, disparity);
+    disparityToDepth(disparity, cam.fx, pair.baseline_m, depth);
+    MotionPrior prior;
+    prior.stamp_s = stamp_ns * 1e-9;
+    return kinfu->processFrame(depth, prior);
+  }
+  AslStereoSequence seq;
+  RectifiedPair pair;
   StereoRectifier rectifier;
-  ASSERT_TRUE(rectifier.setCalibration(pair.left, pair.right));
+  bool ok = false;
   PinholeCamera cam;
-  cam.width = pair.left.size.width;
-  cam.height = pair.left.size.height;
-  cam.fx = pair.left.P(0, 0);
-  cam.fy = pair.left.P(1, 1);
-  cam.cx = pair.left.P(0, 2);
-  cam.cy = pair.left.P(1, 2);
-  StereoPipeline stereo;
-  FusionConfig config;  // the defaults, with the depth noise the nodelet derives: 1/4 px over this pair's f b
-  config.depth_noise_k = 0.25 / (cam.fx * pair.baseline_m);
-  KinfuLargeScale kinfu(config, cam);
+  FusionConfig config;
   cv::Mat left_rect, right_rect, disparity, depth;
+};
+
+// A camera that does not move: V1_01's first pair fed again and again, 40 frames. With the same images each
+// time the track must stay put. It drifted 1.7 mm and 0.08 deg while ICP sampled only even pixels against
+// the model ray cast at half resolution, all of them rounding to model pixels on the same side
+// (sampleOffset in depth_pyramid.h); 0.4 mm and 0.01 deg since. With fresh sensor noise on each frame (1.3
+// grey levels, what V1_01's consecutive frames differ by in flat regions), the track settles within the
+// first frames 2-3 mm away along the pair's weak direction (a yaw with a sideways shift, which changes the
+// image little) and stays there: at most 2.8-4.8 mm and 0.09-0.16 deg over 95 frames (frames 0, 30, 60 and 90
+// as the pair, two seeds each), 3.75 mm and 0.135 deg here. So the 3 mm for a still camera is not met under noise either.
+TEST(EurocTracking, StillCameraStaysPutOnOneRepeatedPair) {
+  EurocRig rig;
+  ASSERT_TRUE(rig.ok);
+  const cv::Mat left = cv::imread(rig.seq.left_files[0], cv::IMREAD_GRAYSCALE);
+  const cv::Mat right = cv::imread(rig.seq.right_files[0], cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(left.empty() || right.empty());
+  for (const double sigma : {0.0, 1.3}) {
+    StereoPipeline stereo;
+    KinfuLargeScale kinfu(rig.config, rig.cam);
+    cv::RNG rng(7);
+    int tracked = 0;
+    double max_t = 0.0, max_r = 0.0;
+    const int frames = 40;
+    for (int k = 0; k < frames; ++k) {
+      cv::Mat l = left, r = right;
+      if (sigma > 0.0) {
+        cv::Mat nl(left.size(), CV_32F), nr(left.size(), CV_32F);
+        rng.fill(nl, cv::RNG::NORMAL, 0.0, sigma);
+        rng.fill(nr, cv::RNG::NORMAL, 0.0, sigma);
+        cv::Mat lf, rf;
+        left.convertTo(lf, CV_32F);
+        right.convertTo(rf, CV_32F);
+        cv::Mat(lf + nl).convertTo(l, CV_8U);
+        cv::Mat(rf + nr).convertTo(r, CV_8U);
+      }
+      tracked += rig.step(l, r, rig.seq.stamps_ns[k], &stereo, &kinfu).tracked;
+      max_t = std::max(max_t, kinfu.pose().translation().norm());
+      max_r = std::max(max_r, Eigen::AngleAxisd(kinfu.pose().linear()).angle() * 180.0 / M_PI);
+    }
+    std::printf("one pair %d times, sensor noise %.1f grey levels: %d tracked, moved at most %.2f mm and %.3f deg\n",
+                frames, sigma, tracked, 1000.0 * max_t, max_r);
+    EXPECT_EQ(tracked, frames) << "noise " << sigma;
+    EXPECT_LT(max_t, sigma > 0.0 ? 0.005 : 0.0006) << "noise " << sigma;
+    EXPECT_LT(max_r, sigma > 0.0 ? 0.2 : 0.03) << "noise " << sigma;
+  }
+}
+
+TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {
+  EurocRig rig;
+  ASSERT_TRUE(rig.ok);
+  const AslStereoSequence& seq = rig.seq;
+  const RectifiedPair& pair = rig.pair;
+  const PinholeCamera& cam = rig.cam;
+  const FusionConfig& config = rig.config;
+  StereoPipeline stereo;
+  KinfuLargeScale kinfu(config, cam);
+  const cv::Mat& left_rect = rig.left_rect;
+  const cv::Mat& depth = rig.depth;
   // The track against the left image's own motion: the shift of each rectified left image against the
   // first (phase correlation, to hundredths of a pixel on these images), and the shift the track predicts
   // for the first frame's measured points in the central 60 % of the image (their median). The images need
@@ -314,12 +385,7 @@ TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {
     const cv::Mat left = cv::imread(seq.left_files[k], cv::IMREAD_GRAYSCALE);
     const cv::Mat right = cv::imread(seq.right_files[k], cv::IMREAD_GRAYSCALE);
     ASSERT_FALSE(left.empty() || right.empty()) << seq.left_files[k];
-    rectifier.rectify(left, right, left_rect, right_rect);
-    stereo.process(left_rect, right_rect, disparity);
-    disparityToDepth(disparity, cam.fx, pair.baseline_m, depth);
-    MotionPrior prior;
-    prior.stamp_s = seq.stamps_ns[k] * 1e-9;
-    const FusionFrameResult r = kinfu.processFrame(depth, prior);
+    const FusionFrameResult r = rig.step(left, right, seq.stamps_ns[k], &stereo, &kinfu);
     tracked += r.tracked;
     for (int level = 0; level < kPyramidLevels; ++level)
       capped += r.icp.level_iterations[level] >= config.icp_iterations[level];
@@ -411,8 +477,9 @@ TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {
   // fro until its 10 ran out, a limit cycle LimitCycleWatch (icp_limit_cycle.h) now ends (2 frames of 95
   // before).
   EXPECT_EQ(capped, 0);
-  // The goal is 3 mm and 0.2 deg for a still camera. Measured from the first pose: 5.8 mm and
-  // 0.21 deg over the 95 frames (5.4 mm and 0.15 deg with ICP's points from the filtered depth; 8.9 mm and
+  // The goal is 3 mm and 0.2 deg for a still camera. Measured from the first pose: 5.5 mm and
+  // 0.21 deg over the 95 frames (5.8 mm and 0.21 deg before ICP's sample grid alternated, sampleOffset in
+  // depth_pyramid.h; 5.8 mm and 0.17 deg with ICP's points from the filtered depth; 8.9 mm and
   // 0.23 deg with one 3 cm truncation behind each measurement instead of integration_noise_sigmas;
   // unweighted ICP 10.3 mm; before the model-overlap test 4 of 95 frames tracked).
   // But the camera is not still. Frame 15's peak (4 mm along the optical axis, back by frame 20) came with a
@@ -424,19 +491,21 @@ TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {
   // the walls' by 1-3 mm. The dataset's ground truth agrees (not in shared/data; ORB-SLAM3's copy of V1_01's
   // truth in cam0's frame, from frame 21 on): over frames 21-94 the camera moves 3.3 mm (upwards 2.2 mm at
   // the end) and 0.25 deg, so no tracker that follows it stays within 3 mm here. Against it this run's track
-  // is 2.0 mm RMSE with the first poses aligned at frame 21, 1.1 mm with the mean offset removed; through the
-  // nodelets 2.0 mm (README, "Try it on EuRoC").
+  // is 1.7 mm RMSE with the first poses aligned at frame 21 (2.0 before the alternating sample grid), 1.1 mm
+  // with the mean offset removed; through the nodelets 2.0 mm before it (README, "Try it on EuRoC").
   // The images say the camera moved: the track must follow them, and a track that stayed put would be off
-  // by the 1.8 px of the last frame. Measured: 0.18 px rms, 0.41 px at most with ICP's points from the raw
-  // depth (FusionConfig::icp_vertices_from_raw_depth, the default); 0.41 and 0.67 px from the filtered depth,
-  // an offset of about 0.3 px in x and y that its first 7 frames put in and that stayed.
+  // by the 1.8 px of the last frame. Measured: 0.20 px rms, 0.41 px at most with ICP's points from the raw
+  // depth (FusionConfig::icp_vertices_from_raw_depth, the default), 0.20 and 0.40 px from the filtered depth.
+  // Before the alternating sample grid 0.18 and 0.41 px from the raw depth, 0.41 and 0.67 px from the
+  // filtered one: an offset of about 0.3 px in x and y that its first 7 frames put in and that stayed, the
+  // even pixels' rounding (the raw depth's sharper edges pulled against it).
   const double image_rms = std::sqrt(image_error_sq / (seq.stamps_ns.size() - 1));
   std::printf("the left image's own motion: %.2f px at the last frame; the track's prediction off by %.2f px rms, "
               "%.2f px at most\n", last_image_shift, image_rms, worst_image_error);
   EXPECT_GT(last_image_shift, 1.5) << "the sequence's camera moves: it is not still";
   EXPECT_LT(image_rms, 0.3);
   EXPECT_LT(worst_image_error, 0.6);
-  // Bounds, not the goal: 5.8 mm and 0.21 deg measured (with the filtered points 5.4 mm and 0.15 deg),
+  // Bounds, not the goal: 5.5 mm and 0.21 deg measured (with the filtered points 5.8 mm and 0.17 deg),
   // while V1_01's truth turns the camera by 0.25 deg over frames 21-94.
   EXPECT_LT(max_t, 0.007);
   EXPECT_LT(max_r, 0.25);

@@ -135,7 +135,7 @@ void computeNormalMap(const cv::Mat& vertices, const Eigen::Vector3f& viewpoint,
   const cv::Vec3f none(kNaN, kNaN, kNaN);
   cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
     for (int y = band.start; y < band.end; ++y) {
-      if (row_step > 1 && y % row_step != 0) {
+      if (!isSampledRow(y, row_step)) {
         // As floats: filled a Vec3f at a time the rows no stage reads took a third of this loop's samples.
         std::fill_n(normals->ptr<float>(y), 3 * cols, kNaN);
         continue;
@@ -208,14 +208,19 @@ void packSurface(const SurfaceLevel& level, int stride, PackedSurface* out) {
   // the sum of the counts before it (the same order as one pass row by row).
   const int sampled_rows = (rows + stride - 1) / stride;
   std::vector<int> start(sampled_rows + 1, 0);
+  // Row r's samples from column o = sampleOffset(r) on: the kernels see the row from there.
+  auto row = [&](const cv::Mat& m, int r) { return m.ptr<float>(sampledRow(r, stride)) + 3 * sampleOffset(r, stride); };
+  auto sampled = [&](int r) { return sampledRow(r, stride) < rows && sampleOffset(r, stride) < cols; };
   parallelRows(sampled_rows, [&](int r) {
-    start[r + 1] = fusion_kernels::countSurfaceRow(level.normals.ptr<float>(r * stride), cols, stride);
+    if (sampled(r))
+      start[r + 1] = fusion_kernels::countSurfaceRow(row(level.normals, r), cols - sampleOffset(r, stride), stride);
   });
   for (int r = 0; r < sampled_rows; ++r) start[r + 1] += start[r];
   parallelRows(sampled_rows, [&](int r) {
+    if (!sampled(r)) return;
     float* const row_out[6] = {p[0] + start[r], p[1] + start[r], p[2] + start[r],
                                p[3] + start[r], p[4] + start[r], p[5] + start[r]};
-    fusion_kernels::packSurfaceRow(level.vertices.ptr<float>(r * stride), level.normals.ptr<float>(r * stride), cols,
+    fusion_kernels::packSurfaceRow(row(level.vertices, r), row(level.normals, r), cols - sampleOffset(r, stride),
                                    stride, start[r + 1] - start[r], row_out);
   });
   const int n = start[sampled_rows];
@@ -246,7 +251,7 @@ void DepthPyramid::build(const cv::Mat& depth_m, const PinholeCamera& camera, co
   const int row_step = strides[0];
   std::vector<int> valid_in(n0.rows, 0);
   parallelRows(n0.rows, [&](int y) {
-    if (y % row_step != 0) return;
+    if (!isSampledRow(y, row_step)) return;
     valid_in[y] = fusion_kernels::countSurfaceRow(n0.ptr<float>(y), n0.cols, 1) * row_step;
   });
   for (int c : valid_in) valid_count_ += c;
