@@ -112,6 +112,7 @@ void KinfuNodelet::reconfigureCb(stereo_terrain_mapping::KinfuConfig& c, uint32_
   f.icp_fine_stride = c.icp_fine_stride;
   f.icp_mid_stride = c.icp_mid_stride;
   f.icp_vertices_from_raw_depth = c.icp_vertices_from_raw_depth;
+  f.icp_balanced_samples = c.icp_balanced_samples;
   f.raycast_level = c.raycast_level;
   f.icp_distance_gate_m = c.icp_distance_gate;
   f.icp_angle_gate_deg = c.icp_angle_gate;

@@ -315,32 +315,41 @@ struct EurocRig {
 };
 
 // A camera that does not move: V1_01's first pair fed again and again, 40 frames. With the same images each
-// time the track must stay put. It drifted 1.7 mm and 0.08 deg while ICP sampled only even pixels against
-// the model ray cast at half resolution, all of them rounding to model pixels on the same side
-// (sampleOffset in depth_pyramid.h); 0.4 mm and 0.01 deg since. With fresh sensor noise on each frame (1.3
-// grey levels, what V1_01's consecutive frames differ by in flat regions), the track settles within the
-// first frames 2-3 mm away along the pair's weak direction (a yaw with a sideways shift, which changes the
-// image little) and stays there: at most 2.8-4.8 mm and 0.09-0.16 deg over 95 frames (frames 0, 30, 60 and 90
-// as the pair, two seeds each), 3.75 mm and 0.135 deg here. So the 3 mm for a still camera is not met under noise either.
-TEST(EurocTracking, StillCameraStaysPutOnOneRepeatedPair) {
+// time the track should stay put. With the default sample grid it drifts 1.7 mm and 0.08 deg: ICP samples
+// even pixels only, against the model ray cast at half resolution, and all of them round to model pixels
+// on the same side (SampleGrid, depth_pyramid.h). With FusionConfig::icp_balanced_samples 0.4 mm and 0.01
+// deg. With fresh sensor noise on each frame (1.3 grey levels, what V1_01's consecutive frames differ by in
+// flat regions) the track settles within the first frames 2-4 mm away along the pair's weak direction (a
+// yaw with a sideways shift, which changes the image little) and stays there: 2.7-4.4 mm and 0.10-0.17 deg
+// over 95 frames (frames 0, 30, 60 and 90 as the pair, two seeds each), 2.8-4.8 mm balanced; 5.2 mm and
+// 0.21 deg in this test's 40 frames. So the 3 mm for a
+// still camera is not met under noise either.
+TEST(EurocTracking, StillCameraOnOneRepeatedPair) {
   EurocRig rig;
   ASSERT_TRUE(rig.ok);
   const cv::Mat left = cv::imread(rig.seq.left_files[0], cv::IMREAD_GRAYSCALE);
   const cv::Mat right = cv::imread(rig.seq.right_files[0], cv::IMREAD_GRAYSCALE);
   ASSERT_FALSE(left.empty() || right.empty());
-  for (const double sigma : {0.0, 1.3}) {
+  struct Case {
+    double sigma;
+    bool balanced;
+    double max_mm, max_deg;
+  };
+  for (const Case& c : {Case{0.0, false, 2.5, 0.12}, Case{0.0, true, 0.6, 0.03}, Case{1.3, false, 7.0, 0.3}}) {
+    FusionConfig config = rig.config;
+    config.icp_balanced_samples = c.balanced;
     StereoPipeline stereo;
-    KinfuLargeScale kinfu(rig.config, rig.cam);
+    KinfuLargeScale kinfu(config, rig.cam);
     cv::RNG rng(7);
     int tracked = 0;
     double max_t = 0.0, max_r = 0.0;
     const int frames = 40;
     for (int k = 0; k < frames; ++k) {
       cv::Mat l = left, r = right;
-      if (sigma > 0.0) {
+      if (c.sigma > 0.0) {
         cv::Mat nl(left.size(), CV_32F), nr(left.size(), CV_32F);
-        rng.fill(nl, cv::RNG::NORMAL, 0.0, sigma);
-        rng.fill(nr, cv::RNG::NORMAL, 0.0, sigma);
+        rng.fill(nl, cv::RNG::NORMAL, 0.0, c.sigma);
+        rng.fill(nr, cv::RNG::NORMAL, 0.0, c.sigma);
         cv::Mat lf, rf;
         left.convertTo(lf, CV_32F);
         right.convertTo(rf, CV_32F);
@@ -351,11 +360,15 @@ TEST(EurocTracking, StillCameraStaysPutOnOneRepeatedPair) {
       max_t = std::max(max_t, kinfu.pose().translation().norm());
       max_r = std::max(max_r, Eigen::AngleAxisd(kinfu.pose().linear()).angle() * 180.0 / M_PI);
     }
-    std::printf("one pair %d times, sensor noise %.1f grey levels: %d tracked, moved at most %.2f mm and %.3f deg\n",
-                frames, sigma, tracked, 1000.0 * max_t, max_r);
-    EXPECT_EQ(tracked, frames) << "noise " << sigma;
-    EXPECT_LT(max_t, sigma > 0.0 ? 0.005 : 0.0006) << "noise " << sigma;
-    EXPECT_LT(max_r, sigma > 0.0 ? 0.2 : 0.03) << "noise " << sigma;
+    const std::string what = std::string(c.balanced ? "balanced" : "plain") + " grid, noise " + std::to_string(c.sigma);
+    std::printf("one pair %d times, %s: %d tracked, moved at most %.2f mm and %.3f deg\n", frames, what.c_str(), tracked,
+                1000.0 * max_t, max_r);
+    EXPECT_EQ(tracked, frames) << what;
+    EXPECT_LT(max_t, 0.001 * c.max_mm) << what;
+    EXPECT_LT(max_r, c.max_deg) << what;
+    if (c.sigma == 0.0 && !c.balanced) {
+      EXPECT_GT(max_t, 0.001) << "the plain grid's drift is known: has it gone?";
+    }
   }
 }
 
@@ -477,9 +490,9 @@ TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {
   // fro until its 10 ran out, a limit cycle LimitCycleWatch (icp_limit_cycle.h) now ends (2 frames of 95
   // before).
   EXPECT_EQ(capped, 0);
-  // The goal is 3 mm and 0.2 deg for a still camera. Measured from the first pose: 5.5 mm and
-  // 0.21 deg over the 95 frames (5.8 mm and 0.21 deg before ICP's sample grid alternated, sampleOffset in
-  // depth_pyramid.h; 5.8 mm and 0.17 deg with ICP's points from the filtered depth; 8.9 mm and
+  // The goal is 3 mm and 0.2 deg for a still camera. Measured from the first pose: 5.8 mm and
+  // 0.21 deg over the 95 frames (5.5 mm with FusionConfig::icp_balanced_samples; 5.4 mm and 0.15 deg with
+  // ICP's points from the filtered depth; 8.9 mm and
   // 0.23 deg with one 3 cm truncation behind each measurement instead of integration_noise_sigmas;
   // unweighted ICP 10.3 mm; before the model-overlap test 4 of 95 frames tracked).
   // But the camera is not still. Frame 15's peak (4 mm along the optical axis, back by frame 20) came with a
@@ -491,21 +504,21 @@ TEST(EurocTracking, StillCameraTrackedOnEveryFrameWithDefaults) {
   // the walls' by 1-3 mm. The dataset's ground truth agrees (not in shared/data; ORB-SLAM3's copy of V1_01's
   // truth in cam0's frame, from frame 21 on): over frames 21-94 the camera moves 3.3 mm (upwards 2.2 mm at
   // the end) and 0.25 deg, so no tracker that follows it stays within 3 mm here. Against it this run's track
-  // is 1.7 mm RMSE with the first poses aligned at frame 21 (2.0 before the alternating sample grid), 1.1 mm
-  // with the mean offset removed; through the nodelets 2.0 mm before it (README, "Try it on EuRoC").
+  // is 2.0 mm RMSE with the first poses aligned at frame 21 (1.7 mm with icp_balanced_samples), 1.1 mm with
+  // the mean offset removed; through the nodelets 2.0 mm (README, "Try it on EuRoC").
   // The images say the camera moved: the track must follow them, and a track that stayed put would be off
-  // by the 1.8 px of the last frame. Measured: 0.20 px rms, 0.41 px at most with ICP's points from the raw
-  // depth (FusionConfig::icp_vertices_from_raw_depth, the default), 0.20 and 0.40 px from the filtered depth.
-  // Before the alternating sample grid 0.18 and 0.41 px from the raw depth, 0.41 and 0.67 px from the
-  // filtered one: an offset of about 0.3 px in x and y that its first 7 frames put in and that stayed, the
-  // even pixels' rounding (the raw depth's sharper edges pulled against it).
+  // by the 1.8 px of the last frame. Measured: 0.18 px rms, 0.41 px at most with ICP's points from the raw
+  // depth (FusionConfig::icp_vertices_from_raw_depth, the default); 0.41 and 0.67 px from the filtered depth,
+  // an offset of about 0.3 px in x and y that its first 7 frames put in and that stayed. With
+  // icp_balanced_samples both give 0.20 px rms (0.41 and 0.40 px at most): the filtered points' offset came
+  // from the plain sample grid's rounding (SampleGrid, depth_pyramid.h).
   const double image_rms = std::sqrt(image_error_sq / (seq.stamps_ns.size() - 1));
   std::printf("the left image's own motion: %.2f px at the last frame; the track's prediction off by %.2f px rms, "
               "%.2f px at most\n", last_image_shift, image_rms, worst_image_error);
   EXPECT_GT(last_image_shift, 1.5) << "the sequence's camera moves: it is not still";
   EXPECT_LT(image_rms, 0.3);
   EXPECT_LT(worst_image_error, 0.6);
-  // Bounds, not the goal: 5.5 mm and 0.21 deg measured (with the filtered points 5.8 mm and 0.17 deg),
+  // Bounds, not the goal: 5.8 mm and 0.21 deg measured (with the filtered points 5.4 mm and 0.15 deg),
   // while V1_01's truth turns the camera by 0.25 deg over frames 21-94.
   EXPECT_LT(max_t, 0.007);
   EXPECT_LT(max_r, 0.25);

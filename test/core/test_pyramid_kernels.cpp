@@ -126,8 +126,8 @@ TEST(PyramidKernels, VertexDownsampleMatchesTheScalarBlockMeanToTheBit) {
 }
 
 TEST(PyramidKernels, PackedSurfaceHoldsEverySampledPixelWithANormalInOrder) {
-  // 75 columns, 9 rows; a third of the normals missing. Strides 1 and 2 run the kernels' vectors, 3 their
-  // scalar loop. Every plane must hold, in row-major order, exactly the sampled pixels with a normal, and
+  // 75 columns, 9 rows; a third of the normals missing. Strides 1 and 2 run the kernels' vectors (the
+  // balanced grid's odd rows from column 1), 3 their scalar loop. Every plane must hold, in row-major order, exactly the sampled pixels with a normal, and
   // nx must be NaN a whole vector past the count.
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> value(-2.0f, 2.0f), u(0.0f, 1.0f);
@@ -141,21 +141,22 @@ TEST(PyramidKernels, PackedSurfaceHoldsEverySampledPixelWithANormalInOrder) {
           u(rng) < 0.33f ? cv::Vec3f(kNaN, kNaN, kNaN) : cv::Vec3f(value(rng), value(rng), value(rng));
     }
   for (int x = 0; x < 75; ++x) level.normals.at<cv::Vec3f>(4, x) = cv::Vec3f(kNaN, kNaN, kNaN);  // an empty row
-  for (int stride : {1, 2, 3}) {
-    SCOPED_TRACE(stride);
+  for (const SampleGrid grid : {SampleGrid{1, false}, SampleGrid{2, false}, SampleGrid{3, false}, SampleGrid{2, true}}) {
+    const int stride = grid.step;
+    SCOPED_TRACE(std::to_string(stride) + (grid.balanced ? " balanced" : ""));
     std::vector<cv::Vec3f> v_expected, n_expected;
-    for (int y = 0; y < 9; y += stride)
-      for (int x = 0; x < 75; x += stride)
-        if (!std::isnan(level.normals.at<cv::Vec3f>(y, x)[0])) {
-          v_expected.push_back(level.vertices.at<cv::Vec3f>(y, x));
-          n_expected.push_back(level.normals.at<cv::Vec3f>(y, x));
+    for (int r = 0; grid.row(r) < 9; ++r)  // a balanced grid's odd rows one pixel down and right
+      for (int x = grid.offset(r); x < 75; x += stride)
+        if (!std::isnan(level.normals.at<cv::Vec3f>(grid.row(r), x)[0])) {
+          v_expected.push_back(level.vertices.at<cv::Vec3f>(grid.row(r), x));
+          n_expected.push_back(level.normals.at<cv::Vec3f>(grid.row(r), x));
         }
     ASSERT_GT(v_expected.size(), 9u);
     test::forEachTarget([&] {
       PackedSurface packed;
-      packSurface(level, stride, &packed);
+      packSurface(level, grid, &packed);
       ASSERT_EQ(packed.count, static_cast<int>(v_expected.size()));
-      ASSERT_EQ(packed.stride, stride);
+      ASSERT_TRUE(packed.grid == grid);
       for (int i = 0; i < packed.count; ++i)
         for (int c = 0; c < 3; ++c) {
           ASSERT_EQ(bits(packed.plane(c)[i]), bits(v_expected[i][c])) << "point " << i << ", axis " << c;

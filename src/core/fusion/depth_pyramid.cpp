@@ -126,7 +126,7 @@ void computeVertexMap(const cv::Mat& depth_m, const PinholeCamera& camera, cv::M
 }
 
 void computeNormalMap(const cv::Mat& vertices, const Eigen::Vector3f& viewpoint, float max_edge_m,
-                      cv::Mat* normals, int row_step) {
+                      cv::Mat* normals, const SampleGrid& rows_sampled) {
   CV_Assert(vertices.type() == CV_32FC3);
   normals->create(vertices.size(), CV_32FC3);
   const float max_edge_sq = max_edge_m * max_edge_m;
@@ -135,7 +135,7 @@ void computeNormalMap(const cv::Mat& vertices, const Eigen::Vector3f& viewpoint,
   const cv::Vec3f none(kNaN, kNaN, kNaN);
   cv::parallel_for_(cv::Range(0, rows), [&](const cv::Range& band) {
     for (int y = band.start; y < band.end; ++y) {
-      if (!isSampledRow(y, row_step)) {
+      if (!rows_sampled.samplesRow(y)) {
         // As floats: filled a Vec3f at a time the rows no stage reads took a third of this loop's samples.
         std::fill_n(normals->ptr<float>(y), 3 * cols, kNaN);
         continue;
@@ -195,11 +195,20 @@ std::array<int, kPyramidLevels> icpStrides(const FusionConfig& config) {
   return {{std::max(1, config.icp_fine_stride), std::max(1, config.icp_mid_stride), 1}};
 }
 
-void packSurface(const SurfaceLevel& level, int stride, PackedSurface* out) {
-  stride = std::max(1, stride);
+std::array<SampleGrid, kPyramidLevels> icpSampleGrids(const FusionConfig& config) {
+  const std::array<int, kPyramidLevels> strides = icpStrides(config);
+  std::array<SampleGrid, kPyramidLevels> grids;
+  for (int i = 0; i < kPyramidLevels; ++i) grids[i] = SampleGrid{strides[i], config.icp_balanced_samples};
+  return grids;
+}
+
+void packSurface(const SurfaceLevel& level, const SampleGrid& grid_in, PackedSurface* out) {
+  SampleGrid grid = grid_in;
+  grid.step = std::max(1, grid.step);
+  const int stride = grid.step;
   const int rows = level.vertices.rows, cols = level.vertices.cols;
   const int capacity = ((rows + stride - 1) / stride) * ((cols + stride - 1) / stride);
-  out->stride = stride;
+  out->grid = grid;
   out->padded = capacity + fusion_kernels::kIcpBatchPadding;
   out->data.resize(static_cast<size_t>(6) * out->padded);
   float* p[6];
@@ -208,20 +217,19 @@ void packSurface(const SurfaceLevel& level, int stride, PackedSurface* out) {
   // the sum of the counts before it (the same order as one pass row by row).
   const int sampled_rows = (rows + stride - 1) / stride;
   std::vector<int> start(sampled_rows + 1, 0);
-  // Row r's samples from column o = sampleOffset(r) on: the kernels see the row from there.
-  auto row = [&](const cv::Mat& m, int r) { return m.ptr<float>(sampledRow(r, stride)) + 3 * sampleOffset(r, stride); };
-  auto sampled = [&](int r) { return sampledRow(r, stride) < rows && sampleOffset(r, stride) < cols; };
+  // Grid row r's samples from column grid.offset(r) on: the kernels see the row from there.
+  auto row = [&](const cv::Mat& m, int r) { return m.ptr<float>(grid.row(r)) + 3 * grid.offset(r); };
+  auto sampled = [&](int r) { return grid.row(r) < rows && grid.offset(r) < cols; };
   parallelRows(sampled_rows, [&](int r) {
-    if (sampled(r))
-      start[r + 1] = fusion_kernels::countSurfaceRow(row(level.normals, r), cols - sampleOffset(r, stride), stride);
+    if (sampled(r)) start[r + 1] = fusion_kernels::countSurfaceRow(row(level.normals, r), cols - grid.offset(r), stride);
   });
   for (int r = 0; r < sampled_rows; ++r) start[r + 1] += start[r];
   parallelRows(sampled_rows, [&](int r) {
     if (!sampled(r)) return;
     float* const row_out[6] = {p[0] + start[r], p[1] + start[r], p[2] + start[r],
                                p[3] + start[r], p[4] + start[r], p[5] + start[r]};
-    fusion_kernels::packSurfaceRow(row(level.vertices, r), row(level.normals, r), cols - sampleOffset(r, stride),
-                                   stride, start[r + 1] - start[r], row_out);
+    fusion_kernels::packSurfaceRow(row(level.vertices, r), row(level.normals, r), cols - grid.offset(r), stride,
+                                   start[r + 1] - start[r], row_out);
   });
   const int n = start[sampled_rows];
   out->count = n;
@@ -236,26 +244,26 @@ void DepthPyramid::build(const cv::Mat& depth_m, const PinholeCamera& camera, co
   for (int i = 1; i < kPyramidLevels; ++i)
     downsampleDepth(depth_[i - 1], config.bilateral_sigma_depth_m, &depth_[i]);
   valid_count_ = 0;
-  const std::array<int, kPyramidLevels> strides = icpStrides(config);
+  const std::array<SampleGrid, kPyramidLevels> grids = icpSampleGrids(config);
   for (int i = 0; i < kPyramidLevels; ++i) {
     SurfaceLevel& level = levels_[i];
     level.camera = camera.scaled(std::ldexp(1.0, -i));
     computeVertexMap(depth_[i], level.camera, &level.vertices);
     // The normals only on the rows ICP samples, where at the finest level half of them went to rows no
     // stage read (the normal kernel's share of stm_fusion_benchmark's samples: 2.7 -> 2.0 %, AVX2).
-    computeNormalMap(level.vertices, Eigen::Vector3f::Zero(), 0.1f * (1 << i), &level.normals, strides[i]);
+    computeNormalMap(level.vertices, Eigen::Vector3f::Zero(), 0.1f * (1 << i), &level.normals, grids[i]);
   }
   // FusionConfig::icp_vertices_from_raw_depth: ICP's finest points unfiltered, their normals filtered.
   if (config.icp_vertices_from_raw_depth) computeVertexMap(raw_, levels_[0].camera, &levels_[0].vertices);
   const cv::Mat& n0 = levels_[0].normals;
-  const int row_step = strides[0];
+  const int row_step = grids[0].step;
   std::vector<int> valid_in(n0.rows, 0);
   parallelRows(n0.rows, [&](int y) {
-    if (!isSampledRow(y, row_step)) return;
+    if (!grids[0].samplesRow(y)) return;
     valid_in[y] = fusion_kernels::countSurfaceRow(n0.ptr<float>(y), n0.cols, 1) * row_step;
   });
   for (int c : valid_in) valid_count_ += c;
-  for (int i = 0; i < kPyramidLevels; ++i) packSurface(levels_[i], strides[i], &packed_[i]);
+  for (int i = 0; i < kPyramidLevels; ++i) packSurface(levels_[i], grids[i], &packed_[i]);
 }
 
 }  // namespace stm

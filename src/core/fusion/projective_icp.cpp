@@ -244,13 +244,14 @@ IcpResult ProjectiveIcp::align(const DepthPyramid& current, const ModelPyramid& 
   const float dist_gate = static_cast<float>(config_.icp_distance_gate_m);
   const float cos_gate = static_cast<float>(std::cos(config_.icp_angle_gate_deg * M_PI / 180.0));
   Eigen::Isometry3d T = initial_T_world_camera;
-  // The pyramid's packed levels; a level again only if it was built for another step.
+  // The pyramid's packed levels; a level again only if it was built for another grid.
+  const std::array<SampleGrid, kPyramidLevels> grids = icpSampleGrids(config_);
   std::array<const PackedSurface*, kPyramidLevels> packed;
   std::array<PackedSurface, kPyramidLevels> repacked;
   for (int level = 0; level < kPyramidLevels; ++level) {
     packed[level] = &current.packed(level);
-    if (packed[level]->stride != strides[level]) {
-      packSurface(current.level(level), strides[level], &repacked[level]);
+    if (!(packed[level]->grid == grids[level])) {
+      packSurface(current.level(level), grids[level], &repacked[level]);
       packed[level] = &repacked[level];
     }
   }

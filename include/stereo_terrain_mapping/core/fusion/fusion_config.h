@@ -70,12 +70,21 @@ struct FusionConfig {
   // ICP's finest-level points from the raw depth rather than the bilateral-filtered one (the normals stay
   // filtered). The filter deforms slanted and curved surfaces the same way each frame, and frame-to-model
   // tracking then drifts: 0.7 % of the distance walked on test_fusion_long_walk's corridor (55 mm over
-  // 20 m; 6.4 mm with this on; over its 62 m 56 mm against 398 mm). On EuRoC's real stereo both follow the
-  // left image's own motion (test_euroc_tracking) to 0.20 px rms since ICP's sample grid alternates
-  // (depth_pyramid.h's sampleOffset; before it 0.18 px with this, 0.41 px without); 7-Scenes' ATE 13.80 mm
-  // against 13.59. A still camera fed one EuRoC pair with fresh sensor noise (1.3 grey levels) moves 2.8-4.8
-  // mm with it, 3.4-4.0 mm without (at 2 grey levels 4.0-5.0 against 3.4-4.0).
+  // 20 m; 6.4 mm with this on). On EuRoC's real stereo the track follows the left image's own motion
+  // (test_euroc_tracking) to 0.18 px rms instead of 0.41, and V1_01's ground truth to 1.13 mm instead of
+  // 1.16 (mean offset removed); 7-Scenes' ATE 13.62 -> 13.75 mm. (It was off while EuRoC's stretch was
+  // taken for a still camera, which it is not: 5.8 mm and 0.21 deg from the first frame with it, 5.4 mm and
+  // 0.15 deg without.)
   bool icp_vertices_from_raw_depth = true;
+  // ICP's sample grid balanced against the half-resolution model (SampleGrid, depth_pyramid.h): at step 2
+  // the plain grid's samples all round to model pixels on the same side. Measured balanced against plain:
+  // a still camera fed one EuRoC pair 40 times 0.4 mm against 1.7 mm of drift; V1_01's stretch 5.5 against
+  // 5.8 mm from the first pose, its truth 1.7 against 2.0 mm RMSE; the image-motion check 0.20 against
+  // 0.18 px rms; 7-Scenes 13.80 against 13.75 mm; the synthetic strided replays 0.6-1.3 against 0.6-1.1 mm;
+  // test_fusion_long_walk 56 against 43 mm; the stepping-stones bag's terrain 10.13 against 9.58 mm RMSE,
+  // over its 1 cm goal (its edge cells flip with any small change of the track: 9.94 with another unbiased
+  // variant). Off by default until the stones hold under it.
+  bool icp_balanced_samples = false;
   bool use_imu_prior = true;           // rotate the initial guess by the IMU's rotation since the last frame
   // Further initial guesses (see motion_prior.h), tried in turn until one passes the tracking tests: the
   // odom frame's motion from tf (leg odometry, a state estimator) and the constant-velocity prediction
