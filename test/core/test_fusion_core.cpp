@@ -493,44 +493,6 @@ TEST(KinfuLargeScale, VolumeFollowsTheCameraAndTheWorldModelKeepsWhatLeft) {
   EXPECT_GT(static_cast<long>(in.tellg()), 100);
 }
 
-// ICP's sample grid against a model ray cast at half resolution: balanced (FusionConfig::icp_balanced_samples),
-// each full-resolution sample must round to a half-resolution model pixel as often on one side of its
-// centre as on the other, in x and in y; the plain grid at step 2 rounds every sample the same way, which
-// drew a still camera 1.7 mm off over 40 frames of one EuRoC pair (test_euroc_tracking). Vertices hold
-// their pixel, so the packed surface says which pixels were taken.
-TEST(DepthPyramid, BalancedSampleGridRoundsToTheHalfResolutionModelEvenly) {
-  for (const int step : {2, 3, 4})
-    for (const bool balanced : {true, false}) {
-      const SampleGrid grid{step, balanced};
-      SurfaceLevel level;
-      level.vertices.create(37, 50, CV_32FC3);
-      for (int v = 0; v < level.vertices.rows; ++v)
-        for (int u = 0; u < level.vertices.cols; ++u) level.vertices.at<cv::Vec3f>(v, u) = cv::Vec3f(u, v, 1.0f);
-      level.normals = cv::Mat(level.vertices.size(), CV_32FC3, cv::Scalar(0.0f, 0.0f, -1.0f));
-      PackedSurface packed;
-      packSurface(level, grid, &packed);
-      const std::string what = "step " + std::to_string(step) + (balanced ? ", balanced" : ", plain");
-      double side_u = 0.0, side_v = 0.0;
-      // Where the half-resolution pixel a sample rounds to has its centre, in full-resolution pixels.
-      auto centre = [](int p) { return 2.0 * std::floor((p + 0.5) / 2.0) + 0.5; };
-      for (int i = 0; i < packed.count; ++i) {
-        const int u = static_cast<int>(packed.plane(0)[i]), v = static_cast<int>(packed.plane(1)[i]);
-        ASSERT_TRUE(grid.samplesRow(v)) << "row " << v << ", " << what;
-        ASSERT_EQ((u - grid.offset(v / step)) % step, 0) << u << " " << v << ", " << what;
-        side_u += centre(u) > u ? 1.0 : -1.0;
-        side_v += centre(v) > v ? 1.0 : -1.0;
-      }
-      ASSERT_GT(packed.count, 100) << what;
-      if (balanced || step % 2 == 1) {
-        EXPECT_LT(std::abs(side_u) / packed.count, 0.15) << what;
-        EXPECT_LT(std::abs(side_v) / packed.count, 0.15) << what;
-      } else {
-        EXPECT_EQ(side_u, packed.count) << what << ": every sample even, its model pixel's centre after it";
-        EXPECT_EQ(side_v, packed.count) << what;
-      }
-    }
-}
-
 TEST(DepthPyramid, BilateralFilterKeepsHolesAndEdges) {
   cv::Mat depth(40, 40, CV_32FC1, cv::Scalar(1.0f));
   depth(cv::Rect(20, 0, 20, 40)).setTo(2.0f);  // a 1 m step

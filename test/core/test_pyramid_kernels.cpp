@@ -2,12 +2,13 @@
 // countSurfaceRow and packSurfaceRow) against the scalar loops they replace, to the bit (NaN as NaN,
 // whatever its sign), on every instruction set this CPU has (each_simd_target.h): missing, negative and NaN
 // depths, blocks across the gate, NaN normals, ICP's strides and one the kernels leave to the scalar loop,
-// rows with a vector tail.
+// rows with a vector tail; and which pixels ICP's sample grids take (SampleGrid).
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <limits>
 #include <random>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -166,6 +167,44 @@ TEST(PyramidKernels, PackedSurfaceHoldsEverySampledPixelWithANormalInOrder) {
       for (int i = packed.count; i < packed.count + 16; ++i) EXPECT_TRUE(std::isnan(packed.plane(3)[i])) << i;
     });
   }
+}
+
+// ICP's sample grid against a model ray cast at half resolution: balanced (FusionConfig::icp_balanced_samples),
+// each full-resolution sample must round to a half-resolution model pixel as often on one side of its
+// centre as on the other, in x and in y; the plain grid at step 2 rounds every sample the same way, which
+// drew a still camera 1.7 mm off over 40 frames of one EuRoC pair (test_euroc_tracking). Vertices hold
+// their pixel, so the packed surface says which pixels were taken.
+TEST(DepthPyramid, BalancedSampleGridRoundsToTheHalfResolutionModelEvenly) {
+  for (const int step : {2, 3, 4})
+    for (const bool balanced : {true, false}) {
+      const SampleGrid grid{step, balanced};
+      SurfaceLevel level;
+      level.vertices.create(37, 50, CV_32FC3);
+      for (int v = 0; v < level.vertices.rows; ++v)
+        for (int u = 0; u < level.vertices.cols; ++u) level.vertices.at<cv::Vec3f>(v, u) = cv::Vec3f(u, v, 1.0f);
+      level.normals = cv::Mat(level.vertices.size(), CV_32FC3, cv::Scalar(0.0f, 0.0f, -1.0f));
+      PackedSurface packed;
+      packSurface(level, grid, &packed);
+      const std::string what = "step " + std::to_string(step) + (balanced ? ", balanced" : ", plain");
+      double side_u = 0.0, side_v = 0.0;
+      // Where the half-resolution pixel a sample rounds to has its centre, in full-resolution pixels.
+      auto centre = [](int p) { return 2.0 * std::floor((p + 0.5) / 2.0) + 0.5; };
+      for (int i = 0; i < packed.count; ++i) {
+        const int u = static_cast<int>(packed.plane(0)[i]), v = static_cast<int>(packed.plane(1)[i]);
+        ASSERT_TRUE(grid.samplesRow(v)) << "row " << v << ", " << what;
+        ASSERT_EQ((u - grid.offset(v / step)) % step, 0) << u << " " << v << ", " << what;
+        side_u += centre(u) > u ? 1.0 : -1.0;
+        side_v += centre(v) > v ? 1.0 : -1.0;
+      }
+      ASSERT_GT(packed.count, 100) << what;
+      if (balanced || step % 2 == 1) {
+        EXPECT_LT(std::abs(side_u) / packed.count, 0.15) << what;
+        EXPECT_LT(std::abs(side_v) / packed.count, 0.15) << what;
+      } else {
+        EXPECT_EQ(side_u, packed.count) << what << ": every sample even, its model pixel's centre after it";
+        EXPECT_EQ(side_v, packed.count) << what;
+      }
+    }
 }
 
 }  // namespace
