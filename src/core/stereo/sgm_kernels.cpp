@@ -237,7 +237,6 @@ HWY_INLINE void SelectPixel(D d, const uint16_t* s, int x, const SelectParams& p
   }
 }
 
-
 #if HWY_TARGET != HWY_SCALAR
 // One vector of uint8 candidates from j on: carried (may be null) + the blocks in src, widened to 16 bits
 // in two halves (DS: the uint16 tag of half D8's lanes).
@@ -296,9 +295,9 @@ HWY_INLINE void SumSelect(D8 d, DS ds, const uint8_t* const* src, int ns, const 
   }
   // Left of base, the candidates below first_valid have no right pixel: the top cost, as in SelectPixel.
   const int first_valid = std::max(0, p.base - x);
+  const auto first = hn::Set(ds, static_cast<uint16_t>(std::min(first_valid, 0xFFFF)));
   for (int k = 0; k < 2 * V8 && k * nh < first_valid; ++k)
-    sum[k] = hn::IfThenElse(hn::Lt(hn::Iota(ds, static_cast<uint16_t>(k * nh)), hn::Set(ds, static_cast<uint16_t>(first_valid))),
-                            hn::Set(ds, kTop), sum[k]);
+    sum[k] = hn::IfThenElse(hn::Lt(hn::Iota(ds, static_cast<uint16_t>(k * nh)), first), hn::Set(ds, kTop), sum[k]);
   if (right)
     for (int k = 0; k < 2 * V8; ++k) UpdateRightWinners(ds, sum[k], x, k * nh, out);
   auto vmin = sum[0];
