@@ -208,6 +208,14 @@ HWY_INLINE void UpdateRightWinners(D d, hn::Vec<D> v, int x, int j, const Winner
              out.right_index + at);
 }
 
+// Costs v of candidates j.. with those below first_valid (no right pixel) at the top cost, which never wins.
+template <class D>
+HWY_INLINE hn::Vec<D> WithRightPixel(D d, hn::Vec<D> v, int j, int first_valid) {
+  if (first_valid <= j) return v;
+  const auto first = hn::Set(d, static_cast<uint16_t>(std::min(first_valid, 0xFFFF)));
+  return hn::IfThenElse(hn::Lt(hn::Iota(d, static_cast<uint16_t>(j)), first), hn::Set(d, kTop), v);
+}
+
 // The winner of one pixel over its summed costs s, into `out` (Winners in sgm_kernels.h).
 template <class D>
 HWY_INLINE void SelectPixel(D d, const uint16_t* s, int x, const SelectParams& p, const Winners& out) {
@@ -215,12 +223,7 @@ HWY_INLINE void SelectPixel(D d, const uint16_t* s, int x, const SelectParams& p
   const int nd = p.num_disp;
   const auto top = hn::Set(d, kTop);
   const int first_valid = std::max(0, p.base - x);
-  const auto last_invalid = hn::Set(d, static_cast<uint16_t>(std::max(first_valid - 1, 0)));
-  auto costs = [&](int j) {
-    const auto v = hn::LoadU(d, s + j);
-    if (first_valid <= j) return v;
-    return hn::IfThenElse(hn::Gt(hn::Iota(d, static_cast<uint16_t>(j)), last_invalid), v, top);
-  };
+  auto costs = [&](int j) { return WithRightPixel(d, hn::LoadU(d, s + j), j, first_valid); };
   auto vmin = top;
   for (int j = 0; j < nd; j += n) vmin = hn::Min(vmin, costs(j));
   uint16_t best_cost = 0;
@@ -293,11 +296,9 @@ HWY_INLINE void SumSelect(D8 d, DS ds, const uint8_t* const* src, int ns, const 
     hn::StoreU(sum[2 * v], ds, total + v * n8);
     hn::StoreU(sum[2 * v + 1], ds, total + v * n8 + nh);
   }
-  // Left of base, the candidates below first_valid have no right pixel: the top cost, as in SelectPixel.
+  // Left of base, the candidates below first_valid have no right pixel, as in SelectPixel.
   const int first_valid = std::max(0, p.base - x);
-  const auto first = hn::Set(ds, static_cast<uint16_t>(std::min(first_valid, 0xFFFF)));
-  for (int k = 0; k < 2 * V8 && k * nh < first_valid; ++k)
-    sum[k] = hn::IfThenElse(hn::Lt(hn::Iota(ds, static_cast<uint16_t>(k * nh)), first), hn::Set(ds, kTop), sum[k]);
+  for (int k = 0; k < 2 * V8 && k * nh < first_valid; ++k) sum[k] = WithRightPixel(ds, sum[k], k * nh, first_valid);
   if (right)
     for (int k = 0; k < 2 * V8; ++k) UpdateRightWinners(ds, sum[k], x, k * nh, out);
   auto vmin = sum[0];
