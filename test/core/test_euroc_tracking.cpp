@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -319,11 +320,13 @@ struct EurocRig {
 // even pixels only, against the model ray cast at half resolution, and all of them round to model pixels
 // on the same side (SampleGrid, depth_pyramid.h). With FusionConfig::icp_balanced_samples 0.4 mm and 0.01
 // deg. With fresh sensor noise on each frame (1.3 grey levels, what V1_01's consecutive frames differ by in
-// flat regions) the track settles within the first frames 2-4 mm away along the pair's weak direction (a
-// yaw with a sideways shift, which changes the image little) and stays there: 2.7-4.4 mm and 0.10-0.17 deg
-// over 95 frames (frames 0, 30, 60 and 90 as the pair, two seeds each), 2.8-4.8 mm balanced; 5.2 mm and
-// 0.21 deg in this test's 40 frames. So the 3 mm for a
-// still camera is not met under noise either.
+// flat regions) the track jitters about the first pose by about a millimetre from frame to frame, most
+// along the pair's weak direction (a yaw with a sideways shift, which changes the image little): at most
+// 2.5-3.5 mm and 0.10-0.15 deg over 95 frames (frames 0, 30, 60 and 90 as the pair, two seeds each),
+// 2.6-3.5 mm balanced; 2.8 mm and 0.10 deg in this test's 40 frames. So the 3 mm for a still camera is met
+// in some runs and missed by half a millimetre in others. (Until 2026-12-25 this test added each frame's
+// noise onto the pair itself, so the noise grew as a random walk, to 8 grey levels by frame 40: the depth
+// lost 40 % of its pixels and the track moved 5.2 mm.)
 TEST(EurocTracking, StillCameraOnOneRepeatedPair) {
   EurocRig rig;
   ASSERT_TRUE(rig.ok);
@@ -335,7 +338,7 @@ TEST(EurocTracking, StillCameraOnOneRepeatedPair) {
     bool balanced;
     double max_mm, max_deg;
   };
-  for (const Case& c : {Case{0.0, false, 2.5, 0.12}, Case{0.0, true, 0.6, 0.03}, Case{1.3, false, 7.0, 0.3}}) {
+  for (const Case& c : {Case{0.0, false, 2.5, 0.12}, Case{0.0, true, 0.6, 0.03}, Case{1.3, false, 4.0, 0.16}}) {
     FusionConfig config = rig.config;
     config.icp_balanced_samples = c.balanced;
     StereoPipeline stereo;
@@ -344,19 +347,20 @@ TEST(EurocTracking, StillCameraOnOneRepeatedPair) {
     int tracked = 0;
     double max_t = 0.0, max_r = 0.0;
     const int frames = 40;
+    // This frame's noise on the pair as read (new images each frame, the pair itself untouched).
+    auto noisy = [&rng, &c](const cv::Mat& image) {
+      if (c.sigma <= 0.0) return image;
+      cv::Mat noise(image.size(), CV_32F), sum, out;
+      rng.fill(noise, cv::RNG::NORMAL, 0.0, c.sigma);
+      image.convertTo(sum, CV_32F);
+      cv::Mat(sum + noise).convertTo(out, CV_8U);
+      return out;
+    };
+    int min_depth_px = std::numeric_limits<int>::max();
     for (int k = 0; k < frames; ++k) {
-      cv::Mat l = left, r = right;
-      if (c.sigma > 0.0) {
-        cv::Mat nl(left.size(), CV_32F), nr(left.size(), CV_32F);
-        rng.fill(nl, cv::RNG::NORMAL, 0.0, c.sigma);
-        rng.fill(nr, cv::RNG::NORMAL, 0.0, c.sigma);
-        cv::Mat lf, rf;
-        left.convertTo(lf, CV_32F);
-        right.convertTo(rf, CV_32F);
-        cv::Mat(lf + nl).convertTo(l, CV_8U);
-        cv::Mat(rf + nr).convertTo(r, CV_8U);
-      }
+      const cv::Mat l = noisy(left), r = noisy(right);
       tracked += rig.step(l, r, rig.seq.stamps_ns[k], &stereo, &kinfu).tracked;
+      min_depth_px = std::min(min_depth_px, cv::countNonZero(rig.depth > 0.0f));
       max_t = std::max(max_t, kinfu.pose().translation().norm());
       max_r = std::max(max_r, Eigen::AngleAxisd(kinfu.pose().linear()).angle() * 180.0 / M_PI);
     }
@@ -364,6 +368,8 @@ TEST(EurocTracking, StillCameraOnOneRepeatedPair) {
     std::printf("one pair %d times, %s: %d tracked, moved at most %.2f mm and %.3f deg\n", frames, what.c_str(), tracked,
                 1000.0 * max_t, max_r);
     EXPECT_EQ(tracked, frames) << what;
+    // The noise is each frame's own: the depth keeps its density (252-257k pixels of 361k with it).
+    EXPECT_GT(min_depth_px, 240000) << what;
     EXPECT_LT(max_t, 0.001 * c.max_mm) << what;
     EXPECT_LT(max_r, c.max_deg) << what;
     if (c.sigma == 0.0 && !c.balanced) {
