@@ -100,6 +100,7 @@ int main(int argc, char** argv) {
     else if (a == "--sgm-cost") sgm_defaults.sgm_cost = std::string(argv[i + 1]) == "census" ? stm::SgmCost::kCensus : stm::SgmCost::kEdgeSad;
     else if (a == "--sgm-left-border") sgm_defaults.sgm_left_border = std::stoi(argv[i + 1]) != 0;
     else if (a == "--sgm-left-right") sgm_defaults.left_right_check = std::stoi(argv[i + 1]) != 0;
+    else if (a == "--sgm-uniqueness") sgm_defaults.uniqueness_ratio = std::stoi(argv[i + 1]);
     else if (a == "--census") std::sscanf(argv[i + 1], "%dx%d", &sgm_defaults.census_width, &sgm_defaults.census_height);
     else if (a == "--runs") runs = std::stoi(argv[i + 1]);
     else if (a == "--threads") threads = std::stoi(argv[i + 1]);
@@ -141,6 +142,7 @@ int main(int argc, char** argv) {
     c.subpixel = sgm_defaults.subpixel;
     c.sgm_left_border = sgm_defaults.sgm_left_border;
     c.left_right_check = sgm_defaults.left_right_check;
+    c.uniqueness_ratio = sgm_defaults.uniqueness_ratio;
     return c;
   };
   // The methods compared, in one run: SAD, the semi-global mode with each path count (or the asked one),
