@@ -90,7 +90,7 @@ void MatchRowRegisters(D d16, uint16_t* cs, const RowUpdate& u, const RowParams&
     }
     uint16_t best_cost = 0;
     int best = stereo::HWY_NAMESPACE::LowestAtMinimum<K>(d16, win, vmin, &best_cost);
-    best = stereo::HWY_NAMESPACE::AcceptWinner(best, best_cost, buf, nd, 0, p.uniqueness_ratio);
+    best = stereo::HWY_NAMESPACE::AcceptWinnerInRegisters<K>(d16, win, best, best_cost, nd, 0, p.uniqueness_ratio);
     EmitWinner(x, best, best_cost, buf, nd, 0, fit, best_index, right_cost, right_index);
   }
 }
@@ -191,8 +191,8 @@ void MatchRowT(D d16, uint16_t* cs, const RowUpdate& u, const RowParams& p, uint
     }
     // Window sums never reach 0xFFFF (at most 21 * 21 * 126), so the minimum is a valid candidate's.
     uint16_t best_cost = 0;
-    const int best = stereo::HWY_NAMESPACE::FindWinner(d16, vmin, costs, buf, nd, first_valid, p.uniqueness_ratio,
-                                                       &best_cost);
+    const int best =
+        stereo::HWY_NAMESPACE::FindWinner(d16, vmin, costs, nd, first_valid, p.uniqueness_ratio, &best_cost);
     EmitWinner(x, best, best_cost, buf, nd, first_valid, fit, best_index, right_cost, right_index);
   }
 #if !HWY_HAVE_SCALABLE && HWY_TARGET != HWY_SCALAR

@@ -227,7 +227,7 @@ HWY_INLINE void SelectPixel(D d, const uint16_t* s, int x, const SelectParams& p
   auto vmin = top;
   for (int j = 0; j < nd; j += n) vmin = hn::Min(vmin, costs(j));
   uint16_t best_cost = 0;
-  const int best = FindWinner(d, vmin, costs, s, nd, first_valid, p.uniqueness_ratio, &best_cost);
+  const int best = FindWinner(d, vmin, costs, nd, first_valid, p.uniqueness_ratio, &best_cost);
   const bool ok = best >= 0;
   out.best_index[x] = ok ? best : -1;
   out.minus[x] = ok ? s[best - 1] : 0;
@@ -283,8 +283,8 @@ HWY_INLINE void SumBlocks(D8 d, const uint8_t* const* src, int num_src, const ui
 
 #if HWY_TARGET != HWY_SCALAR
 // SumBlocks and SelectPixel for a range of V8 vectors of uint8: the sums stay in registers for the winner
-// search and the right winners' update (SelectPixel reloads them from `total`, which is still written for
-// the sub-pixel fit and the uniqueness test). DS: the uint16 tag of half D8's lanes.
+// search, the uniqueness test and the right winners' update (SelectPixel reloads them from `total`, which
+// is still written for the sub-pixel fit). DS: the uint16 tag of half D8's lanes.
 template <int V8, class D8, class DS>
 HWY_INLINE void SumSelect(D8 d, DS ds, const uint8_t* const* src, int ns, const uint16_t* carried, int x,
                           const SelectParams& p, bool right, uint16_t* total, const Winners& out) {
@@ -305,7 +305,8 @@ HWY_INLINE void SumSelect(D8 d, DS ds, const uint8_t* const* src, int ns, const 
   for (int k = 1; k < 2 * V8; ++k) vmin = hn::Min(vmin, sum[k]);
   uint16_t best_cost = 0;
   int best = stereo::HWY_NAMESPACE::LowestAtMinimum<2 * V8>(ds, sum, vmin, &best_cost);
-  best = stereo::HWY_NAMESPACE::AcceptWinner(best, best_cost, total, p.num_disp, first_valid, p.uniqueness_ratio);
+  best = stereo::HWY_NAMESPACE::AcceptWinnerInRegisters<2 * V8>(ds, sum, best, best_cost, p.num_disp, first_valid,
+                                                                 p.uniqueness_ratio);
   const bool ok = best >= 0;
   out.best_index[x] = ok ? best : -1;
   out.minus[x] = ok ? total[best - 1] : 0;

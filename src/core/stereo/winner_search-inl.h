@@ -83,18 +83,56 @@ HWY_INLINE hn::Vec<D> MinU16Broadcast(D d, hn::Vec<D> v) {
   return hn::Set(d, MinU16(d, v));
 }
 
-// The checks on a pixel's located winner best (the lowest d' at the minimum best_cost of its costs s):
-// a minimum on the edge of the range (or of the valid candidates, from first_valid) is out of range, no
+// The checks on a pixel's located winner best (the lowest d' at the minimum best_cost of its costs): a
+// minimum on the edge of the range (or of the valid candidates, from first_valid) is out of range, no
 // disparity rather than a clipped one (-1), and with a uniqueness_ratio (percent) the best must beat the
-// second best outside +-1 by that margin.
-HWY_INLINE int AcceptWinner(int best, uint16_t best_cost, const uint16_t* s, int num_disp, int first_valid,
-                            int uniqueness_ratio) {
-  if (best <= first_valid || best >= num_disp - 1) return -1;
+// second best outside +-1 by that margin (AcceptWinnerInRegisters, AcceptWinnerFromCosts).
+HWY_INLINE bool WinnerInRange(int best, int num_disp, int first_valid) {
+  return best > first_valid && best < num_disp - 1;
+}
+
+HWY_INLINE bool UniqueEnough(uint16_t best_cost, uint16_t second, int uniqueness_ratio) {
+  return static_cast<int>(second) * 100 > static_cast<int>(best_cost) * (100 + uniqueness_ratio);
+}
+
+// Costs v of candidates j.. with best - 1 .. best + 1 at the top cost: what the second best is looked for
+// in. (j - (best - 1)) < 3 in 16-bit arithmetic is the window, best >= 1. Every caller's vectors cover the
+// range exactly (num_disp a multiple of the lanes), so no lane lies beyond it.
+template <class D>
+HWY_INLINE hn::Vec<D> OutsideWinner(D d, hn::Vec<D> v, int j, int best) {
+  const auto lane = hn::Iota(d, static_cast<uint16_t>(j));
+  const auto near = hn::Lt(hn::Sub(lane, hn::Set(d, static_cast<uint16_t>(best - 1))), hn::Set(d, uint16_t{3}));
+  return hn::IfThenElse(near, hn::Set(d, uint16_t{0xFFFF}), v);
+}
+
+// The checks for costs held in K vectors v covering the range (candidates k n ..; those below first_valid
+// already at the top cost): the second best in vectors instead of a scalar pass over the range, which
+// doubled the semi-global mode's time with a uniqueness ratio (640x480, 64 disparities: 4.8 -> 10.5 ms,
+// 3 paths).
+template <int K, class D>
+HWY_INLINE int AcceptWinnerInRegisters(D d, const hn::Vec<D>* v, int best, uint16_t best_cost, int num_disp,
+                                       int first_valid, int uniqueness_ratio) {
+  if (!WinnerInRange(best, num_disp, first_valid)) return -1;
   if (uniqueness_ratio > 0) {
-    uint16_t second = 0xFFFF;
-    for (int j = first_valid; j < num_disp; ++j)
-      if ((j < best - 1 || j > best + 1) && s[j] < second) second = s[j];
-    if (static_cast<int>(second) * 100 <= static_cast<int>(best_cost) * (100 + uniqueness_ratio)) return -1;
+    constexpr int n = static_cast<int>(hn::MaxLanes(D()));
+    auto m = OutsideWinner(d, v[0], 0, best);
+    for (int k = 1; k < K; ++k) m = hn::Min(m, OutsideWinner(d, v[k], k * n, best));
+    if (!UniqueEnough(best_cost, MinU16(d, m), uniqueness_ratio)) return -1;
+  }
+  return best;
+}
+
+// The same for costs(j), a vector of candidates j.. (those below first_valid at the top cost), num_disp a
+// multiple of the lanes.
+template <class D, class Costs>
+HWY_INLINE int AcceptWinnerFromCosts(D d, const Costs& costs, int best, uint16_t best_cost, int num_disp,
+                                     int first_valid, int uniqueness_ratio) {
+  if (!WinnerInRange(best, num_disp, first_valid)) return -1;
+  if (uniqueness_ratio > 0) {
+    const int n = static_cast<int>(hn::Lanes(d));
+    auto m = hn::Set(d, uint16_t{0xFFFF});
+    for (int j = (first_valid / n) * n; j < num_disp; j += n) m = hn::Min(m, OutsideWinner(d, costs(j), j, best));
+    if (!UniqueEnough(best_cost, MinU16(d, m), uniqueness_ratio)) return -1;
   }
   return best;
 }
@@ -117,10 +155,10 @@ HWY_INLINE int LowestAtMinimum(D d, const hn::Vec<D>* v, hn::Vec<D> vmin, uint16
 
 // One pixel's winner among its num_disp costs s (d' order). vmin: the lanes' minimum over every vector of
 // costs(j), the costs with candidates below first_valid (no right pixel) at 0xFFFF. Returns the lowest d'
-// at the minimum if AcceptWinner accepts it, else -1. *best_cost: the minimum.
+// at the minimum if AcceptWinnerFromCosts accepts it, else -1. *best_cost: the minimum.
 template <class D, class Costs>
-HWY_INLINE int FindWinner(D d, hn::Vec<D> vmin, const Costs& costs, const uint16_t* s, int num_disp, int first_valid,
-                          int uniqueness_ratio, uint16_t* best_cost) {
+HWY_INLINE int FindWinner(D d, hn::Vec<D> vmin, const Costs& costs, int num_disp, int first_valid, int uniqueness_ratio,
+                          uint16_t* best_cost) {
   const int n = static_cast<int>(hn::Lanes(d));
   const auto vbest = MinU16Broadcast(d, vmin);
   *best_cost = hn::GetLane(vbest);
@@ -129,7 +167,7 @@ HWY_INLINE int FindWinner(D d, hn::Vec<D> vmin, const Costs& costs, const uint16
     const intptr_t i = hn::FindFirstTrue(d, hn::Eq(costs(j), vbest));
     if (i >= 0) best = j + static_cast<int>(i);
   }
-  return AcceptWinner(best, *best_cost, s, num_disp, first_valid, uniqueness_ratio);
+  return AcceptWinnerFromCosts(d, costs, best, *best_cost, num_disp, first_valid, uniqueness_ratio);
 }
 
 }  // namespace HWY_NAMESPACE
