@@ -182,8 +182,8 @@ void KinfuLargeScale::integrateAndPredict(FusionFrameResult* result) {
   }
   result->timings.integrate_ms = msSince(t0);
   t0 = std::chrono::steady_clock::now();
-  // The model at full resolution by default; level 1 casts a quarter of the rays, still denser than the
-  // finest level's stride-2 sampling needs (see FusionConfig::raycast_level for why it is not the default).
+  // The model at FusionConfig::raycast_level: 1 (the default) casts a quarter of full resolution's rays,
+  // still denser than the finest level's stride-2 sampling needs.
   const int level = config_.raycast_level;
   const cv::Mat& hint = level == 0 ? pyramid_.rawDepth() : pyramid_.filteredDepth(level);
   result->raycast = raycastVolume(*volume_, pyramid_.level(level).camera, T_world_camera_, hint, config_.min_depth_m,

@@ -78,7 +78,8 @@ struct FusionConfig {
   bool icp_vertices_from_raw_depth = true;
   // ICP's sample grid balanced against the half-resolution model (SampleGrid, depth_pyramid.h): at step 2
   // the plain grid's samples all round to model pixels on the same side. Measured balanced against plain:
-  // a still camera fed one EuRoC pair 40 times 0.4 mm against 1.7 mm of drift; V1_01's stretch 5.5 against
+  // a still camera fed one EuRoC pair 40 times 0.4 mm against 1.7 mm of drift (with fresh sensor noise on
+  // each frame the two are alike: 2.6-3.5 against 2.5-3.5 mm over 95 frames); V1_01's stretch 5.5 against
   // 5.8 mm from the first pose, its truth 1.7 against 2.0 mm RMSE; the image-motion check 0.20 against
   // 0.18 px rms; 7-Scenes 13.80 against 13.75 mm; the synthetic strided replays 0.6-1.3 against 0.6-1.1 mm;
   // test_fusion_long_walk 56 against 43 mm; the stepping-stones bag's terrain 10.13 against 9.58 mm RMSE,
