@@ -3,7 +3,8 @@
 // run on the same depth frames of 7-Scenes redkitchen 0-99: time per frame, and ATE against the dataset's
 // poses (first pose aligned). Prints both and their ratio.
 //
-//   stm_fusion_benchmark [--data DIR] [--frames N] [--repeat R] [--raycast-level L] [--simd avx2|sse4|...]
+//   stm_fusion_benchmark [--data DIR] [--frames N] [--repeat R] [--raycast-level L] [--interleave 0|1]
+//                        [--simd avx2|sse4|...]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -32,6 +33,65 @@ double msSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// Ours: the whole KinFu LS frame (pyramid, ICP, integration, ray cast), 512^3 over 3 m.
+struct OursRun {
+  stm::KinfuLargeScale kinfu;
+  std::vector<stm::StampedPose> poses;
+  std::vector<double> total_ms, pre_ms, icp_ms, integ_ms, ray_ms;
+
+  static stm::FusionConfig config(int raycast_level) {
+    stm::FusionConfig c;
+    c.depth_noise_k = stm::kStructuredLightDepthNoise;  // 7-Scenes: Kinect depth
+    c.raycast_level = raycast_level;
+    return c;
+  }
+  OursRun(const stm::PinholeCamera& cam, int raycast_level) : kinfu(config(raycast_level), cam) {}
+  // Returns the frame's time (ms).
+  double step(const cv::Mat& depth, double stamp) {
+    const stm::FusionFrameResult res = kinfu.processFrame(depth);
+    poses.push_back({stamp, res.T_world_camera});
+    total_ms.push_back(res.timings.total_ms);
+    pre_ms.push_back(res.timings.preprocess_ms);
+    icp_ms.push_back(res.timings.icp_ms);
+    integ_ms.push_back(res.timings.integrate_ms);
+    ray_ms.push_back(res.timings.raycast_ms);
+    return res.timings.total_ms;
+  }
+};
+
+// Peer: OpenCV's ICPOdometry, current frame against the previous one (its evaluation sample's use).
+struct PeerRun {
+  cv::Ptr<cv::rgbd::ICPOdometry> odometry;
+  cv::Ptr<cv::rgbd::OdometryFrame> prev;
+  std::vector<stm::StampedPose> poses;
+  std::vector<double> ms;
+  int failures = 0;
+
+  PeerRun(const stm::PinholeCamera& cam, const cv::Mat& first_depth, double first_stamp) {
+    const cv::Mat K = (cv::Mat_<double>(3, 3) << cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
+    odometry = cv::rgbd::ICPOdometry::create(K, 0.3f, 3.5f);
+    prev = cv::rgbd::OdometryFrame::create(cv::Mat(), first_depth);
+    odometry->prepareFrameCache(prev, cv::rgbd::OdometryFrame::CACHE_ALL);
+    poses.push_back({first_stamp, Eigen::Isometry3d::Identity()});
+  }
+  // Returns the frame's time (ms), its preparation included.
+  double step(const cv::Mat& depth, double stamp) {
+    const auto t0 = std::chrono::steady_clock::now();
+    cv::Ptr<cv::rgbd::OdometryFrame> cur = cv::rgbd::OdometryFrame::create(cv::Mat(), depth);
+    odometry->prepareFrameCache(cur, cv::rgbd::OdometryFrame::CACHE_ALL);
+    cv::Mat Rt;
+    const bool ok = odometry->compute(cur, prev, Rt);
+    ms.push_back(msSince(t0));
+    Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+    if (ok) cv::cv2eigen(Rt, m);
+    else ++failures;
+    // compute(cur, prev) gives the current camera in the previous one (OpenCV's odometry evaluation sample).
+    poses.push_back({stamp, poses.back().pose * Eigen::Isometry3d(m)});
+    prev = cur;
+    return ms.back();
+  }
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -40,6 +100,7 @@ int main(int argc, char** argv) {
   const char* env_data = std::getenv("STM_DATA_DIR");
   std::string data = env_data && *env_data ? env_data : STM_DEFAULT_DATA_DIR;
   int frames = 100, repeat = 1, raycast_level = stm::FusionConfig().raycast_level;
+  bool interleave = true;
   std::string simd;  // --simd: our kernels on this target at most (simd_targets.h)
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
@@ -47,10 +108,11 @@ int main(int argc, char** argv) {
     else if (a == "--frames") frames = std::stoi(argv[i + 1]);
     else if (a == "--repeat") repeat = std::stoi(argv[i + 1]);
     else if (a == "--raycast-level") raycast_level = std::stoi(argv[i + 1]);
+    else if (a == "--interleave") interleave = std::stoi(argv[i + 1]) != 0;
     else if (a == "--simd") simd = argv[i + 1];
     else {
       std::fprintf(stderr, "usage: stm_fusion_benchmark [--data DIR] [--frames N] [--repeat R] [--raycast-level L] "
-                   "[--simd TARGET]\n");
+                   "[--interleave 0|1] [--simd TARGET]\n");
       return 2;
     }
   }
@@ -71,54 +133,33 @@ int main(int argc, char** argv) {
               frames, cam.width, cam.height, cv::getNumThreads(), stm::widestSimd().c_str());
 
   for (int r = 0; r < repeat; ++r) {
-    // Ours: the whole KinFu LS frame (pyramid, ICP, integration, ray cast), 512^3 over 3 m.
-    stm::FusionConfig config;
-    config.depth_noise_k = stm::kStructuredLightDepthNoise;  // 7-Scenes: Kinect depth
-    config.raycast_level = raycast_level;
-    stm::KinfuLargeScale kinfu(config, cam);
-    std::vector<stm::StampedPose> ours;
-    std::vector<double> ours_ms, icp_ms, integ_ms, ray_ms, pre_ms;
-    for (int i = 0; i < frames; ++i) {
-      const stm::FusionFrameResult res = kinfu.processFrame(depth[i]);
-      ours.push_back({seq.stamp(i), res.T_world_camera});
-      ours_ms.push_back(res.timings.total_ms);
-      pre_ms.push_back(res.timings.preprocess_ms);
-      icp_ms.push_back(res.timings.icp_ms);
-      integ_ms.push_back(res.timings.integrate_ms);
-      ray_ms.push_back(res.timings.raycast_ms);
+    OursRun ours(cam, raycast_level);
+    PeerRun peer(cam, depth[0], seq.stamp(0));
+    // Interleaved (the default), each frame is ours then the peer's, so that a change of the machine's
+    // speed within the run (a VM's neighbours; up to 2-3x within seconds on the EPYC VM) reaches both
+    // alike; the per-frame ratios' median cancels it further. --interleave 0 runs ours over every frame first.
+    std::vector<double> frame_ratio;
+    if (interleave) {
+      for (int i = 0; i < frames; ++i) {
+        const double ms = ours.step(depth[i], seq.stamp(i));
+        if (i == 0) continue;
+        frame_ratio.push_back(ms / peer.step(depth[i], seq.stamp(i)));
+      }
+    } else {
+      for (int i = 0; i < frames; ++i) ours.step(depth[i], seq.stamp(i));
+      for (int i = 1; i < frames; ++i) peer.step(depth[i], seq.stamp(i));
     }
-    // Peer: OpenCV's ICPOdometry, current frame against the previous one (its evaluation sample's use).
-    const cv::Mat K = (cv::Mat_<double>(3, 3) << cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
-    const cv::Ptr<cv::rgbd::ICPOdometry> odometry = cv::rgbd::ICPOdometry::create(K, 0.3f, 3.5f);
-    std::vector<stm::StampedPose> peer{{seq.stamp(0), Eigen::Isometry3d::Identity()}};
-    std::vector<double> peer_ms;
-    cv::Ptr<cv::rgbd::OdometryFrame> prev = cv::rgbd::OdometryFrame::create(cv::Mat(), depth[0]);
-    odometry->prepareFrameCache(prev, cv::rgbd::OdometryFrame::CACHE_ALL);
-    int peer_failures = 0;
-    for (int i = 1; i < frames; ++i) {
-      const auto t0 = std::chrono::steady_clock::now();
-      cv::Ptr<cv::rgbd::OdometryFrame> cur = cv::rgbd::OdometryFrame::create(cv::Mat(), depth[i]);
-      odometry->prepareFrameCache(cur, cv::rgbd::OdometryFrame::CACHE_ALL);
-      cv::Mat Rt;
-      const bool ok = odometry->compute(cur, prev, Rt);
-      peer_ms.push_back(msSince(t0));
-      Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
-      if (ok) cv::cv2eigen(Rt, m);
-      else ++peer_failures;
-      Eigen::Isometry3d step(m);
-      // compute(cur, prev) gives the current camera in the previous one (OpenCV's odometry evaluation sample).
-      peer.push_back({seq.stamp(i), peer.back().pose * step});
-      prev = cur;
-    }
-    const double ate_ours = stm::trajectoryRmseFirstAligned(ours, truth);
-    const double ate_peer = stm::trajectoryRmseFirstAligned(peer, truth);
-    std::printf("run %d\n", r + 1);
+    const double ate_ours = stm::trajectoryRmseFirstAligned(ours.poses, truth);
+    const double ate_peer = stm::trajectoryRmseFirstAligned(peer.poses, truth);
+    std::printf("run %d%s\n", r + 1, interleave ? " (interleaved)" : "");
     std::printf("  ours (KinFu LS, frame to model): median %.1f ms/frame (pre %.1f, icp %.1f, integrate %.1f, "
-                "raycast %.1f), ATE %.2f mm\n", median(ours_ms), median(pre_ms), median(icp_ms), median(integ_ms),
-                median(ray_ms), 1000.0 * ate_ours);
+                "raycast %.1f), ATE %.2f mm\n", median(ours.total_ms), median(ours.pre_ms), median(ours.icp_ms),
+                median(ours.integ_ms), median(ours.ray_ms), 1000.0 * ate_ours);
     std::printf("  cv::rgbd::ICPOdometry (frame to frame): median %.1f ms/frame, ATE %.2f mm, %d failures\n",
-                median(peer_ms), 1000.0 * ate_peer, peer_failures);
-    std::printf("  ratio ours/peer: time %.2f, ATE %.2f\n", median(ours_ms) / median(peer_ms), ate_ours / ate_peer);
+                median(peer.ms), 1000.0 * ate_peer, peer.failures);
+    std::printf("  ratio ours/peer: time %.2f, ATE %.2f", median(ours.total_ms) / median(peer.ms), ate_ours / ate_peer);
+    if (!frame_ratio.empty()) std::printf("; median of the per-frame time ratios %.2f", median(frame_ratio));
+    std::printf("\n");
   }
   return 0;
 }
