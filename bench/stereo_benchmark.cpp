@@ -4,9 +4,9 @@
 // StereoBM, then the accuracy table on the real pairs.
 //
 //   stm_stereo_benchmark [--data ../shared/data] [--runs 30] [--threads N] [--simd avx2|sse4|...]
-//                        [--sgm-paths 3|4|8] [--sgm-cost sad|census] [--sgm-p1 COST] [--sgm-p2 COST]
-//                        [--sgm-p2-edge GREY] [--census WxH] [--sgm-subpixel parabola|equiangular]
-//                        [--sgm-left-border 0|1] [--sgm-left-right 0|1]
+//                        [--sgm-paths 3|4|8] [--sgm-cost sad|census] [--sgm-p1 COST] [--sgm-p1-vertical COST]
+//                        [--sgm-p2 COST] [--sgm-p2-edge GREY] [--census WxH] [--sgm-subpixel parabola|equiangular]
+//                        [--sgm-left-border 0|1] [--sgm-left-right 0|1] [--sgm-uniqueness PERCENT]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -94,6 +94,7 @@ int main(int argc, char** argv) {
       sgm_paths_asked = true;
     }
     else if (a == "--sgm-p1") sgm_defaults.sgm_p1 = std::stoi(argv[i + 1]);
+    else if (a == "--sgm-p1-vertical") sgm_defaults.sgm_p1_vertical = std::stoi(argv[i + 1]);
     else if (a == "--sgm-p2") sgm_defaults.sgm_p2 = std::stoi(argv[i + 1]);
     else if (a == "--sgm-p2-edge") sgm_defaults.sgm_p2_edge = std::stod(argv[i + 1]);
     else if (a == "--sgm-subpixel") sgm_defaults.subpixel = std::string(argv[i + 1]) == "parabola" ? stm::SubpixelMethod::kParabola : stm::SubpixelMethod::kEquiangular;
@@ -134,6 +135,7 @@ int main(int argc, char** argv) {
     c.matcher = stm::MatcherType::kSemiGlobal;
     c.sgm_paths = paths;
     c.sgm_p1 = sgm_defaults.sgm_p1;
+    c.sgm_p1_vertical = sgm_defaults.sgm_p1_vertical;
     c.sgm_p2 = sgm_defaults.sgm_p2;
     c.sgm_p2_edge = sgm_defaults.sgm_p2_edge;
     c.sgm_cost = sgm_defaults.sgm_cost;
@@ -161,10 +163,10 @@ int main(int argc, char** argv) {
     const std::string cost = c.sgm_cost == stm::SgmCost::kCensus
                                  ? "census " + std::to_string(c.census_width) + "x" + std::to_string(c.census_height)
                                  : "edge SAD " + std::to_string(c.sgm_window_size) + "x" + std::to_string(c.sgm_window_size);
-    std::printf("semi-global mode (SGMn: n paths): %s, P1 %d, P2 %d, P2 halved at a %.0f grey-level step, left "
-                "border %s, left-right check %s\n\n",
-                cost.c_str(), c.sgm_p1, c.sgm_p2, c.sgm_p2_edge, c.sgm_left_border ? "matched" : "empty",
-                c.left_right_check ? "on" : "off");
+    std::printf("semi-global mode (SGMn: n paths): %s, P1 %d (%d between rows), P2 %d, P2 halved at a %.0f grey-level "
+                "step, left border %s, left-right check %s, uniqueness %d %%\n\n",
+                cost.c_str(), c.sgm_p1, c.sgm_p1_vertical > 0 ? c.sgm_p1_vertical : c.sgm_p1, c.sgm_p2, c.sgm_p2_edge,
+                c.sgm_left_border ? "matched" : "empty", c.left_right_check ? "on" : "off", c.uniqueness_ratio);
   }
 
   struct Split {

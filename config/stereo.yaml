@@ -23,6 +23,7 @@ sgm_window_size: 5
 census_width: 9
 census_height: 7
 sgm_p1: 20                    # cost units: edge SAD over the window / 32, or census bits
+sgm_p1_vertical: 0            # P1 on the paths between rows (less lag on the ground's slant); 0: sgm_p1
 sgm_p2: 180                   # at most 255 - the largest cost (8-bit path costs)
 sgm_p2_edge: 16.0             # grey levels: P2 halves across an intensity step this large
 sgm_left_border: true         # also the left border x < min + num - 1, where SGBM and StereoBM report nothing

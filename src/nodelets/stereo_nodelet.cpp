@@ -233,6 +233,7 @@ void StereoNodelet::reconfigureCb(stereo_terrain_mapping::StereoConfig& c, uint3
   core.census_width = c.census_width;
   core.census_height = c.census_height;
   core.sgm_p1 = c.sgm_p1;
+  core.sgm_p1_vertical = c.sgm_p1_vertical;
   core.sgm_p2 = c.sgm_p2;
   core.sgm_p2_edge = c.sgm_p2_edge;
   core.sgm_left_border = c.sgm_left_border;
@@ -245,6 +246,7 @@ void StereoNodelet::reconfigureCb(stereo_terrain_mapping::StereoConfig& c, uint3
   c.census_width = core.census_width;
   c.census_height = core.census_height;
   c.sgm_p1 = core.sgm_p1;
+  c.sgm_p1_vertical = core.sgm_p1_vertical;
   c.sgm_p2 = core.sgm_p2;
   std::lock_guard<std::mutex> lock(config_mutex_);
   pipeline_.setConfig(core);

@@ -202,6 +202,33 @@ TEST_F(SemiGlobalSynthetic, NoStepInTheGroundWhereThreadBandsMeet) {
   cv::setNumThreads(threads);
 }
 
+// A lower P1 on the paths between rows (sgm_p1_vertical) lets the path from above follow the ground's
+// slant: 3 paths' signed mean error over the ground at 1-2 m, where it lags most, shrinks.
+TEST_F(SemiGlobalSynthetic, LowerPenaltyBetweenRowsLagsLessOnTheGround) {
+  auto groundLag = [&](const cv::Mat& d) {
+    double sum = 0.0;
+    int n = 0;
+    for (int v = d.rows / 2; v < d.rows; ++v)
+      for (int u = 80; u < d.cols; ++u) {
+        const float z = frame_->depth.at<float>(v, u), x = d.at<float>(v, u);
+        if (!(z >= 1.0f && z <= 2.0f) || !std::isfinite(x) || std::abs(x - fb_ / z) > 2.0) continue;
+        sum += x - fb_ / z;
+        ++n;
+      }
+    EXPECT_GT(n, 20000);
+    return sum / std::max(n, 1);
+  };
+  StereoConfig c = semiGlobal(10, 64);
+  c.sgm_paths = 3;
+  const double same = groundLag(run(c, frame_->left, frame_->right));
+  c.sgm_p1_vertical = c.sgm_p1 / 2;
+  const double lower = groundLag(run(c, frame_->left, frame_->right));
+  std::printf("3 paths, signed mean error over the ground: P1 %d between rows %+.3f px, %d %+.3f px\n", c.sgm_p1, same,
+              c.sgm_p1_vertical, lower);
+  EXPECT_LT(same, -0.05);  // the lag this option is for
+  EXPECT_LT(std::abs(lower), 0.6 * std::abs(same));
+}
+
 // The left border, x < min + num - 1, where only the candidates d <= x have a right pixel. On the Middlebury
 // pairs, whose truth covers it, most of its visible pixels (true d <= x) get a disparity and few of those
 // are wrong; the hidden ones (true d > x, no match in the right image) have nothing to find, and the
@@ -273,6 +300,12 @@ TEST(SemiGlobalOptions, RepairKeepsPathCostsInEightBits) {
   EXPECT_EQ(c.sgmMaxCost(), (49 * 62) >> StereoConfig::kSgmSadShift);
   EXPECT_EQ(c.sgm_p2, 255 - c.sgmMaxCost());
   EXPECT_EQ(c.sgm_p1, c.sgm_p2 - 1);
+  c.sgm_p1_vertical = 300;
+  c.repair();
+  EXPECT_EQ(c.sgm_p1_vertical, c.sgm_p2 - 1);
+  c.sgm_p1_vertical = -3;  // below 0: 0, P1 between rows as along them
+  c.repair();
+  EXPECT_EQ(c.sgm_p1_vertical, 0);
   c.sgm_cost = SgmCost::kCensus;
   c.census_width = c.census_height = 9;  // 80 bits do not fit: 9 x 7
   c.repair();

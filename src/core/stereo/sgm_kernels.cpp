@@ -345,7 +345,7 @@ void AggregateRowT(D8 d, const RowIO& io, int width, Nd nd, const Penalties& pen
       }
       const uint8_t p2 = pen.p2_lut[std::abs(static_cast<int>(io.image[x]) - io.prev_image[q])];
       io.cur_min[k][x] =
-          hn::GetLane(PathStep(d, c, at(io.prev[k], q), hn::Set(d, io.prev_min[k][q]), pen.p1, p2, nd, o));
+          hn::GetLane(PathStep(d, c, at(io.prev[k], q), hn::Set(d, io.prev_min[k][q]), pen.p1_vertical, p2, nd, o));
     }
   };
   // The blocks summed at x: the vertical paths, then the caller's extra ones.

@@ -34,8 +34,9 @@ void sadCostRow(uint16_t* colsum, const sad::RowUpdate& update, int width, int n
 // Smoothness penalties: p1 for a 1 px step, p2_lut[|I(p) - I(q)|] for a larger one between a pixel p and
 // its predecessor q on the path (P2 lowered across intensity edges, where depth edges are).
 struct Penalties {
-  uint8_t p1;
+  uint8_t p1;             // on the paths along the rows
   const uint8_t* p2_lut;  // 256 entries
+  uint8_t p1_vertical;    // on the paths that step between rows (StereoConfig::sgm_p1_vertical)
 };
 
 struct SelectParams {

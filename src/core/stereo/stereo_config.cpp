@@ -25,6 +25,7 @@ void StereoConfig::repair() {
   // A path cost stays at or below max cost + P2, which must fit 8 bits.
   sgm_p2 = std::clamp(sgm_p2, 2, 255 - sgmMaxCost());
   sgm_p1 = std::clamp(sgm_p1, 1, sgm_p2 - 1);
+  sgm_p1_vertical = std::clamp(sgm_p1_vertical, 0, sgm_p2 - 1);
   sgm_p2_edge = std::max(0.0, sgm_p2_edge);
 }
 

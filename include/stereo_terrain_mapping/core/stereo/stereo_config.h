@@ -49,6 +49,16 @@ struct StereoConfig {
   // lowered it on every one of the 7 with 4 paths (mean 0.260 -> 0.250; 6 and 150 before), with 3 paths
   // (0.268 -> 0.261), 8 paths (0.259 -> 0.257; 8 paths do best at P1 10-14) and census (0.294 -> 0.260).
   int sgm_p1 = 20;            // cost units: penalty of a 1 px disparity step between neighbours on a path
+  // P1 on the paths that step between rows (down and up the image, and the diagonals); 0: sgm_p1. The
+  // ground, and whatever recedes from the camera, changes disparity from row to row by a fraction of a
+  // pixel, which a path crossing the rows follows a whole step at a time, each step paying P1: it lags
+  // (the path from above holds the smaller disparities of the rows above), while along a row the ground's
+  // disparity barely changes. Measured (stm_stereo_benchmark, 2026-12-25; README): 3 paths at 8 bring
+  // MAE on the synthetic pairs from 0.178 to 0.149 (640x480) and 0.309 to 0.224 (1024x768) and bad-1.0 on
+  // KITTI 000045 and 000062 down by 1-2 points, but bad-1.0 on venus, teddy, cones and KITTI 000146 up by
+  // 0.4-1.3 points; 4 paths at 10 with a uniqueness ratio of 15 are below SGBM on both figures on every
+  // scene but tsukuba's MAE. Off by default, as before.
+  int sgm_p1_vertical = 0;
   int sgm_p2 = 180;           // cost units: penalty of a larger step, in flat image regions
   double sgm_p2_edge = 16.0;  // grey levels: P2 halves across an intensity step this large (0 = constant P2)
   // Semi-global: disparities on the left border too, x < min + num - 1, where only candidates d <= x have a
