@@ -13,3 +13,4 @@ surface_stride: 2       # mapping/surface: a point every 2nd full-resolution row
 tf_timeout: 0.05        # wall-clock seconds to wait for a transform at a frame's stamp (sim time may stop)
 skip_model_updates_when_behind: true   # a newer frame waiting: the tracked one may skip integration and ray cast
                                        # (max_skipped_model_updates in a row, cfg/Kinfu.cfg); tracking keeps every frame
+skip_min_level: 0                      # updates skipped in a row even when keeping up: 1 = the model on every 2nd frame

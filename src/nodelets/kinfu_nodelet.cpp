@@ -44,9 +44,13 @@ void KinfuNodelet::onInit() {
   ModelUpdatePolicyConfig update_policy;
   pnh.param("skip_calm_s", update_policy.calm_s, update_policy.calm_s);
   pnh.param("skip_max_model_age_periods", update_policy.max_model_age_periods, update_policy.max_model_age_periods);
-  if (!(update_policy.calm_s > 0.0) || !(update_policy.max_model_age_periods >= 1.0)) {
-    NODELET_WARN("kinfu: ~skip_calm_s must be > 0 and ~skip_max_model_age_periods >= 1: %.1f s and %.1f",
-                 ModelUpdatePolicyConfig().calm_s, ModelUpdatePolicyConfig().max_model_age_periods);
+  // Updates skipped in a row even when keeping up (ModelUpdatePolicyConfig::min_level): 1 halves the
+  // mapping's model updates, for a computer that is always short of CPU.
+  pnh.param("skip_min_level", update_policy.min_level, update_policy.min_level);
+  if (!(update_policy.calm_s > 0.0) || !(update_policy.max_model_age_periods >= 1.0) || update_policy.min_level < 0) {
+    NODELET_WARN("kinfu: ~skip_calm_s must be > 0, ~skip_max_model_age_periods >= 1 and ~skip_min_level >= 0: "
+                 "%.1f s, %.1f and %d", ModelUpdatePolicyConfig().calm_s, ModelUpdatePolicyConfig().max_model_age_periods,
+                 ModelUpdatePolicyConfig().min_level);
     update_policy = ModelUpdatePolicyConfig();
   }
   update_policy_.setConfig(update_policy);

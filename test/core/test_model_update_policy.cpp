@@ -47,6 +47,30 @@ TEST(ModelUpdatePolicy, KeepingUpUpdatesEveryFrame) {
   EXPECT_FALSE(p.expectSkipNext(kPeriod));
 }
 
+// With a floor under the level, a pipeline that keeps up still skips: min_level 1 updates every 2nd frame,
+// and a calm spell does not lower it; an overload still raises it to the limit, and the calm brings it
+// back to the floor, not below.
+TEST(ModelUpdatePolicy, FloorSkipsEveryOtherUpdateWhileKeepingUp) {
+  ModelUpdatePolicyConfig c;
+  c.min_level = 1;
+  ModelUpdatePolicy p(c);
+  const std::vector<bool> first = feed(&p, range(0, 300));
+  EXPECT_EQ(count(first), 150);  // frame 0 updates (no model before it), then every odd one skips
+  for (size_t i = 1; i < first.size(); ++i) EXPECT_NE(first[i], first[i - 1]) << "frame " << i;
+  EXPECT_EQ(p.stats().level, 1);
+  feed(&p, range(300, 320), true);  // a newer frame waiting each time: up to the limit
+  EXPECT_EQ(p.stats().level, c.max_skips_in_row);
+  feed(&p, range(320, 320 + static_cast<int>(3 * c.calm_s / kPeriod)));
+  EXPECT_EQ(p.stats().level, 1);
+  // Strided frames still update the model every time (its age bound), floor or not.
+  ModelUpdatePolicy strided(c);
+  EXPECT_EQ(count(feed(&strided, range(0, 200, 4))), 0);
+  // The floor is within the limit: none when skips are not allowed at all.
+  c.max_skips_in_row = 0;
+  ModelUpdatePolicy off(c);
+  EXPECT_EQ(count(feed(&off, range(0, 100))), 0);
+}
+
 TEST(ModelUpdatePolicy, OneHiccupIsNoOverload) {
   ModelUpdatePolicy p;
   feed(&p, range(0, 20));

@@ -10,8 +10,10 @@ void ModelUpdatePolicy::reset() {
   *this = ModelUpdatePolicy(config_);
   // The counters are the node's life; only the level starts again.
   stats_ = totals;
-  stats_.level = 0;
+  stats_.level = floorLevel();
 }
+
+int ModelUpdatePolicy::floorLevel() const { return std::clamp(config_.min_level, 0, std::max(0, config_.max_skips_in_row)); }
 
 void ModelUpdatePolicy::raise(double stamp_s) {
   if (stats_.level < config_.max_skips_in_row) {
@@ -30,6 +32,9 @@ bool ModelUpdatePolicy::ageAllows(double next_stamp_s, double period_s) const {
 
 bool ModelUpdatePolicy::skip(double stamp_s, double period_s, bool newer_waiting, bool may_skip) {
   if (have_taken_ && !(stamp_s > last_taken_s_)) reset();  // time went back: a new sequence
+  // The configuration may have changed since the last frame (the nodelet sets max_skips_in_row each frame).
+  const int floor = floorLevel();
+  stats_.level = std::clamp(stats_.level, floor, std::max(floor, config_.max_skips_in_row));
   bool gap_miss = false;
   double gap_s = 0.0;
   if (have_taken_) {
@@ -43,7 +48,7 @@ bool ModelUpdatePolicy::skip(double stamp_s, double period_s, bool newer_waiting
     raise(stamp_s);
   } else if (gap_miss) {
     if (have_miss_ && stamp_s - last_miss_s_ <= config_.calm_s) raise(stamp_s);
-  } else if (stats_.level > 0 && stamp_s - std::max(last_miss_s_, last_change_s_) >= config_.calm_s) {
+  } else if (stats_.level > floor && stamp_s - std::max(last_miss_s_, last_change_s_) >= config_.calm_s) {
     --stats_.level;
     ++stats_.lowers;
     last_change_s_ = stamp_s;

@@ -9,8 +9,8 @@
 // pipeline settled there in one run of two: stereo dropped 60 pairs, the mapping took 86 frames and skipped
 // 11 updates. So the gaps between the frames taken count as missed frames too, whoever dropped them.
 //
-// The level is how many updates may be skipped between two that run: 0 (every tracked frame updates) up to
-// max_skips_in_row. A newer frame waiting raises it at once; missed frames (a gap between taken frames of
+// The level is how many updates may be skipped between two that run: min_level (0 by default: every
+// tracked frame updates) up to max_skips_in_row. A newer frame waiting raises it at once; missed frames (a gap between taken frames of
 // more than miss_gap_periods camera periods) raise it once a second gap comes within calm_s of the first,
 // so that a single hiccup (a start, a slow tf) does not. calm_s without a missed frame lowers it by one.
 // A skip never leaves the model older than max_model_age_periods at the next frame, assuming the next comes
@@ -36,6 +36,14 @@ struct ModelUpdatePolicyConfig {
   // over three runs; 107-122 with 6, interleaved); strides up to 8 track against a model updated at each.
   double max_model_age_periods = 6.0;
   int recent_gaps = 8;                 // the next frame's gap is taken as the longest of this many last ones
+  // The lowest level, kept when the pipeline keeps up (at most max_skips_in_row): 1 updates the model on
+  // every 2nd frame tracked, a mapping that needs less CPU at once, not only when behind. On 7-Scenes
+  // (every frame tracked, the model updated on every 2nd) ATE 13.40 against 13.75 mm and a frame's mean
+  // time 30 % lower; the terrain then gets half the surfaces: through the bags (2026-12-25) the stairs
+  // tracked on all 40 frames to 1.9 mm ATE, the stepping stones' terrain 8.79 mm RMSE (9.58 updating every
+  // frame) over 5 % fewer cells, the stairs' 4.56 mm (4.88) but with 83 edge crossings placed against the
+  // 120 the test wants. 0 (the default): every frame updates while keeping up.
+  int min_level = 0;
 };
 
 struct ModelUpdatePolicyStats {
@@ -68,6 +76,7 @@ class ModelUpdatePolicy {
 
  private:
   bool ageAllows(double next_stamp_s, double period_s) const;
+  int floorLevel() const;  // min_level within [0, max_skips_in_row]
   void raise(double stamp_s);
 
   ModelUpdatePolicyConfig config_;
