@@ -102,6 +102,20 @@ class SemiGlobalSynthetic : public ::testing::Test {
     *median_error = err[err.size() / 2];
     *density = static_cast<double>(err.size()) / gt;
   }
+  // Signed mean of d - d_gt over the ground at 1-2 m in rows [v0, v1), right of the uncovered band, over
+  // the pixels off by at most 2 px (the lag, not the outliers); *n: how many.
+  static double signedGroundError(const cv::Mat& d, int v0, int v1, int* n) {
+    double sum = 0.0;
+    *n = 0;
+    for (int v = v0; v < v1; ++v)
+      for (int u = 80; u < d.cols; ++u) {
+        const float z = frame_->depth.at<float>(v, u), x = d.at<float>(v, u);
+        if (!(z >= 1.0f && z <= 2.0f) || !std::isfinite(x) || std::abs(x - fb_ / z) > 2.0) continue;
+        sum += x - fb_ / z;
+        ++*n;
+      }
+    return sum / std::max(*n, 1);
+  }
   static StereoFrame* frame_;
   static double fb_;
 };
@@ -177,17 +191,10 @@ TEST_F(SemiGlobalSynthetic, ThreadBandsGiveTheSameAccuracy) {
 TEST_F(SemiGlobalSynthetic, NoStepInTheGroundWhereThreadBandsMeet) {
   const int threads = cv::getNumThreads();
   auto signedMean = [&](const cv::Mat& d, int v0, int v1) {
-    double sum = 0.0;
     int n = 0;
-    for (int v = v0; v < v1; ++v)
-      for (int u = 80; u < d.cols; ++u) {
-        const float z = frame_->depth.at<float>(v, u), x = d.at<float>(v, u);
-        if (!(z >= 1.0f && z <= 2.0f) || !std::isfinite(x) || std::abs(x - fb_ / z) > 2.0) continue;
-        sum += x - fb_ / z;
-        ++n;
-      }
+    const double mean = signedGroundError(d, v0, v1, &n);
     EXPECT_GT(n, 2000);
-    return sum / std::max(n, 1);
+    return mean;
   };
   for (const int n : {1, 2, 4}) {
     cv::setNumThreads(n);
@@ -206,17 +213,10 @@ TEST_F(SemiGlobalSynthetic, NoStepInTheGroundWhereThreadBandsMeet) {
 // slant: 3 paths' signed mean error over the ground at 1-2 m, where it lags most, shrinks.
 TEST_F(SemiGlobalSynthetic, LowerPenaltyBetweenRowsLagsLessOnTheGround) {
   auto groundLag = [&](const cv::Mat& d) {
-    double sum = 0.0;
     int n = 0;
-    for (int v = d.rows / 2; v < d.rows; ++v)
-      for (int u = 80; u < d.cols; ++u) {
-        const float z = frame_->depth.at<float>(v, u), x = d.at<float>(v, u);
-        if (!(z >= 1.0f && z <= 2.0f) || !std::isfinite(x) || std::abs(x - fb_ / z) > 2.0) continue;
-        sum += x - fb_ / z;
-        ++n;
-      }
+    const double mean = signedGroundError(d, d.rows / 2, d.rows, &n);
     EXPECT_GT(n, 20000);
-    return sum / std::max(n, 1);
+    return mean;
   };
   StereoConfig c = semiGlobal(10, 64);
   c.sgm_paths = 3;
