@@ -13,6 +13,8 @@ function(stm_add_gtest name)
 endfunction()
 
 stm_add_gtest(test_core_is_ros_free test/core/test_core_is_ros_free.cpp)
+stm_add_gtest(test_command_line test/core/test_command_line.cpp)  # the tools' argument parsing (header only)
+target_include_directories(test_command_line PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src/tools)
 stm_add_gtest(test_synthetic test/core/test_synthetic.cpp)
 target_link_libraries(test_synthetic stm_core)
 stm_add_gtest(test_stereo_core test/core/test_stereo_core.cpp)

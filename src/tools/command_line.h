@@ -1,6 +1,8 @@
 // The command-line tools' argument walk: "--flag value" pairs and bare "--switch"es, in order.
 #pragma once
 
+#include <cerrno>
+#include <cstdlib>
 #include <stdexcept>
 #include <string>
 
@@ -17,6 +19,28 @@ class CommandLine {
   std::string value() {
     if (i_ + 1 >= argc_) throw std::invalid_argument(flag_ + " needs a value");
     return argv_[++i_];
+  }
+  // The value as a whole number in [lo, hi] (an int's range by default); throws std::invalid_argument
+  // naming the flag when it is not one ("--frames: 'ten' is not a whole number"), where std::stoi would
+  // say only "stoi", and when it is out of range, where an int would silently wrap.
+  long integer(long lo = -2147483647L - 1, long hi = 2147483647L) {
+    const std::string v = value();
+    char* end = nullptr;
+    errno = 0;
+    const long n = std::strtol(v.c_str(), &end, 10);
+    if (v.empty() || *end != '\0' || errno == ERANGE) throw std::invalid_argument(flag_ + ": '" + v + "' is not a whole number");
+    if (n < lo || n > hi)
+      throw std::invalid_argument(flag_ + ": " + v + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return n;
+  }
+  // The value as a number (strtod's forms); throws std::invalid_argument naming the flag when it is not one.
+  double real() {
+    const std::string v = value();
+    char* end = nullptr;
+    errno = 0;
+    const double x = std::strtod(v.c_str(), &end);
+    if (v.empty() || *end != '\0' || errno == ERANGE) throw std::invalid_argument(flag_ + ": '" + v + "' is not a number");
+    return x;
   }
   [[noreturn]] void unknown() const { throw std::invalid_argument("unknown argument " + flag_); }
 

@@ -64,10 +64,10 @@ int main(int argc, char** argv) {
       else if (cl.flag() == "--out") out_dir = cl.value();
       else if (cl.flag() == "--calibration") calibration_path = cl.value();
       else if (cl.flag() == "--reference") reference = cl.value();
-      else if (cl.flag() == "--width") width = std::stoi(cl.value());
-      else if (cl.flag() == "--height") height = std::stoi(cl.value());
+      else if (cl.flag() == "--width") width = cl.integer();
+      else if (cl.flag() == "--height") height = cl.integer();
       else if (cl.flag() == "--free") options.free = parseFree(cl.value());
-      else if (cl.flag() == "--huber") options.huber_px = std::stod(cl.value());
+      else if (cl.flag() == "--huber") options.huber_px = cl.real();
       else cl.unknown();
     }
     if (samples_path.empty()) throw std::invalid_argument("--samples FILE is required");

@@ -81,8 +81,8 @@ int main(int argc, char** argv) {
       else if (a == "--right") kalibr.right_dir = args.value();
       else if (a == "--imu") kalibr.imu_csv = args.value();
       else if (a == "--out") out = args.value();
-      else if (a == "--max-frames") max_frames = std::stoi(args.value());
-      else if (a == "--start") start = std::stoi(args.value());
+      else if (a == "--max-frames") max_frames = args.integer();
+      else if (a == "--start") start = args.integer();
       else args.unknown();
     }
     if (euroc.empty() == kalibr.camchain_yaml.empty()) throw std::invalid_argument("one of --euroc and --kalibr is required");

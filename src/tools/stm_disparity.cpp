@@ -3,7 +3,7 @@
 //
 //   stm_disparity --left L.png --right R.png --out D.pfm [--min-disparity N] [--num-disparities N]
 //                 [--window N] [--matcher sad|sgm|bm|sgbm] [--sgm-paths 3|4|8] [--sgm-cost sad|census]
-//                 [--no-temporal]
+//                 [--sgm-p1-vertical COST] [--uniqueness PERCENT] [--no-temporal]
 // sad is the paper's matcher (the default), sgm our semi-global mode; bm and sgbm are OpenCV's.
 #include <cstdio>
 #include <iostream>
@@ -27,16 +27,18 @@ int main(int argc, char** argv) {
       if (a == "--left") left_path = next();
       else if (a == "--right") right_path = next();
       else if (a == "--out") out_path = next();
-      else if (a == "--min-disparity") config.min_disparity = std::stoi(next());
-      else if (a == "--num-disparities") config.num_disparities = std::stoi(next());
-      else if (a == "--window") config.window_size = std::stoi(next());
+      else if (a == "--min-disparity") config.min_disparity = args.integer();
+      else if (a == "--num-disparities") config.num_disparities = args.integer();
+      else if (a == "--window") config.window_size = args.integer();
       else if (a == "--matcher") matcher = next();
-      else if (a == "--sgm-paths") config.sgm_paths = std::stoi(next());
+      else if (a == "--sgm-paths") config.sgm_paths = args.integer();
       else if (a == "--sgm-cost") {
         const std::string cost = next();
         if (cost != "sad" && cost != "census") throw std::invalid_argument("--sgm-cost must be sad or census, not " + cost);
         config.sgm_cost = cost == "census" ? stm::SgmCost::kCensus : stm::SgmCost::kEdgeSad;
-      } else if (a == "--no-temporal") config.temporal_fill = false;
+      } else if (a == "--sgm-p1-vertical") config.sgm_p1_vertical = args.integer();
+      else if (a == "--uniqueness") config.uniqueness_ratio = args.integer();
+      else if (a == "--no-temporal") config.temporal_fill = false;
       else args.unknown();
     }
     if (left_path.empty() || right_path.empty() || out_path.empty())
@@ -46,7 +48,7 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::cerr << "stm_disparity: " << e.what() << "\nusage: stm_disparity --left L.png --right R.png --out D.pfm "
                  "[--min-disparity N] [--num-disparities N] [--window N] [--matcher sad|sgm|bm|sgbm] [--sgm-paths 3|4|8] "
-                 "[--sgm-cost sad|census] [--no-temporal]\n";
+                 "[--sgm-cost sad|census] [--sgm-p1-vertical COST] [--uniqueness PERCENT] [--no-temporal]\n";
     return 2;
   }
   const stm::StereoConfig asked = config;

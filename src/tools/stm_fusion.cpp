@@ -47,13 +47,13 @@ int main(int argc, char** argv) {
       if (a == "--sequence") dir = next();
       else if (a == "--format") format_name = next();
       else if (a == "--out") out_path = next();
-      else if (a == "--max-frames") max_frames = std::stoi(next());
+      else if (a == "--max-frames") max_frames = args.integer();
       else if (a == "--save-world") world_path = next();
-      else if (a == "--resolution") config.volume_resolution = std::stoi(next());
-      else if (a == "--size-m") config.volume_size_m = std::stod(next());
-      else if (a == "--icp-stride") config.icp_fine_stride = std::stoi(next());
-      else if (a == "--raycast-level") config.raycast_level = std::stoi(next());
-      else if (a == "--depth-noise") config.depth_noise_k = std::stod(next()), depth_noise_given = true;
+      else if (a == "--resolution") config.volume_resolution = args.integer();
+      else if (a == "--size-m") config.volume_size_m = args.real();
+      else if (a == "--icp-stride") config.icp_fine_stride = args.integer();
+      else if (a == "--raycast-level") config.raycast_level = args.integer();
+      else if (a == "--depth-noise") config.depth_noise_k = args.real(), depth_noise_given = true;
       else if (a == "--intrinsics") {
         if (std::sscanf(next().c_str(), "%lf,%lf,%lf,%lf", &tum_camera.fx, &tum_camera.fy, &tum_camera.cx,
                         &tum_camera.cy) != 4)

@@ -23,9 +23,9 @@ int main(int argc, char** argv) {
     stm::CommandLine cl(argc, argv);
     while (cl.next()) {
       if (cl.flag() == "--link") config.link_path = cl.value();
-      else if (cl.flag() == "--latency") config.reply_latency_s = std::stod(cl.value());
-      else if (cl.flag() == "--baud") config.baud = std::stoi(cl.value());
-      else if (cl.flag() == "--acceleration") config.unit.acceleration = std::stol(cl.value());
+      else if (cl.flag() == "--latency") config.reply_latency_s = cl.real();
+      else if (cl.flag() == "--baud") config.baud = cl.integer();
+      else if (cl.flag() == "--acceleration") config.unit.acceleration = cl.integer();
       else if (cl.flag() == "--no-combined-query") config.unit.has_combined_query = false;
       else if (cl.flag().find(":=") != std::string::npos) continue;  // roslaunch's __name:= and __log:=
       else cl.unknown();

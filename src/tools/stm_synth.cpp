@@ -46,19 +46,19 @@ int main(int argc, char** argv) {
       auto next = [&args]() { return args.value(); };
       if (a == "--out") out_dir = next();
       else if (a == "--scene") config.scene.type = stm::sceneTypeFromString(next());
-      else if (a == "--seed") config.scene.seed = config.renderer.seed = static_cast<uint32_t>(std::stoul(next()));
-      else if (a == "--frames") config.num_frames = std::stoi(next());
-      else if (a == "--rate") config.camera_rate_hz = std::stod(next());
-      else if (a == "--width") config.renderer.camera.width = std::stoi(next());
-      else if (a == "--height") config.renderer.camera.height = std::stoi(next());
-      else if (a == "--focal") config.renderer.camera.fx = config.renderer.camera.fy = std::stod(next());
-      else if (a == "--baseline") baseline = std::stod(next());
+      else if (a == "--seed") config.scene.seed = config.renderer.seed = static_cast<uint32_t>(args.integer(0, 4294967295L));
+      else if (a == "--frames") config.num_frames = args.integer();
+      else if (a == "--rate") config.camera_rate_hz = args.real();
+      else if (a == "--width") config.renderer.camera.width = args.integer();
+      else if (a == "--height") config.renderer.camera.height = args.integer();
+      else if (a == "--focal") config.renderer.camera.fx = config.renderer.camera.fy = args.real();
+      else if (a == "--baseline") baseline = args.real();
       else if (a == "--calibration") calibration_path = next();
       else if (a == "--bag") bag_path = next();
       else if (a == "--no-bag") write_bag = false;
       else if (a == "--no-frame-files") frame_files = false;
       else if (a == "--joint-states-only") joint_tf = false;
-      else if (a == "--ptu-compensation") config.trot.ptu_compensation = std::stod(next());
+      else if (a == "--ptu-compensation") config.trot.ptu_compensation = args.real();
       else if (a == "--real-camera") config.renderer = stm::withRealCameraEffects(config.renderer);
       else if (a == "-h" || a == "--help") {
         usage();

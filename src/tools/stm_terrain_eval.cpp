@@ -57,7 +57,7 @@ int main(int argc, char** argv) {
       const std::string& a = args.flag();
       auto next = [&args]() { return args.value(); };
       if (a == "--scene") scene_name = next();
-      else if (a == "--frames") frames = std::stoi(next());
+      else if (a == "--frames") frames = args.integer();
       else if (a == "--depth") depth_source = next();
       else if (a == "--dump") dump = next();
       else args.unknown();
