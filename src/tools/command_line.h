@@ -28,9 +28,11 @@ class CommandLine {
     char* end = nullptr;
     errno = 0;
     const long n = std::strtol(v.c_str(), &end, 10);
-    if (v.empty() || *end != '\0' || errno == ERANGE) throw std::invalid_argument(flag_ + ": '" + v + "' is not a whole number");
+    if (v.empty() || *end != '\0' || errno == ERANGE)
+      throw std::invalid_argument(flag_ + ": '" + v + "' is not a whole number");
     if (n < lo || n > hi)
-      throw std::invalid_argument(flag_ + ": " + v + " is outside [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+      throw std::invalid_argument(flag_ + ": " + v + " is outside [" + std::to_string(lo) + ", " +
+                                  std::to_string(hi) + "]");
     return n;
   }
   // The value as a number (strtod's forms); throws std::invalid_argument naming the flag when it is not one.
@@ -39,7 +41,8 @@ class CommandLine {
     char* end = nullptr;
     errno = 0;
     const double x = std::strtod(v.c_str(), &end);
-    if (v.empty() || *end != '\0' || errno == ERANGE) throw std::invalid_argument(flag_ + ": '" + v + "' is not a number");
+    if (v.empty() || *end != '\0' || errno == ERANGE)
+      throw std::invalid_argument(flag_ + ": '" + v + "' is not a number");
     return x;
   }
   [[noreturn]] void unknown() const { throw std::invalid_argument("unknown argument " + flag_); }

@@ -37,8 +37,10 @@ TEST(CommandLine, NumbersParseWholeAndErrorsNameTheFlag) {
   EXPECT_EQ(errorOf({"--rate", "2.5e-1"}, [&](CommandLine& cl) { x = cl.real(); }), "");
   EXPECT_DOUBLE_EQ(x, 0.25);
   // What std::stoi accepted as 12, or reported as "stoi".
-  EXPECT_EQ(errorOf({"--frames", "12abc"}, [](CommandLine& cl) { cl.integer(); }), "--frames: '12abc' is not a whole number");
-  EXPECT_EQ(errorOf({"--frames", "ten"}, [](CommandLine& cl) { cl.integer(); }), "--frames: 'ten' is not a whole number");
+  EXPECT_EQ(errorOf({"--frames", "12abc"}, [](CommandLine& cl) { cl.integer(); }),
+            "--frames: '12abc' is not a whole number");
+  EXPECT_EQ(errorOf({"--frames", "ten"}, [](CommandLine& cl) { cl.integer(); }),
+            "--frames: 'ten' is not a whole number");
   EXPECT_EQ(errorOf({"--frames", ""}, [](CommandLine& cl) { cl.integer(); }), "--frames: '' is not a whole number");
   EXPECT_EQ(errorOf({"--rate", "fast"}, [](CommandLine& cl) { cl.real(); }), "--rate: 'fast' is not a number");
   EXPECT_EQ(errorOf({"--rate", "1.0x"}, [](CommandLine& cl) { cl.real(); }), "--rate: '1.0x' is not a number");

@@ -13,7 +13,9 @@ void ModelUpdatePolicy::reset() {
   stats_.level = floorLevel();
 }
 
-int ModelUpdatePolicy::floorLevel() const { return std::clamp(config_.min_level, 0, std::max(0, config_.max_skips_in_row)); }
+int ModelUpdatePolicy::floorLevel() const {
+  return std::clamp(config_.min_level, 0, std::max(0, config_.max_skips_in_row));
+}
 
 void ModelUpdatePolicy::raise(double stamp_s) {
   if (stats_.level < config_.max_skips_in_row) {
