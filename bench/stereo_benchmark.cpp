@@ -165,7 +165,7 @@ int main(int argc, char** argv) {
                                  : "edge SAD " + std::to_string(c.sgm_window_size) + "x" + std::to_string(c.sgm_window_size);
     std::printf("semi-global mode (SGMn: n paths): %s, P1 %d (%d between rows), P2 %d, P2 halved at a %.0f grey-level "
                 "step, left border %s, left-right check %s, uniqueness %d %%\n\n",
-                cost.c_str(), c.sgm_p1, c.sgm_p1_vertical > 0 ? c.sgm_p1_vertical : c.sgm_p1, c.sgm_p2, c.sgm_p2_edge,
+                cost.c_str(), c.sgm_p1, c.sgmP1Vertical(), c.sgm_p2, c.sgm_p2_edge,
                 c.sgm_left_border ? "matched" : "empty", c.left_right_check ? "on" : "off", c.uniqueness_ratio);
   }
 

@@ -132,8 +132,8 @@ void SgmMatcher::pass(Band& band, const cv::Mat& left, const Pass& spec, int sta
   const int w = left.cols, nd = config_.num_disparities;
   const int base = config_.min_disparity + config_.num_disparities - 1;
   const size_t row_size = static_cast<size_t>(w) * nd;
-  const int p1_vertical = config_.sgm_p1_vertical > 0 ? config_.sgm_p1_vertical : config_.sgm_p1;
-  const sgm::Penalties pen{static_cast<uint8_t>(config_.sgm_p1), p2_lut_.data(), static_cast<uint8_t>(p1_vertical)};
+  const sgm::Penalties pen{static_cast<uint8_t>(config_.sgm_p1), p2_lut_.data(),
+                           static_cast<uint8_t>(config_.sgmP1Vertical())};
   uint8_t* cost = padded(band.cost, row_size);
   uint8_t* from_left = padded(band.from_left, row_size);
   // Only the paths this pass steps (3 and 4 paths: the straight one); the kernel leaves the others alone.

@@ -10,9 +10,10 @@
 // 11 updates. So the gaps between the frames taken count as missed frames too, whoever dropped them.
 //
 // The level is how many updates may be skipped between two that run: min_level (0 by default: every
-// tracked frame updates) up to max_skips_in_row. A newer frame waiting raises it at once; missed frames (a gap between taken frames of
-// more than miss_gap_periods camera periods) raise it once a second gap comes within calm_s of the first,
-// so that a single hiccup (a start, a slow tf) does not. calm_s without a missed frame lowers it by one.
+// tracked frame updates) up to max_skips_in_row. A newer frame waiting raises it at once; missed frames (a
+// gap between taken frames of more than miss_gap_periods camera periods) raise it once a second gap comes
+// within calm_s of the first, so that a single hiccup (a start, a slow tf) does not. calm_s without a
+// missed frame lowers it by one.
 // A skip never leaves the model older than max_model_age_periods at the next frame, assuming the next comes
 // no later than the longest of the last recent_gaps gaps: when the frames taken are far apart anyway, or
 // their gaps vary (a 4x overload: every 2nd to 13th), each updates the model, since tracking against a

@@ -69,6 +69,8 @@ struct StereoConfig {
   static constexpr int kSgmSadShift = 5;
   // The largest cost of the semi-global mode's cost (8 bits with P2 on top).
   int sgmMaxCost() const;
+  // The P1 of the paths between rows: sgm_p1_vertical, or sgm_p1 where it is 0.
+  int sgmP1Vertical() const { return sgm_p1_vertical > 0 ? sgm_p1_vertical : sgm_p1; }
 
   // Repairs values instead of failing: window forced odd and into [5, 21], disparities to a multiple of 16
   // and at least 16, min disparity non-negative, cap into [1, 63], census windows odd and at most 64 bits,
