@@ -80,10 +80,10 @@ int main(int argc, char** argv) {
     while (cl.next()) {
       if (cl.flag() == "--left") s[0].device_id = cl.value();
       else if (cl.flag() == "--right") s[1].device_id = cl.value();
-      else if (cl.flag() == "--seconds") seconds = std::stod(cl.value());
-      else if (cl.flag() == "--rate") rate = std::stod(cl.value());
-      else if (cl.flag() == "--width") width = std::stoi(cl.value());
-      else if (cl.flag() == "--height") height = std::stoi(cl.value());
+      else if (cl.flag() == "--seconds") seconds = cl.real();
+      else if (cl.flag() == "--rate") rate = cl.real();
+      else if (cl.flag() == "--width") width = static_cast<int>(cl.integer(1, 65535));
+      else if (cl.flag() == "--height") height = static_cast<int>(cl.integer(1, 65535));
       else cl.unknown();
     }
   } catch (const std::exception& e) {

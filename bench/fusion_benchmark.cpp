@@ -17,6 +17,7 @@
 #include <opencv2/core/eigen.hpp>
 #include <opencv2/rgbd.hpp>
 
+#include "../src/tools/command_line.h"
 #include "stereo_terrain_mapping/core/common/simd_targets.h"
 #include "stereo_terrain_mapping/core/fusion/depth_sequence.h"
 #include "stereo_terrain_mapping/core/fusion/kinfu_large_scale.h"
@@ -102,19 +103,21 @@ int main(int argc, char** argv) {
   int frames = 100, repeat = 1, raycast_level = stm::FusionConfig().raycast_level;
   bool interleave = true;
   std::string simd;  // --simd: our kernels on this target at most (simd_targets.h)
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string a = argv[i];
-    if (a == "--data") data = argv[i + 1];
-    else if (a == "--frames") frames = std::stoi(argv[i + 1]);
-    else if (a == "--repeat") repeat = std::stoi(argv[i + 1]);
-    else if (a == "--raycast-level") raycast_level = std::stoi(argv[i + 1]);
-    else if (a == "--interleave") interleave = std::stoi(argv[i + 1]) != 0;
-    else if (a == "--simd") simd = argv[i + 1];
-    else {
-      std::fprintf(stderr, "usage: stm_fusion_benchmark [--data DIR] [--frames N] [--repeat R] [--raycast-level L] "
-                   "[--interleave 0|1] [--simd TARGET]\n");
-      return 2;
+  try {
+    for (stm::CommandLine cl(argc, argv); cl.next();) {
+      const std::string& a = cl.flag();
+      if (a == "--data") data = cl.value();
+      else if (a == "--frames") frames = static_cast<int>(cl.integer(2, 1000000));
+      else if (a == "--repeat") repeat = static_cast<int>(cl.integer(1, 1000));
+      else if (a == "--raycast-level") raycast_level = static_cast<int>(cl.integer(0, 1));
+      else if (a == "--interleave") interleave = cl.integer(0, 1) != 0;
+      else if (a == "--simd") simd = cl.value();
+      else cl.unknown();
     }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "stm_fusion_benchmark: %s\nusage: stm_fusion_benchmark [--data DIR] [--frames N] [--repeat R] "
+                 "[--raycast-level L] [--interleave 0|1] [--simd TARGET]\n", e.what());
+    return 2;
   }
   if (!stm::applySimdOption("stm_fusion_benchmark", simd)) return 2;
   const std::string sequence = data + "/7scenes_redkitchen_0-99";

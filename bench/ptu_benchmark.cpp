@@ -120,13 +120,13 @@ int main(int argc, char** argv) {
   try {
     stm::CommandLine cl(argc, argv);
     while (cl.next()) {
-      if (cl.flag() == "--duration") config.duration_s = std::stod(cl.value());
+      if (cl.flag() == "--duration") config.duration_s = cl.real();
       else if (cl.flag() == "--scene") scene_config.type = stm::sceneTypeFromString(cl.value());
-      else if (cl.flag() == "--realtime") realtime_s = std::stod(cl.value());
-      else if (cl.flag() == "--kp") config.gains.kp = std::stod(cl.value());
-      else if (cl.flag() == "--kd") config.gains.kd = std::stod(cl.value());
-      else if (cl.flag() == "--lead") config.gains.lead_s = std::stod(cl.value());
-      else if (cl.flag() == "--latency") config.reply_latency_s = std::stod(cl.value());
+      else if (cl.flag() == "--realtime") realtime_s = cl.real();
+      else if (cl.flag() == "--kp") config.gains.kp = cl.real();
+      else if (cl.flag() == "--kd") config.gains.kd = cl.real();
+      else if (cl.flag() == "--lead") config.gains.lead_s = cl.real();
+      else if (cl.flag() == "--latency") config.reply_latency_s = cl.real();
       else cl.unknown();
     }
   } catch (const std::exception& e) {

@@ -10,11 +10,13 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <opencv2/core/utility.hpp>
 
+#include "../src/tools/command_line.h"
 #include "stereo_terrain_mapping/core/common/simd_targets.h"
 #include "stereo_terrain_mapping/core/stereo/disparity_filters.h"
 #include "stereo_terrain_mapping/core/stereo/disparity_metrics.h"
@@ -86,26 +88,43 @@ int main(int argc, char** argv) {
   std::string simd;                 // --simd: our kernels on this target at most (simd_targets.h)
   stm::StereoConfig sgm_defaults;  // the semi-global mode's settings, defaults unless asked otherwise
   bool sgm_paths_asked = false;     // else every path count
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string a = argv[i];
-    if (a == "--data") data = argv[i + 1];
-    else if (a == "--sgm-paths") {
-      sgm_defaults.sgm_paths = std::stoi(argv[i + 1]);
-      sgm_paths_asked = true;
+  try {
+    for (stm::CommandLine cl(argc, argv); cl.next();) {
+      const std::string& a = cl.flag();
+      // One of two words, or an error naming the flag.
+      auto either = [&](const char* first, const char* second) {
+        const std::string v = cl.value();
+        if (v != first && v != second) throw std::invalid_argument(a + " must be " + first + " or " + second + ", not " + v);
+        return v == first;
+      };
+      if (a == "--data") data = cl.value();
+      else if (a == "--sgm-paths") {
+        sgm_defaults.sgm_paths = static_cast<int>(cl.integer(3, 8));
+        sgm_paths_asked = true;
+      }
+      else if (a == "--sgm-p1") sgm_defaults.sgm_p1 = static_cast<int>(cl.integer(0, 255));
+      else if (a == "--sgm-p1-vertical") sgm_defaults.sgm_p1_vertical = static_cast<int>(cl.integer(0, 255));
+      else if (a == "--sgm-p2") sgm_defaults.sgm_p2 = static_cast<int>(cl.integer(0, 255));
+      else if (a == "--sgm-p2-edge") sgm_defaults.sgm_p2_edge = cl.real();
+      else if (a == "--sgm-subpixel") sgm_defaults.subpixel = either("parabola", "equiangular") ? stm::SubpixelMethod::kParabola : stm::SubpixelMethod::kEquiangular;
+      else if (a == "--sgm-cost") sgm_defaults.sgm_cost = either("census", "sad") ? stm::SgmCost::kCensus : stm::SgmCost::kEdgeSad;
+      else if (a == "--sgm-left-border") sgm_defaults.sgm_left_border = cl.integer(0, 1) != 0;
+      else if (a == "--sgm-left-right") sgm_defaults.left_right_check = cl.integer(0, 1) != 0;
+      else if (a == "--sgm-uniqueness") sgm_defaults.uniqueness_ratio = static_cast<int>(cl.integer(0, 100));
+      else if (a == "--census") {
+        const std::string v = cl.value();
+        char end = 0;
+        if (std::sscanf(v.c_str(), "%dx%d%c", &sgm_defaults.census_width, &sgm_defaults.census_height, &end) != 2)
+          throw std::invalid_argument("--census: '" + v + "' is not WxH (9x7)");
+      }
+      else if (a == "--runs") runs = static_cast<int>(cl.integer(1, 100000));
+      else if (a == "--threads") threads = static_cast<int>(cl.integer(1, 1024));
+      else if (a == "--simd") simd = cl.value();
+      else cl.unknown();
     }
-    else if (a == "--sgm-p1") sgm_defaults.sgm_p1 = std::stoi(argv[i + 1]);
-    else if (a == "--sgm-p1-vertical") sgm_defaults.sgm_p1_vertical = std::stoi(argv[i + 1]);
-    else if (a == "--sgm-p2") sgm_defaults.sgm_p2 = std::stoi(argv[i + 1]);
-    else if (a == "--sgm-p2-edge") sgm_defaults.sgm_p2_edge = std::stod(argv[i + 1]);
-    else if (a == "--sgm-subpixel") sgm_defaults.subpixel = std::string(argv[i + 1]) == "parabola" ? stm::SubpixelMethod::kParabola : stm::SubpixelMethod::kEquiangular;
-    else if (a == "--sgm-cost") sgm_defaults.sgm_cost = std::string(argv[i + 1]) == "census" ? stm::SgmCost::kCensus : stm::SgmCost::kEdgeSad;
-    else if (a == "--sgm-left-border") sgm_defaults.sgm_left_border = std::stoi(argv[i + 1]) != 0;
-    else if (a == "--sgm-left-right") sgm_defaults.left_right_check = std::stoi(argv[i + 1]) != 0;
-    else if (a == "--sgm-uniqueness") sgm_defaults.uniqueness_ratio = std::stoi(argv[i + 1]);
-    else if (a == "--census") std::sscanf(argv[i + 1], "%dx%d", &sgm_defaults.census_width, &sgm_defaults.census_height);
-    else if (a == "--runs") runs = std::stoi(argv[i + 1]);
-    else if (a == "--threads") threads = std::stoi(argv[i + 1]);
-    else if (a == "--simd") simd = argv[i + 1];
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "stm_stereo_benchmark: %s\n", e.what());
+    return 2;
   }
   if (!stm::applySimdOption("stm_stereo_benchmark", simd)) return 2;
   if (threads > 0) cv::setNumThreads(threads);

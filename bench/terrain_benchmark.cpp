@@ -17,6 +17,7 @@
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/point_types.h>
 
+#include "../src/tools/command_line.h"
 #include "stereo_terrain_mapping/core/common/simd_targets.h"
 #include "stereo_terrain_mapping/core/synthetic/synthetic_sequence.h"
 #include "stereo_terrain_mapping/core/terrain/terrain_mapper.h"
@@ -68,17 +69,22 @@ void peer(const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud, const Eigen::Vector2
 
 int main(int argc, char** argv) {
   int repeat = 50;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (std::string(argv[i]) == "--repeat") {
-      repeat = std::max(1, std::stoi(argv[i + 1]));
-    } else if (std::string(argv[i]) == "--threads") {
-      cv::setNumThreads(std::max(1, std::stoi(argv[i + 1])));
-    } else if (std::string(argv[i]) == "--simd") {
-      if (!stm::applySimdOption("stm_terrain_benchmark", argv[i + 1])) return 2;
-    } else {
-      std::fprintf(stderr, "usage: stm_terrain_benchmark [--repeat N] [--threads N] [--simd TARGET]\n");
-      return 2;
+  try {
+    for (stm::CommandLine cl(argc, argv); cl.next();) {
+      if (cl.flag() == "--repeat") {
+        repeat = static_cast<int>(cl.integer(1, 100000));
+      } else if (cl.flag() == "--threads") {
+        cv::setNumThreads(static_cast<int>(cl.integer(1, 1024)));
+      } else if (cl.flag() == "--simd") {
+        if (!stm::applySimdOption("stm_terrain_benchmark", cl.value())) return 2;
+      } else {
+        cl.unknown();
+      }
     }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "stm_terrain_benchmark: %s\nusage: stm_terrain_benchmark [--repeat N] [--threads N] [--simd TARGET]\n",
+                 e.what());
+    return 2;
   }
   stm::SequenceConfig sc;  // stairs, 640x480
   sc.num_frames = 31;
