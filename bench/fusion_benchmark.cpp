@@ -4,7 +4,8 @@
 // poses (first pose aligned). Prints both and their ratio.
 //
 //   stm_fusion_benchmark [--data DIR] [--frames N] [--repeat R] [--raycast-level L] [--interleave 0|1]
-//                        [--simd avx2|sse4|...]
+//                        [--simd avx2|sse4|...] [--threads N]
+// --threads sets OpenCV's thread count for both (ICPOdometry runs mostly on one thread either way).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -112,11 +113,12 @@ int main(int argc, char** argv) {
       else if (a == "--raycast-level") raycast_level = static_cast<int>(cl.integer(0, 1));
       else if (a == "--interleave") interleave = cl.integer(0, 1) != 0;
       else if (a == "--simd") simd = cl.value();
+      else if (a == "--threads") cv::setNumThreads(static_cast<int>(cl.integer(1, 1024)));
       else cl.unknown();
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "stm_fusion_benchmark: %s\nusage: stm_fusion_benchmark [--data DIR] [--frames N] [--repeat R] "
-                 "[--raycast-level L] [--interleave 0|1] [--simd TARGET]\n", e.what());
+                 "[--raycast-level L] [--interleave 0|1] [--simd TARGET] [--threads N]\n", e.what());
     return 2;
   }
   if (!stm::applySimdOption("stm_fusion_benchmark", simd)) return 2;
