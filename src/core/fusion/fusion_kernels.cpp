@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "src/core/common/compress-inl.h"
+#include "src/core/common/masked_gather-inl.h"
 #include "src/core/fusion/fusion_kernels.h"
 #include "src/core/fusion/pixel_pairs-inl.h"
 
@@ -81,7 +82,7 @@ void UpdateBrick(const BrickUpdate& p, const float* wx, const float* wy, const f
       m = hn::And(m, hn::And(hn::And(hn::Gt(u, minus1), hn::Lt(u, cols)), hn::And(hn::Gt(v, minus1), hn::Lt(v, rows))));
       if (hn::AllFalse(df, m)) continue;
       const auto pixel = hn::MulAdd(hn::Floor(hn::Max(v, zero)), stride, hn::Floor(hn::Max(u, zero)));
-      const auto d = hn::GatherIndex(df, p.depth, hn::ConvertTo(di, hn::IfThenElseZero(m, pixel)));
+      const auto d = simd::HWY_NAMESPACE::MaskedGather32<2>(df, p.depth, hn::ConvertTo(di, hn::IfThenElseZero(m, pixel)), m);
       m = hn::And(m, hn::Gt(d, zero));  // NaN fails the test
       const auto sdf = hn::Mul(hn::Sub(d, pcz), hn::Sqrt(hn::MulAdd(xn, xn, hn::MulAdd(yn, yn, one))));
       const auto behind = hn::Max(hn::Set(df, p.trunc), hn::Mul(hn::Set(df, p.behind_k), hn::Mul(d, d)));
@@ -152,7 +153,7 @@ void ClaimBricksRow(const BrickClaim& c, const float* depth_row, int v, int cols
       if (hn::AllFalse(di, ok)) continue;
       auto brick = [&](hn::Vec<decltype(di)> g) { return hn::ShiftRight<3>(hn::And(g, mask)); };
       const auto ti = hn::IfThenElseZero(ok, hn::Add(hn::Mul(hn::Add(hn::Mul(brick(gz), nb), brick(gy)), nb), brick(gx)));
-      const auto seen = hn::GatherIndex(di, touched, ti);  // entry 0 where not ok
+      const auto seen = simd::HWY_NAMESPACE::MaskedGather32<2>(di, touched, ti, ok);  // not read where not ok
       const auto fresh = hn::And(ok, hn::Ne(seen, stamp));
       if (hn::AllFalse(di, fresh)) continue;
       hn::Store(simd::HWY_NAMESPACE::CompressLanes(di, ti, fresh), di, found);  // compress-inl.h says why
@@ -197,13 +198,12 @@ struct VolumeLanes {
     const auto bx = hn::ShiftRight<3>(hn::And(gx, mask)), by = hn::ShiftRight<3>(hn::And(gy, mask));
     const auto bz = hn::ShiftRight<3>(hn::And(gz, mask));
     const auto table_index = hn::Add(hn::Mul(hn::Add(hn::Mul(bz, nb), by), nb), bx);
-    const auto brick = hn::GatherIndex(di, offsets, hn::IfThenElseZero(in_window, table_index));
+    const auto brick = simd::HWY_NAMESPACE::MaskedGather32<2>(di, offsets, table_index, in_window);
     *has = hn::And(in_window, hn::Ne(brick, no_brick));
     const auto seven = hn::Set(di, 7);
     const auto in_brick =
         hn::Add(hn::And(gx, seven), hn::Add(hn::ShiftLeft<3>(hn::And(gy, seven)), hn::ShiftLeft<6>(hn::And(gz, seven))));
-    const auto index = hn::IfThenElseZero(*has, hn::Add(brick, in_brick));
-    return hn::GatherOffset(di, reinterpret_cast<const int32_t*>(base), hn::ShiftLeft<1>(index));
+    return simd::HWY_NAMESPACE::MaskedGather32<1>(di, reinterpret_cast<const int32_t*>(base), hn::Add(brick, in_brick), *has);
   }
   VF low(VI pair) const { return hn::Mul(hn::ConvertTo(df, hn::ShiftRight<16>(hn::ShiftLeft<16>(pair))), inv_scale); }
   VF high(VI pair) const { return hn::Mul(hn::ConvertTo(df, hn::ShiftRight<16>(pair)), inv_scale); }

@@ -11,6 +11,7 @@
 #include <cmath>
 
 #include "src/core/common/compress-inl.h"
+#include "src/core/common/masked_gather-inl.h"
 #include "src/core/fusion/fusion_kernels.h"
 #include "src/core/fusion/pixel_pairs-inl.h"
 
@@ -59,7 +60,7 @@ int AccumulateIcpBatch(const IcpBatch& r, float* sums, int* overlap) {
     if (hn::AllFalse(di, mi)) continue;
     // The pixel's three words: (nx, ny), (nz, x), (y, z), the first of each pair in the low half.
     const auto mbase = hn::IfThenElseZero(mi, hn::Add(hn::Mul(v, mstep), hn::Mul(u, hn::Set(di, 3))));
-    const auto w0 = hn::GatherIndex(di, r.model, mbase);
+    const auto w0 = simd::HWY_NAMESPACE::MaskedGather32<2>(di, r.model, mbase, mi);
     const auto low16 = [&](hn::Vec<decltype(di)> w) __attribute__((always_inline)) {
       return hn::ConvertTo(df, hn::ShiftRight<16>(hn::ShiftLeft<16>(w)));
     };
@@ -69,8 +70,9 @@ int AccumulateIcpBatch(const IcpBatch& r, float* sums, int* overlap) {
     m = hn::And(hn::RebindMask(df, mi), hn::RebindMask(df, hn::Ne(hn::ShiftLeft<16>(w0), hn::Set(di, no_surface))));
     if (hn::AllFalse(df, m)) continue;
     *overlap += static_cast<int>(hn::CountTrue(df, m));  // a model surface to pair with, before the gates
-    const auto w1 = hn::GatherIndex(di, r.model, hn::Add(mbase, hn::Set(di, 1)));
-    const auto w2 = hn::GatherIndex(di, r.model, hn::Add(mbase, hn::Set(di, 2)));
+    const auto mi_surface = hn::RebindMask(di, m);
+    const auto w1 = simd::HWY_NAMESPACE::MaskedGather32<2>(di, r.model, hn::Add(mbase, hn::Set(di, 1)), mi_surface);
+    const auto w2 = simd::HWY_NAMESPACE::MaskedGather32<2>(di, r.model, hn::Add(mbase, hn::Set(di, 2)), mi_surface);
     const V nx = hn::Mul(low16(w0), normal_unit), ny = hn::Mul(high16(w0), normal_unit);
     const V nz = hn::Mul(low16(w1), normal_unit);
     const V dx = hn::NegMulAdd(high16(w1), unit, hn::Sub(px, mcx));
