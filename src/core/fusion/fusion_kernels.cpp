@@ -82,7 +82,7 @@ void UpdateBrick(const BrickUpdate& p, const float* wx, const float* wy, const f
       m = hn::And(m, hn::And(hn::And(hn::Gt(u, minus1), hn::Lt(u, cols)), hn::And(hn::Gt(v, minus1), hn::Lt(v, rows))));
       if (hn::AllFalse(df, m)) continue;
       const auto pixel = hn::MulAdd(hn::Floor(hn::Max(v, zero)), stride, hn::Floor(hn::Max(u, zero)));
-      const auto d = simd::HWY_NAMESPACE::MaskedGather32<2>(df, p.depth, hn::ConvertTo(di, hn::IfThenElseZero(m, pixel)), m);
+      const auto d = simd::HWY_NAMESPACE::MaskedGather32<2>(df, p.depth, hn::ConvertTo(di, pixel), m);
       m = hn::And(m, hn::Gt(d, zero));  // NaN fails the test
       const auto sdf = hn::Mul(hn::Sub(d, pcz), hn::Sqrt(hn::MulAdd(xn, xn, hn::MulAdd(yn, yn, one))));
       const auto behind = hn::Max(hn::Set(df, p.trunc), hn::Mul(hn::Set(df, p.behind_k), hn::Mul(d, d)));
@@ -152,7 +152,7 @@ void ClaimBricksRow(const BrickClaim& c, const float* depth_row, int v, int cols
       const auto ok = hn::And(active, hn::And(inside(gx, c.origin[0]), hn::And(inside(gy, c.origin[1]), inside(gz, c.origin[2]))));
       if (hn::AllFalse(di, ok)) continue;
       auto brick = [&](hn::Vec<decltype(di)> g) { return hn::ShiftRight<3>(hn::And(g, mask)); };
-      const auto ti = hn::IfThenElseZero(ok, hn::Add(hn::Mul(hn::Add(hn::Mul(brick(gz), nb), brick(gy)), nb), brick(gx)));
+      const auto ti = hn::Add(hn::Mul(hn::Add(hn::Mul(brick(gz), nb), brick(gy)), nb), brick(gx));
       const auto seen = simd::HWY_NAMESPACE::MaskedGather32<2>(di, touched, ti, ok);  // not read where not ok
       const auto fresh = hn::And(ok, hn::Ne(seen, stamp));
       if (hn::AllFalse(di, fresh)) continue;

@@ -59,7 +59,7 @@ int AccumulateIcpBatch(const IcpBatch& r, float* sums, int* overlap) {
                                                      hn::And(hn::Gt(v, minus1), hn::Lt(v, mrows))));
     if (hn::AllFalse(di, mi)) continue;
     // The pixel's three words: (nx, ny), (nz, x), (y, z), the first of each pair in the low half.
-    const auto mbase = hn::IfThenElseZero(mi, hn::Add(hn::Mul(v, mstep), hn::Mul(u, hn::Set(di, 3))));
+    const auto mbase = hn::Add(hn::Mul(v, mstep), hn::Mul(u, hn::Set(di, 3)));  // read only in mi's lanes
     const auto w0 = simd::HWY_NAMESPACE::MaskedGather32<2>(di, r.model, mbase, mi);
     const auto low16 = [&](hn::Vec<decltype(di)> w) __attribute__((always_inline)) {
       return hn::ConvertTo(df, hn::ShiftRight<16>(hn::ShiftLeft<16>(w)));
