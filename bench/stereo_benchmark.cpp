@@ -91,12 +91,6 @@ int main(int argc, char** argv) {
   try {
     for (stm::CommandLine cl(argc, argv); cl.next();) {
       const std::string& a = cl.flag();
-      // One of two words, or an error naming the flag.
-      auto either = [&](const char* first, const char* second) {
-        const std::string v = cl.value();
-        if (v != first && v != second) throw std::invalid_argument(a + " must be " + first + " or " + second + ", not " + v);
-        return v == first;
-      };
       if (a == "--data") data = cl.value();
       else if (a == "--sgm-paths") {
         sgm_defaults.sgm_paths = static_cast<int>(cl.integer(3, 8));
@@ -106,8 +100,14 @@ int main(int argc, char** argv) {
       else if (a == "--sgm-p1-vertical") sgm_defaults.sgm_p1_vertical = static_cast<int>(cl.integer(0, 255));
       else if (a == "--sgm-p2") sgm_defaults.sgm_p2 = static_cast<int>(cl.integer(0, 255));
       else if (a == "--sgm-p2-edge") sgm_defaults.sgm_p2_edge = cl.real();
-      else if (a == "--sgm-subpixel") sgm_defaults.subpixel = either("parabola", "equiangular") ? stm::SubpixelMethod::kParabola : stm::SubpixelMethod::kEquiangular;
-      else if (a == "--sgm-cost") sgm_defaults.sgm_cost = either("census", "sad") ? stm::SgmCost::kCensus : stm::SgmCost::kEdgeSad;
+      else if (a == "--sgm-subpixel") {
+        const bool parabola = cl.word({"parabola", "equiangular"}) == "parabola";
+        sgm_defaults.subpixel = parabola ? stm::SubpixelMethod::kParabola : stm::SubpixelMethod::kEquiangular;
+      }
+      else if (a == "--sgm-cost") {
+        const bool census = cl.word({"sad", "census"}) == "census";
+        sgm_defaults.sgm_cost = census ? stm::SgmCost::kCensus : stm::SgmCost::kEdgeSad;
+      }
       else if (a == "--sgm-left-border") sgm_defaults.sgm_left_border = cl.integer(0, 1) != 0;
       else if (a == "--sgm-left-right") sgm_defaults.left_right_check = cl.integer(0, 1) != 0;
       else if (a == "--sgm-uniqueness") sgm_defaults.uniqueness_ratio = static_cast<int>(cl.integer(0, 100));

@@ -3,6 +3,7 @@
 
 #include <cerrno>
 #include <cstdlib>
+#include <initializer_list>
 #include <stdexcept>
 #include <string>
 
@@ -44,6 +45,19 @@ class CommandLine {
     if (v.empty() || *end != '\0' || errno == ERANGE)
       throw std::invalid_argument(flag_ + ": '" + v + "' is not a number");
     return x;
+  }
+  // The value when it is one of `words`; throws std::invalid_argument naming the flag and the words when it
+  // is not ("--sgm-cost must be sad or census, not foo").
+  std::string word(std::initializer_list<const char*> words) {
+    const std::string v = value();
+    std::string list;
+    size_t i = 0;
+    for (const char* w : words) {
+      if (v == w) return v;
+      list += (i == 0 ? "" : i + 1 == words.size() ? " or " : ", ") + std::string(w);
+      ++i;
+    }
+    throw std::invalid_argument(flag_ + " must be " + list + ", not " + v);
   }
   [[noreturn]] void unknown() const { throw std::invalid_argument("unknown argument " + flag_); }
 

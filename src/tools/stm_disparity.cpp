@@ -30,21 +30,18 @@ int main(int argc, char** argv) {
       else if (a == "--min-disparity") config.min_disparity = args.integer();
       else if (a == "--num-disparities") config.num_disparities = args.integer();
       else if (a == "--window") config.window_size = args.integer();
-      else if (a == "--matcher") matcher = next();
+      else if (a == "--matcher") matcher = args.word({"sad", "sgm", "bm", "sgbm"});
       else if (a == "--sgm-paths") config.sgm_paths = args.integer();
-      else if (a == "--sgm-cost") {
-        const std::string cost = next();
-        if (cost != "sad" && cost != "census") throw std::invalid_argument("--sgm-cost must be sad or census, not " + cost);
-        config.sgm_cost = cost == "census" ? stm::SgmCost::kCensus : stm::SgmCost::kEdgeSad;
-      } else if (a == "--sgm-p1-vertical") config.sgm_p1_vertical = args.integer();
+      else if (a == "--sgm-cost")
+        config.sgm_cost =
+            args.word({"sad", "census"}) == "census" ? stm::SgmCost::kCensus : stm::SgmCost::kEdgeSad;
+      else if (a == "--sgm-p1-vertical") config.sgm_p1_vertical = args.integer();
       else if (a == "--uniqueness") config.uniqueness_ratio = args.integer();
       else if (a == "--no-temporal") config.temporal_fill = false;
       else args.unknown();
     }
     if (left_path.empty() || right_path.empty() || out_path.empty())
       throw std::invalid_argument("--left, --right and --out are required");
-    if (matcher != "sad" && matcher != "sgm" && matcher != "bm" && matcher != "sgbm")
-      throw std::invalid_argument("--matcher must be sad, sgm, bm or sgbm, not " + matcher);
   } catch (const std::exception& e) {
     std::cerr << "stm_disparity: " << e.what() << "\nusage: stm_disparity --left L.png --right R.png --out D.pfm "
                  "[--min-disparity N] [--num-disparities N] [--window N] [--matcher sad|sgm|bm|sgbm] [--sgm-paths 3|4|8] "

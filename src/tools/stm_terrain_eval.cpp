@@ -58,12 +58,10 @@ int main(int argc, char** argv) {
       auto next = [&args]() { return args.value(); };
       if (a == "--scene") scene_name = next();
       else if (a == "--frames") frames = args.integer();
-      else if (a == "--depth") depth_source = next();
+      else if (a == "--depth") depth_source = args.word({"stereo", "truth"});
       else if (a == "--dump") dump = next();
       else args.unknown();
     }
-    if (depth_source != "stereo" && depth_source != "truth")
-      throw std::invalid_argument("--depth must be stereo or truth, not " + depth_source);
     if (frames < 2) throw std::invalid_argument("--frames must be at least 2");
     scene_type = stm::sceneTypeFromString(scene_name);  // throws on an unknown scene
   } catch (const std::exception& e) {

@@ -55,5 +55,17 @@ TEST(CommandLine, NumbersParseWholeAndErrorsNameTheFlag) {
   EXPECT_EQ(errorOf({"--frames"}, [](CommandLine& cl) { cl.integer(); }), "--frames needs a value");
 }
 
+TEST(CommandLine, WordsAreOneOfTheChoicesOrNamedWithThem) {
+  std::string w;
+  EXPECT_EQ(errorOf({"--sgm-cost", "census"}, [&](CommandLine& cl) { w = cl.word({"sad", "census"}); }), "");
+  EXPECT_EQ(w, "census");
+  EXPECT_EQ(errorOf({"--sgm-cost", "foo"}, [](CommandLine& cl) { cl.word({"sad", "census"}); }),
+            "--sgm-cost must be sad or census, not foo");
+  EXPECT_EQ(errorOf({"--matcher", "SAD"}, [](CommandLine& cl) { cl.word({"sad", "sgm", "bm", "sgbm"}); }),
+            "--matcher must be sad, sgm, bm or sgbm, not SAD");
+  EXPECT_EQ(errorOf({"--depth"}, [](CommandLine& cl) { cl.word({"stereo", "truth"}); }),
+            "--depth needs a value");
+}
+
 }  // namespace
 }  // namespace stm
