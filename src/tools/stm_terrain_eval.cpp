@@ -1,7 +1,8 @@
 // stm_terrain_eval: the whole pipeline on a synthetic scene without ROS (stereo, KinFu LS, terrain) and the
 // terrain targets against the scene's truth, in seconds: for trying an idea before the bag tests.
 //
-//   stm_terrain_eval [--scene flat|stairs|stepping_stones|rocks] [--frames N] [--depth stereo|truth] [--dump PREFIX]
+//   stm_terrain_eval [--scene flat|stairs|stepping_stones|rocks] [--frames N] [--depth stereo|truth] [--matcher sad|sgm]
+//   [--dump PREFIX]
 //
 // Each frame is rendered, matched (or its true depth taken), fused and ray cast; the ray cast's every second
 // row and column, with normals (what the mapping nodelet publishes), goes into the terrain mapper, which
@@ -29,7 +30,8 @@
 namespace {
 
 const char* kUsage =
-    "usage: stm_terrain_eval [--scene flat|stairs|stepping_stones|rocks] [--frames N] [--depth stereo|truth] [--dump PREFIX]\n";
+    "usage: stm_terrain_eval [--scene flat|stairs|stepping_stones|rocks] [--frames N] [--depth stereo|truth] [--matcher sad|sgm]\n"
+    "       [--dump PREFIX]\n";
 
 // Every second row and column of the ray cast, organised (NaN where the ray missed), as the mapping
 // nodelet's surface_stride 2 publishes it. Returns the cloud's width.
@@ -49,7 +51,7 @@ int surfacePoints(const stm::SurfaceLevel& model, std::vector<Eigen::Vector3f>* 
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string scene_name = "stepping_stones", depth_source = "stereo", dump;
+  std::string scene_name = "stepping_stones", depth_source = "stereo", matcher = "sad", dump;
   stm::SceneType scene_type = stm::SceneType::kSteppingStones;
   int frames = 45;  // the terrain bag tests' length
   try {
@@ -59,6 +61,7 @@ int main(int argc, char** argv) {
       if (a == "--scene") scene_name = next();
       else if (a == "--frames") frames = args.integer();
       else if (a == "--depth") depth_source = args.word({"stereo", "truth"});
+      else if (a == "--matcher") matcher = args.word({"sad", "sgm"});
       else if (a == "--dump") dump = next();
       else args.unknown();
     }
@@ -74,7 +77,9 @@ int main(int argc, char** argv) {
   const stm::SyntheticSequence seq(sc);
   const stm::StereoCamera stereo_camera = seq.stereoCamera();
   const stm::PinholeCamera& cam = stereo_camera.left;
-  stm::StereoPipeline stereo;
+  stm::StereoConfig stereo_config;  // the defaults, as config/stereo.yaml gives them
+  if (matcher == "sgm") stereo_config.matcher = stm::MatcherType::kSemiGlobal;
+  stm::StereoPipeline stereo(stereo_config);
   stm::FusionConfig fusion_config;
   stm::repairFusionConfig(&fusion_config);
   stm::KinfuLargeScale kinfu(fusion_config, cam, seq.T_map_left(seq.frameTime(0)));
@@ -105,8 +110,9 @@ int main(int argc, char** argv) {
   const stm::TerrainScene& scene = seq.scene();
   auto truth = [&scene](double x, double y) { return scene.height(x, y); };
   const Eigen::Isometry3d error = seq.T_map_left(seq.frameTime(frames - 1)).inverse() * kinfu.pose();
-  std::printf("stm_terrain_eval: %s, %d frames, %s depth; %d tracked, last pose off by %.2f mm and %.3f deg\n",
-              scene_name.c_str(), frames, depth_source.c_str(), tracked, 1000 * error.translation().norm(),
+  std::printf("stm_terrain_eval: %s, %d frames, %s depth (%s); %d tracked, last pose off by %.2f mm and %.3f deg\n",
+              scene_name.c_str(), frames, depth_source.c_str(),
+              depth_source == "truth" ? "no matcher" : matcher.c_str(), tracked, 1000 * error.translation().norm(),
               Eigen::AngleAxisd(error.rotation()).angle() * 180.0 / M_PI);
   std::printf("  terrain update, mean: fuse %.2f ms (with the lip mask), filter %.2f ms, cost %.2f ms\n", fuse_ms,
               filter_ms, cost_ms);
