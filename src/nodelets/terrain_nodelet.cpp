@@ -176,6 +176,7 @@ void TerrainNodelet::reconfigureCb(stereo_terrain_mapping::TerrainConfig& c, uin
   t.max_normal_tilt_deg = c.max_normal_tilt;
   t.lip_margin_px = c.lip_margin;
   t.step_gap_cells = c.step_gap;
+  t.step_gap_facing_cells = c.step_gap_facing;
   t.step_gap_min_step_m = c.step_gap_min_step;
   t.step_gap_split = c.step_gap_split;
   t.edge_raise = c.edge_raise;

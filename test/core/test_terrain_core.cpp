@@ -274,6 +274,43 @@ TEST(HeightFilters, StepGapsAreSplitWhereTheRisersPointsClimbPastHalfTheStep) {
   EXPECT_EQ(fillStepGaps(&low, riser, 8, 0.03f, 0.5f, &scratch), 0);
 }
 
+TEST(HeightFilters, WiderStepGapsOnlyAtTheFootOfARiserFacingTheSensorAlongTheRay) {
+  // The same step as above, its gap 6 cells wide (columns 10-15) and step_gap 5: too wide, unless the
+  // riser faces the sensor along the line of sight (StepGapFacing up to 8).
+  cv::Mat h(10, 30, CV_32FC1, cv::Scalar(0.0f));
+  h(cv::Rect(10, 0, 6, 10)).setTo(kNaN);
+  h(cv::Rect(16, 0, 14, 10)).setTo(0.10f);
+  cv::Mat riser(h.size(), CV_32FC2, cv::Scalar::all(0));
+  const float heights[] = {0.02f, 0.04f, 0.07f, 0.09f};
+  for (int y = 0; y < 10; ++y)
+    for (int k = 0; k < 4; ++k) riser.at<cv::Vec2f>(y, 11 + k) = cv::Vec2f(3 * heights[k], 3.0f);
+  cv::Mat scratch;
+  auto filled = [&](const cv::Mat& heights_in, float sensor_x, float sensor_y, cv::Mat* out) {
+    *out = heights_in.clone();
+    const StepGapFacing facing{8, sensor_x, sensor_y};
+    return fillStepGaps(out, riser, 5, 0.03f, 0.5f, &scratch, &facing);
+  };
+  cv::Mat gap;
+  // The sensor on the ground's side, on the rows' line: the riser faces it. As wide as the narrow limit
+  // allows, the split is the same as without the facing rule.
+  EXPECT_EQ(filled(h, -20.0f, 5.0f, &gap), 10 * 6);
+  EXPECT_NEAR(gap.at<float>(3, 12), 0.025f, 1e-6);
+  EXPECT_NEAR(gap.at<float>(3, 13), 0.075f, 1e-6);
+  // Up to 45 deg off the ray still faces it (the middle of row 0's run, (13, 0.5), from (-20, 33): 44.6 deg).
+  EXPECT_EQ(filled(h, -20.0f, 33.0f, &gap), 10 * 6);
+  // Past 45 deg, the rows' runs are across the line of sight: not filled.
+  EXPECT_EQ(filled(h, 0.0f, 40.0f, &gap), 0);
+  // The sensor beyond the landing: the riser faces away, the gap is the landing's shadow.
+  EXPECT_EQ(filled(h, 50.0f, 5.0f, &gap), 0);
+  // Without the facing rule the narrow limit holds.
+  gap = h.clone();
+  EXPECT_EQ(fillStepGaps(&gap, riser, 5, 0.03f, 0.5f, &scratch), 0);
+  // The facing limit bounds the run too: 9 cells are more than 8.
+  cv::Mat wide = h.clone();
+  wide(cv::Rect(16, 0, 3, 10)).setTo(kNaN);
+  EXPECT_EQ(filled(wide, -20.0f, 5.0f, &gap), 0);
+}
+
 TEST(HeightFilters, TheCellBelowAStepIsRaisedPartOfTheWayUpAndNothingElse) {
   // Ground (0) up to column 9, a 10 cm landing from 10, a 2 cm seam from 20 (below min_step), and a
   // hole at (5, 8) beside a raised cell.

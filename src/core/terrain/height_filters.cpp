@@ -68,22 +68,36 @@ int fillHeightHoles(cv::Mat* heights, const cv::Mat& previous, int min_neighbour
 }
 
 int fillStepGaps(cv::Mat* heights, const cv::Mat& riser, int max_gap, float min_step_m, float split_fraction,
-                 cv::Mat* scratch) {
+                 cv::Mat* scratch, const StepGapFacing* facing) {
   CV_Assert(riser.type() == CV_32FC2 && riser.size() == heights->size());
   CV_Assert(heights->type() == CV_32FC1);
   if (max_gap <= 0) return 0;
   max_gap = std::min(max_gap, kMaxStepGap);
+  // The widest run filled in any case (span's "none" is one more).
+  const int facing_gap = facing ? std::min(std::max(facing->max_gap, max_gap), kMaxStepGap) : max_gap;
+  // A run from first to last on its line faces the sensor (StepGapFacing) when its line is within 45 deg
+  // of the ray to its middle and the lower level (a before, b after) is on the sensor's side.
+  auto faces_sensor = [&](int line, bool along_x, int first, int last, float a, float b) {
+    const float mid = 0.5f * (first + last) + 0.5f;  // cell centres
+    const float dx = along_x ? mid - facing->sensor_x : line + 0.5f - facing->sensor_x;
+    const float dy = along_x ? line + 0.5f - facing->sensor_y : mid - facing->sensor_y;
+    const float along = along_x ? dx : dy, across = along_x ? dy : dx;
+    if (!(std::fabs(along) >= std::fabs(across))) return false;
+    // along > 0: the sensor is before `first`, so a is the near level.
+    return along > 0.0f ? a < b : b < a;
+  };
   const int rows = heights->rows, cols = heights->cols;
   // Per cell, the narrowest gap found so far (in scratch as the span, a float, beside a value plane):
   // runs of unknown cells between two known ones, first along the rows, then along the columns. One
   // pass over the cells each way, whatever the gaps.
   scratch->create(2 * rows, cols, CV_32FC1);
   cv::Mat span = scratch->rowRange(0, rows), value = scratch->rowRange(rows, 2 * rows);
-  span.setTo(static_cast<float>(max_gap + 1));
+  span.setTo(static_cast<float>(facing_gap + 1));
   // A run of unknown cells from index first to last (inclusive) on a line, with known a before and b after.
   auto run = [&](int line, bool along_x, int first, int last, float a, float b) {
     const int n = last - first + 1;
-    if (n > max_gap || !(std::fabs(a - b) > min_step_m)) return;
+    if (n > facing_gap || !(std::fabs(a - b) > min_step_m)) return;
+    if (n > max_gap && !faces_sensor(line, along_x, first, last, a, b)) return;
     auto cell = [&](int i) { return along_x ? cv::Point(i, line) : cv::Point(line, i); };
     // Where the riser stands: its points climb from a to b across the run (the fused model's foot of the
     // riser lies towards the lower level, its rounded lip towards the higher one), so a cell whose riser
@@ -163,7 +177,7 @@ int fillStepGaps(cv::Mat* heights, const cv::Mat& riser, int max_gap, float min_
       const float* v = value.ptr<float>(y);
       float* out = heights->ptr<float>(y);
       for (int x = 0; x < cols; ++x)
-        if (s[x] <= max_gap) {
+        if (s[x] <= facing_gap) {
           out[x] = v[x];
           ++filled_in[y];
         }

@@ -41,6 +41,7 @@ TerrainConfig repairTerrainConfig(TerrainConfig c) {
   c.speckle_max_diff_m = std::max(0.001, c.speckle_max_diff_m);
   c.lip_margin_px = std::min(10, std::max(0, c.lip_margin_px));
   c.step_gap_cells = std::min(20, std::max(0, c.step_gap_cells));
+  c.step_gap_facing_cells = std::min(20, std::max(0, c.step_gap_facing_cells));
   c.step_gap_min_step_m = std::max(0.001, c.step_gap_min_step_m);
   c.step_gap_split = std::min(0.9, std::max(0.1, c.step_gap_split));
   c.edge_raise = std::min(1.0, std::max(0.0, c.edge_raise));
@@ -253,10 +254,13 @@ void TerrainMapper::filterAndCost(TerrainUpdateStats* stats) {
   // The step gaps first, on this cloud's risers: the hole filler's previous values would otherwise hold
   // the first fill of a gap for good.
   // (None without risers: a cloud without normals, or none steep; nor after the grid was rebuilt.)
-  if (riser_points_ > 0 && riser_.size() == filled_.size())
+  const Eigen::Vector2f sensor_cell = ((sensor_in_grid_.head<2>() - map_.origin()) / map_.resolutionM()).cast<float>();
+  if (riser_points_ > 0 && riser_.size() == filled_.size()) {
+    const StepGapFacing facing{config_.step_gap_facing_cells, sensor_cell.x(), sensor_cell.y()};
     stats->step_gaps_filled = fillStepGaps(&filled_, riser_, config_.step_gap_cells,
                                            static_cast<float>(config_.step_gap_min_step_m),
-                                           static_cast<float>(config_.step_gap_split), &gap_scratch_);
+                                           static_cast<float>(config_.step_gap_split), &gap_scratch_, &facing);
+  }
   // The hole filler's input, which the edge raising below reads as this update's own cells: the fused
   // heights as they are unless step gaps were filled.
   const cv::Mat* observed = &raw_;
@@ -270,7 +274,6 @@ void TerrainMapper::filterAndCost(TerrainUpdateStats* stats) {
   // speckle_max_size counts as "fewer than": regions of at most max_size - 1 cells go.
   stats->speckles_removed = removeSpeckles(&filled_, config_.speckle_max_size - 1,
                                            static_cast<float>(config_.speckle_max_diff_m), &speckle_scratch_);
-  const Eigen::Vector2f sensor_cell = ((sensor_in_grid_.head<2>() - map_.origin()) / map_.resolutionM()).cast<float>();
   stats->rim_cells_removed = erodeOcclusionRims(&filled_, sensor_cell, config_.rim_erosion_cells,
                                                 config_.rim_lookahead_cells, 0.02f, &rim_mask_);
   // Raised: this update's own cells (fused, or filled from this cloud's risers: the hole filler's input),

@@ -23,9 +23,21 @@ int fillHeightHoles(cv::Mat* heights, const cv::Mat& previous, int min_neighbour
 // about a cell).
 // Where both directions have a run, the narrower one decides. Judged on the input as it was (no
 // cascade); in place, `scratch` reused between calls. Returns the number of cells filled.
+//
+// facing (optional): runs up to facing->max_gap wide are filled where the riser faces the sensor, seen
+// along the line of sight: the run's line is within 45 deg of the direction from the sensor (cell
+// coordinates: column, row) to the run, and its lower level is the one nearer the sensor. A stereo
+// matcher's error at a riser lies along the ray, so the foot it leaves without points is radial, and
+// wider the more the matcher smooths across the crease (the semi-global mode: 4-5 cm at 2 m, against 1-2
+// for the local SAD). Runs across the line of sight, or below a riser facing away (the shadow behind a
+// step down), keep max_gap: there a wide unknown run is ground the sensor did not see.
 constexpr int kMaxStepGap = 20;
+struct StepGapFacing {
+  int max_gap;
+  float sensor_x, sensor_y;
+};
 int fillStepGaps(cv::Mat* heights, const cv::Mat& riser, int max_gap, float min_step_m, float split_fraction,
-                 cv::Mat* scratch);
+                 cv::Mat* scratch, const StepGapFacing* facing = nullptr);
 
 // Cells below a step: a known cell whose neighbour along x or y is higher by more than min_step_m is
 // raised by `fraction` of the difference to its highest such neighbour. A cell's height is the highest

@@ -48,6 +48,10 @@ struct TerrainConfig {
   // levels more than step_gap_min_step_m apart (along x or y), with a riser's points in it, is filled with
   // the two levels, split where the riser's points climb past step_gap_split of the step.
   int step_gap_cells = 6;
+  // Wider gaps at the foot of a riser that faces the sensor, seen along the line of sight (StepGapFacing,
+  // height_filters.h): where a matcher smooths across the crease, its foot is left without points over
+  // more cells than step_gap_cells.
+  int step_gap_facing_cells = 6;
   double step_gap_min_step_m = 0.03;
   double step_gap_split = 0.5;
   int rim_erosion_cells = 4;       // then cells this close to unseen ground behind them (occlusion rims)
