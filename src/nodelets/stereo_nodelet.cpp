@@ -338,8 +338,9 @@ void StereoNodelet::processPair(const ImageConstPtr& l_img, const CameraInfoCons
     pipeline_.reset();
   }
   last_stamp_ = l_img->header.stamp;
-  if (!rectifier_.setCalibration(calibrationFromInfo(*l_info), calibrationFromInfo(*r_info))) {
-    NODELET_ERROR_THROTTLE(5.0, "stereo: camera_info cannot be used for rectification; dropping the pair");
+  if (!rectifier_.setCalibration(calibrationFromInfo(*l_info), calibrationFromInfo(*r_info), &why)) {
+    NODELET_ERROR_THROTTLE(5.0, "stereo: camera_info cannot be used for rectification (%s); dropping the pair",
+                           why.c_str());
     dropFrame(bad_info_);
     return;
   }

@@ -25,6 +25,8 @@ CameraCalibration calibrationFromInfo(const sensor_msgs::CameraInfo& info) {
   for (double v : info.R) r_zero = r_zero && v == 0.0;
   if (r_zero) c.R = cv::Matx33d::eye();
   if (!info.D.empty()) c.D = cv::Mat(info.D, true).reshape(1, 1);
+  c.model = lensModelFromName(info.distortion_model);
+  c.model_name = info.distortion_model;
   return c;
 }
 

@@ -8,7 +8,8 @@
 // folders (ASL folders, or images named by their timestamp in ns; see core/stereo/kalibr_dataset.h).
 //
 // Written: the raw (distorted) mono8 pair on stereo/{left,right}/image_raw with camera_info from the
-// calibration (plumb_bob distortion, the pair's rectification from cv::stereoRectify of the two T_BS:
+// calibration (plumb_bob distortion, or equidistant for fisheye lenses; the pair's rectification from
+// cv::stereoRectify, or cv::fisheye::stereoRectify, of the two T_BS:
 // R and P as stereo_image_proc reads them), imu/data (rates and accelerations; no orientation:
 // orientation_covariance[0] = -1, REP-145) and /tf_static base_link -> imu_link and base_link -> the two
 // optical frames. The optical frames are the rectified cameras (the raw ones rotated by R), which is the
@@ -49,9 +50,10 @@ sensor_msgs::CameraInfo cameraInfo(const stm::CameraCalibration& c, const std::s
   info.header.frame_id = frame;
   info.width = static_cast<uint32_t>(c.size.width);
   info.height = static_cast<uint32_t>(c.size.height);
-  info.distortion_model = "plumb_bob";
+  const bool fisheye = c.model == stm::LensModel::kEquidistant;
+  info.distortion_model = fisheye ? "equidistant" : "plumb_bob";
   for (int i = 0; i < c.D.cols; ++i) info.D.push_back(c.D.at<double>(0, i));
-  while (info.D.size() < 5) info.D.push_back(0.0);  // plumb_bob: k1 k2 t1 t2 k3
+  while (info.D.size() < (fisheye ? 4u : 5u)) info.D.push_back(0.0);  // k1..k4, or plumb_bob's k1 k2 t1 t2 k3
   for (int i = 0; i < 9; ++i) {
     info.K[i] = c.K.val[i];
     info.R[i] = c.R.val[i];

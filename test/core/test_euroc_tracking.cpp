@@ -18,6 +18,8 @@
 #include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "stereo_terrain_mapping/core/common/gravity_levelling.h"
@@ -158,10 +160,85 @@ TEST(KalibrDataset, ReadsTheSamePairAsTheEurocFolder) {
   };
   EXPECT_NE(error(kalibrCamera("cam0", euroc.left, nullptr) + kalibrCamera("cam1", euroc.right, nullptr)).find("cam1.T_cn_cnm1"),
             std::string::npos);
-  std::string fisheye = kalibrCamera("cam0", euroc.left, nullptr) + kalibrCamera("cam1", euroc.right, &T_cn_cnm1);
-  fisheye.replace(fisheye.find("radtan"), 6, "equidistant");
-  EXPECT_NE(error(fisheye).find("cam0.distortion_model"), std::string::npos) << error(fisheye);
+  std::string fov = kalibrCamera("cam0", euroc.left, nullptr) + kalibrCamera("cam1", euroc.right, &T_cn_cnm1);
+  fov.replace(fov.find("radtan"), 6, "fov");  // Kalibr's FOV model: not read
+  EXPECT_NE(error(fov).find("cam0.distortion_model"), std::string::npos) << error(fov);
+  std::string short_fisheye = kalibrCamera("cam0", euroc.left, nullptr) + kalibrCamera("cam1", euroc.right, &T_cn_cnm1);
+  short_fisheye.replace(short_fisheye.find("radtan"), 6, "equidistant");
+  short_fisheye.replace(short_fisheye.find("distortion_coeffs: ["), 20, "distortion_coeffs: [0.01, ");  // 5 numbers
+  EXPECT_NE(error(short_fisheye).find("cam0.distortion_coeffs"), std::string::npos) << error(short_fisheye);
   EXPECT_NE(error("cam0: [1, 2").find("bad.yaml"), std::string::npos);
+}
+
+TEST(KalibrDataset, AFisheyePairIsRectifiedWithTheEquidistantModel) {
+  // A fisheye pair as Kalibr calibrates one (pinhole-equidistant; TUM-VI's cameras: 512x512, f 190 px,
+  // k1..k4 of a few thousandths), 10 cm apart and turned 2 deg against each other. Points seen by both
+  // raw cameras (projected with the equidistant model) must land on the same row of the rectified pair
+  // with the disparity f b / z: what the stereo matcher needs. The radial-tangential model applied to the
+  // same coefficients, as camera_info's plumb_bob would read them, is pixels off.
+  TempDir dir;
+  AslCamera cam;
+  cam.size = cv::Size(512, 512);
+  cam.K = cv::Matx33d(190.98, 0, 254.93, 0, 190.97, 256.90, 0, 0, 1);
+  cam.distortion = {0.00348, 0.000715, -0.00205, 0.000203};
+  Eigen::Isometry3d T_cn_cnm1 = Eigen::Isometry3d::Identity();  // points from cam0 into cam1
+  T_cn_cnm1.linear() = Eigen::AngleAxisd(2.0 * M_PI / 180.0, Eigen::Vector3d(0.2, 1.0, 0.1).normalized()).toRotationMatrix();
+  T_cn_cnm1.translation() = Eigen::Vector3d(-0.10, 0.002, 0.001);
+  AslCamera right = cam;
+  right.T_body_sensor = T_cn_cnm1.inverse();
+  auto equidistant = [](std::string y) {
+    y.replace(y.find("radtan"), 6, "equidistant");
+    return y;
+  };
+  std::ofstream(dir.path + "/camchain.yaml")
+      << equidistant(kalibrCamera("cam0", cam, nullptr)) + equidistant(kalibrCamera("cam1", right, &T_cn_cnm1));
+  ASSERT_EQ(system(("mkdir -p '" + dir.path + "/l' '" + dir.path + "/r'").c_str()), 0);
+  std::ofstream(dir.path + "/l/1000.png") << "x";
+  std::ofstream(dir.path + "/r/1000.png") << "x";
+  KalibrSources src;
+  src.camchain_yaml = dir.path + "/camchain.yaml";
+  src.left_dir = dir.path + "/l";
+  src.right_dir = dir.path + "/r";
+  const AslStereoSequence seq = loadKalibrStereo(src);
+  ASSERT_EQ(seq.left.model, LensModel::kEquidistant);
+  ASSERT_EQ(seq.right.model, LensModel::kEquidistant);
+  const RectifiedPair pair = rectifyAslPair(seq.left, seq.right);
+  EXPECT_EQ(pair.left.model, LensModel::kEquidistant);
+  ASSERT_EQ(pair.left.D.total(), 4u);
+  EXPECT_NEAR(pair.baseline_m, 0.1002, 0.0005);
+  const double f = pair.left.P(0, 0);
+  std::vector<cv::Point3d> points;  // in the raw left camera, 1-4 m out, up to 50 deg off its axis
+  for (double z : {1.0, 2.0, 4.0})
+    for (double a = -0.8; a <= 0.81; a += 0.4)
+      for (double b = -0.8; b <= 0.81; b += 0.4) points.emplace_back(a * z, b * z, z);
+  cv::Mat R_rl, t_rl;
+  cv::eigen2cv(Eigen::Matrix3d(T_cn_cnm1.linear()), R_rl);
+  cv::eigen2cv(Eigen::Vector3d(T_cn_cnm1.translation()), t_rl);
+  cv::Mat rvec_rl;
+  cv::Rodrigues(R_rl, rvec_rl);
+  std::vector<cv::Point2d> raw_l, raw_r, rect_l, rect_r, wrong_l;
+  cv::fisheye::projectPoints(points, raw_l, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), seq.left.K, seq.left.distortion);
+  cv::fisheye::projectPoints(points, raw_r, cv::Vec3d(rvec_rl), cv::Vec3d(t_rl), seq.right.K, seq.right.distortion);
+  cv::fisheye::undistortPoints(raw_l, rect_l, pair.left.K, pair.left.D, pair.left.R, pair.left.P);
+  cv::fisheye::undistortPoints(raw_r, rect_r, pair.right.K, pair.right.D, pair.right.R, pair.right.P);
+  cv::undistortPoints(raw_l, wrong_l, pair.left.K, pair.left.D, pair.left.R, pair.left.P);
+  const Eigen::Matrix3d R1 = [&] {
+    Eigen::Matrix3d m;
+    for (int i = 0; i < 9; ++i) m(i / 3, i % 3) = pair.left.R.val[i];
+    return m;
+  }();
+  double worst_row = 0.0, worst_disparity = 0.0, wrong = 0.0;
+  for (size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3d p_rect = R1 * Eigen::Vector3d(points[i].x, points[i].y, points[i].z);
+    worst_row = std::max(worst_row, std::fabs(rect_l[i].y - rect_r[i].y));
+    worst_disparity = std::max(worst_disparity, std::fabs((rect_l[i].x - rect_r[i].x) - f * pair.baseline_m / p_rect.z()));
+    const double u = pair.left.P(0, 0) * p_rect.x() / p_rect.z() + pair.left.P(0, 2);
+    const double v = pair.left.P(1, 1) * p_rect.y() / p_rect.z() + pair.left.P(1, 2);
+    wrong = std::max(wrong, std::hypot(wrong_l[i].x - u, wrong_l[i].y - v));
+  }
+  EXPECT_LT(worst_row, 0.01) << "rows of the rectified pair";
+  EXPECT_LT(worst_disparity, 0.01) << "disparity against f b / z";
+  EXPECT_GT(wrong, 5.0) << "the radial-tangential model on an equidistant lens";
 }
 
 // EuRoC's ground truth (state_groundtruth_estimate0/data.csv, which shared/data's stretch leaves out), written

@@ -2,6 +2,7 @@
 // the paper's hole filler, the speckle filter, rectification and parameter repair.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 #include <vector>
@@ -280,6 +281,107 @@ TEST(StereoRectifier, PassesRectifiedInputThroughAndRemapsDistortedInput) {
   CameraCalibration zero = l;
   zero.K = cv::Matx33d::zeros();
   EXPECT_FALSE(rect.setCalibration(zero, r));
+}
+
+TEST(StereoRectifier, AnEquidistantLensIsRemappedWithItsOwnModel) {
+  // A fisheye camera (512x512, f 190 px, TUM-VI-like k1..k4) sees bright dots up to 45 deg off its
+  // axis, drawn where the equidistant model puts them. Rectified to a pinhole camera (f 150 px), each dot
+  // must lie at its pinhole projection. The radial-tangential model with the same coefficients (what
+  // camera_info's plumb_bob would make of them) puts the outer dots pixels away.
+  CameraCalibration fish;
+  fish.size = cv::Size(512, 512);
+  fish.K = cv::Matx33d(190.0, 0, 255.5, 0, 190.0, 255.5, 0, 0, 1);
+  fish.D = (cv::Mat_<double>(1, 4) << 0.0035, 0.0007, -0.002, 0.0002);
+  fish.model = lensModelFromName("equidistant");
+  fish.P = cv::Matx34d(150.0, 0, 255.5, 0, 0, 150.0, 255.5, 0, 0, 0, 1, 0);
+  ASSERT_EQ(fish.model, LensModel::kEquidistant);
+  EXPECT_FALSE(fish.isRectified());
+  CameraCalibration no_coefficients = fish;
+  no_coefficients.D = cv::Mat();
+  no_coefficients.P = cv::Matx34d(190.0, 0, 255.5, 0, 0, 190.0, 255.5, 0, 0, 0, 1, 0);
+  EXPECT_FALSE(no_coefficients.isRectified()) << "an equidistant lens is no pinhole one, even with k = 0";
+  std::vector<cv::Point3d> dots;
+  for (double a = -0.9; a <= 0.91; a += 0.3)
+    for (double b = -0.9; b <= 0.91; b += 0.3)
+      if (std::hypot(a, b) < 1.0) dots.emplace_back(a, b, 1.0);  // up to 45 deg
+  std::vector<cv::Point2d> raw;
+  cv::fisheye::projectPoints(dots, raw, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), fish.K, fish.D);
+  cv::Mat image(fish.size, CV_32FC1, cv::Scalar(0));  // Gaussian dots, sigma 1.2 px, at sub-pixel places
+  for (const cv::Point2d& p : raw)
+    for (int y = static_cast<int>(p.y) - 5; y <= static_cast<int>(p.y) + 5; ++y)
+      for (int x = static_cast<int>(p.x) - 5; x <= static_cast<int>(p.x) + 5; ++x)
+        image.at<float>(y, x) += 250.0f * std::exp(-((x - p.x) * (x - p.x) + (y - p.y) * (y - p.y)) / (2 * 1.44));
+  cv::Mat raw8;
+  image.convertTo(raw8, CV_8UC1);
+  // The dots found in a rectified image, against their pinhole projections: the worst distance in px.
+  auto worstOffset = [&](const CameraCalibration& c) {
+    StereoRectifier rect;
+    std::string why;
+    EXPECT_TRUE(rect.setCalibration(c, c, &why)) << why;
+    cv::Mat l, r;
+    rect.rectify(raw8, raw8, l, r);
+    double worst = 0.0;
+    for (const cv::Point3d& d : dots) {
+      const cv::Point2d want(150.0 * d.x / d.z + 255.5, 150.0 * d.y / d.z + 255.5);
+      double sw = 0.0, sx = 0.0, sy = 0.0;  // the centroid within 8 px of where the dot should be
+      for (int y = static_cast<int>(want.y) - 8; y <= static_cast<int>(want.y) + 8; ++y)
+        for (int x = static_cast<int>(want.x) - 8; x <= static_cast<int>(want.x) + 8; ++x) {
+          if (x < 0 || y < 0 || x >= l.cols || y >= l.rows) continue;
+          const double w = l.at<uint8_t>(y, x) > 20 ? l.at<uint8_t>(y, x) : 0.0;
+          sw += w, sx += w * x, sy += w * y;
+        }
+      worst = std::max(worst, sw > 0.0 ? std::hypot(sx / sw - want.x, sy / sw - want.y) : 99.0);
+    }
+    return worst;
+  };
+  CameraCalibration as_plumb_bob = fish;
+  as_plumb_bob.model = LensModel::kRadialTangential;
+  const double with_model = worstOffset(fish), as_radial_tangential = worstOffset(as_plumb_bob);
+  std::printf("dots off their pinhole projection, at most: %.3f px with the equidistant model; as plumb_bob %s\n",
+              with_model, as_radial_tangential > 8.0 ? "some not within 8 px" : "within 8 px");
+  EXPECT_LT(with_model, 0.25);
+  EXPECT_GT(as_radial_tangential, 3.0);
+}
+
+TEST(StereoRectifier, RefusesLensModelsAndCoefficientsItCannotUse) {
+  CameraCalibration c;
+  c.size = cv::Size(64, 48);
+  c.K = cv::Matx33d(40, 0, 31.5, 0, 40, 23.5, 0, 0, 1);
+  c.P = cv::Matx34d(40, 0, 31.5, 0, 0, 40, 23.5, 0, 0, 0, 1, 0);
+  EXPECT_EQ(lensModelFromName(""), LensModel::kRadialTangential);
+  EXPECT_EQ(lensModelFromName("plumb_bob"), LensModel::kRadialTangential);
+  EXPECT_EQ(lensModelFromName("rational_polynomial"), LensModel::kRadialTangential);
+  EXPECT_EQ(lensModelFromName("equidistant"), LensModel::kEquidistant);
+  StereoRectifier rect;
+  std::string why;
+  auto refused = [&](CameraCalibration l) {
+    why.clear();
+    return !rect.setCalibration(l, c, &why);
+  };
+  CameraCalibration fov = c;
+  fov.model_name = "fov";
+  fov.model = lensModelFromName(fov.model_name);
+  EXPECT_TRUE(refused(fov));
+  EXPECT_NE(why.find("'fov'"), std::string::npos) << why;
+  CameraCalibration three = c;
+  three.D = (cv::Mat_<double>(1, 3) << 0.1, 0.01, 0.0);
+  EXPECT_TRUE(refused(three));
+  EXPECT_NE(why.find("3 distortion coefficients"), std::string::npos) << why;
+  CameraCalibration fish5 = c;
+  fish5.model = LensModel::kEquidistant;
+  fish5.D = (cv::Mat_<double>(1, 5) << 0.1, 0.01, 0.0, 0.0, 0.0);
+  EXPECT_TRUE(refused(fish5));
+  EXPECT_NE(why.find("equidistant"), std::string::npos) << why;
+  CameraCalibration nan = c;
+  nan.D = (cv::Mat_<double>(1, 5) << 0.1, std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0, 0.0);
+  EXPECT_TRUE(refused(nan));
+  EXPECT_NE(why.find("not finite"), std::string::npos) << why;
+  for (int n : {4, 5, 8, 12, 14}) {
+    CameraCalibration ok = c;
+    ok.D = cv::Mat::zeros(1, n, CV_64F);
+    ok.D.at<double>(0, 0) = -0.1;
+    EXPECT_FALSE(refused(ok)) << n << " coefficients: " << why;
+  }
 }
 
 }  // namespace

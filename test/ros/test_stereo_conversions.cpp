@@ -7,9 +7,12 @@
 #include <gtest/gtest.h>
 #include <image_geometry/stereo_camera_model.h>
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "stereo_terrain_mapping/core/stereo/disparity_filters.h"
+#include "stereo_terrain_mapping/core/stereo/stereo_rectifier.h"
 #include "stereo_terrain_mapping/ros/conversions.h"
+#include "stereo_terrain_mapping/ros/image_views.h"
 
 namespace stm {
 namespace {
@@ -46,6 +49,50 @@ TEST(StereoConversions, PrincipalPointDifferenceAndDepthAsImageGeometryHasThem) 
   EXPECT_TRUE(std::isnan(depth.at<float>(0, 3)));
   EXPECT_NEAR(cam.depthFromDisparity(20.0), model.getZ(20.0), 1e-9);
   EXPECT_NEAR(cam.disparityFromDepth(model.getZ(20.0)), 20.0, 1e-9);
+}
+
+TEST(StereoConversions, AFisheyeCameraInfoIsRectifiedAsImageGeometryDoes) {
+  // camera_info with distortion_model "equidistant" (k1..k4: a fisheye lens, Kalibr's equidistant) and a
+  // rectifying R and P: our rectifier must give the image image_geometry's PinholeCameraModel gives, and
+  // refuse a model neither knows rather than take it for plumb_bob.
+  sensor_msgs::CameraInfo c = info(190.0, 255.5, 255.5, 0.0);
+  c.width = c.height = 512;
+  c.distortion_model = "equidistant";
+  c.D = {0.0035, 0.0007, -0.002, 0.0002};
+  const double a = 3.0 * M_PI / 180.0;  // R: a small turn about y, as a stereo rectification has
+  c.R = {std::cos(a), 0, std::sin(a), 0, 1, 0, -std::sin(a), 0, std::cos(a)};
+  c.P = {150.0, 0, 255.5, 0, 0, 150.0, 255.5, 0, 0, 0, 1, 0};
+  const CameraCalibration cal = calibrationFromInfo(c);
+  EXPECT_EQ(cal.model, LensModel::kEquidistant);
+  cv::Mat raw(512, 512, CV_8UC1);  // smooth, so that interpolation differences stay small
+  for (int y = 0; y < raw.rows; ++y)
+    for (int x = 0; x < raw.cols; ++x)
+      raw.at<uint8_t>(y, x) = cv::saturate_cast<uint8_t>(128 + 60 * std::sin(x / 9.0) + 50 * std::cos(y / 13.0));
+  StereoRectifier rect;
+  std::string why;
+  ASSERT_TRUE(rect.setCalibration(cal, cal, &why)) << why;
+  cv::Mat ours, unused;
+  rect.rectify(raw, raw, ours, unused);
+  image_geometry::PinholeCameraModel model;
+  ASSERT_TRUE(model.fromCameraInfo(c));
+  cv::Mat theirs;
+  model.rectifyImage(raw, theirs, cv::INTER_LINEAR);
+  cv::Mat diff;
+  cv::absdiff(ours, theirs, diff);
+  EXPECT_LT(cv::mean(diff)[0], 0.5) << "mean grey-level difference";
+  // Where our rectified pixel comes from, checked against image_geometry's unrectifyPoint at a few pixels
+  // near the corners and the centre (through the content: a pixel's grey level matches the raw image's at
+  // the point image_geometry names, within the interpolation's rounding).
+  for (const cv::Point2d uv : {cv::Point2d(100, 120), cv::Point2d(256, 256), cv::Point2d(400, 380)}) {
+    const cv::Point2d src = model.unrectifyPoint(uv);
+    cv::Mat sample;
+    cv::getRectSubPix(raw, cv::Size(1, 1), cv::Point2f(static_cast<float>(src.x), static_cast<float>(src.y)), sample);
+    EXPECT_NEAR(ours.at<uint8_t>(static_cast<int>(uv.y), static_cast<int>(uv.x)), sample.at<uint8_t>(0, 0), 3.0)
+        << "at (" << uv.x << ", " << uv.y << ")";
+  }
+  c.distortion_model = "fov";
+  EXPECT_FALSE(rect.setCalibration(calibrationFromInfo(c), calibrationFromInfo(c), &why));
+  EXPECT_NE(why.find("'fov'"), std::string::npos) << why;
 }
 
 }  // namespace

@@ -15,7 +15,8 @@ namespace stm {
 // whatever is written into the Mat is the message's data, with no copy on publish.
 cv::Mat allocateImageMessage(sensor_msgs::Image& msg, int rows, int cols, int cv_type, const std::string& encoding);
 
-// The calibration of one camera from its camera_info (K, D, R, P, size).
+// The calibration of one camera from its camera_info (K, D, R, P, size, and the lens model its
+// distortion_model names: lensModelFromName).
 CameraCalibration calibrationFromInfo(const sensor_msgs::CameraInfo& info);
 
 // True when the message's K has a positive focal length and P a positive fx.

@@ -63,9 +63,14 @@ AslCamera readCamera(const std::string& dir) {
   if (res.size() != 2 || res[0] < 1 || res[1] < 1) throw fail(file, "'resolution' needs [width, height]");
   if (in.size() != 4 || !(in[0] > 0) || !(in[1] > 0)) throw fail(file, "'intrinsics' needs [fu, fv, cu, cv], fu, fv > 0");
   const std::string model = static_cast<std::string>(fs["distortion_model"]);
-  if (model != "radial-tangential" && model != "radtan")
-    throw fail(file, "'distortion_model' is '" + model + "'; only radial-tangential is read");
-  if (dist.size() != 4 && dist.size() != 5) throw fail(file, "'distortion_coefficients' needs k1 k2 p1 p2 [k3]");
+  if (model == "equidistant") {
+    cam.model = LensModel::kEquidistant;
+    if (dist.size() != 4) throw fail(file, "'distortion_coefficients' needs k1 k2 k3 k4 (equidistant)");
+  } else if (model == "radial-tangential" || model == "radtan") {
+    if (dist.size() != 4 && dist.size() != 5) throw fail(file, "'distortion_coefficients' needs k1 k2 p1 p2 [k3]");
+  } else {
+    throw fail(file, "'distortion_model' is '" + model + "'; radial-tangential and equidistant are read");
+  }
   cam.size = cv::Size(static_cast<int>(res[0]), static_cast<int>(res[1]));
   cam.K = cv::Matx33d(in[0], 0, in[2], 0, in[1], in[3], 0, 0, 1);
   cam.distortion = dist;
@@ -219,10 +224,19 @@ RectifiedPair rectifyAslPair(const AslCamera& left, const AslCamera& right) {
     for (int c = 0; c < 3; ++c) R(r, c) = T_right_left.linear()(r, c);
     T[r] = T_right_left.translation()[r];
   }
+  if (left.model != right.model) throw std::invalid_argument("rectifyAslPair: the two lenses have different models");
   cv::Mat R1, R2, P1, P2, Q;
-  cv::stereoRectify(left.K, left.distortion, right.K, right.distortion, left.size, R, T, R1, R2, P1, P2, Q,
-                    cv::CALIB_ZERO_DISPARITY, 0.0, left.size);
+  if (left.model == LensModel::kEquidistant) {
+    // balance 0 and the same size, as alpha 0 below: the rectified images hold valid pixels only.
+    cv::fisheye::stereoRectify(left.K, left.distortion, right.K, right.distortion, left.size, R, T, R1, R2, P1, P2, Q,
+                               cv::CALIB_ZERO_DISPARITY, left.size, 0.0, 1.0);
+  } else {
+    cv::stereoRectify(left.K, left.distortion, right.K, right.distortion, left.size, R, T, R1, R2, P1, P2, Q,
+                      cv::CALIB_ZERO_DISPARITY, 0.0, left.size);
+  }
   RectifiedPair out;
+  out.left.model = out.right.model = left.model;
+  out.left.model_name = out.right.model_name = left.model == LensModel::kEquidistant ? "equidistant" : "plumb_bob";
   out.left.size = left.size;
   out.right.size = right.size;
   out.left.K = left.K;

@@ -62,10 +62,14 @@ AslCamera readCamera(const YAML::Node& cam, const std::string& file, const std::
   if (dist == "radtan") {
     out.distortion = numbers(cam["distortion_coeffs"], file, name + ".distortion_coeffs");
     if (out.distortion.size() != 4) throw fail(file, "'" + name + ".distortion_coeffs' needs k1 k2 p1 p2");
+  } else if (dist == "equidistant") {
+    out.model = LensModel::kEquidistant;
+    out.distortion = numbers(cam["distortion_coeffs"], file, name + ".distortion_coeffs");
+    if (out.distortion.size() != 4) throw fail(file, "'" + name + ".distortion_coeffs' needs k1 k2 k3 k4");
   } else if (dist == "none") {
     out.distortion.assign(4, 0.0);
   } else {
-    throw fail(file, "'" + name + ".distortion_model' is '" + dist + "'; radtan and none are read");
+    throw fail(file, "'" + name + ".distortion_model' is '" + dist + "'; radtan, equidistant and none are read");
   }
   out.size = cv::Size(static_cast<int>(res[0]), static_cast<int>(res[1]));
   out.K = cv::Matx33d(in[0], 0, in[2], 0, in[1], in[3], 0, 0, 1);

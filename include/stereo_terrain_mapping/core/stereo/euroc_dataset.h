@@ -1,6 +1,6 @@
 // The EuRoC / ASL dataset layout (mav0/cam0, cam1, imu0 with sensor.yaml and data.csv), as the ETH ASL
 // publishes its MAV sequences: the raw, distorted stereo pair with its calibration (pinhole intrinsics,
-// radial-tangential distortion, T_BS body-to-sensor), and the IMU's rates and accelerations (no
+// radial-tangential or equidistant distortion, T_BS body-to-sensor), and the IMU's rates and accelerations (no
 // orientation), and where the sequence has it the ground truth (state_groundtruth_estimate0: the Vicon or
 // Leica track fused with the IMU, 200 Hz). The pair's rectification comes from cv::stereoRectify of the two
 // T_BS.
@@ -22,7 +22,10 @@ namespace stm {
 struct AslCamera {
   cv::Size size;
   cv::Matx33d K = cv::Matx33d::eye();
-  std::vector<double> distortion;  // k1 k2 p1 p2 (radial-tangential, OpenCV's plumb_bob order)
+  // k1 k2 p1 p2 [k3] (radial-tangential, OpenCV's plumb_bob order) or k1 k2 k3 k4 (equidistant: the
+  // fisheye model of Kannala and Brandt, as cv::fisheye and Kalibr's "equidistant")
+  std::vector<double> distortion;
+  LensModel model = LensModel::kRadialTangential;
   Eigen::Isometry3d T_body_sensor = Eigen::Isometry3d::Identity();
   double rate_hz = 0.0;
 };
@@ -50,8 +53,10 @@ struct AslStereoSequence {
 // Throws std::runtime_error naming the file and key on anything missing or malformed.
 AslStereoSequence loadAslStereo(const std::string& mav0_dir);
 
-// The pair rectified with cv::stereoRectify (alpha 0: only valid pixels, the same size): left and right
-// calibrations for StereoRectifier (K, D, R, P as camera_info holds them) and the baseline.
+// The pair rectified with cv::stereoRectify (alpha 0: only valid pixels, the same size), or with
+// cv::fisheye::stereoRectify for two equidistant lenses (balance 0: the same); left and right calibrations
+// for StereoRectifier (K, D, R, P and the lens model, as camera_info holds them) and the baseline. Throws
+// std::invalid_argument on a pair whose lenses have different models.
 struct RectifiedPair {
   CameraCalibration left, right;
   double baseline_m = 0.0;

@@ -3,7 +3,8 @@
 // an EuRoC folder gives, for stm_dataset_to_bag.
 //
 // camchain: cam0 (left) and cam1 (right), each with camera_model pinhole, intrinsics [fu, fv, pu, pv],
-// resolution [w, h], distortion_model radtan (or none) with distortion_coeffs [k1, k2, p1, p2]; cam1 with
+// resolution [w, h], distortion_model radtan with distortion_coeffs [k1, k2, p1, p2], equidistant with
+// [k1, k2, k3, k4] (a fisheye lens; the two cameras must share the model), or none; cam1 with
 // T_cn_cnm1 (points from cam0's frame into cam1's); T_cam_imu (points from the IMU's frame into the
 // camera's) when the calibration included the IMU. The body frame is the IMU's when cam0 has T_cam_imu,
 // cam0's otherwise.
