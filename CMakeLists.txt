@@ -137,6 +137,7 @@ add_library(stm_eval
   src/core/stereo/kalibr_dataset.cpp
   src/core/stereo/opencv_matchers.cpp
   src/core/stereo/stereo_datasets.cpp
+  src/core/synthetic/fisheye_view.cpp
   src/core/synthetic/sequence_files.cpp
   src/core/synthetic/stereo_renderer.cpp
   src/core/synthetic/synthetic_sequence.cpp

@@ -81,14 +81,31 @@ void SequenceBagWriter::writeMotionStreams(bool joint_tf) {
   }
 }
 
+void SequenceBagWriter::setFisheye(const FisheyeLens& lens) {
+  lens_ = lens;
+  fisheye_ = std::make_unique<FisheyeView>(sequence_.stereoCamera().left, lens);
+}
+
 void SequenceBagWriter::writeFrame(int k, const StereoFrame& frame) {
   const double t_s = sequence_.frameTime(k);
   const ros::Time t(t_s);
   const StereoCamera cam = sequence_.stereoCamera();
-  bag_.write("/stereo/left/image_raw", t, *toImageMsg(frame.left, "mono8", "camera_left_optical_frame", t));
-  bag_.write("/stereo/right/image_raw", t, *toImageMsg(frame.right, "mono8", "camera_right_optical_frame", t));
-  bag_.write("/stereo/left/camera_info", t, toCameraInfo(cam, false, "camera_left_optical_frame", t));
-  bag_.write("/stereo/right/camera_info", t, toCameraInfo(cam, true, "camera_right_optical_frame", t));
+  cv::Mat left = frame.left, right = frame.right;
+  sensor_msgs::CameraInfo left_info = toCameraInfo(cam, false, "camera_left_optical_frame", t);
+  sensor_msgs::CameraInfo right_info = toCameraInfo(cam, true, "camera_right_optical_frame", t);
+  if (fisheye_) {
+    fisheye_->apply(frame.left, left);
+    fisheye_->apply(frame.right, right);
+    for (sensor_msgs::CameraInfo* info : {&left_info, &right_info}) {
+      info->distortion_model = "equidistant";
+      info->D.assign(lens_.D.val, lens_.D.val + 4);
+      for (int i = 0; i < 9; ++i) info->K[i] = lens_.K.val[i];
+    }
+  }
+  bag_.write("/stereo/left/image_raw", t, *toImageMsg(left, "mono8", "camera_left_optical_frame", t));
+  bag_.write("/stereo/right/image_raw", t, *toImageMsg(right, "mono8", "camera_right_optical_frame", t));
+  bag_.write("/stereo/left/camera_info", t, left_info);
+  bag_.write("/stereo/right/camera_info", t, right_info);
   bag_.write("/ground_truth/depth", t, *toImageMsg(frame.depth, "32FC1", "camera_left_optical_frame", t));
   geometry_msgs::PoseStamped cam_pose;
   cam_pose.header.stamp = t;

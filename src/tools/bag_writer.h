@@ -7,6 +7,7 @@
 
 #include <rosbag/bag.h>
 
+#include "stereo_terrain_mapping/core/synthetic/fisheye_view.h"
 #include "stereo_terrain_mapping/core/synthetic/synthetic_sequence.h"
 #include "stereo_terrain_mapping/ros/calibration_yaml.h"
 
@@ -35,12 +36,18 @@ class SequenceBagWriter {
   void writeMotionStreams(bool joint_tf = true);
   // One camera frame: images, camera_info, ground truth depth and poses.
   void writeFrame(int k, const StereoFrame& frame);
+  // From now on both cameras through a fisheye lens (core/synthetic/fisheye_view.h): the raw images are
+  // the lens's, camera_info gives its K and k1..k4 as "equidistant" with the rendered camera as P. The
+  // ground truth depth stays the rendered (rectified) camera's.
+  void setFisheye(const FisheyeLens& lens);
   void close() { bag_.close(); }
 
  private:
   rosbag::Bag bag_;
   const SyntheticSequence& sequence_;
   std::vector<StaticTransform> statics_;
+  std::unique_ptr<FisheyeView> fisheye_;
+  FisheyeLens lens_;
 };
 
 }  // namespace stm

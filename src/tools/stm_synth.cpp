@@ -3,8 +3,11 @@
 //   stm_synth --out DIR [--scene flat|stairs|stepping_stones|rocks] [--seed N] [--frames N] [--rate HZ]
 //             [--width W --height H --focal F] [--baseline M] [--calibration config/calibration.yaml]
 //             [--bag FILE | --no-bag] [--no-frame-files] [--joint-states-only] [--ptu-compensation 0..1]
+//             [--real-camera] [--fisheye]
 // --joint-states-only: the bag carries the PTU's joint states but none of the head's tf (neither the pan and
 // tilt /tf nor the head's /tf_static): replay it with robot_description:=true.
+// --fisheye: the bag's images through a fisheye lens, with its equidistant camera_info (FisheyeView,
+// core/synthetic/fisheye_view.h); the frame files and the ground truth stay the rendered pinhole pair's.
 //
 // DIR receives the "stm" layout (see core/synthetic/sequence_files.h); the bag defaults to DIR/sequence.bag.
 #include <chrono>
@@ -30,14 +33,14 @@ void usage() {
   std::cerr << "usage: stm_synth --out DIR [--scene flat|stairs|stepping_stones|rocks] [--seed N] [--frames N]\n"
                "                 [--rate HZ] [--width W] [--height H] [--focal F] [--baseline M]\n"
                "                 [--calibration FILE] [--bag FILE | --no-bag] [--no-frame-files] [--joint-states-only]\n"
-               "                 [--ptu-compensation K] [--real-camera]\n";
+               "                 [--ptu-compensation K] [--real-camera] [--fisheye]\n";
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   std::string out_dir, bag_path, calibration_path;
-  bool write_bag = true, frame_files = true, joint_tf = true;
+  bool write_bag = true, frame_files = true, joint_tf = true, fisheye = false;
   double baseline = -1.0;
   stm::SequenceConfig config;
   try {
@@ -60,6 +63,7 @@ int main(int argc, char** argv) {
       else if (a == "--joint-states-only") joint_tf = false;
       else if (a == "--ptu-compensation") config.trot.ptu_compensation = args.real();
       else if (a == "--real-camera") config.renderer = stm::withRealCameraEffects(config.renderer);
+      else if (a == "--fisheye") fisheye = true;
       else if (a == "-h" || a == "--help") {
         usage();
         return 0;
@@ -118,6 +122,7 @@ int main(int argc, char** argv) {
       bag = std::make_unique<stm::SequenceBagWriter>(bag_path, seq,
                                                      joint_tf ? statics : std::vector<stm::StaticTransform>());
       bag->writeMotionStreams(joint_tf);
+      if (fisheye) bag->setFisheye(stm::fisheyeLensFor(cam.left));
     }
     std::vector<stm::StampedPose> poses;
     const int progress_every = std::max(1, config.num_frames / 10);

@@ -2,6 +2,7 @@
 // error at 1-2 m within ~max_median_relative_error), and zero copy to the sink nodelet in the same manager.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <vector>
 
@@ -43,7 +44,7 @@ TEST(StereoNodeletOnBag, DepthMatchesGroundTruthAndReachesNodeletsWithoutCopy) {
     ros::spinOnce(), ros::WallDuration(0.01).sleep();
   ASSERT_GE(matched(), min_frames) << "depth frames matched to ground truth";
 
-  std::vector<double> frame_medians;
+  std::vector<double> frame_medians, densities;
   for (const auto& e : estimate) {
     const auto t = truth.find(e.first);
     if (t == truth.end()) continue;
@@ -61,10 +62,16 @@ TEST(StereoNodeletOnBag, DepthMatchesGroundTruthAndReachesNodeletsWithoutCopy) {
       }
     ASSERT_GT(gt, 10000);
     ASSERT_GT(rel.size(), 0.8 * gt) << "depth density at 1-2 m";
+    densities.push_back(static_cast<double>(rel.size()) / gt);
     std::nth_element(rel.begin(), rel.begin() + rel.size() / 2, rel.end());
     frame_medians.push_back(rel[rel.size() / 2]);
   }
   std::sort(frame_medians.begin(), frame_medians.end());
+  std::sort(densities.begin(), densities.end());
+  std::printf("stereo on the bag: %zu frames; median relative depth error at 1-2 m %.4f (worst frame %.4f), "
+              "density there %.3f (median)\n",
+              frame_medians.size(), frame_medians[frame_medians.size() / 2], frame_medians.back(),
+              densities[densities.size() / 2]);
   EXPECT_LE(frame_medians[frame_medians.size() / 2], max_err) << "median over frames of the median relative error";
   EXPECT_LE(frame_medians.back(), 2 * max_err) << "worst frame";
   if (stm::kZeroCopyAudit) {
