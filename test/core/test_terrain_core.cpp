@@ -233,17 +233,22 @@ TEST(HeightFilters, SmallIsolatedRegionsAreRemovedAsSpecklesLargeOnesStay) {
   EXPECT_FLOAT_EQ(h.at<float>(0, 0), 0.0f);
 }
 
-TEST(HeightFilters, StepGapsAreSplitWhereTheRisersPointsClimbPastHalfTheStep) {
-  // Rows 0-9: ground (0) up to column 9, a gap 10-15 (the riser, its foot and lip left out), a 10 cm
-  // landing from 16. The riser's points: in column 11 low (the foot, 2 cm), in 12 and 13 up the face,
-  // in 14 high (the lip, 9 cm): the split falls between 12 (4 cm) and 13 (7 cm).
-  cv::Mat h(10, 30, CV_32FC1, cv::Scalar(0.0f));
-  h(cv::Rect(10, 0, 6, 10)).setTo(kNaN);
-  h(cv::Rect(16, 0, 14, 10)).setTo(0.10f);
-  cv::Mat riser(h.size(), CV_32FC2, cv::Scalar::all(0));
+// Rows 0-9: ground (0) up to column 9, a gap 10-15 (the riser, its foot and lip left out), a 10 cm
+// landing from 16. The riser's points, 3 a cell: in column 11 low (the foot, 2 cm), in 12 and 13 up the
+// face, in 14 high (the lip, 9 cm): the split falls between 12 (4 cm) and 13 (7 cm).
+void stepWithGap(cv::Mat* h, cv::Mat* riser) {
+  *h = cv::Mat(10, 30, CV_32FC1, cv::Scalar(0.0f));
+  (*h)(cv::Rect(10, 0, 6, 10)).setTo(kNaN);
+  (*h)(cv::Rect(16, 0, 14, 10)).setTo(0.10f);
+  *riser = cv::Mat(h->size(), CV_32FC2, cv::Scalar::all(0));
   const float heights[] = {0.02f, 0.04f, 0.07f, 0.09f};
   for (int y = 0; y < 10; ++y)
-    for (int k = 0; k < 4; ++k) riser.at<cv::Vec2f>(y, 11 + k) = cv::Vec2f(3 * heights[k], 3.0f);  // 3 points each
+    for (int k = 0; k < 4; ++k) riser->at<cv::Vec2f>(y, 11 + k) = cv::Vec2f(3 * heights[k], 3.0f);
+}
+
+TEST(HeightFilters, StepGapsAreSplitWhereTheRisersPointsClimbPastHalfTheStep) {
+  cv::Mat h, riser;
+  stepWithGap(&h, &riser);
   // Row 5 has no riser points: an ordinary hole, left to the hole filler. So does every column of the
   // gap (its runs along y are not between two known cells).
   for (int x = 10; x < 16; ++x) riser.at<cv::Vec2f>(5, x) = cv::Vec2f(0, 0);
@@ -275,16 +280,10 @@ TEST(HeightFilters, StepGapsAreSplitWhereTheRisersPointsClimbPastHalfTheStep) {
 }
 
 TEST(HeightFilters, WiderStepGapsOnlyAtTheFootOfARiserFacingTheSensorAlongTheRay) {
-  // The same step as above, its gap 6 cells wide (columns 10-15) and step_gap 5: too wide, unless the
-  // riser faces the sensor along the line of sight (StepGapFacing up to 8).
-  cv::Mat h(10, 30, CV_32FC1, cv::Scalar(0.0f));
-  h(cv::Rect(10, 0, 6, 10)).setTo(kNaN);
-  h(cv::Rect(16, 0, 14, 10)).setTo(0.10f);
-  cv::Mat riser(h.size(), CV_32FC2, cv::Scalar::all(0));
-  const float heights[] = {0.02f, 0.04f, 0.07f, 0.09f};
-  for (int y = 0; y < 10; ++y)
-    for (int k = 0; k < 4; ++k) riser.at<cv::Vec2f>(y, 11 + k) = cv::Vec2f(3 * heights[k], 3.0f);
-  cv::Mat scratch;
+  // The same step (stepWithGap), its gap 6 cells wide (columns 10-15) and step_gap 5: too wide, unless
+  // the riser faces the sensor along the line of sight (StepGapFacing up to 8).
+  cv::Mat h, riser, scratch;
+  stepWithGap(&h, &riser);
   auto filled = [&](const cv::Mat& heights_in, float sensor_x, float sensor_y, cv::Mat* out) {
     *out = heights_in.clone();
     const StepGapFacing facing{8, sensor_x, sensor_y};
