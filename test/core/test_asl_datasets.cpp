@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <random>
 #include <string>
 #include <vector>
@@ -230,6 +231,51 @@ TEST(KalibrDataset, AFisheyePairIsRectifiedWithTheEquidistantModel) {
   EXPECT_LT(worst_row, 0.01) << "rows of the rectified pair";
   EXPECT_LT(worst_disparity, 0.01) << "disparity against f b / z";
   EXPECT_GT(wrong, 5.0) << "the radial-tangential model on an equidistant lens";
+}
+
+TEST(AslDataset, ReadsAnEquidistantLensAsTumViDoes) {
+  // TUM-VI's folders are EuRoC's layout with fisheye lenses: sensor.yaml says distortion_model
+  // equidistant with k1..k4. V1_01's cameras written so (their coefficients taken as k1..k4) must come
+  // out as equidistant lenses, rectified as such; five coefficients are refused by name.
+  const std::string mav0 = g_data_dir + "/euroc_V1_01_micro/mav0";
+  TempDir dir;
+  auto writeCams = [&](const std::string& coefficients) {
+    for (const char* cam : {"cam0", "cam1"}) {
+      const std::string out = dir.path + "/" + cam;
+      ASSERT_EQ(system(("mkdir -p '" + out + "'").c_str()), 0);
+      std::ifstream in(mav0 + "/" + cam + "/sensor.yaml");
+      std::string yaml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      yaml.replace(yaml.find("radial-tangential"), 17, "equidistant");
+      const size_t c = yaml.find("distortion_coefficients:");
+      yaml.replace(c, yaml.find('\n', c) - c, "distortion_coefficients: " + coefficients);
+      std::ofstream(out + "/sensor.yaml") << yaml;
+      unlink((out + "/data").c_str());
+      unlink((out + "/data.csv").c_str());
+      ASSERT_EQ(symlink((mav0 + "/" + cam + "/data").c_str(), (out + "/data").c_str()), 0);
+      ASSERT_EQ(symlink((mav0 + "/" + cam + "/data.csv").c_str(), (out + "/data.csv").c_str()), 0);
+    }
+  };
+  writeCams("[0.0035, 0.0007, -0.002, 0.0002]");
+  const AslStereoSequence seq = loadAslStereo(dir.path);
+  EXPECT_EQ(seq.stamps_ns.size(), 95u);
+  EXPECT_EQ(seq.left.model, LensModel::kEquidistant);
+  EXPECT_EQ(seq.right.model, LensModel::kEquidistant);
+  ASSERT_EQ(seq.left.distortion.size(), 4u);
+  EXPECT_DOUBLE_EQ(seq.left.distortion[0], 0.0035);
+  const RectifiedPair pair = rectifyAslPair(seq.left, seq.right);
+  EXPECT_EQ(pair.left.model, LensModel::kEquidistant);
+  EXPECT_EQ(pair.left.model_name, "equidistant");
+  EXPECT_NEAR(pair.baseline_m, 0.1101, 0.0005);
+  AslCamera mixed = seq.right;
+  mixed.model = LensModel::kRadialTangential;
+  EXPECT_THROW(rectifyAslPair(seq.left, mixed), std::invalid_argument);
+  writeCams("[0.0035, 0.0007, -0.002, 0.0002, 0.0]");
+  try {
+    loadAslStereo(dir.path);
+    ADD_FAILURE() << "five equidistant coefficients read";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("cam0/sensor.yaml: 'distortion_coefficients'"), std::string::npos) << e.what();
+  }
 }
 
 // EuRoC's ground truth (state_groundtruth_estimate0/data.csv, which shared/data's stretch leaves out), written
