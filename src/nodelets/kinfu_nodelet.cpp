@@ -479,7 +479,8 @@ void KinfuNodelet::processFrame(const ImageConstPtr& depth_msg, const CameraInfo
 
   PinholeCamera camera;
   std::string why;
-  if (!pinholeFromInfo(*info, &camera, &why)) {
+  sensor_msgs::CameraInfo image_info;  // binning and ROI folded in: the depth image's own calibration
+  if (!imageCameraInfo(*info, &image_info, &why) || !pinholeFromInfo(image_info, &camera, &why)) {
     NODELET_ERROR_THROTTLE(5.0, "kinfu: %s; dropping the frame", why.c_str());
     ++bad_info_;
     return;

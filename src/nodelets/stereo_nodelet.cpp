@@ -292,9 +292,20 @@ void StereoNodelet::pairCb(const ImageConstPtr& l_img, const CameraInfoConstPtr&
   worker_.put(Pair{l_img, r_img, l_info, r_info});
 }
 
-void StereoNodelet::processPair(const ImageConstPtr& l_img, const CameraInfoConstPtr& l_info,
-                                const ImageConstPtr& r_img, const CameraInfoConstPtr& r_info) {
+void StereoNodelet::processPair(const ImageConstPtr& l_img, const CameraInfoConstPtr& l_info_msg,
+                                const ImageConstPtr& r_img, const CameraInfoConstPtr& r_info_msg) {
   const ros::WallTime t0 = ros::WallTime::now();
+  // The calibration of the images as published: a binned or ROI camera's camera_info describes the full
+  // sensor (imageCameraInfo folds binning and ROI in, as image_geometry does).
+  CameraInfo l_image_info, r_image_info;
+  const CameraInfo* const l_info = &l_image_info;
+  const CameraInfo* const r_info = &r_image_info;
+  std::string why;
+  if (!imageCameraInfo(*l_info_msg, &l_image_info, &why) || !imageCameraInfo(*r_info_msg, &r_image_info, &why)) {
+    NODELET_ERROR_THROTTLE(5.0, "stereo: %s; dropping the pair", why.c_str());
+    dropFrame(bad_info_);
+    return;
+  }
   if (l_img->width != r_img->width || l_img->height != r_img->height) {
     NODELET_ERROR_THROTTLE(5.0, "stereo: left image is %ux%u but right is %ux%u; dropping the pair", l_img->width,
                            l_img->height, r_img->width, r_img->height);
@@ -314,7 +325,6 @@ void StereoNodelet::processPair(const ImageConstPtr& l_img, const CameraInfoCons
     return;
   }
   StereoCamera camera;
-  std::string why;
   if (!stereoCameraFromInfo(*l_info, *r_info, &camera, &why)) {
     NODELET_ERROR_THROTTLE(5.0, "stereo: %s; dropping the pair", why.c_str());
     dropFrame(bad_info_);

@@ -1,7 +1,10 @@
 #include "stereo_terrain_mapping/ros/conversions.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <string>
 
 #include <boost/make_shared.hpp>
 
@@ -98,6 +101,41 @@ sensor_msgs::CameraInfo toCameraInfo(const StereoCamera& c, bool right, const st
   m.P = {c.left.fx, 0.0, c.left.cx, right ? -c.left.fx * c.baseline_m : 0.0, 0.0, c.left.fy, c.left.cy, 0.0,
          0.0, 0.0, 1.0, 0.0};
   return m;
+}
+
+bool imageCameraInfo(const sensor_msgs::CameraInfo& in, sensor_msgs::CameraInfo* out, std::string* why) {
+  *out = in;
+  const uint32_t bx = std::max<uint32_t>(1, in.binning_x), by = std::max<uint32_t>(1, in.binning_y);
+  const sensor_msgs::RegionOfInterest& roi = in.roi;
+  // An all-zero ROI (or one of zero size) is the full image, as image_geometry reads it.
+  const bool has_roi = roi.width > 0 && roi.height > 0 &&
+                       !(roi.x_offset == 0 && roi.y_offset == 0 && roi.width == in.width && roi.height == in.height);
+  if (bx == 1 && by == 1 && !has_roi) return true;
+  if (has_roi && (uint64_t{roi.x_offset} + roi.width > in.width || uint64_t{roi.y_offset} + roi.height > in.height)) {
+    *why = "camera_info's roi (" + std::to_string(roi.width) + "x" + std::to_string(roi.height) + " at " +
+           std::to_string(roi.x_offset) + ", " + std::to_string(roi.y_offset) + ") lies outside its " +
+           std::to_string(in.width) + "x" + std::to_string(in.height);
+    return false;
+  }
+  const double x0 = has_roi ? roi.x_offset : 0.0, y0 = has_roi ? roi.y_offset : 0.0;
+  out->width = (has_roi ? roi.width : in.width) / bx;
+  out->height = (has_roi ? roi.height : in.height) / by;
+  if (out->width == 0 || out->height == 0) {
+    *why = "camera_info's binning (" + std::to_string(bx) + "x" + std::to_string(by) + ") leaves no pixel";
+    return false;
+  }
+  // Each matrix's first row less x0 times its last, over bx; the second less y0 times the last, over by.
+  for (int c = 0; c < 3; ++c) {
+    out->K[c] = (in.K[c] - x0 * in.K[6 + c]) / bx;
+    out->K[3 + c] = (in.K[3 + c] - y0 * in.K[6 + c]) / by;
+  }
+  for (int c = 0; c < 4; ++c) {
+    out->P[c] = (in.P[c] - x0 * in.P[8 + c]) / bx;
+    out->P[4 + c] = (in.P[4 + c] - y0 * in.P[8 + c]) / by;
+  }
+  out->binning_x = out->binning_y = 0;
+  out->roi = sensor_msgs::RegionOfInterest();
+  return true;
 }
 
 bool pinholeFromInfo(const sensor_msgs::CameraInfo& info, PinholeCamera* out, std::string* why) {

@@ -95,5 +95,75 @@ TEST(StereoConversions, AFisheyeCameraInfoIsRectifiedAsImageGeometryDoes) {
   EXPECT_NE(why.find("'fov'"), std::string::npos) << why;
 }
 
+TEST(StereoConversions, BinningAndRoiAreFoldedIntoTheImagesCalibration) {
+  // A 1280x960 sensor calibrated at full resolution (plumb_bob, a rectifying R, P with a baseline), its
+  // images published 2x2-binned: the image's K and P are image_geometry's.
+  sensor_msgs::CameraInfo full = info(900.0, 650.0, 470.0, -900.0 * 0.12);
+  full.width = 1280;
+  full.height = 960;
+  full.D = {-0.2, 0.05, 0.001, -0.0005, 0.0};
+  const double a = 1.0 * M_PI / 180.0;
+  full.R = {std::cos(a), 0, std::sin(a), 0, 1, 0, -std::sin(a), 0, std::cos(a)};
+  full.P[2] = 640.0;
+  sensor_msgs::CameraInfo binned = full, out;
+  binned.binning_x = binned.binning_y = 2;
+  std::string why;
+  ASSERT_TRUE(imageCameraInfo(binned, &out, &why)) << why;
+  image_geometry::PinholeCameraModel model;
+  ASSERT_TRUE(model.fromCameraInfo(binned));
+  EXPECT_EQ(cv::Size(static_cast<int>(out.width), static_cast<int>(out.height)), model.reducedResolution());
+  for (int i = 0; i < 9; ++i) EXPECT_NEAR(out.K[i], model.intrinsicMatrix().val[i], 1e-12) << "K[" << i << "]";
+  for (int i = 0; i < 12; ++i) EXPECT_NEAR(out.P[i], model.projectionMatrix().val[i], 1e-12) << "P[" << i << "]";
+  EXPECT_EQ(out.binning_x, 0u);
+  StereoCamera cam;
+  sensor_msgs::CameraInfo left = binned, left_out;
+  left.P[3] = 0.0;
+  ASSERT_TRUE(imageCameraInfo(left, &left_out, &why));
+  ASSERT_TRUE(stereoCameraFromInfo(left_out, out, &cam, &why)) << why;
+  EXPECT_NEAR(cam.baseline_m, 0.12, 1e-12) << "the baseline does not change with binning";
+  EXPECT_NEAR(cam.left.fx, 450.0, 1e-12);
+
+  // A 640x480 ROI at (320, 200) of the full image: the rectified crop is the full rectified image's crop
+  // at the same place (where its pixels come from inside the crop).
+  cv::Mat raw(960, 1280, CV_8UC1);
+  for (int y = 0; y < raw.rows; ++y)
+    for (int x = 0; x < raw.cols; ++x)
+      raw.at<uint8_t>(y, x) = cv::saturate_cast<uint8_t>(128 + 60 * std::sin(x / 7.0) + 50 * std::cos(y / 11.0));
+  sensor_msgs::CameraInfo roi = full;
+  roi.roi.x_offset = 320;
+  roi.roi.y_offset = 200;
+  roi.roi.width = 640;
+  roi.roi.height = 480;
+  ASSERT_TRUE(imageCameraInfo(roi, &out, &why)) << why;
+  ASSERT_EQ(out.width, 640u);
+  StereoRectifier whole, crop;
+  const CameraCalibration c_full = calibrationFromInfo(full), c_crop = calibrationFromInfo(out);
+  ASSERT_TRUE(whole.setCalibration(c_full, c_full, &why)) << why;
+  ASSERT_TRUE(crop.setCalibration(c_crop, c_crop, &why)) << why;
+  cv::Mat rect_full, rect_crop, unused;
+  whole.rectify(raw, raw, rect_full, unused);
+  const cv::Rect r(320, 200, 640, 480);
+  crop.rectify(raw(r).clone(), raw(r).clone(), rect_crop, unused);
+  cv::Mat diff;
+  cv::absdiff(rect_full(r)(cv::Rect(40, 40, 560, 400)), rect_crop(cv::Rect(40, 40, 560, 400)), diff);
+  double worst = 0.0;
+  cv::minMaxLoc(diff, nullptr, &worst);
+  EXPECT_LE(worst, 1.0) << "grey levels, the interior of the crop";
+
+  // Refused: a ROI past the image, a binning that leaves no pixel.
+  sensor_msgs::CameraInfo bad = roi;
+  bad.roi.x_offset = 700;
+  EXPECT_FALSE(imageCameraInfo(bad, &out, &why));
+  EXPECT_NE(why.find("lies outside its 1280x960"), std::string::npos) << why;
+  bad = full;
+  bad.binning_x = 4096;
+  EXPECT_FALSE(imageCameraInfo(bad, &out, &why));
+  EXPECT_NE(why.find("leaves no pixel"), std::string::npos) << why;
+  // None of either: copied.
+  ASSERT_TRUE(imageCameraInfo(full, &out, &why));
+  EXPECT_EQ(out.width, full.width);
+  EXPECT_EQ(out.K, full.K);
+}
+
 }  // namespace
 }  // namespace stm

@@ -34,6 +34,15 @@ sensor_msgs::ImagePtr toImageMsg(const cv::Mat& image, const std::string& encodi
 sensor_msgs::CameraInfo toCameraInfo(const StereoCamera& camera, bool right, const std::string& frame_id,
                                      const ros::Time& stamp);
 
+// The camera_info of the image as published: binning (binning_x, binning_y > 1) and a region of interest
+// folded into width, height, K and P, as image_geometry's PinholeCameraModel does (K and P divided by the
+// binning, their principal point moved by the ROI's offset), binning and roi then cleared; D and R are
+// unchanged (the lens model works in normalised coordinates). P is moved by the raw ROI's offset, so that
+// the rectified image keeps the published image's size: the full rectified image's crop at the ROI's place
+// (image_geometry crops a rectified ROI of its own size instead). A camera_info without either is copied.
+// False (with why) when the ROI lies outside width x height or the binning leaves no pixel.
+bool imageCameraInfo(const sensor_msgs::CameraInfo& in, sensor_msgs::CameraInfo* out, std::string* why);
+
 // Intrinsics and baseline from a rectified pair's camera_info; false (with why) when K or P is unusable.
 bool stereoCameraFromInfo(const sensor_msgs::CameraInfo& left, const sensor_msgs::CameraInfo& right,
                           StereoCamera* out, std::string* why);
