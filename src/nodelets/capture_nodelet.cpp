@@ -30,6 +30,7 @@
 #include "stereo_terrain_mapping/core/capture/aravis_camera.h"
 #include "stereo_terrain_mapping/core/capture/clock_mapper.h"
 #include "stereo_terrain_mapping/core/capture/frame_pairer.h"
+#include "stereo_terrain_mapping/ros/conversions.h"
 #include "stereo_terrain_mapping/ros/stage_diagnostics.h"
 #include "stereo_terrain_mapping/ros/zero_copy_audit.h"
 
@@ -396,12 +397,10 @@ void CaptureNodelet::loop() {
       const ros::Time t = pair->first->header.stamp;
       pair->second->header.stamp = t;
       for (auto [side, image] : {std::make_pair(&left_, pair->first), std::make_pair(&right_, pair->second)}) {
-        auto info = boost::make_shared<sensor_msgs::CameraInfo>(side->info->getCameraInfo());
+        // A region smaller than the calibration is its top-left crop (the camera's region starts at 0, 0).
+        auto info = boost::make_shared<sensor_msgs::CameraInfo>(
+            cameraInfoForRegion(side->info->getCameraInfo(), image->width, image->height));
         info->header = image->header;
-        if (info->width == 0) {
-          info->width = image->width;
-          info->height = image->height;
-        }
         noteZeroCopyPublished(image.get(), image->header.stamp);
         side->pub.publish(image, info);
       }

@@ -138,6 +138,20 @@ bool imageCameraInfo(const sensor_msgs::CameraInfo& in, sensor_msgs::CameraInfo*
   return true;
 }
 
+sensor_msgs::CameraInfo cameraInfoForRegion(const sensor_msgs::CameraInfo& calibrated, uint32_t width, uint32_t height) {
+  sensor_msgs::CameraInfo info = calibrated;
+  if (info.width == 0) {  // not calibrated: the image's own size
+    info.width = width;
+    info.height = height;
+  } else if ((width != info.width || height != info.height) && width <= info.width && height <= info.height &&
+             info.binning_x <= 1 && info.binning_y <= 1 && info.roi.width == 0) {
+    info.roi.x_offset = info.roi.y_offset = 0;
+    info.roi.width = width;
+    info.roi.height = height;
+  }
+  return info;
+}
+
 bool pinholeFromInfo(const sensor_msgs::CameraInfo& info, PinholeCamera* out, std::string* why) {
   // Rectified geometry lives in P; fall back to K only where P is unset.
   const bool p_set = info.P[0] > 0.0 && info.P[5] > 0.0;

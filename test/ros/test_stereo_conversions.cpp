@@ -165,5 +165,30 @@ TEST(StereoConversions, BinningAndRoiAreFoldedIntoTheImagesCalibration) {
   EXPECT_EQ(out.K, full.K);
 }
 
+TEST(StereoConversions, ACameraRegionSmallerThanTheCalibrationIsItsTopLeftCrop) {
+  // The capture asks its cameras for a region from (0, 0): a 640x480 region of a camera calibrated at
+  // 1280x960 is published with that crop as the ROI, which the stereo nodelet folds in (the same K, the
+  // published size); the calibrated size is left as it is, a larger image too, an uncalibrated camera
+  // gets the image's size.
+  sensor_msgs::CameraInfo full = info(900.0, 650.0, 470.0, 0.0);
+  full.width = 1280;
+  full.height = 960;
+  sensor_msgs::CameraInfo region = cameraInfoForRegion(full, 640, 480), out;
+  EXPECT_EQ(region.roi.x_offset, 0u);
+  EXPECT_EQ(region.roi.width, 640u);
+  EXPECT_EQ(region.roi.height, 480u);
+  std::string why;
+  ASSERT_TRUE(imageCameraInfo(region, &out, &why)) << why;
+  EXPECT_EQ(out.width, 640u);
+  EXPECT_EQ(out.height, 480u);
+  EXPECT_EQ(out.K, full.K);
+  EXPECT_EQ(cameraInfoForRegion(full, 1280, 960).roi.width, 0u) << "the calibrated size";
+  EXPECT_EQ(cameraInfoForRegion(full, 2000, 960).roi.width, 0u) << "larger: left to the stereo nodelet to refuse";
+  sensor_msgs::CameraInfo none;
+  const sensor_msgs::CameraInfo uncalibrated = cameraInfoForRegion(none, 640, 480);
+  EXPECT_EQ(uncalibrated.width, 640u);
+  EXPECT_EQ(uncalibrated.roi.width, 0u);
+}
+
 }  // namespace
 }  // namespace stm

@@ -1,6 +1,7 @@
 // Conversions between core types and ROS messages; nodelets and tools share them.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include <Eigen/Geometry>
@@ -42,6 +43,13 @@ sensor_msgs::CameraInfo toCameraInfo(const StereoCamera& camera, bool right, con
 // (image_geometry crops a rectified ROI of its own size instead). A camera_info without either is copied.
 // False (with why) when the ROI lies outside width x height or the binning leaves no pixel.
 bool imageCameraInfo(const sensor_msgs::CameraInfo& in, sensor_msgs::CameraInfo* out, std::string* why);
+
+// The camera_info to publish with an image of width x height from a camera calibrated as `calibrated`:
+// the calibration itself where the sizes agree; its top-left crop (roi at 0, 0, the image's size) where the
+// image is smaller, as a camera region set from (0, 0) gives (core/capture/aravis_camera.h), which
+// imageCameraInfo folds in downstream; the image's size where the camera is not calibrated (width 0). An
+// image larger than the calibration gets the calibration unchanged (the stereo nodelet refuses the pair).
+sensor_msgs::CameraInfo cameraInfoForRegion(const sensor_msgs::CameraInfo& calibrated, uint32_t width, uint32_t height);
 
 // Intrinsics and baseline from a rectified pair's camera_info; false (with why) when K or P is unusable.
 bool stereoCameraFromInfo(const sensor_msgs::CameraInfo& left, const sensor_msgs::CameraInfo& right,
