@@ -21,9 +21,8 @@ namespace {
 
 // Why a camera's lens model or coefficients cannot be used, or empty.
 std::string lensProblem(const CameraCalibration& c, const char* which) {
-  const std::string name = c.model_name.empty() ? std::string("its") : "'" + c.model_name + "'";
   if (c.model == LensModel::kUnsupported)
-    return std::string(which) + " distortion_model " + name +
+    return std::string(which) + " distortion_model " + (c.model_name.empty() ? "its" : "'" + c.model_name + "'") +
            " is not one of plumb_bob, rational_polynomial and equidistant";
   const size_t n = c.D.empty() ? 0 : c.D.total();
   if (n > 0 && (c.D.depth() != CV_64F || !cv::checkRange(c.D)))
@@ -67,11 +66,13 @@ bool StereoRectifier::setCalibration(const CameraCalibration& left, const Camera
   };
   if (left.size.area() == 0 || !(left.K(0, 0) > 0.0) || !(right.K(0, 0) > 0.0) || !(left.P(0, 0) > 0.0))
     return refuse("zero focal length or empty size");
+  // The calibration accepted last was checked then (a NaN coefficient never compares equal): each frame
+  // with an unchanged camera_info costs the comparison only.
+  if (has_calibration_ && left == left_ && right == right_) return true;
   for (const auto& [c, which] : {std::pair<const CameraCalibration&, const char*>(left, "left"), {right, "right"}}) {
     const std::string problem = lensProblem(c, which);
     if (!problem.empty()) return refuse(problem);
   }
-  if (has_calibration_ && left == left_ && right == right_) return true;
   left_ = left;
   right_ = right;
   has_calibration_ = true;
