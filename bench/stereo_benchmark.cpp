@@ -6,7 +6,8 @@
 //   stm_stereo_benchmark [--data ../shared/data] [--runs 30] [--threads N] [--simd avx2|sse4|...]
 //                        [--sgm-paths 3|4|8] [--sgm-cost sad|census] [--sgm-p1 COST] [--sgm-p1-vertical COST]
 //                        [--sgm-p2 COST] [--sgm-p2-edge GREY] [--census WxH] [--sgm-subpixel parabola|equiangular]
-//                        [--sgm-left-border 0|1] [--sgm-left-right 0|1] [--sgm-uniqueness PERCENT]
+//                        [--sgm-left-border 0|1] [--sgm-border-uniqueness PERCENT] [--sgm-left-right 0|1]
+//                        [--sgm-uniqueness PERCENT]
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -109,6 +110,7 @@ int main(int argc, char** argv) {
         sgm_defaults.sgm_cost = census ? stm::SgmCost::kCensus : stm::SgmCost::kEdgeSad;
       }
       else if (a == "--sgm-left-border") sgm_defaults.sgm_left_border = cl.integer(0, 1) != 0;
+      else if (a == "--sgm-border-uniqueness") sgm_defaults.sgm_border_uniqueness = static_cast<int>(cl.integer(0, 100));
       else if (a == "--sgm-left-right") sgm_defaults.left_right_check = cl.integer(0, 1) != 0;
       else if (a == "--sgm-uniqueness") sgm_defaults.uniqueness_ratio = static_cast<int>(cl.integer(0, 100));
       else if (a == "--census") {
@@ -162,6 +164,7 @@ int main(int argc, char** argv) {
     c.census_height = sgm_defaults.census_height;
     c.subpixel = sgm_defaults.subpixel;
     c.sgm_left_border = sgm_defaults.sgm_left_border;
+    c.sgm_border_uniqueness = sgm_defaults.sgm_border_uniqueness;
     c.left_right_check = sgm_defaults.left_right_check;
     c.uniqueness_ratio = sgm_defaults.uniqueness_ratio;
     return c;
@@ -183,9 +186,10 @@ int main(int argc, char** argv) {
                                  ? "census " + std::to_string(c.census_width) + "x" + std::to_string(c.census_height)
                                  : "edge SAD " + std::to_string(c.sgm_window_size) + "x" + std::to_string(c.sgm_window_size);
     std::printf("semi-global mode (SGMn: n paths): %s, P1 %d (%d between rows), P2 %d, P2 halved at a %.0f grey-level "
-                "step, left border %s, left-right check %s, uniqueness %d %%\n\n",
+                "step, left border %s (uniqueness %d %%), left-right check %s, uniqueness %d %%\n\n",
                 cost.c_str(), c.sgm_p1, c.sgmP1Vertical(), c.sgm_p2, c.sgm_p2_edge,
-                c.sgm_left_border ? "matched" : "empty", c.left_right_check ? "on" : "off", c.uniqueness_ratio);
+                c.sgm_left_border ? "matched" : "empty", std::max(c.uniqueness_ratio, c.sgm_border_uniqueness),
+                c.left_right_check ? "on" : "off", c.uniqueness_ratio);
   }
 
   struct Split {

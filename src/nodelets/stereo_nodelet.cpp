@@ -237,6 +237,7 @@ void StereoNodelet::reconfigureCb(stereo_terrain_mapping::StereoConfig& c, uint3
   core.sgm_p2 = c.sgm_p2;
   core.sgm_p2_edge = c.sgm_p2_edge;
   core.sgm_left_border = c.sgm_left_border;
+  core.sgm_border_uniqueness = c.sgm_border_uniqueness;
   core.repair();
   // Repair rather than fail: report the values actually used back to the client.
   c.window_size = core.window_size;

@@ -3,7 +3,8 @@
 //
 //   stm_disparity --left L.png --right R.png --out D.pfm [--min-disparity N] [--num-disparities N]
 //                 [--window N] [--matcher sad|sgm|bm|sgbm] [--sgm-paths 3|4|8] [--sgm-cost sad|census]
-//                 [--sgm-p1-vertical COST] [--uniqueness PERCENT] [--no-temporal]
+//                 [--sgm-p1-vertical COST] [--sgm-border-uniqueness PERCENT] [--uniqueness PERCENT]
+//                 [--no-temporal]
 // sad is the paper's matcher (the default), sgm our semi-global mode; bm and sgbm are OpenCV's.
 #include <cstdio>
 #include <iostream>
@@ -36,6 +37,7 @@ int main(int argc, char** argv) {
         config.sgm_cost =
             args.word({"sad", "census"}) == "census" ? stm::SgmCost::kCensus : stm::SgmCost::kEdgeSad;
       else if (a == "--sgm-p1-vertical") config.sgm_p1_vertical = args.integer();
+      else if (a == "--sgm-border-uniqueness") config.sgm_border_uniqueness = args.integer();
       else if (a == "--uniqueness") config.uniqueness_ratio = args.integer();
       else if (a == "--no-temporal") config.temporal_fill = false;
       else args.unknown();
@@ -45,7 +47,8 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::cerr << "stm_disparity: " << e.what() << "\nusage: stm_disparity --left L.png --right R.png --out D.pfm "
                  "[--min-disparity N] [--num-disparities N] [--window N] [--matcher sad|sgm|bm|sgbm] [--sgm-paths 3|4|8] "
-                 "[--sgm-cost sad|census] [--sgm-p1-vertical COST] [--uniqueness PERCENT] [--no-temporal]\n";
+                 "[--sgm-cost sad|census] [--sgm-p1-vertical COST] [--sgm-border-uniqueness PERCENT] [--uniqueness PERCENT] "
+                 "[--no-temporal]\n";
     return 2;
   }
   const stm::StereoConfig asked = config;

@@ -38,10 +38,10 @@ cv::Mat run(const StereoConfig& c, const cv::Mat& left, const cv::Mat& right) {
 
 // Middlebury 2001/2003 and the KITTI pairs: with every path count bad-1.0 below our SAD's on every scene;
 // with 3 and 4 paths below SGBM's (3-way, same range and speckle filter) on each of the seven, with 8
-// within 0.04 of it (KITTI 000146: 0.328 against 0.320). Over the seven, 3 and 4 paths are at 0.197 and
-// 0.197, 8 paths 0.204, SGBM 0.256. Most of the margin is the left border SGBM leaves empty
-// (sgm_left_border); without it the means were 0.248, 0.250 and 0.257, with 3 paths above SGBM on KITTI
-// 000045 and 000062.
+// within 0.04 of it (KITTI 000146: 0.328 against 0.320). Over the seven, 3 and 4 paths are at 0.199 and
+// 0.200, 8 paths 0.210, SGBM 0.256 (0.197, 0.197 and 0.204 before the border's uniqueness test,
+// sgm_border_uniqueness). Most of the margin is the left border SGBM leaves empty (sgm_left_border);
+// without it the means were 0.248, 0.250 and 0.257, with 3 paths above SGBM on KITTI 000045 and 000062.
 TEST(SemiGlobalAccuracy, BeatsSadAndSgbmOnEachRealPair) {
   std::vector<StereoSample> scenes;
   ASSERT_NO_THROW(scenes = loadMiddlebury(g_data_dir)) << "data dir " << g_data_dir;
@@ -274,6 +274,56 @@ TEST(SemiGlobalLeftBorder, MatchedWhereTheRightImageSeesIt) {
       EXPECT_EQ(cv::countNonZero(off.colRange(0, base) == off.colRange(0, base)), 0) << what;  // NaN != NaN
     }
   EXPECT_GT(hidden_total, 3 * 25000);
+}
+
+// The border's own uniqueness test (sgm_border_uniqueness): a border pixel that passes the left-right check
+// with a match far off is ambiguous among the candidates it has, which the test removes, while the border's
+// right matches are mostly unique. Right of the border the matcher's output does not change (the hole
+// filler and the speckle filter after it reach across). Over the Middlebury and KITTI pairs, at 40 against
+// 0 (2026-12-25), the border's pixels off by more than 1 px: 3 paths 8696 -> 5988, 4 paths 7858 -> 4836,
+// 8 paths 7881 -> 3772; those within 1 px: 44644 -> 43046, 46576 -> 44314, 45627 -> 41853.
+TEST(SemiGlobalLeftBorder, ItsUniquenessTestRemovesWrongMatches) {
+  std::vector<StereoSample> scenes;
+  ASSERT_NO_THROW(scenes = loadMiddlebury(g_data_dir)) << "data dir " << g_data_dir;
+  for (const StereoSample& k : loadKitti(g_data_dir)) scenes.push_back(k);
+  ASSERT_EQ(scenes.size(), 7u);
+  for (const int paths : {3, 4, 8}) {
+    long good[2] = {0, 0}, wrong[2] = {0, 0};
+    for (const StereoSample& s : scenes) {
+      StereoConfig c = semiGlobal(s.min_disparity, s.num_disparities);
+      c.sgm_paths = paths;
+      ASSERT_EQ(c.sgm_border_uniqueness, 40);  // the default
+      const int base = c.min_disparity + c.num_disparities - 1;
+      cv::Mat d[2], raw[2];
+      for (int k = 0; k < 2; ++k) {
+        c.sgm_border_uniqueness = k == 0 ? 40 : 0;
+        d[k] = run(c, s.left, s.right);
+        // The matcher's own output: the hole filler and the speckle filter reach across the border.
+        StereoConfig bare = c;
+        bare.median_fill = false;
+        bare.speckle_window_size = 0;
+        raw[k] = run(bare, s.left, s.right);
+      }
+      long changed = 0;  // right of the border: not equal, and not both NaN
+      for (int y = 0; y < raw[0].rows; ++y)
+        for (int x = base; x < raw[0].cols; ++x) {
+          const float a = raw[0].at<float>(y, x), b = raw[1].at<float>(y, x);
+          changed += a != b && !(std::isnan(a) && std::isnan(b));
+        }
+      EXPECT_EQ(changed, 0) << s.name << ", " << paths << " paths";
+      for (int k = 0; k < 2; ++k)
+        for (int y = 0; y < s.truth.rows; ++y)
+          for (int x = 0; x < base; ++x) {
+            const float t = s.truth.at<float>(y, x), v = d[k].at<float>(y, x);
+            if (!(t > 0.0f) || !std::isfinite(t) || !std::isfinite(v)) continue;
+            (std::abs(v - t) <= 1.0f ? good[k] : wrong[k])++;
+          }
+    }
+    std::printf("%d paths, the left border over the 7 pairs: %ld right and %ld wrong at 40 %%, %ld and %ld without\n",
+                paths, good[0], wrong[0], good[1], wrong[1]);
+    EXPECT_LT(wrong[0], 0.8 * wrong[1]) << paths << " paths";
+    EXPECT_GT(good[0], 0.9 * good[1]) << paths << " paths";
+  }
 }
 
 // The optional checks reject pixels, mostly wrong ones, as in the SAD mode.

@@ -227,7 +227,7 @@ HWY_INLINE void SelectPixel(D d, const uint16_t* s, int x, const SelectParams& p
   auto vmin = top;
   for (int j = 0; j < nd; j += n) vmin = hn::Min(vmin, costs(j));
   uint16_t best_cost = 0;
-  const int best = FindWinner(d, vmin, costs, nd, first_valid, p.uniqueness_ratio, &best_cost);
+  const int best = FindWinner(d, vmin, costs, nd, first_valid, p.uniquenessAt(x), &best_cost);
   const bool ok = best >= 0;
   out.best_index[x] = ok ? best : -1;
   out.minus[x] = ok ? s[best - 1] : 0;
@@ -306,7 +306,7 @@ HWY_INLINE void SumSelect(D8 d, DS ds, const uint8_t* const* src, int ns, const 
   uint16_t best_cost = 0;
   int best = stereo::HWY_NAMESPACE::LowestAtMinimum<2 * V8>(ds, sum, vmin, &best_cost);
   best = stereo::HWY_NAMESPACE::AcceptWinnerInRegisters<2 * V8>(ds, sum, best, best_cost, p.num_disp, first_valid,
-                                                                 p.uniqueness_ratio);
+                                                                 p.uniquenessAt(x));
   const bool ok = best >= 0;
   out.best_index[x] = ok ? best : -1;
   out.minus[x] = ok ? total[best - 1] : 0;

@@ -42,8 +42,11 @@ struct Penalties {
 struct SelectParams {
   int width, num_disp, base;
   int uniqueness_ratio;  // percent, 0 = off
+  int border_uniqueness_ratio;  // percent, for the pixels x < base (the left border)
   int emit_from;         // pixels left of it get no winner (base, or 0 to match the left border too)
   int right_until;       // with Winners::right_cost: left pixels below it update the right-reference winners
+  // The uniqueness ratio at column x.
+  int uniquenessAt(int x) const { return x < base ? border_uniqueness_ratio : uniqueness_ratio; }
 };
 
 // Each pixel's winner over its summed costs: the reversed index d' (-1 where none: a minimum on the edge of

@@ -170,7 +170,13 @@ void SgmMatcher::pass(Band& band, const cv::Mat& left, const Pass& spec, int sta
     band.right_cost.resize(sgm::kRightBuffers * right_stride);
     band.right_index.resize(band.right_cost.size());
   }
-  const sgm::SelectParams select{w, nd, base, config_.uniqueness_ratio, border ? 0 : base, right_until};
+  const sgm::SelectParams select{w,
+                                 nd,
+                                 base,
+                                 config_.uniqueness_ratio,
+                                 std::max(config_.uniqueness_ratio, config_.sgm_border_uniqueness),
+                                 border ? 0 : base,
+                                 right_until};
   const sgm::Winners winners{band.best_index.data(),
                              band.minus.data(),
                              band.centre.data(),

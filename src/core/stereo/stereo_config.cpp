@@ -11,6 +11,7 @@ void StereoConfig::repair() {
   min_disparity = std::max(0, min_disparity);
   prefilter_cap = std::clamp(prefilter_cap, 1, 63);
   uniqueness_ratio = std::clamp(uniqueness_ratio, 0, 100);
+  sgm_border_uniqueness = std::clamp(sgm_border_uniqueness, 0, 100);
   left_right_max_diff = std::max(0, left_right_max_diff);
   speckle_window_size = std::max(0, speckle_window_size);
   speckle_range = std::max(0.0, speckle_range);

@@ -66,6 +66,15 @@ struct StereoConfig {
   // one whose match lies left of the right image would take a wrong one. StereoBM and SGBM, and the SAD
   // matcher, report nothing there (a tenth of a KITTI frame with 128 disparities).
   bool sgm_left_border = true;
+  // Semi-global: the border's winners must also beat their second best (outside +-1 px) by this margin
+  // (percent; uniqueness_ratio where that is larger). A border pixel whose match lies left of the right
+  // image can still pass the left-right check with a wrong match 50-70 px off, which a robot reads as an
+  // obstacle near the camera: such matches are ambiguous among the candidates the pixel has. Measured
+  // (stm_stereo_benchmark, 4 paths, 2026-12-25; README): at 40, MAE over output pixels on KITTI 000062
+  // 1.019 -> 0.925 px, 000146 0.939 -> 0.911, the synthetic 1024x768 pair 0.210 -> 0.193, teddy 0.895 ->
+  // 0.866; bad-1.0 up by at most 1.0 point (000146 0.306 -> 0.316), the mean over the 9 scenes 0.169 ->
+  // 0.172; pixels right of the border unchanged. 0: the left-right check alone.
+  int sgm_border_uniqueness = 40;
   static constexpr int kSgmSadShift = 5;
   // The largest cost of the semi-global mode's cost (8 bits with P2 on top).
   int sgmMaxCost() const;
