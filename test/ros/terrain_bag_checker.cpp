@@ -130,8 +130,9 @@ TEST(TerrainBag, HeightsCostsAndFootholdsAgainstTheScene) {
   EXPECT_LE(m.height_rmse_off_edges_m, max_rmse_off_edges_m);
   // Enough edge crossings for the placement statistics to mean something (not a quality figure: which
   // crossings have flat ground on both sides within the search window moves with the mapping's arithmetic;
-  // 147 on the stairs bag with the model ray cast at half resolution, 189-216 at full, 390+ on the stones).
-  EXPECT_GT(m.edge_samples, 120);
+  // 147 on the stairs bag with the model ray cast at half resolution, 189-216 at full, 390+ on the stones;
+  // 122 and 243 since step gaps across the line of sight stay unknown, TerrainConfig::step_gap_cells).
+  EXPECT_GT(m.edge_samples, 100);
   EXPECT_LE(m.edge_mean_error_m, max_edge_error_m);
   EXPECT_GT(m.edge_cells, 300);
   EXPECT_GE(m.edge_min_cost, 80.0) << "every edge cell costs at least 80";

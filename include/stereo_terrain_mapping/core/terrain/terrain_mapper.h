@@ -46,11 +46,16 @@ struct TerrainConfig {
   double speckle_max_diff_m = 0.03;  // neighbours closer than this in height are connected
   // First of the filters, before the holes: an unknown gap up to step_gap_cells wide between two known
   // levels more than step_gap_min_step_m apart (along x or y), with a riser's points in it, is filled with
-  // the two levels, split where the riser's points climb past step_gap_split of the step.
-  int step_gap_cells = 6;
+  // the two levels, split where the riser's points climb past step_gap_split of the step. 1: a single
+  // cell in any direction. Wider runs only where the riser faces the sensor (step_gap_facing_cells): across
+  // the line of sight the riser is seen side-on and its few points place the split badly. On the
+  // stepping-stones bag the 1480 cells that such runs up to 6 wide were filled with had 35.5 mm RMS error,
+  // 28 % of the map's squared error (RMSE 9.58 -> 7.96 mm with 1; stairs 4.88 -> 4.75 mm, 130 -> 122 edge
+  // crossings placed, their mean error 3.86 -> 3.81 mm; 2026-12-25).
+  int step_gap_cells = 1;
   // Wider gaps at the foot of a riser that faces the sensor, seen along the line of sight (StepGapFacing,
-  // height_filters.h): where a matcher smooths across the crease, its foot is left without points over
-  // more cells than step_gap_cells.
+  // height_filters.h): the matcher's error at a riser lies along the ray, so the foot it leaves without
+  // points is radial (SAD: 1-3 cells; the semi-global mode, which smooths across the crease: 8-10).
   int step_gap_facing_cells = 6;
   double step_gap_min_step_m = 0.03;
   double step_gap_split = 0.5;
