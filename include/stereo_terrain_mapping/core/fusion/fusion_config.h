@@ -84,7 +84,10 @@ struct FusionConfig {
   // 0.18 px rms; 7-Scenes 13.80 against 13.75 mm; the synthetic strided replays 0.6-1.3 against 0.6-1.1 mm;
   // test_fusion_long_walk 56 against 43 mm; the stepping-stones bag's terrain 10.13 against 9.58 mm RMSE,
   // over its 1 cm goal (its edge cells flip with any small change of the track: 9.94 with another unbiased
-  // variant). Off by default until the stones hold under it.
+  // variant). With step gaps across the line of sight left unknown (TerrainConfig::step_gap_cells, 2026-12-25)
+  // the stones hold with it (8.42 against 7.96 mm; stairs 4.86 against 4.75), but EuRoC's image-motion check
+  // gave 0.20 against 0.18 px rms, V1_01 5.49 against 5.78 mm from the first pose and the long walk 55.9
+  // against 43 mm: mixed, so still off.
   bool icp_balanced_samples = false;
   bool use_imu_prior = true;           // rotate the initial guess by the IMU's rotation since the last frame
   // Further initial guesses (see motion_prior.h), tried in turn until one passes the tracking tests: the
