@@ -30,6 +30,13 @@ StereoConfig semiGlobal(int min_disparity, int num_disparities) {
   return c;
 }
 
+// The Middlebury 2001/2003 scenes, then the KITTI pairs.
+std::vector<StereoSample> realPairs() {
+  std::vector<StereoSample> scenes = loadMiddlebury(g_data_dir);
+  for (const StereoSample& k : loadKitti(g_data_dir)) scenes.push_back(k);
+  return scenes;
+}
+
 cv::Mat run(const StereoConfig& c, const cv::Mat& left, const cv::Mat& right) {
   cv::Mat d;
   StereoPipeline(c).process(left, right, d);
@@ -44,8 +51,7 @@ cv::Mat run(const StereoConfig& c, const cv::Mat& left, const cv::Mat& right) {
 // without it the means were 0.248, 0.250 and 0.257, with 3 paths above SGBM on KITTI 000045 and 000062.
 TEST(SemiGlobalAccuracy, BeatsSadAndSgbmOnEachRealPair) {
   std::vector<StereoSample> scenes;
-  ASSERT_NO_THROW(scenes = loadMiddlebury(g_data_dir)) << "data dir " << g_data_dir;
-  for (const StereoSample& k : loadKitti(g_data_dir)) scenes.push_back(k);
+  ASSERT_NO_THROW(scenes = realPairs()) << "data dir " << g_data_dir;
   ASSERT_EQ(scenes.size(), 7u);
   for (const int paths : {3, 4, 8}) {
     double sum_sgm = 0.0, sum_sgbm = 0.0;
@@ -284,8 +290,7 @@ TEST(SemiGlobalLeftBorder, MatchedWhereTheRightImageSeesIt) {
 // 8 paths 7881 -> 3772; those within 1 px: 44644 -> 43046, 46576 -> 44314, 45627 -> 41853.
 TEST(SemiGlobalLeftBorder, ItsUniquenessTestRemovesWrongMatches) {
   std::vector<StereoSample> scenes;
-  ASSERT_NO_THROW(scenes = loadMiddlebury(g_data_dir)) << "data dir " << g_data_dir;
-  for (const StereoSample& k : loadKitti(g_data_dir)) scenes.push_back(k);
+  ASSERT_NO_THROW(scenes = realPairs()) << "data dir " << g_data_dir;
   ASSERT_EQ(scenes.size(), 7u);
   for (const int paths : {3, 4, 8}) {
     long good[2] = {0, 0}, wrong[2] = {0, 0};
