@@ -188,7 +188,7 @@ int main(int argc, char** argv) {
     std::printf("semi-global mode (SGMn: n paths): %s, P1 %d (%d between rows), P2 %d, P2 halved at a %.0f grey-level "
                 "step, left border %s (uniqueness %d %%), left-right check %s, uniqueness %d %%\n\n",
                 cost.c_str(), c.sgm_p1, c.sgmP1Vertical(), c.sgm_p2, c.sgm_p2_edge,
-                c.sgm_left_border ? "matched" : "empty", std::max(c.uniqueness_ratio, c.sgm_border_uniqueness),
+                c.sgm_left_border ? "matched" : "empty", c.sgmBorderUniqueness(),
                 c.left_right_check ? "on" : "off", c.uniqueness_ratio);
   }
 

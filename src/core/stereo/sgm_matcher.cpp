@@ -174,7 +174,7 @@ void SgmMatcher::pass(Band& band, const cv::Mat& left, const Pass& spec, int sta
                                  nd,
                                  base,
                                  config_.uniqueness_ratio,
-                                 std::max(config_.uniqueness_ratio, config_.sgm_border_uniqueness),
+                                 config_.sgmBorderUniqueness(),
                                  border ? 0 : base,
                                  right_until};
   const sgm::Winners winners{band.best_index.data(),

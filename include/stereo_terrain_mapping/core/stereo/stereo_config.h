@@ -80,6 +80,11 @@ struct StereoConfig {
   int sgmMaxCost() const;
   // The P1 of the paths between rows: sgm_p1_vertical, or sgm_p1 where it is 0.
   int sgmP1Vertical() const { return sgm_p1_vertical > 0 ? sgm_p1_vertical : sgm_p1; }
+  // The uniqueness ratio of the left border's winners: sgm_border_uniqueness, or uniqueness_ratio where that
+  // is larger.
+  int sgmBorderUniqueness() const {
+    return sgm_border_uniqueness > uniqueness_ratio ? sgm_border_uniqueness : uniqueness_ratio;
+  }
 
   // Repairs values instead of failing: window forced odd and into [5, 21], disparities to a multiple of 16
   // and at least 16, min disparity non-negative, cap into [1, 63], census windows odd and at most 64 bits,
